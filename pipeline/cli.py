@@ -184,5 +184,41 @@ def bench(
     _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out)
 
 
+@app.command()
+def ablate(
+    variants: Optional[Path] = typer.Option(None, help="YAML file: variant name -> list of 'section.key=value' "
+                                            "overrides (default: one variant, 'base', from --set)"),
+    set_: Optional[list[str]] = typer.Option(None, "--set", "-S", help="override of the 'base' variant, "
+                                             "section.key=value (repeatable)"),
+    method: list[str] = typer.Option(["irl_risk", "rl_risk"], help="learned methods (repeatable)"),
+    seed: list[int] = typer.Option([0, 1, 2], help="seeds (repeatable)"),
+    dataset: list[str] = typer.Option(["students001", "zara"], help="evaluation datasets (repeatable)"),
+    scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
+    work: Path = typer.Option(Path("data/ablations"), help="folder for the runs' checkpoints"),
+    out: Path = typer.Option(Path("data/ablations/ablations.tsv"), help="TSV that receives one row per run and "
+                             "dataset (appended)"),
+    workers: int = typer.Option(2, min=1, help="worker processes (one torch thread each)"),
+    max_eval_peds: Optional[int] = typer.Option(None, help="evaluate only the first N pedestrians per scene"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Train + evaluate params variants x methods x seeds (not a stage): the numbers behind README's ablations."""
+    import yaml
+
+    from pipeline import ablate as stage
+
+    if variants is not None:
+        try:
+            spec = yaml.safe_load(variants.read_text())
+        except (OSError, yaml.YAMLError) as e:
+            _fail(f"{variants}: {e}")
+        if not isinstance(spec, dict) or not all(isinstance(v, list) for v in spec.values()):
+            _fail(f"{variants}: expected a mapping variant -> list of 'section.key=value' overrides")
+        spec = {str(k): [str(x) for x in v] for k, v in spec.items()}
+    else:
+        spec = {"base": list(set_ or [])}
+    table = _run(stage.run, params, spec, method, seed, scenes, work, out, dataset, workers, max_eval_peds)
+    typer.echo(stage.summary(table).to_string(float_format=lambda x: f"{x:.3f}"))
+
+
 def main() -> None:  # pragma: no cover
     sys.exit(app())

@@ -19,7 +19,7 @@ from tqdm import tqdm
 
 from socialnav.config import LEARNED_METHODS, Params
 from socialnav.data.scene import Scene, SceneError
-from socialnav.env.replay import EnvParams, horizons
+from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
@@ -66,8 +66,9 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {cfg.scene!r}")
     env_params = EnvParams.from_config(params.env, scene.fps)
     if expert.cols.max() >= scene.n_peds or not np.array_equal(
-            expert.trajectories.horizon, horizons(scene, expert.cols, env_params.horizon_factor)):
-        raise InputError(f"{expert_path}: does not match {scene_path} and env.horizon_factor "
+            expert.trajectories.horizon,
+            decision_horizons(horizons(scene, expert.cols, env_params.horizon_factor), env_params.control_every)):
+        raise InputError(f"{expert_path}: does not match {scene_path}, env.horizon_factor and env.control_every "
                          "(stale features? rerun `socialnav features`)")
     feature_set = make_feature_set(fs_name, params.features, env_params)
 

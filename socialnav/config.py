@@ -96,6 +96,8 @@ class EnvConfig(Section):
     horizon_factor: float = Field(1.5, ge=1.0, description="H_p = ceil(factor * T_p) steps")
     init_motion: Literal["pedestrian", "rest"] = "pedestrian"
     terminate_on_collision: bool = Field(True, description="end training episodes at a collision")
+    control_every: int = Field(10, ge=1, le=250, description="frames per decision of a learned policy: the action "
+                               "is held for this many frames (10 = 2.5 Hz; 1 = the paper's 25 Hz)")
 
     @field_validator("heading_deltas_deg")
     @classmethod
@@ -130,6 +132,9 @@ class FeaturesConfig(Section):
     sf_b: float = Field(0.3, gt=0, description="vasquez_f3 repulsion range B, m")
     sf_lambda: float = Field(0.35, ge=0, le=1, description="vasquez_f3 anisotropy lambda")
     sf_threshold: float = Field(0.5, ge=0, description="vasquez_f3 magnitude counted above this")
+    terminal_features: Literal["last", "zero"] = Field(
+        "last", description="features of an absorbing terminal state: last (those where the episode ended, plus "
+        "its at_goal/collided bit) or zero (all zero, one canonical goal and one collision state)")
 
     @model_validator(mode="after")
     def _rings(self) -> FeaturesConfig:
@@ -146,6 +151,11 @@ class IrlConfig(Section):
     reward_lr: float = Field(0.05, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
                              "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
     reward_hidden: int = Field(256, ge=1, description="reward net hidden units")
+    reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "
+                                                     "METHOD.md) or linear (scale held by reward_l2)")
+    reward_optimizer: Literal["sgd", "adam"] = Field("sgd", description="optimiser of the reward net")
+    reward_steps: int = Field(1, ge=1, description="reward-net gradient steps per IRL iteration (same SVFs)")
+    reward_l2: float = Field(0.0, ge=0, description="L2 penalty on the reward net's weights (added to Eq. 3's loss)")
 
 
 class RlConfig(Section):
@@ -153,8 +163,12 @@ class RlConfig(Section):
 
     lr: float = Field(1e-3, gt=0, description="Adam learning rate (paper: 1e-4, for a 72 h budget)")
     hidden: int = Field(256, ge=1, description="shared hidden units")
-    gamma: float = Field(0.95, gt=0, le=1, description="discount per step (0.99 lets the absorbing tail weight "
-                         "terminal rewards 100x, and A2C does not learn; see README)")
+    gamma: float = Field(0.95, gt=0, le=1, description="discount per decision (0.99 at 25 Hz lets the absorbing "
+                         "tail weight terminal rewards 100x, and A2C does not learn; see README)")
+    horizon_s: float | None = Field(None, gt=0, description="discount as a time horizon, s: gamma = 1 - "
+                                    "decision interval / horizon_s, so it keeps its meaning when env.control_every "
+                                    "changes (set this or gamma, not both)")
+    gae_lambda: float = Field(1.0, ge=0, le=1, description="GAE(lambda) of the advantages (1: n-step returns)")
     n_steps: int = Field(16, ge=1, description="rollout length per update (n-step returns)")
     entropy_coef: float = Field(0.01, ge=0, description="entropy bonus weight")
     value_coef: float = Field(0.5, ge=0, description="value loss weight")
@@ -163,6 +177,19 @@ class RlConfig(Section):
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
     progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease "
                                    "of the distance to the goal (METHOD.md: 0.001; too weak to learn, see README)")
+
+
+    @model_validator(mode="after")
+    def _one_discount(self) -> RlConfig:
+        if self.horizon_s is not None and "gamma" in self.model_fields_set:
+            raise ValueError("set rl.gamma or rl.horizon_s, not both")
+        return self
+
+    def discount(self, decision_dt: float) -> float:
+        """gamma per decision of ``decision_dt`` seconds (from horizon_s when it is set)."""
+        if self.horizon_s is None:
+            return self.gamma
+        return max(0.0, 1.0 - decision_dt / self.horizon_s)
 
 
 class TrainConfig(Section):

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import torch
 
 from socialnav.control.base import Controller
+from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation
 from socialnav.features.core import FeatureSet
 from socialnav.rl.networks import PolicyNet, RewardNet
@@ -16,6 +19,11 @@ class LearnedPolicy(Controller):
 
     ``reward_net`` (IRL methods) is carried along so the rollout can record the learned
     reward of every visited state.
+
+    With ``env.control_every`` = k > 1 the policy decides at steps t = 0, k, 2k, … of each
+    episode and keeps course and speed in between, exactly as it was trained
+    (:func:`socialnav.env.replay.step_decision`); the orientation-change feature at a decision
+    compares the heading with the one at the previous decision, as in training.
     """
 
     def __init__(self, env: EnvParams, name: str, policy: PolicyNet, feature_set: FeatureSet,
@@ -29,11 +37,32 @@ class LearnedPolicy(Controller):
         self.policy = policy.to(self.device).eval()
         self.feature_set = feature_set
         self.reward_net = None if reward_net is None else reward_net.to(self.device).eval()
+        self.control_every = env.control_every
+        self._decision_heading: np.ndarray | None = None   # [B] heading at each episode's last decision
 
-    def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
-        phi = self.feature_set(obs) if features is None else features
+    def reset(self, scene: Scene, state: EnvState) -> None:
+        super().reset(scene, state)
+        self._decision_heading = state.prev_heading.copy()
+
+    def take(self, idx: np.ndarray) -> None:
+        if self._decision_heading is not None:
+            self._decision_heading = self._decision_heading[idx]
+
+    def _greedy(self, phi: np.ndarray) -> np.ndarray:
         x = torch.as_tensor(phi, dtype=torch.float32, device=self.device)
         return self.policy.greedy(x).cpu().numpy().astype(np.int64)
+
+    def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
+        if self.control_every == 1:
+            return self._greedy(self.feature_set(obs) if features is None else features)
+        decide = state.t % self.control_every == 0
+        actions = np.full(state.batch, self.env.actions.keep, np.int64)
+        if decide.any():
+            prev = self._decision_heading if self._decision_heading is not None else obs.prev_heading
+            phi = self.feature_set(replace(obs, prev_heading=np.where(decide, prev, obs.prev_heading)))
+            actions = np.where(decide, self._greedy(phi), actions)
+            self._decision_heading = np.where(decide, state.heading, prev)
+        return actions
 
     @torch.no_grad()
     def reward(self, states: np.ndarray) -> np.ndarray:

@@ -7,15 +7,19 @@ from socialnav.env.replay import (
     Observation,
     Reason,
     action_for_motion,
+    decision_horizons,
     horizons,
     neighbours,
     reset,
     step,
+    step_decision,
     step_ground_truth,
+    step_ground_truth_decision,
     wrap_angle,
 )
 
 __all__ = [
     "KEEP", "N_ACTIONS", "ActionTable", "EnvParams", "EnvState", "Observation", "Reason", "action_for_motion",
-    "horizons", "neighbours", "reset", "step", "step_ground_truth", "wrap_angle",
+    "decision_horizons", "horizons", "neighbours", "reset", "step", "step_decision", "step_ground_truth",
+    "step_ground_truth_decision", "wrap_angle",
 ]

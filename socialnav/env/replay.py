@@ -14,6 +14,15 @@ Every function works on all B episodes at once; nothing loops over episodes or p
 Terminal states are absorbing: a finished episode no longer moves, its step counter stops,
 and its state carries the ``at_goal`` / ``collided`` bits that the features and the SVF
 count (METHOD.md §4). ``reason`` says why each episode ended (:class:`Reason`).
+
+Control interval. A policy decides every ``control_every`` = k frames: :func:`step_decision`
+applies the action at the decision and keeps course and speed for the next k − 1 frames,
+checking contacts and the goal every frame (an episode that ends mid-interval is absorbed
+there). After a decision step ``prev_heading`` is the heading at the previous decision, so
+the orientation-change feature measures the turn over one decision interval for the agent
+and the expert alike (:func:`step_ground_truth_decision`). Counting (SVF) and rewards run at
+decision instants; an episode of H_p frames has ``ceil(H_p / k)`` decisions
+(:func:`decision_horizons`). ``state.t`` and ``state.horizon`` stay in frames.
 """
 
 from __future__ import annotations
@@ -52,6 +61,7 @@ class EnvParams:
     init_motion: str
     terminate_on_collision: bool
     actions: ActionTable
+    control_every: int = 1    # frames per policy decision (the action is held in between)
 
     @classmethod
     def from_config(cls, cfg: EnvConfig, fps: float = 25.0, **overrides: object) -> EnvParams:
@@ -60,6 +70,7 @@ class EnvParams:
             goal_radius=cfg.goal_radius, horizon_factor=cfg.horizon_factor, init_motion=cfg.init_motion,
             terminate_on_collision=cfg.terminate_on_collision,
             actions=ActionTable.from_deltas(cfg.heading_deltas_deg, cfg.speed_deltas),
+            control_every=cfg.control_every,
         )
         values.update(overrides)
         return cls(**values)
@@ -132,6 +143,18 @@ def horizons(scene: Scene, cols: np.ndarray, horizon_factor: float) -> np.ndarra
     """H_p = ceil(factor · T_p) steps, T_p = the pedestrian's own number of steps (last − first)."""
     steps = (scene.last[cols] - scene.first[cols]).astype(np.float64)
     return np.maximum(np.ceil(horizon_factor * steps - 1e-9), 1).astype(np.int64)
+
+
+def decision_horizons(horizon_frames: np.ndarray, control_every: int) -> np.ndarray:
+    """Decisions per episode: ``ceil(H_p / k)`` (the SVF counts this many states per episode)."""
+    h = np.asarray(horizon_frames, np.int64)
+    return -(-h // int(control_every))
+
+
+def decisions_taken(frames: np.ndarray, control_every: int) -> np.ndarray:
+    """Decision instants reached after ``frames`` frames: ``ceil(t / k)`` (an episode absorbed mid-interval
+    has reached the next decision instant)."""
+    return -(-np.asarray(frames, np.int64) // int(control_every))
 
 
 def _check_cols(scene: Scene, cols: np.ndarray) -> np.ndarray:
@@ -331,6 +354,39 @@ def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[Env
     return _advance(scene, s, pos, heading, speed, params, terminate_on_collision=False)
 
 
+def _hold(scene: Scene, s: EnvState, obs: Observation, before: EnvState, params: EnvParams,
+          move) -> tuple[EnvState, Observation]:
+    """Run ``move`` for the remaining k − 1 frames of a decision; ``prev_heading`` = heading at the decision."""
+    for _ in range(params.control_every - 1):
+        if s.done.all():
+            break
+        s, obs = move(s)
+    s = replace(s, prev_heading=before.heading)
+    return s, replace(obs, prev_heading=s.prev_heading)
+
+
+def step_decision(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
+                  terminate_on_collision: bool | None = None) -> tuple[EnvState, Observation]:
+    """One policy decision: ``actions`` at the first frame, then course and speed kept for k − 1 frames.
+
+    Contacts and the goal are checked every frame; an episode that ends inside the interval is
+    absorbed where it ended. With ``control_every`` = 1 this is :func:`step`.
+    """
+    new, obs = step(scene, s, actions, params, terminate_on_collision)
+    if params.control_every == 1:
+        return new, obs
+    keep = np.full(s.batch, params.actions.keep, np.int64)
+    return _hold(scene, new, obs, s, params, lambda st: step(scene, st, keep, params, terminate_on_collision))
+
+
+def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
+    """k frames of the replaced pedestrian's own motion: the demonstration seen at decision instants."""
+    new, obs = step_ground_truth(scene, s, params)
+    if params.control_every == 1:
+        return new, obs
+    return _hold(scene, new, obs, s, params, lambda st: step_ground_truth(scene, st, params))
+
+
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:
     """The action whose next heading and speed come closest to the wanted ones (``[B]`` int64).
 
@@ -351,5 +407,5 @@ def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, param
 __all__ = [
     "EnvParams", "EnvState", "Observation", "Reason", "reset", "step", "step_ground_truth", "neighbours",
     "horizons", "make_observation", "take", "wrap_angle", "in_contact", "check_actions", "action_for_motion",
-    "ground_truth_motion",
+    "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons", "decisions_taken",
 ]

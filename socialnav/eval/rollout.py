@@ -29,7 +29,7 @@ from socialnav.env.replay import (
     take,
 )
 from socialnav.eval.trace import EpisodeTrace
-from socialnav.features.core import Pairs, risk_block, with_terminal_bits
+from socialnav.features.core import Pairs, risk_block
 
 RISK_OFFSET = 18     # the risk block sits at [18:66] of the risk and risk_ext feature sets
 N_RISK_BINS = 16
@@ -93,7 +93,7 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
         if risk is not None:
             risk[t, alive] = risk_levels(o, cfg, phi, fs.name if fs is not None else None)
         if reward is not None:
-            reward[t, alive] = reward_fn(with_terminal_bits(phi, o))
+            reward[t, alive] = reward_fn(fs.states(phi, o))
         return phi
 
     phi = record(0, state, obs)

@@ -233,12 +233,17 @@ class FeatureSet:
     dim: int
     blocks: tuple[tuple[str, int], ...]
     fn: Callable[[Observation], np.ndarray]
+    terminal: str = "last"    # features of a terminal state: "last" (kept) or "zero" (canonical)
 
     def __call__(self, obs: Observation) -> np.ndarray:
         out = self.fn(obs)
         if out.shape != (obs.batch, self.dim):  # pragma: no cover - guards the layouts above
             raise AssertionError(f"{self.name}: produced {out.shape}, expected {(obs.batch, self.dim)}")
         return out
+
+    def states(self, phi: np.ndarray, obs: Observation) -> np.ndarray:
+        """State vectors ``[B, dim + 2]`` of features ``phi`` of ``obs`` (:func:`with_terminal_bits`)."""
+        return with_terminal_bits(phi, obs, keep_features=self.terminal == "last")
 
 
 GOAL_BLOCKS = (("goal_vector", 8), ("goal_angle", 4), ("orientation_change", 6))
@@ -279,7 +284,7 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
         "vasquez_f3_gc": (vasquez_f3_gc, (("force_counts", 3),) + GOAL_BLOCKS),
     }
     fn, blocks = table[name]
-    return FeatureSet(name=name, dim=sum(n for _, n in blocks), blocks=blocks, fn=fn)
+    return FeatureSet(name=name, dim=sum(n for _, n in blocks), blocks=blocks, fn=fn, terminal=cfg.terminal_features)
 
 
 def _subset(p: Pairs, keep: np.ndarray) -> Pairs:
@@ -287,13 +292,18 @@ def _subset(p: Pairs, keep: np.ndarray) -> Pairs:
                  vx=p.vx[keep], vy=p.vy[keep], speed=p.speed)
 
 
-def with_terminal_bits(phi: np.ndarray, obs: Observation) -> np.ndarray:
+def with_terminal_bits(phi: np.ndarray, obs: Observation, keep_features: bool = False) -> np.ndarray:
     """State vectors ``[B, dim + 2]``: features then the ``at_goal`` / ``collided`` bits.
 
-    A terminal state is absorbing and canonical: all features zero, one bit set, so the goal
-    state and the collision state are each one state in the SVF (METHOD.md §4).
+    A terminal state is absorbing. With ``keep_features`` (``features.terminal_features: last``)
+    it is the features of the state where the episode ended plus its bit; otherwise it is
+    canonical: all features zero, one bit set, so the goal state and the collision state are
+    each one state in the SVF. Why ``last`` is the default (README "Ablations"): with zeroed
+    terminal features every non-terminal state shares ~19 always-on input bits that no
+    terminal state has, so those bits act as an "alive" indicator whose reward MEDIRL raises
+    ~19x faster than the goal bit's whenever the agent collides more than the expert.
     """
     terminal = (obs.at_goal | obs.collided)[:, None]
-    body = np.where(terminal, 0, phi).astype(np.uint8)
+    body = (phi if keep_features else np.where(terminal, 0, phi)).astype(np.uint8)
     return np.concatenate([body, obs.at_goal[:, None].astype(np.uint8), obs.collided[:, None].astype(np.uint8)],
                           axis=1)

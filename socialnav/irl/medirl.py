@@ -90,10 +90,12 @@ class Medirl:
         dim = features.dim
         self.policy = PolicyNet(dim, rl.hidden, generator=generator).to(self.device)
         self.reward_net: RewardNet | None = None
-        self.reward_optimizer: torch.optim.SGD | None = None
+        self.reward_optimizer: torch.optim.Optimizer | None = None
         if learn_reward:
-            self.reward_net = RewardNet(dim + 2, irl.reward_hidden, generator=generator).to(self.device)
-            self.reward_optimizer = torch.optim.SGD(self.reward_net.parameters(), lr=irl.reward_lr)
+            self.reward_net = RewardNet(dim + 2, irl.reward_hidden, generator=generator,
+                                        output=irl.reward_output).to(self.device)
+            opt = torch.optim.Adam if irl.reward_optimizer == "adam" else torch.optim.SGD
+            self.reward_optimizer = opt(self.reward_net.parameters(), lr=irl.reward_lr)
             reward_fn = learned_reward(self.reward_net, self.device)
             self.state_reward = lambda v: reward_fn(v, None)
         else:
@@ -108,7 +110,9 @@ class Medirl:
 
     @property
     def hidden(self) -> dict:
-        return {"policy": self.rl.hidden, "reward": self.irl.reward_hidden if self.reward_net is not None else None}
+        learned = self.reward_net is not None
+        return {"policy": self.rl.hidden, "reward": self.irl.reward_hidden if learned else None,
+                "reward_output": self.irl.reward_output if learned else None}
 
     def agent_trajectories(self) -> StateTrajectories:
         """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5)."""
@@ -116,13 +120,19 @@ class Medirl:
         return collect_states(self.scene, self.cols, self.params, self.features, act=act)
 
     def reward_update(self, trajectories: StateTrajectories) -> None:
-        """One SGD step of the reward net on :func:`reward_loss` over the union of agent and expert states."""
+        """``irl.reward_steps`` steps of the reward optimiser on :func:`reward_loss` (+ ``irl.reward_l2`` · ‖W‖²)
+        over the union of agent and expert states; both SVFs are those of this iteration."""
         states, mu_pi, mu_d = align(trajectories.svf(), self.expert.svf)
         x = torch.from_numpy(states).to(device=self.device, dtype=torch.float32)
-        loss = reward_loss(self.reward_net, x, torch.from_numpy(mu_pi).to(x), torch.from_numpy(mu_d).to(x))
-        self.reward_optimizer.zero_grad()
-        loss.backward()
-        self.reward_optimizer.step()
+        mu_pi_t, mu_d_t = torch.from_numpy(mu_pi).to(x), torch.from_numpy(mu_d).to(x)
+        weights = [p for name, p in self.reward_net.named_parameters() if name.endswith("weight")]
+        for _ in range(self.irl.reward_steps):
+            loss = reward_loss(self.reward_net, x, mu_pi_t, mu_d_t)
+            if self.irl.reward_l2 > 0:
+                loss = loss + self.irl.reward_l2 * sum((w * w).sum() for w in weights)
+            self.reward_optimizer.zero_grad()
+            loss.backward()
+            self.reward_optimizer.step()
 
     def run_iteration(self) -> dict:
         """Run the next iteration (0: evaluation of the initial policy only) and return its history row."""

@@ -18,8 +18,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, Observation, Reason, reset, step, step_ground_truth, take
-from socialnav.features.core import FeatureSet, with_terminal_bits
+from socialnav.env.replay import (
+    EnvParams,
+    Observation,
+    Reason,
+    decision_horizons,
+    reset,
+    step_decision,
+    step_ground_truth_decision,
+    take,
+)
+from socialnav.features.core import FeatureSet
 
 
 def _row_view(x: np.ndarray) -> np.ndarray:
@@ -84,8 +93,9 @@ class StateTrajectories:
 
     ``states [N, D]`` uint8 (features + terminal bits), ``weights [N]`` (1 for a visited
     state, H_p − t for an absorbing terminal state reached at step t), ``episode [N]``,
-    ``t [N]`` step index, ``offsets [B + 1]`` (episode b's rows are offsets[b]:offsets[b+1]),
-    ``horizon [B]`` H_p, ``reason [B]`` why each episode ended, ``steps [B]`` steps taken.
+    ``t [N]`` decision index, ``offsets [B + 1]`` (episode b's rows are offsets[b]:offsets[b+1]),
+    ``horizon [B]`` counted decisions D_p = ceil(H_p / k) (H_p itself when every frame is a
+    decision), ``reason [B]`` why each episode ended, ``steps [B]`` frames taken.
     """
 
     states: np.ndarray
@@ -98,7 +108,7 @@ class StateTrajectories:
     steps: np.ndarray
 
     def svf(self) -> SVF:
-        """The SVF of these trajectories, normalised by Σ H_p."""
+        """The SVF of these trajectories, normalised by Σ D_p."""
         return SVF.from_counts(self.states, self.weights, float(self.horizon.sum()))
 
 
@@ -111,20 +121,22 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
     """Roll out one episode per column in lock-step and record every counted state.
 
     ``act`` None replays the ground truth (demonstrations); otherwise it is called once per
-    step with the observation and its features. Steps t = 0 .. H_p − 1 are counted; the
-    first terminal state carries the weight of the remaining steps (absorbing padding).
+    decision with the observation and its features. Decisions d = 0 .. D_p − 1 are counted
+    (one every ``params.control_every`` frames, D_p = ceil(H_p / k)); the first terminal
+    state carries the weight of the remaining decisions (absorbing padding).
     """
     state, obs = reset(scene, cols, params)
     B = state.batch
-    H = state.horizon
+    H = decision_horizons(state.horizon, params.control_every)
+    frames_h = state.horizon
     alive = np.arange(B)                   # original episode index of each row of the (compacted) batch
     final_reason = np.zeros(B, np.int8)
     final_steps = np.zeros(B, np.int64)
     chunks_s, chunks_w, chunks_e, chunks_t = [], [], [], []
     for t in range(int(H.max())):
         phi = features(obs)
-        vec = with_terminal_bits(phi, obs)
-        h = state.horizon
+        vec = features.states(phi, obs)
+        h = H[alive]
         terminal = obs.done & (obs.at_goal | obs.collided)
         chunks_s.append(vec)
         chunks_w.append(np.where(terminal, h - t, 1))
@@ -135,16 +147,16 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
         if finished.any():
             # Not done but at the horizon: the next step would truncate it.
             final_reason[alive[finished]] = np.where(obs.done, state.reason, Reason.TIMEOUT)[finished]
-            final_steps[alive[finished]] = np.where(obs.done, state.t, h)[finished]
+            final_steps[alive[finished]] = np.where(obs.done, state.t, frames_h[alive])[finished]
             keep = np.flatnonzero(~finished)
             if keep.size == 0:
                 break
             state, obs = take(scene, state, keep)
             alive, phi = alive[keep], phi[keep]
         if act is None:
-            state, obs = step_ground_truth(scene, state, params)
+            state, obs = step_ground_truth_decision(scene, state, params)
         else:
-            state, obs = step(scene, state, act(obs, phi), params, terminate_on_collision)
+            state, obs = step_decision(scene, state, act(obs, phi), params, terminate_on_collision)
     states = np.concatenate(chunks_s)
     weights = np.concatenate(chunks_w).astype(np.float64)
     episode = np.concatenate(chunks_e)

@@ -160,6 +160,9 @@ def _figures(inp: ReportInputs, fig_dir: Path) -> dict[str, dict[str, str]]:
     if not history.empty and history["svf_diff"].notna().any():
         figures.training_figure(fig_dir / "training_svf.png", inp.training.history, inp.training.selected)
         links["training"] = {"svf": "figures/training_svf.png"}
+        if "goal_rate" in history and history["goal_rate"].notna().any():
+            figures.training_figure(fig_dir / "training_goal.png", history, inp.training.selected, "goal_rate")
+            links["training"]["goal"] = "figures/training_goal.png"
     return links
 
 
@@ -199,7 +202,8 @@ def build_report(inp: ReportInputs, out: Path, report_dir: Path) -> Path:
         "",
         claims_section(claims),
         "",
-        training_section(inp.training, figs.get("training", {}).get("svf"), inp.methods),
+        training_section(inp.training, figs.get("training", {}).get("svf"), inp.methods,
+                         figs.get("training", {}).get("goal")),
         "",
         recordings_section(picks, report_dir, inp.recordings_per_kind),
         "",

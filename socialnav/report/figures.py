@@ -130,11 +130,21 @@ def drift_figure(path: Path, dataset: str, segments: list[int], curves: dict[str
     return _save(fig, path)
 
 
-def training_figure(path: Path, history: pd.DataFrame, selected: dict[str, dict[int, int]]) -> Path:
-    """SVF difference ‖μ_D − μ_π‖₁ per IRL iteration, one line per seed, one panel per learned method.
+TRAINING_CURVES = {
+    "svf_diff": ("SVF difference ‖μ_D − μ_π‖₁", "Training: SVF difference per iteration (★ = selected checkpoint)"),
+    "goal_rate": ("training goal rate (greedy, collisions end)",
+                  "Training: goal rate of the greedy policy on the training pedestrians (★ = selected)"),
+}
+
+
+def training_figure(path: Path, history: pd.DataFrame, selected: dict[str, dict[int, int]],
+                    column: str = "svf_diff") -> Path:
+    """``column`` (SVF difference ‖μ_D − μ_π‖₁ or training goal rate) per IRL iteration, one line per seed,
+    one panel per learned method.
 
     The checkpoint kept by ``select`` (smallest SVF difference) is marked with a star.
     """
+    ylabel, title = TRAINING_CURVES[column]
     methods = [m for m in dict.fromkeys(history["method"]) if history.loc[history["method"] == m,
                                                                            "svf_diff"].notna().any()]
     n = max(len(methods), 1)
@@ -146,15 +156,15 @@ def training_figure(path: Path, history: pd.DataFrame, selected: dict[str, dict[
         h = history[history["method"] == method]
         for seed, g in h.groupby("seed", sort=True):
             g = g.sort_values("iteration")
-            (line,) = ax.plot(g["iteration"], g["svf_diff"], marker=".", label=f"seed {seed}")
+            (line,) = ax.plot(g["iteration"], g[column], marker=".", label=f"seed {seed}")
             it = selected.get(method, {}).get(int(seed))
             sel = g[g["iteration"] == it]
             if not sel.empty:
-                ax.plot(sel["iteration"], sel["svf_diff"], marker="*", markersize=13, color=line.get_color(),
+                ax.plot(sel["iteration"], sel[column], marker="*", markersize=13, color=line.get_color(),
                         markeredgecolor="black", linestyle="none")
         ax.set_title(method, fontsize=10)
         ax.set_xlabel("IRL iteration")
-        ax.set_ylabel("SVF difference ‖μ_D − μ_π‖₁")
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         if h["seed"].nunique() <= 8:
             ax.legend(fontsize=7)
@@ -162,5 +172,5 @@ def training_figure(path: Path, history: pd.DataFrame, selected: dict[str, dict[
         ax.set_axis_off()
     if not methods:
         axes[0].text(0.5, 0.5, "no training history", ha="center", va="center")
-    fig.suptitle("Training: SVF difference per iteration (★ = selected checkpoint)")
+    fig.suptitle(title)
     return _save(fig, path)

@@ -103,7 +103,7 @@ def recordings_section(picks: dict[str, dict[str, tuple[pd.DataFrame, str]]], re
     return "\n".join(out)
 
 
-def training_section(training: Training, figure: str | None, methods: list[str]) -> str:
+def training_section(training: Training, figure: str | None, methods: list[str], goal_figure: str | None = None) -> str:
     out = ["## Training", ""]
     h = training.history
     if h.empty:
@@ -114,6 +114,10 @@ def training_section(training: Training, figure: str | None, methods: list[str])
                 "*SVF difference ‖μ_D − μ_π‖₁ between the expert's and the policy's state visitation "
                 "frequencies after each IRL iteration, one line per seed, one panel per learned method; the "
                 "star marks the checkpoint `select` kept (smallest SVF difference, Sec. V-B).*", ""]
+    if goal_figure:
+        out += [f"![Training goal rate per iteration]({goal_figure})", "",
+                "*Goal rate of the greedy policy's SVF rollout from every training pedestrian after each IRL "
+                "iteration (collisions end these episodes), one line per seed.*", ""]
     rows = []
     for method in methods:
         mh = h[h["method"] == method]
@@ -122,10 +126,12 @@ def training_section(training: Training, figure: str | None, methods: list[str])
             it = training.selected.get(method, {}).get(int(seed))
             at = g.loc[g["iteration"] == it, "svf_diff"]
             best = "yes" if training.best_seed.get(method) == int(seed) else ""
+            goal = g.loc[g["iteration"] == it, "goal_rate"] if "goal_rate" in g else at.iloc[:0]
             rows.append([method, str(seed), str(len(g)), "—" if it is None else str(it),
-                         fmt(float(at.iloc[0])) if len(at) else "—", fmt(float(g["svf_diff"].iloc[-1])), best])
+                         fmt(float(at.iloc[0])) if len(at) else "—", fmt(float(g["svf_diff"].iloc[-1])),
+                         fmt(float(goal.iloc[0])) if len(goal) else "—", best])
     out.append(markdown_table(["Method", "Seed", "Iterations", "Selected iteration", "SVF diff (selected)",
-                               "SVF diff (last)", "Best seed"], rows))
+                               "SVF diff (last)", "Training goal rate (selected)", "Best seed"], rows))
     return "\n".join(out)
 
 

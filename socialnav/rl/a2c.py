@@ -36,8 +36,18 @@ from torch.nn import functional as F
 
 from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, EnvState, Observation, Reason, reset, step, take
-from socialnav.features.core import FeatureSet, with_terminal_bits
+from socialnav.env.replay import (
+    EnvParams,
+    EnvState,
+    Observation,
+    Reason,
+    decision_horizons,
+    decisions_taken,
+    reset,
+    step_decision,
+    take,
+)
+from socialnav.features.core import FeatureSet
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 
@@ -98,14 +108,16 @@ def handcrafted_state_reward(cfg: RlConfig) -> Callable[[np.ndarray], np.ndarray
     return reward
 
 
-def transition_weight(state: EnvState, gamma: float) -> np.ndarray:
+def transition_weight(state: EnvState, gamma: float, control_every: int = 1) -> np.ndarray:
     """``[B]`` multiplier of each reached state's reward: the absorbing tail in closed form.
 
-    m = H_p − t counted steps remain from the reached step t (the SVF weight of a terminal
-    state). Terminal: Σ_{j<m} γ^j = (1 − γ^m)/(1 − γ) (m when γ = 1). Otherwise 1 while
-    t < H_p and 0 for the state reached at t = H_p (not counted by the SVF).
+    In decisions (k = ``control_every`` frames each): m = D_p − d counted decisions remain
+    from the reached decision d = ceil(t / k), D_p = ceil(H_p / k) (the SVF weight of a
+    terminal state). Terminal: Σ_{j<m} γ^j = (1 − γ^m)/(1 − γ) (m when γ = 1). Otherwise 1
+    while d < D_p and 0 for the state reached at d = D_p (not counted by the SVF).
     """
-    m = np.maximum(state.horizon - state.t, 0).astype(np.float64)
+    m = np.maximum(decision_horizons(state.horizon, control_every) - decisions_taken(state.t, control_every),
+                   0).astype(np.float64)
     terminal = state.at_goal | state.collided
     tail = m if gamma == 1.0 else (1.0 - gamma ** m) / (1.0 - gamma)
     return np.where(terminal, tail, (m > 0).astype(np.float64))
@@ -158,7 +170,8 @@ class A2C:
         features: the feature set; the policy sees ``features(obs)``, the reward the state vector
             (features + terminal bits).
         policy: the actor-critic network (updated in place).
-        cfg: lr, gamma, n_steps, entropy/value coefficients, gradient clip.
+        cfg: lr, discount (gamma or horizon_s), n_steps (decisions), GAE lambda, entropy/value
+            coefficients, gradient clip.
         reward_fn: reward of reached states (see module docstring).
         rng: draws the actions (the only randomness of a rollout).
         batch: B, the number of lock-step episodes (default: one per training column).
@@ -174,6 +187,7 @@ class A2C:
         if self.cols.size == 0 or self.batch < 1:
             raise ValueError("A2C needs at least one training column and one episode")
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
+        self.gamma = cfg.discount(params.dt * params.control_every)
         # Queue position: the episodes started so far; item q is pedestrian cols[q % n].
         self.queue = self.batch
         self.state, obs = reset(scene, self._queue_cols(0, self.batch), params)
@@ -183,6 +197,7 @@ class A2C:
         self.actions = torch.zeros((n, B), dtype=torch.int64)
         self.rewards = torch.zeros((n, B), dtype=torch.float32)
         self.dones = torch.zeros((n, B), dtype=torch.float32)
+        self.values = torch.zeros((n, B), dtype=torch.float32)
 
     def _queue_cols(self, start: int, k: int) -> np.ndarray:
         return self.cols[(start + np.arange(k)) % self.cols.size]
@@ -192,18 +207,19 @@ class A2C:
     def _rollout(self) -> tuple[torch.Tensor, np.ndarray]:
         """Fill the rollout storage; return the bootstrap values ``[B]`` and the ended episodes per Reason ``[4]``."""
         outcomes = np.zeros(4, np.int64)
-        gamma = self.cfg.gamma
+        gamma, k = self.gamma, self.params.control_every
         for i in range(self.cfg.n_steps):
             phi_t = torch.from_numpy(self._phi).to(torch.float32)
             self.obs[i] = phi_t
-            logits, _ = self.policy(phi_t.to(self.device))
+            logits, value = self.policy(phi_t.to(self.device))
+            self.values[i] = value.cpu()
             probs = torch.softmax(logits.double(), dim=-1).cpu().numpy()
             actions = sample_actions(probs, self.rng)
             prev = self.state
-            self.state, obs = step(self.scene, prev, actions, self.params)
+            self.state, obs = step_decision(self.scene, prev, actions, self.params)
             phi = self.features(obs)
-            r = self.reward_fn(with_terminal_bits(phi, obs), Transition(prev, self.state, obs))
-            r = r * transition_weight(self.state, gamma)
+            r = self.reward_fn(self.features.states(phi, obs), Transition(prev, self.state, obs))
+            r = r * transition_weight(self.state, gamma, k)
             done = self.state.done
             self.actions[i] = torch.from_numpy(actions)
             self.rewards[i] = torch.from_numpy(np.asarray(r, np.float32))
@@ -219,15 +235,33 @@ class A2C:
         _, next_value = self.policy(torch.from_numpy(self._phi).to(torch.float32).to(self.device))
         return next_value.cpu(), outcomes
 
+    def returns(self, next_value: torch.Tensor) -> torch.Tensor:
+        """Targets of the value head ``[n, B]``, 0 after an episode ends.
+
+        λ = 1: n-step bootstrapped returns G_i = r_i + γ G_{i+1}. λ < 1: GAE(λ),
+        A_i = δ_i + γλ A_{i+1} with δ_i = r_i + γ V_{i+1} − V_i, and G_i = A_i + V_i.
+        """
+        gamma, lam = self.gamma, self.cfg.gae_lambda
+        out = torch.zeros_like(self.rewards)
+        if lam == 1.0:
+            running = next_value
+            for i in reversed(range(self.cfg.n_steps)):
+                running = self.rewards[i] + gamma * running * (1.0 - self.dones[i])
+                out[i] = running
+            return out
+        adv = torch.zeros_like(next_value)
+        for i in reversed(range(self.cfg.n_steps)):
+            nxt = next_value if i == self.cfg.n_steps - 1 else self.values[i + 1]
+            live = 1.0 - self.dones[i]
+            delta = self.rewards[i] + gamma * nxt * live - self.values[i]
+            adv = delta + gamma * lam * live * adv
+            out[i] = adv + self.values[i]
+        return out
+
     def update(self) -> tuple[float, float, float, np.ndarray]:
         """One rollout of n_steps and one gradient step: ``(policy_loss, value_loss, entropy, outcomes[4])``."""
         next_value, outcomes = self._rollout()
-        gamma = self.cfg.gamma
-        returns = torch.zeros_like(self.rewards)
-        running = next_value
-        for i in reversed(range(self.cfg.n_steps)):       # n-step bootstrapped returns, 0 after an episode ends
-            running = self.rewards[i] + gamma * running * (1.0 - self.dones[i])
-            returns[i] = running
+        returns = self.returns(next_value)
         b_obs = self.obs.reshape(-1, self.features.dim).to(self.device)
         b_actions = self.actions.reshape(-1).to(self.device)
         b_returns = returns.reshape(-1).to(self.device)

@@ -4,7 +4,7 @@ A training run folder (``data/models/<method>/seed_<k>/``) holds:
 
 - ``checkpoints/iter_<k>.pt``: one ``torch.save`` dict per IRL iteration k (written
   atomically). Keys: ``format``, ``iteration``, ``method``, ``seed``, ``feature_set``,
-  ``dims`` (``features`` F, ``state`` F + 2), ``hidden`` (``policy``, ``reward``),
+  ``dims`` (``features`` F, ``state`` F + 2), ``hidden`` (``policy``, ``reward``, ``reward_output``),
   ``fingerprint`` (hash of everything that determines the run), ``row`` (this iteration's
   history row), ``policy`` / ``reward`` state dicts (``reward`` None for the RL baseline),
   ``policy_optimizer`` / ``reward_optimizer``, ``a2c`` (queue position and in-flight episodes),
@@ -81,7 +81,7 @@ def load_policy(path: str | Path) -> tuple[PolicyNet, RewardNet | None, dict]:
     policy.eval()
     reward = None
     if ck.get("reward") is not None:
-        reward = RewardNet(int(dims["state"]), int(hidden["reward"]))
+        reward = RewardNet(int(dims["state"]), int(hidden["reward"]), output=hidden.get("reward_output", "tanh"))
         reward.load_state_dict(ck["reward"])
         reward.eval()
     meta = {

@@ -29,13 +29,24 @@ def init_linear_(module: nn.Module, generator: torch.Generator) -> None:
 
 
 class RewardNet(nn.Module):
-    """R_θ(s): state vector (F features + 2 terminal bits) → 256 ELU → 1, tanh output in (−1, 1)."""
+    """R_θ(s): state vector (F features + 2 terminal bits) → 256 ELU → 1.
 
-    def __init__(self, state_dim: int, hidden: int = 256, generator: torch.Generator | None = None) -> None:
+    ``output="tanh"`` (METHOD.md) bounds R to (−1, 1); ``"linear"`` leaves it unbounded (its
+    scale is then held by ``irl.reward_l2``).
+    """
+
+    OUTPUTS = ("tanh", "linear")
+
+    def __init__(self, state_dim: int, hidden: int = 256, generator: torch.Generator | None = None,
+                 output: str = "tanh") -> None:
         super().__init__()
+        if output not in self.OUTPUTS:
+            raise ValueError(f"reward output {output!r}; expected one of {self.OUTPUTS}")
         self.state_dim = state_dim
         self.hidden = hidden
-        self.net = nn.Sequential(nn.Linear(state_dim, hidden), nn.ELU(), nn.Linear(hidden, 1), nn.Tanh())
+        self.output = output
+        last = nn.Tanh() if output == "tanh" else nn.Identity()
+        self.net = nn.Sequential(nn.Linear(state_dim, hidden), nn.ELU(), nn.Linear(hidden, 1), last)
         if generator is not None:
             init_linear_(self, generator)
         # The output layer starts at zero: R ≡ 0 before the first reward update, so the policy's

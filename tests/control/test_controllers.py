@@ -182,3 +182,29 @@ def test_make_controller_errors_and_checkpoint_loading(monkeypatch):
     monkeypatch.setattr(ck, "load_policy", lambda path: (PolicyNet(66, 8), None, {"feature_set": "risk"}))
     ctrl = make_controller("rl_risk", PARAMS, ENV, checkpoint="x.pt")
     assert isinstance(ctrl, LearnedPolicy) and ctrl.feature_set.name == "risk" and ctrl.reward_net is None
+
+
+def test_learned_policy_with_a_control_interval_replays_its_training_dynamics():
+    # Evaluation steps every frame and the controller decides every k-th; training steps one decision
+    # (k frames) at a time. Same policy, same scene: the same actions and the same positions at decisions.
+    from socialnav.env.replay import step_decision
+    from socialnav.rl.a2c import greedy_actor
+
+    k = 5
+    env = EnvParams.from_config(PARAMS.env.model_copy(update={"control_every": k}))
+    scene = _scene([straight_track((0.0, 0.0), (1.0, 0.5), 150), straight_track((0.5, 3.0), (0.8, -0.6), 150)])
+    torch.manual_seed(3)
+    fs = make_feature_set("risk", PARAMS.features, env)
+    ctrl = LearnedPolicy(env, "irl_risk", PolicyNet(fs.dim, 32), fs)
+    trace = rollout_scene(scene, np.array([0]), ctrl, env, PARAMS.features, method="irl_risk", seed=0,
+                          dataset="synthetic")[0]
+    held = trace.actions[np.arange(trace.actions.size) % k != 0]
+    assert (held == env.actions.keep).all()
+    act = greedy_actor(ctrl.policy)
+    s, obs = reset(scene, np.array([0]), env)
+    n_dec = trace.actions.size // k
+    for j in range(n_dec):
+        a = act(obs, fs(obs))
+        assert a[0] == trace.actions[j * k], f"decision {j}"
+        s, obs = step_decision(scene, s, a, env, terminate_on_collision=False)
+        np.testing.assert_allclose(s.pos[0], trace.pos[(j + 1) * k], atol=1e-9)

@@ -74,7 +74,7 @@ def test_report_has_every_section_table_row_and_figure(report):
         rows = dataset_rows(md.split("## The paper's claims")[0], dataset)
         assert set(rows) == set(LEARNED + BASELINES), dataset
     pngs = sorted((out / "figures").glob("*.png"))
-    assert len(pngs) == 3 * len(DATASETS) + 1          # outcomes, orientation, drift per dataset + training
+    assert len(pngs) == 3 * len(DATASETS) + 2          # outcomes, orientation, drift per dataset + 2 training
     for p in pngs:
         data = p.read_bytes()
         assert data.startswith(PNG_SIGNATURE) and len(data) > 1000, p
@@ -162,7 +162,7 @@ def test_missing_methods_and_datasets_are_not_run(fake_tree):
     assert "irl_risk on zara" in md.split("## Not run")[1]
     verdicts = claim_verdicts(md)
     assert verdicts["a"] == verdicts["c.1"] == verdicts["d.d"] == "— not measurable"
-    assert len(list((tree.out / "figures").glob("*.png"))) == 3 + 1
+    assert len(list((tree.out / "figures").glob("*.png"))) == 3 + 2   # one dataset + SVF and goal-rate curves
 
 
 def test_missing_eval_folder_is_an_input_error(fake_tree):

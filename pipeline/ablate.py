@@ -1,0 +1,152 @@
+"""`socialnav ablate`: train and evaluate params variants × methods × seeds, one table row each.
+
+Not a DVC stage: a research tool for choosing defaults (README "Ablations"). Each job
+(variant, method, seed) runs in its own worker process with one torch thread:
+
+1. the variant is params.yaml with ``--set section.key=value`` overrides (validated like params.yaml);
+2. the expert demonstrations of ``train.scene`` are computed in the worker (≈ 1 s), so a
+   variant may change anything that the features depend on (env.control_every, …);
+3. the method is trained for ``irl.iterations`` into ``<work>/<variant>/<method>/seed_<k>``,
+   and the checkpoint with the smallest SVF difference is selected, as the `select` stage does;
+4. the selected policy is evaluated on the chosen evaluation datasets (no drift, no
+   recordings): goal-reaching rate, collision rate, orientation change (deg/step).
+
+Rows are appended to a TSV as jobs finish, so an interrupted sweep keeps what it measured.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from socialnav.config import ConfigError, Params, load_params
+from socialnav.errors import InputError
+
+COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
+           "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s")
+
+
+def apply_overrides(params: Params, overrides: list[str]) -> Params:
+    """``params`` with ``section.key=value`` overrides (values parsed as YAML), validated again."""
+    raw = params.model_dump(mode="json", by_alias=True)
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if not sep or "." not in key:
+            raise InputError(f"override {item!r}: expected section.key=value")
+        *path, last = key.split(".")
+        node = raw
+        for part in path:
+            if not isinstance(node.get(part), dict):
+                raise InputError(f"override {item!r}: unknown section {part!r}")
+            node = node[part]
+        node[last] = yaml.safe_load(value)
+        if last == "horizon_s" and path == ["rl"]:
+            raw["rl"].pop("gamma", None)           # horizon_s replaces gamma
+    try:
+        return Params.model_validate(raw)
+    except Exception as e:  # pydantic ValidationError: name the overrides
+        raise InputError(f"overrides {overrides}: {e}") from None
+
+
+def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, work: str,
+         datasets: list[str], max_eval_peds: int | None) -> list[dict]:
+    import torch
+
+    from socialnav.control import make_controller
+    from socialnav.data.scene import Scene
+    from socialnav.env.replay import EnvParams
+    from socialnav.eval.metrics import episode_metrics
+    from socialnav.eval.rollout import rollout_scene
+    from socialnav.features.core import make_feature_set
+    from socialnav.irl.expert import ExpertData
+    from socialnav.irl.medirl import Medirl, train
+    from socialnav.irl.svf import collect_states
+    from socialnav.rl.checkpoint import checkpoint_path
+
+    torch.set_num_threads(1)
+    params = Params.model_validate(json.loads(params_json))
+    fs_name = "risk" if method == "rl_risk" else method.removeprefix("irl_")
+    scene = Scene.load(Path(scenes) / f"{params.train.scene}.parquet")
+    env = EnvParams.from_config(params.env, scene.fps)
+    fs = make_feature_set(fs_name, params.features, env)
+    cols = np.arange(scene.n_peds)
+    tr = collect_states(scene, cols, env, fs)
+    expert = ExpertData(scene=scene.name, feature_set=fs_name, dim=fs.dim, ped_ids=scene.ped_ids, cols=cols,
+                        trajectories=tr, svf=tr.svf()).first(params.train.max_peds)
+    t0 = time.perf_counter()
+    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method != "rl_risk",
+                     rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
+    out = Path(work) / variant / method / f"seed_{seed}"
+    rows, _ = train(trainer, params.irl.iterations, out, method=method, seed=seed,
+                    fingerprint="ablate:" + hashlib.sha256(params_json.encode()).hexdigest()[:16])
+    train_s = time.perf_counter() - t0
+    best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
+    result = []
+    for dataset in datasets:
+        traces = []
+        for name in params.eval.datasets[dataset]:
+            sc = Scene.load(Path(scenes) / f"{name}.parquet")
+            ev = EnvParams.from_config(params.env, sc.fps)
+            ctrl = make_controller(method, params, ev, checkpoint_path(out, best["iteration"]))
+            n = sc.n_peds if max_eval_peds is None else min(max_eval_peds, sc.n_peds)
+            traces += rollout_scene(sc, np.arange(n), ctrl, ev, params.features, method=method, seed=seed,
+                                    dataset=dataset, record_risk=False)
+        m = episode_metrics(traces, 1.0 / scene.fps)
+        result.append({"variant": variant, "method": method, "seed": seed, "dataset": dataset,
+                       **{c: float(m[c].mean()) for c in COLUMNS[4:9]},
+                       "best_iteration": best["iteration"], "svf_diff": best["svf_diff"],
+                       "train_goal_rate": best["goal_rate"], "train_s": train_s})
+    return result
+
+
+def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], seeds: list[int], scenes: Path,
+        work: Path, out: Path, datasets: list[str], workers: int, max_eval_peds: int | None = None) -> pd.DataFrame:
+    """Run every (variant, method, seed); append rows to ``out`` (TSV) as they finish and return them all."""
+    try:
+        base = load_params(params_path)
+    except ConfigError as e:
+        raise InputError(str(e)) from None
+    resolved = {name: apply_overrides(base, ov) for name, ov in variants.items()}   # fail before any work
+    for name, p in resolved.items():
+        unknown = [d for d in datasets if d not in p.eval.datasets]
+        if unknown:
+            raise InputError(f"variant {name}: unknown dataset(s) {unknown}; eval.datasets has {list(p.eval.datasets)}")
+    jobs = [(name, m, s) for name in resolved for m in methods for s in seeds]
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not out.exists():
+        out.write_text("\t".join(COLUMNS) + "\n")
+    collected = []
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_job, resolved[v].model_dump_json(by_alias=True), v, m, s, str(scenes), str(work),
+                               datasets, max_eval_peds): (v, m, s) for v, m, s in jobs}
+        for fut in as_completed(futures):
+            v, m, s = futures[fut]
+            rows = fut.result()
+            collected += rows
+            with open(out, "a") as f:
+                for r in rows:
+                    f.write("\t".join(str(r[c]) for c in COLUMNS) + "\n")
+                f.flush()
+                os.fsync(f.fileno())
+            for r in rows:
+                print(f"{v:>16} {m:>18} seed {s} {r['dataset']:>12}: success {r['success']:.3f} collided "
+                      f"{r['collided']:.3f} orient {r['orientation_change_deg']:.2f} (train {r['train_s']:.0f} s, "
+                      f"best iter {r['best_iteration']})", flush=True)
+    return pd.DataFrame(collected, columns=list(COLUMNS))
+
+
+def summary(table: pd.DataFrame) -> pd.DataFrame:
+    """Mean and standard deviation over seeds per (variant, method, dataset)."""
+    g = table.groupby(["variant", "method", "dataset"], sort=False)
+    agg = g[["success", "collided", "orientation_change_deg", "train_s"]].agg(["mean", "std"])
+    agg["seeds"] = g.size()
+    return agg
