@@ -1,45 +1,68 @@
 # `socialnav ablate --variants ablations.yaml`: the levers of README "Ablations" (issue 9).
-# Each variant is params.yaml plus these overrides; every run: irl_risk and rl_risk, seeds 0-2,
-# trained on students003, evaluated on students001 and zara (goal rate, collisions, deg/step).
+# Each variant is params.yaml plus these overrides. README's table: irl_risk (and rl_risk where the
+# lever can matter to it) x seeds 0-2, trained on students003, evaluated on students001 and zara.
+# `terminal_features=zero` is the encoding before issue 9 (every terminal state all-zero + one bit).
+# `rl.gamma=0.95` pins the discount per decision these runs used (the default is now rl.horizon_s: 8 s).
 paper_25hz:            # the paper's literal setting: a decision every frame (25 Hz), gamma 0.95 per step
+  - rl.gamma=0.95
   - env.control_every=1
+  - features.terminal_features=zero
 k10:                   # a decision every 10 frames (2.5 Hz), gamma 0.95 per decision (8 s horizon)
+  - rl.gamma=0.95
   - env.control_every=10
+  - features.terminal_features=zero
 k10_gamma098:          # longer credit horizon: 20 s
   - env.control_every=10
+  - features.terminal_features=zero
   - rl.gamma=0.98
-k10_gae095:            # GAE(0.95) advantages
-  - env.control_every=10
-  - rl.gae_lambda=0.95
-k10_reward_adam:       # reward net: Adam (lr 1e-3), 5 steps per iteration, L2 1e-4
-  - env.control_every=10
-  - irl.reward_optimizer=adam
-  - irl.reward_lr=0.001
-  - irl.reward_steps=5
-  - irl.reward_l2=0.0001
-k10_budget20:          # twice the IRL iterations
-  - env.control_every=10
-  - irl.iterations=20
 k10_linear_adam:       # unbounded (linear) reward output, Adam 1e-3 x 5 steps per iteration, L2 1e-3
+  - rl.gamma=0.95
   - env.control_every=10
+  - features.terminal_features=zero
   - irl.reward_output=linear
   - irl.reward_optimizer=adam
   - irl.reward_lr=0.001
   - irl.reward_steps=5
   - irl.reward_l2=0.001
-paper_25hz_linear_adam:
+paper_25hz_last:       # terminal states keep the features where the episode ended
+  - rl.gamma=0.95
   - env.control_every=1
-  - irl.reward_output=linear
+  - features.terminal_features=last
+k10_last:
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+k5_last:               # a decision every 5 frames (5 Hz)
+  - rl.gamma=0.95
+  - env.control_every=5
+  - features.terminal_features=last
+k5_last_adam:          # reward net: Adam 1e-3 x 5 steps per iteration
+  - rl.gamma=0.95
+  - env.control_every=5
+  - features.terminal_features=last
   - irl.reward_optimizer=adam
   - irl.reward_lr=0.001
   - irl.reward_steps=5
-  - irl.reward_l2=0.001
-k5_linear_adam:        # a decision every 5 frames (5 Hz)
-  - env.control_every=5
-  - irl.reward_output=linear
+k10_last_adam:
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
   - irl.reward_optimizer=adam
   - irl.reward_lr=0.001
   - irl.reward_steps=5
-  - irl.reward_l2=0.001
-k5:
+k5:                    # rl_risk at 5 Hz (the terminal encoding does not reach its handcrafted reward)
+  - rl.gamma=0.95
   - env.control_every=5
+k10_last_20x30:        # the same A2C budget in 20 IRL iterations of 30 updates (twice the reward updates)
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+  - irl.iterations=20
+  - irl.rl_updates_per_iter=30
+k10_last_20x30_lr002:  # ... with a smaller reward step (SGD 0.02)
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+  - irl.iterations=20
+  - irl.rl_updates_per_iter=30
+  - irl.reward_lr=0.02

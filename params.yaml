@@ -25,6 +25,7 @@ env:
   horizon_factor: 1.5        # episode horizon H_p = ceil(factor * T_p), T_p the pedestrian's length (frames)
   init_motion: pedestrian    # pedestrian (its initial heading and speed) | rest (speed 0)
   terminate_on_collision: true  # end *training* episodes at a collision (evaluation never does)
+  control_every: 10          # frames per decision of a learned policy, held in between (10 = 2.5 Hz; 1 = the paper's 25 Hz)
 
 features:
   sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc]  # feature sets to precompute
@@ -39,18 +40,25 @@ features:
   sf_b: 0.3                  # vasquez_f3 repulsion range B, m
   sf_lambda: 0.35            # vasquez_f3 anisotropy lambda, dimensionless
   sf_threshold: 0.5          # vasquez_f3: pedestrians with magnitude above this are counted
+  terminal_features: last    # absorbing terminal state = last features + its bit (zero: all-zero canonical state; see README)
 
 irl:
   iterations: 10             # IRL iterations (one reward update each)
   rl_updates_per_iter: 60    # A2C updates per IRL iteration
   reward_lr: 0.05            # SGD learning rate of the reward net (paper 5e-4 over 72 h; see README)
   reward_hidden: 256         # reward net hidden units
+  reward_output: tanh        # tanh (bounded, METHOD.md) | linear (scale held by reward_l2)
+  reward_optimizer: sgd      # sgd | adam
+  reward_steps: 1            # reward-net gradient steps per IRL iteration (on the same two SVFs)
+  reward_l2: 0.0             # L2 penalty on the reward net's weights, added to Eq. 3's loss
 
 rl:
   lr: 1.0e-3                 # Adam learning rate of the policy (paper 1e-4 over 72 h)
   hidden: 256                # shared hidden units of the policy
-  gamma: 0.95                # discount per step of 1/25 s (0.99: A2C does not learn, see README)
-  n_steps: 16                # steps per A2C update (n-step bootstrapped returns)
+  gamma: null                # discount per decision; null: from horizon_s (set one of the two)
+  horizon_s: 8.0             # discount as a time horizon, s: gamma = 1 - decision interval / horizon_s = 0.95 at 2.5 Hz
+  gae_lambda: 1.0            # GAE(lambda) advantages (1: n-step returns)
+  n_steps: 16                # decisions per A2C update (n-step bootstrapped returns)
   entropy_coef: 0.01         # entropy bonus weight
   value_coef: 0.5            # value loss weight
   max_grad_norm: 0.5         # gradient-norm clip
@@ -61,7 +69,7 @@ rl:
 train:
   scene: students003         # training scene
   methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext]  # learned methods
-  seeds: [0]                 # seeds to train (paper: 21)
+  seeds: [0, 1, 2]           # seeds to train: learned-method intervals are t intervals across them (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)

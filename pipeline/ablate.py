@@ -48,8 +48,8 @@ def apply_overrides(params: Params, overrides: list[str]) -> Params:
                 raise InputError(f"override {item!r}: unknown section {part!r}")
             node = node[part]
         node[last] = yaml.safe_load(value)
-        if last == "horizon_s" and path == ["rl"]:
-            raw["rl"].pop("gamma", None)           # horizon_s replaces gamma
+        if path == ["rl"] and last in ("gamma", "horizon_s") and node[last] is not None:
+            node["horizon_s" if last == "gamma" else "gamma"] = None   # one discount replaces the other
     try:
         return Params.model_validate(raw)
     except Exception as e:  # pydantic ValidationError: name the overrides
@@ -150,3 +150,27 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     agg = g[["success", "collided", "orientation_change_deg", "train_s"]].agg(["mean", "std"])
     agg["seeds"] = g.size()
     return agg
+
+
+def markdown(table: pd.DataFrame, variants: list[str] | None = None) -> str:
+    """README's ablation table: per (variant, method), mean ± sd over seeds on each dataset, and train time."""
+    order = variants or list(dict.fromkeys(table["variant"]))
+    datasets = list(dict.fromkeys(table["dataset"]))
+    head = ["variant", "method", "seeds"]
+    for d in datasets:
+        head += [f"{d} goal", f"{d} collided", f"{d} deg/step"]
+    head += ["train s/seed"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for v in order:
+        for m in dict.fromkeys(table.loc[table["variant"] == v, "method"]):
+            t = table[(table["variant"] == v) & (table["method"] == m)]
+            cells = [v, m, str(t["seed"].nunique())]
+            for d in datasets:
+                td = t[t["dataset"] == d]
+                for c in ("success", "collided", "orientation_change_deg"):
+                    x = td[c].astype(float)
+                    cells.append("—" if x.empty else (f"{x.mean():.3f} ± {x.std():.3f}" if len(x) > 1
+                                                      else f"{x.mean():.3f}"))
+            cells.append(f"{t['train_s'].astype(float).mean():.0f}")
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)

@@ -199,6 +199,8 @@ def ablate(
                              "dataset (appended)"),
     workers: int = typer.Option(2, min=1, help="worker processes (one torch thread each)"),
     max_eval_peds: Optional[int] = typer.Option(None, help="evaluate only the first N pedestrians per scene"),
+    table: bool = typer.Option(False, "--table", help="run nothing: print --out as a markdown table (mean ± sd "
+                               "over seeds), variants in the order of --variants"),
     params: Path = ParamsOpt,
 ) -> None:
     """Train + evaluate params variants x methods x seeds (not a stage): the numbers behind README's ablations."""
@@ -216,8 +218,16 @@ def ablate(
         spec = {str(k): [str(x) for x in v] for k, v in spec.items()}
     else:
         spec = {"base": list(set_ or [])}
-    table = _run(stage.run, params, spec, method, seed, scenes, work, out, dataset, workers, max_eval_peds)
-    typer.echo(stage.summary(table).to_string(float_format=lambda x: f"{x:.3f}"))
+    if table:
+        import pandas as pd
+
+        if not out.is_file():
+            _fail(f"{out}: no ablation results (run `socialnav ablate` first)")
+        rows = pd.read_csv(out, sep="\t")
+        typer.echo(stage.markdown(rows, [v for v in spec if v in set(rows["variant"])] if variants else None))
+        return
+    result = _run(stage.run, params, spec, method, seed, scenes, work, out, dataset, workers, max_eval_peds)
+    typer.echo(stage.summary(result).to_string(float_format=lambda x: f"{x:.3f}"))
 
 
 def main() -> None:  # pragma: no cover

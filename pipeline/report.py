@@ -70,6 +70,8 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         confidence=params.eval.confidence,
         report_confidence=params.report.confidence,
         recordings_per_kind=params.report.recordings_per_kind,
+        control_every=params.env.control_every,
+        fps=params.data.fps,
     )
 
 

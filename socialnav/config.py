@@ -163,11 +163,12 @@ class RlConfig(Section):
 
     lr: float = Field(1e-3, gt=0, description="Adam learning rate (paper: 1e-4, for a 72 h budget)")
     hidden: int = Field(256, ge=1, description="shared hidden units")
-    gamma: float = Field(0.95, gt=0, le=1, description="discount per decision (0.99 at 25 Hz lets the absorbing "
-                         "tail weight terminal rewards 100x, and A2C does not learn; see README)")
-    horizon_s: float | None = Field(None, gt=0, description="discount as a time horizon, s: gamma = 1 - "
-                                    "decision interval / horizon_s, so it keeps its meaning when env.control_every "
-                                    "changes (set this or gamma, not both)")
+    gamma: float | None = Field(None, gt=0, le=1, description="discount per decision; null: from horizon_s "
+                                "(0.99 per 1/25 s step lets the absorbing tail weight terminal rewards 100x and "
+                                "A2C does not learn; see README)")
+    horizon_s: float | None = Field(8.0, gt=0, description="discount as a time horizon, s: gamma = 1 - decision "
+                                    "interval / horizon_s (0.95 at 2.5 Hz), so it keeps its meaning when "
+                                    "env.control_every changes; null: use gamma")
     gae_lambda: float = Field(1.0, ge=0, le=1, description="GAE(lambda) of the advantages (1: n-step returns)")
     n_steps: int = Field(16, ge=1, description="rollout length per update (n-step returns)")
     entropy_coef: float = Field(0.01, ge=0, description="entropy bonus weight")
@@ -179,10 +180,19 @@ class RlConfig(Section):
                                    "of the distance to the goal (METHOD.md: 0.001; too weak to learn, see README)")
 
 
+    @model_validator(mode="before")
+    @classmethod
+    def _one_discount(cls, data: object) -> object:
+        if isinstance(data, dict) and data.get("gamma") is not None:
+            if data.get("horizon_s") is not None:
+                raise ValueError("set rl.gamma or rl.horizon_s, not both (the other one: null)")
+            data = {**data, "horizon_s": None}        # an explicit gamma replaces the default horizon
+        return data
+
     @model_validator(mode="after")
-    def _one_discount(self) -> RlConfig:
-        if self.horizon_s is not None and "gamma" in self.model_fields_set:
-            raise ValueError("set rl.gamma or rl.horizon_s, not both")
+    def _some_discount(self) -> RlConfig:
+        if self.horizon_s is None and self.gamma is None:
+            raise ValueError("set rl.gamma (per decision) or rl.horizon_s (seconds)")
         return self
 
     def discount(self, decision_dt: float) -> float:
@@ -199,7 +209,8 @@ class TrainConfig(Section):
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext"],
                                min_length=1, description="learned methods to train")
-    seeds: list[int] = Field(default_factory=lambda: [0], min_length=1, description="seeds to train")
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1,
+                             description="seeds to train (>= 3 for t intervals across seeds; the paper: 21)")
     max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, description="torch threads per process")

@@ -44,6 +44,8 @@ class ReportInputs:
     confidence: float = 0.95
     report_confidence: float = 0.95
     recordings_per_kind: int = 3
+    control_every: int = 1                     # env.control_every: frames per learned-policy decision
+    fps: float = 25.0                          # data.fps
 
     def result(self, method: str, dataset: str) -> EvalResult | None:
         return self.results.get((method, dataset))
@@ -196,7 +198,8 @@ def build_report(inp: ReportInputs, out: Path, report_dir: Path) -> Path:
         "",
         setup_section(params_hash=inp.params_hash, git_commit=inp.git_commit, versions=inp.versions,
                       seeds=inp.seeds, train_scene=inp.train_scene, datasets=inp.datasets, scenes=inp.scenes,
-                      confidence=inp.confidence, report_confidence=inp.report_confidence),
+                      confidence=inp.confidence, report_confidence=inp.report_confidence,
+                      control_every=inp.control_every, fps=inp.fps),
         "",
         _results_section(inp, figs),
         "",

@@ -35,7 +35,7 @@ def link(target: Path, report_dir: Path) -> str:
 
 def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[str, str], seeds: list[int],
                   train_scene: str, datasets: dict[str, list[str]], scenes: dict[str, dict],
-                  confidence: float, report_confidence: float) -> str:
+                  confidence: float, report_confidence: float, control_every: int = 1, fps: float = 25.0) -> str:
     out = ["## Setup", ""]
     out.append(markdown_table(["Item", "Value"], [
         ["params hash (socialnav.config.params_hash)", f"`{params_hash}`"],
@@ -44,6 +44,8 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
         ["training seeds (train.seeds)", ", ".join(map(str, seeds))],
         ["evaluation datasets", "; ".join(f"{d} = {' + '.join(s)}" for d, s in datasets.items())],
         ["confidence level", f"{confidence:g} (eval.confidence)"],
+        ["learned policies decide", f"every {control_every} frame(s) = {fps / control_every:g} Hz "
+         "(env.control_every; the paper: every frame, 25 Hz); baselines decide every frame"],
     ]))
     if abs(report_confidence - confidence) > 1e-12:
         out += ["", f"Note: report.confidence is {report_confidence:g}, but the intervals come from the "

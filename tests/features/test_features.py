@@ -197,3 +197,7 @@ def test_terminal_bits_are_canonical():
     v = with_terminal_bits(phi, o_goal)[0]
     assert v[:66].sum() == 0 and v[66] == 1 and v[67] == 0
     assert with_terminal_bits(RISK(o), o)[0, 66:].sum() == 0
+    # features.terminal_features: last (the default) keeps the features where the episode ended.
+    kept = with_terminal_bits(phi, o_goal, keep_features=True)[0]
+    np.testing.assert_array_equal(kept[:66], phi[0])
+    assert kept[66] == 1 and kept[67] == 0

@@ -46,13 +46,14 @@ def test_svf_sums_to_one_and_episode_weights_sum_to_horizon(rollouts, kind):
     assert len(unique_rows(svf.states)[0]) == len(svf.states)
 
 
-def test_terminal_states_are_canonical_and_carry_the_rest_of_the_horizon(rollouts):
+def test_terminal_states_keep_their_features_and_carry_the_rest_of_the_horizon(rollouts):
     tr = rollouts["keep"]
     assert (tr.reason == Reason.COLLISION).any()                     # keep-course does collide on students003
     for b in np.flatnonzero(tr.reason != Reason.TIMEOUT):
         last = tr.offsets[b + 1] - 1
         vec = tr.states[last]
-        assert vec[:-2].sum() == 0 and vec[-2:].sum() == 1            # features zeroed, one terminal bit
+        assert vec[-2:].sum() == 1                                     # one terminal bit
+        assert vec[:8].sum() == 1 and vec[8:12].sum() == 1             # features where it ended (default: last)
         assert tr.weights[last] == tr.horizon[b] - tr.t[last]
     timeouts = np.flatnonzero(tr.reason == Reason.TIMEOUT)
     np.testing.assert_array_equal(tr.offsets[timeouts + 1] - tr.offsets[timeouts], tr.horizon[timeouts])

@@ -31,12 +31,14 @@ def test_stage_writes_expert_npz(tmp_path):
     assert ex.feature_set == "risk" and ex.dim == 66 and ex.ped_ids.tolist() == [1, 2, 3]
     tr = ex.trajectories
     # Every pedestrian is counted for exactly H_p = ceil(1.5 T_p) steps, padding included.
-    np.testing.assert_array_equal(tr.horizon, np.ceil(1.5 * np.array([29, 49, 19])).astype(int))
+    frames = np.ceil(1.5 * np.array([29, 49, 19])).astype(int)                 # H_p = [44, 74, 29] frames
+    np.testing.assert_array_equal(tr.horizon, np.ceil(frames / 10).astype(int))   # decisions at k = 10
     np.testing.assert_allclose(np.bincount(tr.episode, weights=tr.weights), tr.horizon)
     assert ex.svf.mass.sum() == pytest.approx(1.0)
-    # Demonstrations end at the goal: the last counted state of each is the canonical goal state.
+    # Demonstrations end at the goal: the last counted state of each is a goal state, which keeps the
+    # features where it ended (features.terminal_features: last) - at the goal, facing on: goal sector 0.
     last = tr.states[tr.offsets[1:] - 1]
-    assert (last[:, -2] == 1).all() and (last[:, :-2] == 0).all()
+    assert (last[:, -2] == 1).all() and (last[:, -1] == 0).all() and (last[:, :8].sum(axis=1) == 1).all()
     # The first n pedestrians, renormalised on their own.
     sub = ex.first(2)
     assert sub.svf.mass.sum() == pytest.approx(1.0) and sub.trajectories.horizon.size == 2

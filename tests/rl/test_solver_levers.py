@@ -42,8 +42,9 @@ def test_discount_per_second_keeps_its_meaning_across_control_intervals():
     assert cfg.discount(0.4) == pytest.approx(0.95)
     assert cfg.discount(0.04) == pytest.approx(0.995)
     assert RlConfig(gamma=0.9).discount(0.4) == 0.9
-    with pytest.raises(ValueError, match="rl.gamma or rl.horizon_s"):
+    with pytest.raises(ValueError, match="rl.gamma or rl.horizon_s, not both"):
         RlConfig(gamma=0.9, horizon_s=8.0)
+    assert RlConfig().discount(0.4) == pytest.approx(0.95)          # the default: an 8 s horizon
 
 
 @pytest.fixture(scope="module")
@@ -115,10 +116,10 @@ def test_reward_steps_and_adam_lower_the_loss_of_eq3(walkers):
                               reason=tr.reason, steps=tr.steps)
     states, mu_pi, mu_d = align(agent.svf(), m.expert.svf)
     x, mu_pi, mu_d = (torch.tensor(v, dtype=torch.float32) for v in (states, mu_pi, mu_d))
-    losses = [float(reward_loss(m.reward_net, x, mu_pi, mu_d))]
+    losses = [float(reward_loss(m.reward_net, x, mu_pi, mu_d).detach())]
     for _ in range(3):
         m.reward_update(agent)
-        losses.append(float(reward_loss(m.reward_net, x, mu_pi, mu_d)))
+        losses.append(float(reward_loss(m.reward_net, x, mu_pi, mu_d).detach()))
     assert losses[0] == 0.0                      # the output layer starts at zero: R ≡ 0
     assert all(b < a for a, b in zip(losses, losses[1:]))
     assert isinstance(m.reward_optimizer, torch.optim.Adam)
@@ -141,3 +142,9 @@ def test_svf_sizes_match_between_agent_and_expert_at_k(walkers):
     ag = collect_states(scene, np.arange(4), env, fs, act=lambda obs, phi: np.full(obs.batch, 17))
     np.testing.assert_array_equal(ex.horizon, ag.horizon)
     assert isinstance(ag.svf(), SVF) and ag.svf().mass.sum() == pytest.approx(1.0)
+
+
+def test_discount_needs_exactly_one_of_gamma_and_horizon():
+    assert RlConfig(gamma=None, horizon_s=4.0).discount(0.2) == pytest.approx(0.95)
+    with pytest.raises(ValueError, match="rl.gamma .per decision. or rl.horizon_s"):
+        RlConfig(gamma=None, horizon_s=None)
