@@ -106,6 +106,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         "timings": {
             "this_process_s": time.perf_counter() - t0,
             "iterations_s": float(sum(r["wall_s"] for r in rows)),
+            "to_selected_s": float(sum(r["wall_s"] for r in rows if r["iteration"] <= best["iteration"])),
             "mean_iteration_s": float(np.mean([r["wall_s"] for r in rows[1:]])) if len(rows) > 1 else None,
             "num_threads": cfg.num_threads,
         },
