@@ -66,3 +66,8 @@ k10_last_20x30_lr002:  # ... with a smaller reward step (SGD 0.02)
   - irl.iterations=20
   - irl.rl_updates_per_iter=30
   - irl.reward_lr=0.02
+k10_last_20x60:        # budget: twice the default's IRL iterations (the default is k10_last)
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+  - irl.iterations=20
