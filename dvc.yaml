@@ -85,6 +85,7 @@ stages:
         - pipeline/select.py
       params:
         - train.seeds
+        - train.select_by
       outs:
         - data/models/${item}/selected.json:
             cache: false

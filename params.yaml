@@ -73,6 +73,7 @@ train:
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
+  select_by: svf_diff        # checkpoint kept per seed: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate)
 
 baselines:
   potential_field:
