@@ -71,3 +71,13 @@ k10_last_20x60:        # budget: twice the default's IRL iterations (the default
   - env.control_every=10
   - features.terminal_features=last
   - irl.iterations=20
+k10_last_lr3e-4:       # slower, steadier policy: Adam 3e-4
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+  - rl.lr=0.0003
+k10_last_ent003:       # more exploration: entropy bonus 0.03
+  - rl.gamma=0.95
+  - env.control_every=10
+  - features.terminal_features=last
+  - rl.entropy_coef=0.03
