@@ -12,7 +12,6 @@ import numpy as np
 from socialnav.config import OrcaConfig, PotentialFieldConfig, SocialForceConfig
 from socialnav.control.base import Controller, VelocityController, goal_direction, heading_speed
 from socialnav.data.scene import Scene
-from socialnav.env.actions import KEEP
 from socialnav.env.replay import SPEED_EPS, EnvParams, EnvState, Observation, ground_truth_motion
 
 # Walking speed wanted by the potential field when params give none (m/s; the social-force default).
@@ -20,12 +19,12 @@ DEFAULT_PREFERRED_SPEED = 1.2
 
 
 class KeepCourse(Controller):
-    """Always action 17: keep the initial heading and speed."""
+    """Always the action table's keep action (17 with the default table): keep the initial heading and speed."""
 
     name = "keep_course"
 
     def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
-        return np.full(obs.batch, KEEP, np.int64)
+        return np.full(obs.batch, self.env.actions.keep, np.int64)
 
 
 class GroundTruth(Controller):

@@ -208,3 +208,14 @@ def test_learned_policy_with_a_control_interval_replays_its_training_dynamics():
         assert a[0] == trace.actions[j * k], f"decision {j}"
         s, obs = step_decision(scene, s, a, env, terminate_on_collision=False)
         np.testing.assert_allclose(s.pos[0], trace.pos[(j + 1) * k], atol=1e-9)
+
+
+def test_keep_course_uses_the_tables_keep_action_whatever_the_table():
+    # A table whose zero heading change is not at index 3: action 17 would turn -30 deg every step.
+    cfg = PARAMS.env.model_copy(update={"heading_deltas_deg": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0]})
+    env = EnvParams.from_config(cfg)
+    scene = _empty_walker()
+    trace = rollout_scene(scene, np.array([0]), make_controller("keep_course", PARAMS, env), env, PARAMS.features,
+                          method="keep_course", seed=0, dataset="synthetic")[0]
+    assert env.actions.keep == 20 and (trace.actions == 20).all()
+    np.testing.assert_allclose(trace.heading, trace.heading[0])
