@@ -115,7 +115,8 @@ def training_section(training: Training, figure: str | None, methods: list[str],
         out += [f"![SVF difference per iteration]({figure})", "",
                 "*SVF difference ‖μ_D − μ_π‖₁ between the expert's and the policy's state visitation "
                 "frequencies after each IRL iteration, one line per seed, one panel per learned method; the "
-                "star marks the checkpoint `select` kept (smallest SVF difference, Sec. V-B).*", ""]
+                "star marks the checkpoint `select` kept (train.select_by; by default the smallest SVF difference, "
+                "Sec. V-B).*", ""]
     if goal_figure:
         out += [f"![Training goal rate per iteration]({goal_figure})", "",
                 "*Goal rate of the greedy policy's SVF rollout from every training pedestrian after each IRL "
