@@ -148,7 +148,7 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
     """Mean and standard deviation over seeds per (variant, method, dataset)."""
     g = table.groupby(["variant", "method", "dataset"], sort=False)
     agg = g[["success", "collided", "orientation_change_deg", "train_s"]].agg(["mean", "std"])
-    agg["seeds"] = g.size()
+    agg[("seeds", "n")] = g.size()
     return agg
 
 

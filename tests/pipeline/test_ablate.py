@@ -1,0 +1,55 @@
+"""`socialnav ablate`: overrides are validated like params.yaml, a tiny sweep writes one row per run and dataset."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from pipeline.ablate import COLUMNS, apply_overrides, markdown
+from pipeline.cli import app
+from socialnav.config import Params
+from socialnav.errors import InputError
+
+
+def test_overrides_are_typed_validated_and_swap_the_discount():
+    p = apply_overrides(Params(), ["env.control_every=5", "irl.reward_optimizer=adam", "rl.gamma=0.9"])
+    assert p.env.control_every == 5 and p.irl.reward_optimizer == "adam"
+    assert p.rl.gamma == 0.9 and p.rl.horizon_s is None            # an explicit gamma replaces the horizon
+    assert apply_overrides(p, ["rl.horizon_s=4"]).rl.discount(0.2) == pytest.approx(0.95)
+    for bad, match in (("env.control_every", "section.key=value"), ("nope.x=1", "unknown section"),
+                       ("env.contol_every=5", "contol_every"), ("env.control_every=0", "control_every")):
+        with pytest.raises(InputError, match=match):
+            apply_overrides(Params(), [bad])
+
+
+@pytest.mark.slow
+def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
+    scenes = tmp_path / "scenes"
+    scenes.mkdir()
+    for name in ("students003", "students001"):
+        sc = real_scene_factory(name)
+        sc.to_table().to_parquet(scenes / f"{name}.parquet")
+        (scenes / f"{name}.json").write_text(json.dumps(sc.metadata()))
+    params = tmp_path / "params.yaml"
+    params.write_text(yaml.safe_dump({"train": {"max_peds": 4}, "irl": {"iterations": 1, "rl_updates_per_iter": 1,
+                                                                      "reward_hidden": 8}, "rl": {"hidden": 8}}))
+    variants = tmp_path / "v.yaml"
+    variants.write_text(yaml.safe_dump({"k5": ["env.control_every=5"], "k10": []}))
+    out = tmp_path / "a.tsv"
+    args = ["ablate", "--variants", variants, "--method", "irl_risk", "--seed", 0, "--seed", 1, "--dataset",
+            "students001", "--scenes", scenes, "--work", tmp_path / "runs", "--out", out, "--workers", 1,
+            "--max-eval-peds", 3, "--params", params]
+    r = CliRunner().invoke(app, [str(a) for a in args])
+    assert r.exit_code == 0, r.output
+    rows = pd.read_csv(out, sep="\t")
+    assert list(rows.columns) == list(COLUMNS) and len(rows) == 4       # 2 variants x 2 seeds x 1 dataset
+    assert set(rows["variant"]) == {"k5", "k10"} and rows["success"].between(0, 1).all()
+    table = markdown(rows, ["k10", "k5"])
+    assert table.splitlines()[2].startswith("| k10 | irl_risk | 2 |")
+    r = CliRunner().invoke(app, [str(a) for a in ["ablate", "--variants", variants, "--out", out, "--table",
+                                                   "--params", params]])
+    assert r.exit_code == 0 and "| k5 | irl_risk | 2 |" in r.output
