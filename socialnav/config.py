@@ -170,7 +170,7 @@ class RlConfig(Section):
                                     "interval / horizon_s (0.95 at 2.5 Hz), so it keeps its meaning when "
                                     "env.control_every changes; null: use gamma")
     gae_lambda: float = Field(1.0, ge=0, le=1, description="GAE(lambda) of the advantages (1: n-step returns)")
-    n_steps: int = Field(16, ge=1, description="rollout length per update (n-step returns)")
+    n_steps: int = Field(16, ge=1, description="rollout length per update, decisions (n-step returns)")
     entropy_coef: float = Field(0.01, ge=0, description="entropy bonus weight")
     value_coef: float = Field(0.5, ge=0, description="value loss weight")
     max_grad_norm: float = Field(0.5, gt=0, description="gradient-norm clip")
@@ -178,7 +178,6 @@ class RlConfig(Section):
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
     progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease "
                                    "of the distance to the goal (METHOD.md: 0.001; too weak to learn, see README)")
-
 
     @model_validator(mode="before")
     @classmethod

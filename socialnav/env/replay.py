@@ -27,6 +27,7 @@ decision instants; an episode of H_p frames has ``ceil(H_p / k)`` decisions
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
@@ -354,8 +355,8 @@ def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[Env
     return _advance(scene, s, pos, heading, speed, params, terminate_on_collision=False)
 
 
-def _hold(scene: Scene, s: EnvState, obs: Observation, before: EnvState, params: EnvParams,
-          move) -> tuple[EnvState, Observation]:
+def _hold(s: EnvState, obs: Observation, before: EnvState, params: EnvParams,
+          move: Callable[[EnvState], tuple[EnvState, Observation]]) -> tuple[EnvState, Observation]:
     """Run ``move`` for the remaining k − 1 frames of a decision; ``prev_heading`` = heading at the decision."""
     for _ in range(params.control_every - 1):
         if s.done.all():
@@ -373,18 +374,14 @@ def step_decision(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvPar
     absorbed where it ended. With ``control_every`` = 1 this is :func:`step`.
     """
     new, obs = step(scene, s, actions, params, terminate_on_collision)
-    if params.control_every == 1:
-        return new, obs
     keep = np.full(s.batch, params.actions.keep, np.int64)
-    return _hold(scene, new, obs, s, params, lambda st: step(scene, st, keep, params, terminate_on_collision))
+    return _hold(new, obs, s, params, lambda st: step(scene, st, keep, params, terminate_on_collision))
 
 
 def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
     """k frames of the replaced pedestrian's own motion: the demonstration seen at decision instants."""
     new, obs = step_ground_truth(scene, s, params)
-    if params.control_every == 1:
-        return new, obs
-    return _hold(scene, new, obs, s, params, lambda st: step_ground_truth(scene, st, params))
+    return _hold(new, obs, s, params, lambda st: step_ground_truth(scene, st, params))
 
 
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:
