@@ -99,7 +99,7 @@ eval:
     students001: [students001]
     zara: [crowds_zara01, crowds_zara02, crowds_zara03]
     students003: [students003]
-  baselines: [potential_field, social_force, orca, constant_velocity, keep_course, ground_truth]  # baselines to evaluate (learned methods: train.methods)
+  baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth]  # baselines to evaluate (learned methods: train.methods)
   drift_segments: [10, 25, 50, 100, 200]  # drift segment lengths S_T, frames
   intimate: 0.45             # intimate-space radius, m
   personal: 1.2              # personal-space radius, m

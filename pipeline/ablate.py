@@ -6,8 +6,9 @@ Not a DVC stage: a research tool for choosing defaults (README "Ablations"). Eac
 1. the variant is params.yaml with ``--set section.key=value`` overrides (validated like params.yaml);
 2. the expert demonstrations of ``train.scene`` are computed in the worker (≈ 1 s), so a
    variant may change anything that the features depend on (env.control_every, …);
-3. the method is trained for ``irl.iterations`` into ``<work>/<variant>/<method>/seed_<k>``,
-   and the checkpoint with the smallest SVF difference is selected, as the `select` stage does;
+3. the method is trained for ``irl.iterations`` into ``<work>/<variant>/<method>/seeds/seed_<k>``
+   (``socialnav.artifacts.MethodModels``), and the iteration is selected by ``train.select_by``,
+   as the `select` stage does (``socialnav.irl.selection``);
 4. the selected policy is evaluated on the chosen evaluation datasets (no drift, no
    recordings): goal-reaching rate, collision rate, orientation change (deg/step).
 
@@ -60,48 +61,44 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
          datasets: list[str], max_eval_peds: int | None) -> list[dict]:
     import torch
 
-    from socialnav.control import make_controller
-    from socialnav.data.scene import Scene
+    from socialnav.artifacts import MethodModels, ScenesFolder
+    from socialnav.config import feature_set_of
     from socialnav.env.replay import EnvParams
-    from socialnav.eval.metrics import episode_metrics
-    from socialnav.eval.rollout import rollout_scene
+    from socialnav.eval.evaluate import evaluate_method
     from socialnav.features.core import make_feature_set
     from socialnav.irl.expert import ExpertData
     from socialnav.irl.medirl import Medirl, train
+    from socialnav.irl.selection import best_row
     from socialnav.irl.svf import collect_states
-    from socialnav.rl.checkpoint import checkpoint_path
 
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
-    fs_name = "risk" if method == "rl_risk" else method.removeprefix("irl_")
-    scene = Scene.load(Path(scenes) / f"{params.train.scene}.parquet")
+    fs_name = feature_set_of(method)
+    folder = ScenesFolder(Path(scenes))
+    scene = folder.load(params.train.scene)
     env = EnvParams.from_config(params.env, scene.fps)
     fs = make_feature_set(fs_name, params.features, env)
     cols = np.arange(scene.n_peds)
     tr = collect_states(scene, cols, env, fs)
-    expert = ExpertData(scene=scene.name, feature_set=fs_name, dim=fs.dim, ped_ids=scene.ped_ids, cols=cols,
+    expert = ExpertData(scene=scene.name, feature_set=fs_name, dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
                         trajectories=tr, svf=tr.svf()).first(params.train.max_peds)
     t0 = time.perf_counter()
     trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method != "rl_risk",
                      rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
-    out = Path(work) / variant / method / f"seed_{seed}"
-    rows, _ = train(trainer, params.irl.iterations, out, method=method, seed=seed,
+    run_dir = MethodModels(Path(work) / variant, method).run(seed)
+    rows, _ = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
                     fingerprint="ablate:" + hashlib.sha256(params_json.encode()).hexdigest()[:16])
     train_s = time.perf_counter() - t0
-    best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
+    best = best_row(rows, params.train.select_by)
+    cfg = params.eval.model_copy(update={"max_peds": max_eval_peds})
     result = []
     for dataset in datasets:
-        traces = []
-        for name in params.eval.datasets[dataset]:
-            sc = Scene.load(Path(scenes) / f"{name}.parquet")
-            ev = EnvParams.from_config(params.env, sc.fps)
-            ctrl = make_controller(method, params, ev, checkpoint_path(out, best["iteration"]))
-            n = sc.n_peds if max_eval_peds is None else min(max_eval_peds, sc.n_peds)
-            traces += rollout_scene(sc, np.arange(n), ctrl, ev, params.features, method=method, seed=seed,
-                                    dataset=dataset, record_risk=False)
-        m = episode_metrics(traces, 1.0 / scene.fps)
+        episodes, _ = evaluate_method(method, dataset, folder.load_all(params.eval.datasets[dataset]),
+                                      {seed: run_dir.checkpoint(best["iteration"])}, env=params.env,
+                                      features=params.features, baselines=params.baselines, cfg=cfg,
+                                      drift_segments=[], record_risk=False, progress=False)
         result.append({"variant": variant, "method": method, "seed": seed, "dataset": dataset,
-                       **{c: float(m[c].mean()) for c in COLUMNS[4:9]},
+                       **{c: float(episodes[c].mean()) for c in COLUMNS[4:9]},
                        "best_iteration": best["iteration"], "svf_diff": best["svf_diff"],
                        "train_goal_rate": best["goal_rate"], "train_s": train_s})
     return result

@@ -22,11 +22,12 @@ from pathlib import Path
 
 import numpy as np
 
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
 from socialnav.data.scene import Scene
-from socialnav.env import EnvParams, reset, step
+from socialnav.env.replay import EnvParams, reset, step
 from socialnav.errors import InputError
-from socialnav.features import make_feature_set
+from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
 from socialnav.irl.svf import collect_states
 
@@ -34,16 +35,17 @@ GROUPS = ("env", "svf", "a2c", "irl", "eval")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
-    path = Path(scenes) / f"{name}.parquet"
-    if path.exists():
-        return Scene.load(path)
+    """A parsed scene, or (not parsed yet) the one parsed from the data mirror's .vsp in memory."""
+    folder = ScenesFolder(Path(scenes))
+    if folder.parquet(name).exists():
+        return folder.load(name)
     from socialnav.data.fetch import resolve_mirror
     from socialnav.data.vsp import load_vsp_scene
 
     mirror = resolve_mirror(None, params.data.mirror)
     if mirror is None or not (mirror / f"{name}.vsp").exists():
-        raise InputError(f"{path}: not found, and no data mirror with {name}.vsp (run `socialnav parse` "
-                         "or set SOCIALNAV_DATA_MIRROR)")
+        raise InputError(f"{folder.parquet(name)}: not found, and no data mirror with {name}.vsp (run "
+                         "`socialnav parse` or set SOCIALNAV_DATA_MIRROR)")
     return load_vsp_scene(mirror / f"{name}.vsp", name, params.data).scene
 
 
@@ -152,7 +154,7 @@ def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
     fs = make_feature_set("risk", params.features, env)
     cols = np.arange(scene.n_peds)
     tr = collect_states(scene, cols, env, fs)
-    expert = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids, cols=cols,
+    expert = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
                         trajectories=tr, svf=tr.svf())
     trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=True,
                      rng=np.random.default_rng(0), generator=torch.Generator().manual_seed(0))
@@ -181,21 +183,22 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
 
     import pandas as pd
 
-    from pipeline.evaluate import evaluate_method
+    from socialnav.eval.evaluate import evaluate_method
 
     out: dict = {"evaluation_scene": scene.name, "evaluation_episodes": scene.n_peds}
     traces = []
     for method in ("potential_field", "ground_truth"):
         t0 = time.perf_counter()
-        episodes, traces = evaluate_method(params, method, scene.name, {scene.name: scene}, {0: None}, progress=False)
+        episodes, traces = evaluate_method(method, scene.name, {scene.name: scene}, {0: None}, env=params.env,
+                                           features=params.features, baselines=params.baselines, cfg=params.eval,
+                                           progress=False)
         out[f"evaluate_{method}_s"] = time.perf_counter() - t0
-    try:
-        from socialnav.viz import write_recordings
-    except ImportError:  # pragma: no cover
-        return out
+    from socialnav.viz.recording import write_recordings
+
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        index = write_recordings(Path(tmp) / "rec", traces, {scene.name: scene}, pd.DataFrame(episodes), params)
+        index = write_recordings(Path(tmp) / "rec", traces, {scene.name: scene}, pd.DataFrame(episodes),
+                                 params.env, params.features)
         out["record_all_s"] = time.perf_counter() - t0
         sizes = [(Path(tmp) / "rec" / f).stat().st_size for f in index["file"]]
         out["recording_mean_kb"] = float(np.mean(sizes) / 1024)

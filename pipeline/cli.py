@@ -106,14 +106,18 @@ def train(
 @app.command()
 def select(
     method: str = typer.Option(..., help="learned method"),
-    models: Path = typer.Option(Path("data/models"), help="folder with <method>/seed_<k>/ runs"),
-    out: Optional[Path] = typer.Option(None, help="output json (default: <models>/<method>/selected.json)"),
+    runs: Optional[Path] = typer.Option(None, help="folder of the method's seed_<k>/ run folders "
+                                        "(default: data/models/<method>/seeds)"),
+    out: Optional[Path] = typer.Option(None, help="selected.json to write "
+                                       "(default: data/models/<method>/selected.json)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Pick, for each seed, the checkpoint with the smallest SVF difference."""
+    """Pick, for each seed of train.seeds, the iteration to evaluate (train.select_by)."""
     from pipeline import select as stage
+    from socialnav.artifacts import MethodModels
 
-    _run(stage.run, _params(params), method=method, models=models, out=out)
+    trained = MethodModels(Path("data/models"), method)
+    _run(stage.run, _params(params), method=method, runs=runs or trained.runs, out=out or trained.selection)
 
 
 @app.command()
@@ -121,7 +125,8 @@ def evaluate(
     method: str = typer.Option(..., help="method (learned or baseline)"),
     dataset: str = typer.Option(..., help="evaluation dataset (eval.datasets key)"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
-    models: Path = typer.Option(Path("data/models"), help="folder with trained models and selected.json"),
+    selection: Optional[Path] = typer.Option(None, help="learned methods: selected.json of the method"),
+    runs: Optional[Path] = typer.Option(None, help="learned methods: folder of the method's seed_<k>/ run folders"),
     out: Path = typer.Option(..., help="output folder (episodes.parquet, metrics.json)"),
     recordings: Optional[Path] = typer.Option(None, help="folder for .rrd recordings (omit: none)"),
     params: Path = ParamsOpt,
@@ -129,8 +134,8 @@ def evaluate(
     """Evaluate one method on one dataset: episodes.parquet, metrics.json and Rerun recordings."""
     from pipeline import evaluate as stage
 
-    _run(stage.run, _params(params), method=method, dataset=dataset, scenes=scenes, models=models,
-         out=out, recordings=recordings)
+    _run(stage.run, _params(params), method=method, dataset=dataset, scenes=scenes, selection=selection,
+         runs=runs, out=out, recordings=recordings)
 
 
 @app.command()
@@ -141,7 +146,7 @@ def record(
     seed: int = typer.Option(0, help="seed of the learned model"),
     scene: Optional[str] = typer.Option(None, help="scene inside the dataset (default: the first with that id)"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
-    models: Path = typer.Option(Path("data/models"), help="folder with trained models"),
+    models: Path = typer.Option(Path("data/models"), help="folder with <method>/seeds/ and <method>/selected.json"),
     out: Path = typer.Option(Path("data/recordings/adhoc"), help="folder for the .rrd file"),
     params: Path = ParamsOpt,
 ) -> None:

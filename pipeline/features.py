@@ -14,28 +14,21 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from socialnav.artifacts import FeatureSetFolder, ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
-from socialnav.data.scene import Scene, SceneError
-from socialnav.env import EnvParams
+from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
-from socialnav.features import make_feature_set
+from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
 from socialnav.irl.expert import save_expert
 from socialnav.irl.svf import collect_states
 
 
-def load_scene(scenes: Path, name: str) -> Scene:
-    try:
-        return Scene.load(Path(scenes) / f"{name}.parquet")
-    except SceneError as e:
-        raise InputError(str(e)) from None
-
-
 def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
     if feature_set not in FEATURE_SETS:
         raise InputError(f"unknown feature set {feature_set!r}; expected one of {list(FEATURE_SETS)}")
-    out = Path(out)
-    loaded = {name: load_scene(scenes, name) for name in params.features.scenes}  # fail before writing
+    folder = FeatureSetFolder(Path(out))
+    loaded = ScenesFolder(Path(scenes)).load_all(params.features.scenes)  # fail before writing
     summary = {}
     for name in tqdm(params.features.scenes, desc=f"features {feature_set}", unit="scene"):
         scene = loaded[name]
@@ -44,12 +37,12 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
         cols = np.arange(scene.n_peds)
         t0 = time.perf_counter()
         tr = collect_states(scene, cols, env, fs)
-        svf = save_expert(out / f"{name}.npz", scene=name, feature_set=feature_set, dim=fs.dim,
+        svf = save_expert(folder.expert(name), scene=name, feature_set=feature_set, dim=fs.dim,
                           ped_ids=scene.ped_ids, cols=cols, tr=tr)
         summary[name] = {"pedestrians": int(cols.size), "counted_states": int(tr.states.shape[0]),
                          "distinct_states": int(svf.states.shape[0]), "total_horizon": int(tr.horizon.sum()),
                          "seconds": round(time.perf_counter() - t0, 3)}
         tqdm.write(f"{feature_set}/{name}: {cols.size} pedestrians, {svf.states.shape[0]} distinct states "
                    f"({summary[name]['seconds']} s)")
-    write_json(out / "summary.json", {"feature_set": feature_set, "dim": fs.dim, "scenes": summary})
+    write_json(folder.summary_path, {"feature_set": feature_set, "dim": fs.dim, "scenes": summary})
     return summary

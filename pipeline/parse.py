@@ -18,12 +18,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import UCY_SCENES, Params
 from socialnav.data.fetch import pinned_sha256, vsp_name
 from socialnav.data.scene import Scene
 from socialnav.data.vsp import VSP_VIDEO_FPS, VspScene, load_vsp_scene
 from socialnav.errors import InputError
-from socialnav.io import write_atomic, write_json
 
 LENGTH_CONVENTION = ("length_frames = last - first + 1 (frames present); "
                      "length_paper = last - first - 1 (ranok92/deepirl: samples np.arange(first, last), "
@@ -77,10 +77,9 @@ def run(params: Params, raw: Path, out: Path, only: list[str] | None = None) -> 
     for scene in tqdm(scenes, desc="parse", unit="scene"):
         parsed[scene] = load_vsp_scene(raw / vsp_name(scene), scene, params.data, sha256=pinned_sha256(scene))
     # Phase 2: write, each file atomically.
-    for scene, p in parsed.items():
-        table = p.scene.to_table()
-        write_atomic(out / f"{scene}.parquet", lambda tmp, table=table: table.to_parquet(tmp, index=False))
-        write_json(out / f"{scene}.json", scene_metadata(p, params))
+    folder = ScenesFolder(out)
+    for p in parsed.values():
+        folder.save(p.scene, scene_metadata(p, params))
     for p in parsed.values():
         print(summary_line(p))
     return parsed

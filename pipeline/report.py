@@ -59,7 +59,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         datasets=datasets,
         segments=list(params.eval.drift_segments),
         results=results,
-        training=load_training(models, learned),
+        training=load_training(models, learned, list(params.train.seeds)),
         recordings=load_recordings(recordings, methods, list(datasets)),
         scenes=load_scenes(scenes, scene_names),
         train_scene=params.train.scene,

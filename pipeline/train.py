@@ -1,9 +1,9 @@
 """Stage `train`: one learned method and seed on the training scene (deterministic MEDIRL or the RL baseline).
 
 Reads params sections env, features, irl, rl, train; inputs ``<scenes>/<train.scene>.parquet``
-and ``<features>/<feature_set>/<train.scene>.npz``; writes the run folder ``<out>/``:
-``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every iteration, ``run.json`` at the end.
-A run folder with checkpoints is resumed from its last one.
+and ``<features>/<feature_set>/<train.scene>.npz``; writes the run folder ``<out>/``
+(``socialnav.artifacts.RunFolder``): ``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every
+iteration, ``run.json`` at the end. A run folder with checkpoints is resumed from its last one.
 """
 
 from __future__ import annotations
@@ -17,22 +17,13 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from socialnav.config import LEARNED_METHODS, Params
-from socialnav.data.scene import Scene, SceneError
+from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
+from socialnav.config import Params, feature_set_of
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.io import write_json
 from socialnav.irl.expert import load_expert
 from socialnav.irl.medirl import Medirl, train
-from socialnav.rl.checkpoint import checkpoint_path
-
-
-def feature_set_of(method: str) -> str:
-    """Method → feature set: ``irl_<fs>`` → fs, ``rl_risk`` → risk. InputError listing the valid methods."""
-    if method not in LEARNED_METHODS:
-        raise InputError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
-    return "risk" if method == "rl_risk" else method.removeprefix("irl_")
 
 
 def fingerprint(params: Params, method: str, seed: int) -> str:
@@ -49,18 +40,19 @@ def fingerprint(params: Params, method: str, seed: int) -> str:
 def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path) -> dict:
     """Train ``method`` with ``seed``; returns the run summary also written to ``<out>/run.json``."""
     t0 = time.perf_counter()
-    fs_name = feature_set_of(method)
+    try:
+        fs_name = feature_set_of(method)
+    except ValueError as e:
+        raise InputError(str(e)) from None
     cfg = params.train
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
 
-    scene_path = Path(scenes) / f"{cfg.scene}.parquet"
-    try:
-        scene = Scene.load(scene_path)
-    except SceneError as e:
-        raise InputError(str(e)) from None
-    expert_path = Path(features) / fs_name / f"{cfg.scene}.npz"
+    scene_folder = ScenesFolder(Path(scenes))
+    scene_path = scene_folder.parquet(cfg.scene)
+    scene = scene_folder.load(cfg.scene)
+    expert_path = FeaturesFolder(Path(features)).expert(fs_name, cfg.scene)
     expert = load_expert(expert_path).first(cfg.max_peds)
     if expert.scene != cfg.scene:
         raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {cfg.scene!r}")
@@ -77,7 +69,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     trainer = Medirl(scene, expert, env_params, feature_set, params.irl, params.rl,
                      learn_reward=method != "rl_risk", rng=rng, generator=generator, device=cfg.device)
 
-    out = Path(out)
+    run_dir = RunFolder(Path(out))
     bar = tqdm(total=params.irl.iterations + 1, desc=f"{method} seed {seed}", unit="iter")
 
     def progress(row: dict) -> None:
@@ -85,7 +77,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         bar.set_postfix(svf_diff=f"{row['svf_diff']:.4f}", goal=f"{row['goal_rate']:.2f}")
 
     try:
-        rows, resumed_from = train(trainer, params.irl.iterations, out, method=method, seed=seed,
+        rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
                                    fingerprint=fingerprint(params, method, seed), progress=progress)
     finally:
         bar.close()
@@ -96,7 +88,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(expert.cols.size),
         "iterations": len(rows) - 1, "resumed_from": resumed_from,
         "best": {"iteration": best["iteration"], "svf_diff": best["svf_diff"],
-                 "checkpoint": str(checkpoint_path(out, best["iteration"]))},
+                 "checkpoint": str(run_dir.checkpoint(best["iteration"]))},
         "params": {
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
             "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
@@ -111,5 +103,5 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
             "num_threads": cfg.num_threads,
         },
     }
-    write_json(out / "run.json", summary)
+    run_dir.write_summary(summary)
     return summary

@@ -27,8 +27,15 @@ UCY_SCENES = (
 )
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
 LEARNED_METHODS = ("irl_risk", "irl_risk_ext", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk")
-BASELINE_METHODS = ("potential_field", "social_force", "orca", "constant_velocity", "keep_course", "ground_truth")
+BASELINE_METHODS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
 METHODS = LEARNED_METHODS + BASELINE_METHODS
+
+
+def feature_set_of(method: str) -> str:
+    """The feature set a learned method reads: ``irl_<fs>`` → fs, ``rl_risk`` → risk; ValueError otherwise."""
+    if method not in LEARNED_METHODS:
+        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
+    return "risk" if method == "rl_risk" else method.removeprefix("irl_")
 
 
 def _known(names: tuple[str, ...], what: str) -> AfterValidator:
@@ -266,7 +273,7 @@ class EvalConfig(Section):
         description="evaluation dataset -> scenes pooled in it",
     )
     baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
-                                                          "constant_velocity", "keep_course", "ground_truth"],
+                                                          "straight_to_goal", "keep_course", "ground_truth"],
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
     drift_segments: list[int] = Field(default_factory=lambda: [10, 25, 50, 100, 200],
                                       description="drift segment lengths S_T, frames")

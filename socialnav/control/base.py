@@ -5,9 +5,11 @@ A controller acts for all B episodes of a lock-step batch at once::
     ctrl.reset(scene, state)                 # a new batch of episodes starts
     actions = ctrl.act(obs, state)           # [B] int64 in [0, 35)
     ctrl.take(idx)                           # the batch was compacted to rows ``idx``
+    if ctrl.has_reward:                      # learned (IRL) methods
+        r = ctrl.reward(states)              # [N] learned reward of state vectors
 
-Controllers that think in velocities (potential field, social force, ORCA, constant
-velocity) turn their wanted heading and speed into one of the 35 actions through
+Controllers that think in velocities (potential field, social force, ORCA, straight to
+goal) turn their wanted heading and speed into one of the 35 actions through
 :func:`socialnav.env.replay.action_for_motion`, so every method has the same body and the
 same dynamics. ``ground_truth`` is the exception: the rollout replays the demonstration
 with :func:`~socialnav.env.replay.step_ground_truth` and records its actions as -1.
@@ -31,6 +33,7 @@ class Controller:
         feature_set: the features the controller reads (learned policies), or None. The rollout
             computes them once per step and passes them as ``features`` (also used for the
             learned reward and the recorded risk levels).
+        has_reward: :meth:`reward` gives a learned reward (IRL methods); False by default.
     """
 
     name: str = "controller"
@@ -50,6 +53,15 @@ class Controller:
     def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
         """Actions ``[B]`` int64 in [0, 35) for every episode of the batch."""
         raise NotImplementedError
+
+    @property
+    def has_reward(self) -> bool:
+        return False
+
+    def reward(self, states: np.ndarray) -> np.ndarray:
+        """Learned reward ``[N]`` float32 of state vectors ``[N, F + 2]`` (features + terminal bits);
+        only where :attr:`has_reward`."""
+        raise ValueError(f"{self.name}: no learned reward")
 
 
 class VelocityController(Controller):

@@ -1,4 +1,4 @@
-"""Hand-designed controllers (METHOD.md §5): potential field, social force, ORCA, constant velocity,
+"""Hand-designed controllers (METHOD.md §5): potential field, social force, ORCA, straight to goal,
 keep course and the ground-truth replay.
 
 All of them are batched over the B episodes of a lock-step batch and deterministic.
@@ -12,14 +12,20 @@ import numpy as np
 from socialnav.config import OrcaConfig, PotentialFieldConfig, SocialForceConfig
 from socialnav.control.base import Controller, VelocityController, goal_direction, heading_speed
 from socialnav.data.scene import Scene
-from socialnav.env.replay import SPEED_EPS, EnvParams, EnvState, Observation, ground_truth_motion
+from socialnav.env.replay import EnvParams, EnvState, Observation
 
-# Walking speed wanted by the potential field when params give none (m/s; the social-force default).
-DEFAULT_PREFERRED_SPEED = 1.2
+# RVO2 arguments that do not change ORCA's behaviour here, so they are constants, not params.
+# Obstacle time horizon (s, RVO2's timeHorizonObst): the scenes have no static obstacles.
+ORCA_OBSTACLE_HORIZON = 1.0
+# Maximum speed of a replayed pedestrian (m/s): pedestrians get no neighbours and their data velocity,
+# so the cap only has to exceed every walking speed.
+ORCA_PEDESTRIAN_MAX_SPEED = 10.0
+# Margin (m) added to twice the neighbour distance between the grid cells of two episodes (class Orca).
+ORCA_CELL_MARGIN = 10.0
 
 
 class KeepCourse(Controller):
-    """Always the action table's keep action (17 with the default table): keep the initial heading and speed."""
+    """Always the action table's keep action (:attr:`ActionTable.keep`): keep the initial heading and speed."""
 
     name = "keep_course"
 
@@ -37,26 +43,28 @@ class GroundTruth(Controller):
         return np.full(obs.batch, -1, np.int64)
 
 
-class ConstantVelocity(VelocityController):
-    """Wants, at every step, the replaced pedestrian's velocity at the episode's first frame.
+class StraightToGoal(VelocityController):
+    """The classic "linear" reference: at every step, head straight for the goal at the replaced
+    pedestrian's mean speed, ignoring everyone.
 
-    With ``init_motion: pedestrian`` this is the agent's initial velocity (so it behaves like
-    keep course); with ``rest`` the agent accelerates to it.
+    The speed is the pedestrian's own mean speed over its ground-truth track (path length /
+    duration, :meth:`~socialnav.data.scene.Scene.mean_speeds`), capped at ``v_max``: the
+    agent walks as fast as the person it replaces did on average, along the straight line.
     """
 
-    name = "constant_velocity"
+    name = "straight_to_goal"
 
     def reset(self, scene: Scene, state: EnvState) -> None:
         super().reset(scene, state)
-        _, heading, speed = ground_truth_motion(scene, state.col, state.frame)
-        self._heading = np.where(speed > SPEED_EPS, heading, state.heading)
-        self._speed = np.minimum(speed, self.env.v_max)
+        self._speed = np.minimum(scene.mean_speeds(state.col), self.env.v_max)
 
     def take(self, idx: np.ndarray) -> None:
-        self._heading, self._speed = self._heading[idx], self._speed[idx]
+        self._speed = self._speed[idx]
 
     def motion(self, obs: Observation, state: EnvState) -> tuple[np.ndarray, np.ndarray]:
-        return self._heading, self._speed
+        e_goal, _ = goal_direction(obs)
+        heading, _ = heading_speed(e_goal, obs.heading)
+        return heading, self._speed
 
 
 class PotentialField(VelocityController):
@@ -71,11 +79,9 @@ class PotentialField(VelocityController):
 
     name = "potential_field"
 
-    def __init__(self, env: EnvParams, cfg: PotentialFieldConfig,
-                 preferred_speed: float = DEFAULT_PREFERRED_SPEED) -> None:
+    def __init__(self, env: EnvParams, cfg: PotentialFieldConfig) -> None:
         super().__init__(env)
         self.cfg = cfg
-        self.preferred_speed = float(getattr(cfg, "preferred_speed", preferred_speed))
 
     def force(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
         """``(F [B, 2], d_min [B])``: the force and the distance to the nearest pedestrian (inf if none)."""
@@ -94,7 +100,7 @@ class PotentialField(VelocityController):
         heading, _ = heading_speed(f, obs.heading)
         _, d_goal = goal_direction(obs)
         slow = self.cfg.slow_distance
-        speed = self.preferred_speed * np.minimum(1.0, d_min / slow) * np.minimum(1.0, d_goal / slow)
+        speed = self.cfg.preferred_speed * np.minimum(1.0, d_min / slow) * np.minimum(1.0, d_goal / slow)
         return heading, speed
 
 
@@ -172,7 +178,7 @@ class Orca(VelocityController):
         import pyrvo  # the C++ library: imported only when ORCA is used
 
         self._simulator = pyrvo.RVOSimulator
-        self._cell = 2.0 * cfg.neighbor_dist + 10.0
+        self._cell = 2.0 * cfg.neighbor_dist + ORCA_CELL_MARGIN
 
     def motion(self, obs: Observation, state: EnvState) -> tuple[np.ndarray, np.ndarray]:
         cfg, env = self.cfg, self.env
@@ -193,19 +199,19 @@ class Orca(VelocityController):
         ped_v = obs.ped_vel[b, k].astype(np.float64)
         # A fresh simulator every step: RVO2's k-d tree keeps pointers to cleared agents
         # (``clear_agents`` then ``do_step`` crashes), and building one costs microseconds.
-        sim = self._simulator(env.dt, cfg.neighbor_dist, cfg.max_neighbors, cfg.time_horizon, 1.0,
+        sim = self._simulator(env.dt, cfg.neighbor_dist, cfg.max_neighbors, cfg.time_horizon, ORCA_OBSTACLE_HORIZON,
                               env.agent_radius, env.v_max)
         add, set_pref = sim.add_agent, sim.set_agent_pref_velocity
         nd, mn, th, ra, vm = cfg.neighbor_dist, cfg.max_neighbors, cfg.time_horizon, env.agent_radius, env.v_max
         # Flat float lists (not lists of rows): far cheaper to build and to iterate.
         cols = (origin[:, 0], origin[:, 1], vel[:, 0], vel[:, 1], pref[:, 0], pref[:, 1])
         for i, (x, y, vx, vy, px, py) in enumerate(zip(*(c.tolist() for c in cols))):
-            add((x, y), nd, mn, th, 1.0, ra, vm, (vx, vy))
+            add((x, y), nd, mn, th, ORCA_OBSTACLE_HORIZON, ra, vm, (vx, vy))
             set_pref(i, (px, py))
         rp = env.ped_radius
         cols = (ped_p[:, 0], ped_p[:, 1], ped_v[:, 0], ped_v[:, 1])
         for x, y, vx, vy in zip(*(c.tolist() for c in cols)):
-            add((x, y), 0.0, 0, th, 1.0, rp, 10.0, (vx, vy))
+            add((x, y), 0.0, 0, th, ORCA_OBSTACLE_HORIZON, rp, ORCA_PEDESTRIAN_MAX_SPEED, (vx, vy))
         sim.do_step()
         get = sim.get_agent_velocity
         new = np.array([(u.x, u.y) for u in (get(i) for i in range(B))], np.float64).reshape(B, 2)

@@ -64,6 +64,10 @@ class LearnedPolicy(Controller):
             self._decision_heading = np.where(decide, state.heading, prev)
         return actions
 
+    @property
+    def has_reward(self) -> bool:
+        return self.reward_net is not None
+
     @torch.no_grad()
     def reward(self, states: np.ndarray) -> np.ndarray:
         """Learned reward ``[N]`` float32 of state vectors ``[N, F + 2]`` (features + terminal bits)."""

@@ -33,7 +33,7 @@ class Scene:
 
     Attributes:
         name: scene name (e.g. ``students003``).
-        fps: frames per second (the environment's 25).
+        fps: frames per second (``data.fps`` of params.yaml; the environment's dt is 1 / fps).
         frame0: absolute frame number of local frame 0.
         ped_ids: ``[P]`` int64 pedestrian ids (1-based spline position for .vsp).
         positions: ``[T, P, 2]`` float32 metres, 0 where absent.
@@ -116,6 +116,24 @@ class Scene:
     def peak_concurrency(self) -> int:
         return self.frame_slots.shape[1]
 
+    def goals(self, cols: np.ndarray) -> np.ndarray:
+        """``[B, 2]`` float64: the final position of each pedestrian column (an episode's goal), m."""
+        cols = np.asarray(cols)
+        return self.positions[self.last[cols], cols].astype(np.float64)
+
+    def mean_speeds(self, cols: np.ndarray) -> np.ndarray:
+        """``[B]`` float64: each pedestrian's mean speed over its own track, path length / duration (m/s).
+
+        The path length sums the distances between consecutive frames; a one-frame track has speed 0.
+        """
+        cols = np.asarray(cols)
+        pos = self.positions[:, cols].astype(np.float64)                  # [T, B, 2], 0 where absent
+        both = self.present[1:, cols] & self.present[:-1, cols]
+        d = pos[1:] - pos[:-1]
+        path = np.where(both, np.hypot(d[..., 0], d[..., 1]), 0.0).sum(axis=0)
+        duration = (self.last[cols] - self.first[cols]) / self.fps
+        return np.where(duration > 0, path / np.maximum(duration, 1e-12), 0.0)
+
     def column(self, ped_id: int) -> int:
         """Column of a pedestrian id; KeyError if absent."""
         hits = np.flatnonzero(self.ped_ids == ped_id)
@@ -176,15 +194,18 @@ class Scene:
 
     @classmethod
     def load(cls, parquet: str | Path) -> Scene:
-        """Load ``<scene>.parquet`` (and the fps from the ``<scene>.json`` beside it)."""
+        """Load ``<scene>.parquet`` and its frame rate from the ``<scene>.json`` beside it (both written by
+        `socialnav parse`)."""
         parquet = Path(parquet)
         meta_path = parquet.with_suffix(".json")
         if not parquet.exists():
             raise SceneError(f"{parquet}: scene file not found (run `socialnav parse`)")
-        fps = 25.0
-        if meta_path.exists():
-            fps = float(json.loads(meta_path.read_text()).get("fps", 25.0))
-        return cls.from_table(parquet.stem, pd.read_parquet(parquet), fps)
+        if not meta_path.exists():
+            raise SceneError(f"{meta_path}: scene metadata not found (run `socialnav parse`); it holds the fps")
+        meta = json.loads(meta_path.read_text())
+        if not isinstance(meta, dict) or "fps" not in meta:
+            raise SceneError(f"{meta_path}: expected a key 'fps' (frames per second of the scene)")
+        return cls.from_table(parquet.stem, pd.read_parquet(parquet), float(meta["fps"]))
 
 
 def finite_difference_velocity(pos: np.ndarray, present: np.ndarray, fps: float) -> np.ndarray:

@@ -6,7 +6,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from socialnav.config import DataConfig
 from socialnav.data.scene import Scene, finite_difference_velocity
+
+FPS = DataConfig.model_fields["fps"].default   # hand-built scenes run at the scenes' frame rate (data.fps)
 
 
 def scene_from_tracks(
@@ -14,7 +17,7 @@ def scene_from_tracks(
     starts: Sequence[int] | None = None,
     *,
     name: str = "synthetic",
-    fps: float = 25.0,
+    fps: float = FPS,
     ped_ids: Sequence[int] | None = None,
 ) -> Scene:
     """A Scene from per-pedestrian position tracks.
@@ -42,7 +45,7 @@ def scene_from_tracks(
                  present=present)
 
 
-def straight_track(start: Sequence[float], velocity: Sequence[float], n_frames: int, fps: float = 25.0) -> np.ndarray:
+def straight_track(start: Sequence[float], velocity: Sequence[float], n_frames: int, fps: float = FPS) -> np.ndarray:
     """``[n_frames, 2]`` positions of constant-velocity motion (m, m/s)."""
     t = np.arange(n_frames)[:, None] / fps
     return np.asarray(start, np.float64)[None, :] + t * np.asarray(velocity, np.float64)[None, :]

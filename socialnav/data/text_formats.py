@@ -142,8 +142,8 @@ def load_text_scene(
     name: str,
     *,
     fmt: TextFormat,
-    video_fps: float = DEFAULT_VIDEO_FPS,
-    fps: float = 25.0,
+    video_fps: float,
+    fps: float,
     method: Interpolation = "linear",
 ) -> TextScene:
     """Read a frame-indexed metre file and resample every pedestrian to ``fps``."""

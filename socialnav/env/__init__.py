@@ -1,25 +1,6 @@
-"""Batched lock-step replay environment and the 35-action table."""
+"""Batched lock-step replay environment (:mod:`socialnav.env.replay`) and the 35-action table
+(:mod:`socialnav.env.actions`).
 
-from socialnav.env.actions import KEEP, N_ACTIONS, ActionTable
-from socialnav.env.replay import (
-    EnvParams,
-    EnvState,
-    Observation,
-    Reason,
-    action_for_motion,
-    decision_horizons,
-    horizons,
-    neighbours,
-    reset,
-    step,
-    step_decision,
-    step_ground_truth,
-    step_ground_truth_decision,
-    wrap_angle,
-)
-
-__all__ = [
-    "KEEP", "N_ACTIONS", "ActionTable", "EnvParams", "EnvState", "Observation", "Reason", "action_for_motion",
-    "decision_horizons", "horizons", "neighbours", "reset", "step", "step_decision", "step_ground_truth",
-    "step_ground_truth_decision", "wrap_angle",
-]
+Submodules are imported explicitly (``from socialnav.env.replay import reset, step``): importing
+the package imports nothing else.
+"""

@@ -1,7 +1,9 @@
 """The 35-action table (METHOD.md §2).
 
 Action a = 7·i_v + i_h: ``a % 7`` is the heading-change index, ``a // 7`` the speed-change
-index. With the default tables a = 17 (i_v = 2, i_h = 3) keeps course and speed.
+index. The action that keeps course and speed is :attr:`ActionTable.keep` (17 with the default
+tables: i_v = 2, i_h = 3); every caller asks the table for it, so a table whose zero changes sit
+elsewhere keeps course too.
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import numpy as np
 N_HEADINGS = 7
 N_SPEEDS = 5
 N_ACTIONS = N_HEADINGS * N_SPEEDS
-KEEP = 17
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,6 +30,10 @@ class ActionTable:
         v = np.asarray(speed_deltas, np.float64)
         if h.shape != (N_HEADINGS,) or v.shape != (N_SPEEDS,):
             raise ValueError(f"expected {N_HEADINGS} heading and {N_SPEEDS} speed changes, got {h.size} and {v.size}")
+        # Keep course (the hold between decisions, the keep_course baseline) needs both zero changes.
+        for what, deltas in (("heading_deltas_deg", heading_deltas_deg), ("speed_deltas", speed_deltas)):
+            if 0.0 not in list(deltas):
+                raise ValueError(f"{what}: expected a zero change among {list(deltas)} (the keep-course action)")
         a = np.arange(N_ACTIONS)
         return cls(dh=h[a % N_HEADINGS], dv=v[a // N_HEADINGS])
 

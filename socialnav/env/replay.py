@@ -65,7 +65,8 @@ class EnvParams:
     control_every: int = 1    # frames per policy decision (the action is held in between)
 
     @classmethod
-    def from_config(cls, cfg: EnvConfig, fps: float = 25.0, **overrides: object) -> EnvParams:
+    def from_config(cls, cfg: EnvConfig, fps: float, **overrides: object) -> EnvParams:
+        """The constants of ``cfg`` for a scene of ``fps`` frames per second (``dt = 1 / fps``; ``scene.fps``)."""
         values = dict(
             dt=1.0 / fps, v_max=cfg.v_max, agent_radius=cfg.agent_radius, ped_radius=cfg.ped_radius,
             goal_radius=cfg.goal_radius, horizon_factor=cfg.horizon_factor, init_motion=cfg.init_motion,
@@ -135,7 +136,7 @@ class Observation:
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap radians to (-pi, pi]."""
+    """Wrap radians to (-pi, pi]: the one angle wrap of the project (env, features, metrics, recordings)."""
     w = np.mod(a + np.pi, 2 * np.pi) - np.pi
     return np.where(w == -np.pi, np.pi, w)
 
@@ -210,6 +211,22 @@ def in_contact(obs: Observation, params: EnvParams) -> np.ndarray:
     return (obs.ped_d2 < r * r).any(axis=1)
 
 
+def contact_starts(contact: np.ndarray, before: np.ndarray | None = None) -> np.ndarray:
+    """Where a contact event starts (rising edges): ``contact & ~before``, bool, the shape of ``contact``.
+
+    ``before`` is the contact flag of the state just before each one. By default ``contact`` is
+    the per-state series of one episode and ``before`` its previous row (nothing before row 0),
+    so a contact at the reset state counts as an event. A distinct contact event is one
+    maximal run of overlapping states: the environment counts them, the metrics and the
+    recordings show them, all with this function.
+    """
+    contact = np.asarray(contact, bool)
+    if before is None:
+        before = np.zeros_like(contact)
+        before[1:] = contact[:-1]
+    return contact & ~np.asarray(before, bool)
+
+
 def ground_truth_motion(scene: Scene, cols: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The replaced pedestrian's position ``[B, 2]``, heading and speed ``[B]`` at each frame (clamped to its span).
 
@@ -248,7 +265,7 @@ def reset(
     f = scene.first[cols].copy() if frame is None else np.asarray(frame, np.int64)
     gt_pos, gt_heading, gt_speed = ground_truth_motion(scene, cols, f)
     p = gt_pos if pos is None else np.asarray(pos, np.float64)
-    g = scene.positions[scene.last[cols], cols].astype(np.float64) if goal is None else np.asarray(goal, np.float64)
+    g = scene.goals(cols) if goal is None else np.asarray(goal, np.float64)
     if heading is None:
         to_goal = np.arctan2(g[:, 1] - p[:, 1], g[:, 0] - p[:, 0])
         heading = np.where(gt_speed > SPEED_EPS, gt_heading, to_goal)
@@ -289,7 +306,7 @@ def _advance(scene: Scene, s: EnvState, pos: np.ndarray, heading: np.ndarray, sp
     )
     obs = _observe(scene, new)
     contact = in_contact(obs, params) & alive
-    event = contact & ~s.in_contact
+    event = contact_starts(contact, s.in_contact)
     dg = new.pos - new.goal
     reached = (np.einsum("bc,bc->b", dg, dg) <= params.goal_radius ** 2) & alive
     collided = contact & terminate_on_collision
@@ -387,8 +404,8 @@ def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams) -> 
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:
     """The action whose next heading and speed come closest to the wanted ones (``[B]`` int64).
 
-    Controllers that think in velocities (potential field, social force, ORCA, constant
-    velocity) act through this, so every method has the same body and dynamics. Heading
+    Controllers that think in velocities (potential field, social force, ORCA, straight to
+    goal) act through this, so every method has the same body and dynamics. Heading
     error is weighted by the distance the agent covers per step, so both terms are metres.
     """
     dh = wrap_angle(heading[:, None] - (s.heading[:, None] + params.actions.dh[None, :]))   # [B, 35]
@@ -403,6 +420,7 @@ def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, param
 
 __all__ = [
     "EnvParams", "EnvState", "Observation", "Reason", "reset", "step", "step_ground_truth", "neighbours",
-    "horizons", "make_observation", "take", "wrap_angle", "in_contact", "check_actions", "action_for_motion",
-    "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons", "decisions_taken",
+    "horizons", "make_observation", "take", "wrap_angle", "in_contact", "contact_starts", "check_actions",
+    "action_for_motion", "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons",
+    "decisions_taken",
 ]

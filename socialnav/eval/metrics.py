@@ -3,11 +3,8 @@
 The traces are concatenated into flat per-state arrays with an episode index, so every metric
 is one ``bincount`` / ``reduceat`` over all episodes, not a loop.
 
-Outcome vocabulary (column ``outcome``), exhaustive and exclusive:
-- ``success``: reached the goal without ever touching a pedestrian;
-- ``goal_after_collision``: reached the goal, with at least one contact on the way;
-- ``collision``: did not reach the goal within H_p and touched someone;
-- ``timeout``: did not reach the goal within H_p and touched nobody.
+Column ``outcome``: :data:`socialnav.eval.outcome.OUTCOMES` (success, goal_after_collision,
+collision, timeout), from :func:`socialnav.eval.outcome.outcome`.
 
 Distances to pedestrians are centre-to-centre (m); "in contact" is centre distance < r_a + r_p.
 """
@@ -17,11 +14,14 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from socialnav.env.replay import Reason, wrap_angle
+from socialnav.env.replay import Reason, contact_starts, wrap_angle
+from socialnav.eval.outcome import OUTCOMES, outcome
 from socialnav.eval.rollout import Drift
 from socialnav.eval.trace import EpisodeTrace
 
-OUTCOMES = ("success", "goal_after_collision", "collision", "timeout")
+# OUTCOMES is re-exported: the values of the ``outcome`` column.
+__all__ = ["ID_COLUMNS", "METRIC_COLUMNS", "OUTCOMES", "add_drift", "drift_columns", "episode_metrics"]
+
 ID_COLUMNS = ("method", "seed", "dataset", "scene", "ped_id", "outcome", "steps", "horizon")
 METRIC_COLUMNS = (
     "success", "goal_reached", "collided", "collisions", "timeout", "orientation_change_deg",
@@ -43,14 +43,13 @@ def _flat(traces: list[EpisodeTrace]) -> tuple[np.ndarray, np.ndarray]:
     return ep, cont
 
 
-def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float = 0.45,
-                    personal: float = 1.2) -> pd.DataFrame:
+def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, personal: float) -> pd.DataFrame:
     """One row per trace: the id columns and every column of :data:`METRIC_COLUMNS`.
 
     Args:
         traces: evaluated episodes.
         dt: seconds per step (1 / fps).
-        intimate, personal: radii of the intimate / personal space (m).
+        intimate, personal: radii of the intimate / personal space (m; ``eval.intimate``, ``eval.personal``).
     """
     if not traces:
         return pd.DataFrame(columns=list(ID_COLUMNS + METRIC_COLUMNS))
@@ -74,10 +73,8 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float = 0.4
     dh = np.zeros_like(heading)
     dh[1:] = np.abs(wrap_angle(heading[1:] - heading[:-1]))
     turn_total = np.rad2deg(per_episode(dh, cont))
-    # Distinct contact events: rising edges, a contact at the reset state counting as one.
-    prev = np.zeros_like(contact)
-    prev[1:] = contact[:-1]
-    events = contact & ~(prev & cont)
+    # Distinct contact events: rising edges within each episode, a contact at the reset state counting as one.
+    events = contact_starts(contact, np.roll(contact, 1) & cont)
     collisions = per_episode(events).round().astype(np.int64)
     step_len = np.zeros(len(pos))
     step_len[1:] = np.hypot(*(pos[1:] - pos[:-1]).T)
@@ -86,15 +83,13 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float = 0.4
     starts = np.concatenate([[0], np.cumsum(length)[:-1]])
     goal_reached = reason == Reason.GOAL
     collided = collisions > 0
-    outcome = np.where(goal_reached, np.where(collided, "goal_after_collision", "success"),
-                       np.where(collided, "collision", "timeout"))
     return pd.DataFrame({
         "method": [tr.method for tr in traces],
         "seed": np.array([tr.seed for tr in traces], np.int64),
         "dataset": [tr.dataset for tr in traces],
         "scene": [tr.scene for tr in traces],
         "ped_id": np.array([tr.ped_id for tr in traces], np.int64),
-        "outcome": outcome,
+        "outcome": outcome(goal_reached, collided),
         "steps": steps,
         "horizon": np.array([tr.horizon for tr in traces], np.int64),
         "success": goal_reached & ~collided,

@@ -29,23 +29,7 @@ from socialnav.env.replay import (
     take,
 )
 from socialnav.eval.trace import EpisodeTrace
-from socialnav.features.core import Pairs, risk_block
-
-RISK_OFFSET = 18     # the risk block sits at [18:66] of the risk and risk_ext feature sets
-N_RISK_BINS = 16
-
-
-def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | None = None,
-                feature_set: str | None = None) -> np.ndarray:
-    """``[B, 16]`` int8 risk level per bin (0 high, 1 medium, 2 low), from the risk features.
-
-    Reuses ``features`` when they are a risk feature set, otherwise computes the risk block.
-    """
-    if features is not None and feature_set in ("risk", "risk_ext"):
-        block = features[:, RISK_OFFSET:RISK_OFFSET + 3 * N_RISK_BINS]
-    else:
-        block = risk_block(Pairs.of(obs, cfg.r2), cfg)
-    return block.reshape(-1, N_RISK_BINS, 3).argmax(axis=2).astype(np.int8)
+from socialnav.features.core import N_RISK_BINS, risk_levels
 
 
 def _advance(scene: Scene, controller: Controller, state: EnvState, obs: Observation, env: EnvParams,
@@ -66,7 +50,6 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     state, obs = reset(scene, np.asarray(cols), env)
     controller.reset(scene, state)
     fs = controller.feature_set
-    reward_fn = getattr(controller, "reward", None) if getattr(controller, "reward_net", None) is not None else None
     B = state.batch
     T = int(state.horizon.max())
     frames = np.zeros((T + 1, B), np.int64)
@@ -77,7 +60,7 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     min_d = np.full((T + 1, B), np.inf)
     actions = np.full((T, B), -1, np.int64)
     risk = np.zeros((T + 1, B, N_RISK_BINS), np.int8) if record_risk else None
-    reward = np.zeros((T + 1, B), np.float32) if reward_fn is not None else None
+    reward = np.zeros((T + 1, B), np.float32) if controller.has_reward else None
     steps = np.zeros(B, np.int64)
     reason = np.zeros(B, np.int8)
     alive = np.arange(B)
@@ -91,9 +74,9 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
         contact[t, alive] = s.in_contact
         min_d[t, alive] = np.sqrt(o.ped_d2.min(axis=1, initial=np.inf))
         if risk is not None:
-            risk[t, alive] = risk_levels(o, cfg, phi, fs.name if fs is not None else None)
+            risk[t, alive] = risk_levels(o, cfg, phi, fs)
         if reward is not None:
-            reward[t, alive] = reward_fn(fs.states(phi, o))
+            reward[t, alive] = controller.reward(fs.states(phi, o))
         return phi
 
     phi = record(0, state, obs)
@@ -117,23 +100,20 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     bar.close()
 
     horizon = horizons(scene, np.asarray(cols), env.horizon_factor)
+    goals = scene.goals(np.asarray(cols))
     traces = []
     for b, col in enumerate(np.asarray(cols).tolist()):   # cutting buffers into records, not a hot path
         n = int(steps[b])
         traces.append(EpisodeTrace(
             method=method, seed=int(seed), dataset=dataset, scene=scene.name, ped_id=int(scene.ped_ids[col]),
             col=int(col), frames=frames[:n + 1, b].copy(), pos=pos[:n + 1, b].copy(),
-            heading=heading[:n + 1, b].copy(), speed=speed[:n + 1, b].copy(), goal=goal_of(scene, col),
+            heading=heading[:n + 1, b].copy(), speed=speed[:n + 1, b].copy(), goal=goals[b],
             actions=actions[:n, b].copy(), in_contact=contact[:n + 1, b].copy(), min_ped_dist=min_d[:n + 1, b].copy(),
             reason=int(reason[b]), horizon=int(horizon[b]),
             risk_levels=None if risk is None else risk[:n + 1, b].copy(),
             reward=None if reward is None else reward[:n + 1, b].copy(),
         ))
     return traces
-
-
-def goal_of(scene: Scene, col: int) -> np.ndarray:
-    return scene.positions[scene.last[col], col].astype(np.float64)
 
 
 @dataclass(frozen=True)

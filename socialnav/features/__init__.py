@@ -1,6 +1,5 @@
-"""Feature sets (goal, risk, SAM, Vasquez) behind one registry: ``make_feature_set(name, cfg, env_params)``."""
+"""Feature sets (goal, risk, SAM, Vasquez) behind one registry: ``socialnav.features.core.make_feature_set``.
 
-from socialnav.config import FEATURE_SETS
-from socialnav.features.core import FeatureSet, goal_block, make_feature_set, with_terminal_bits
-
-__all__ = ["FEATURE_SETS", "FeatureSet", "goal_block", "make_feature_set", "with_terminal_bits"]
+Submodules are imported explicitly (``from socialnav.features.core import make_feature_set``):
+importing the package imports nothing else.
+"""

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialnav.config import FEATURE_SETS, FeaturesConfig
-from socialnav.env.replay import EnvParams, Observation
+from socialnav.env.replay import EnvParams, Observation, wrap_angle
 from socialnav.errors import InputError
 
 TWO_PI = 2.0 * np.pi
@@ -42,11 +42,8 @@ GOAL_ANGLE_EDGES = np.array([np.pi / 8, np.pi / 4, 3 * np.pi / 4])
 ORIENTATION_EDGES = np.deg2rad([5.0, 15.0, 25.0, 45.0, 90.0])
 SPEED_CLASS_EDGES = np.array([0.3, 0.6])          # m/s: <0.3, [0.3, 0.6), >= 0.6
 HEADING_CLASS_EDGES = np.deg2rad([45.0, 135.0])   # rad: <45°, [45°, 135°), >= 135°
-
-
-def wrap(a: np.ndarray) -> np.ndarray:
-    """Wrap radians to [-pi, pi)."""
-    return np.mod(a + np.pi, TWO_PI) - np.pi
+N_RISK_BINS = 16                                  # φ_R: inner ring sectors 0..7, then outer ring sectors 0..7
+RISK_LEVELS = ("high", "medium", "low")           # the one-hot of each risk bin, in this order
 
 
 def sector(theta: np.ndarray, n: int) -> np.ndarray:
@@ -109,10 +106,10 @@ def binned_count(pairs: Pairs, bins: np.ndarray, select: np.ndarray, n_bins: int
 def goal_block(obs: Observation) -> np.ndarray:
     """φ_GV (8) + φ_GA (4) + φ_O (6): ``[B, 18]`` uint8 (METHOD.md §3, Tables II–IV)."""
     g = obs.goal - obs.pos
-    psi = wrap(np.arctan2(g[:, 1], g[:, 0]) - obs.heading)           # signed angle heading -> goal
+    psi = wrap_angle(np.arctan2(g[:, 1], g[:, 0]) - obs.heading)           # signed angle heading -> goal
     gv = sector(psi, 8)
     ga = np.searchsorted(GOAL_ANGLE_EDGES, np.abs(psi), side="right")
-    turn = np.abs(wrap(obs.heading - obs.prev_heading))
+    turn = np.abs(wrap_angle(obs.heading - obs.prev_heading))
     oc = np.searchsorted(ORIENTATION_EDGES, turn, side="right")
     return np.concatenate([one_hot(gv, 8), one_hot(ga, 4), one_hot(oc, 6)], axis=1)
 
@@ -142,7 +139,7 @@ def risk_block(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
     any_high = binned_count(pairs, bins, high, 16) > 0
     any_mid_or_high = binned_count(pairs, bins, ~low, 16) > 0
     out = np.stack([any_high, any_mid_or_high & ~any_high, ~any_mid_or_high], axis=2)
-    return out.reshape(pairs.B, 48).astype(np.uint8)
+    return out.reshape(pairs.B, N_RISK_BINS * len(RISK_LEVELS)).astype(np.uint8)
 
 
 def speed_block(obs: Observation, v_max: float) -> np.ndarray:
@@ -245,6 +242,15 @@ class FeatureSet:
         """State vectors ``[B, dim + 2]`` of features ``phi`` of ``obs`` (:func:`with_terminal_bits`)."""
         return with_terminal_bits(phi, obs, keep_features=self.terminal == "last")
 
+    def block_slice(self, name: str) -> slice | None:
+        """Columns of block ``name`` in this set's features (e.g. ``"risk"`` → ``slice(18, 66)``), None if absent."""
+        start = 0
+        for block, width in self.blocks:
+            if block == name:
+                return slice(start, start + width)
+            start += width
+        return None
+
 
 GOAL_BLOCKS = (("goal_vector", 8), ("goal_angle", 4), ("orientation_change", 6))
 
@@ -285,6 +291,18 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
     }
     fn, blocks = table[name]
     return FeatureSet(name=name, dim=sum(n for _, n in blocks), blocks=blocks, fn=fn, terminal=cfg.terminal_features)
+
+
+def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | None = None,
+                feature_set: FeatureSet | None = None) -> np.ndarray:
+    """``[B, 16]`` int8 risk level per bin (index into :data:`RISK_LEVELS`: 0 high, 1 medium, 2 low).
+
+    Reads the risk block of ``features`` (the features of ``obs``) when ``feature_set`` has one,
+    otherwise computes :func:`risk_block` of ``obs``.
+    """
+    sl = None if features is None or feature_set is None else feature_set.block_slice("risk")
+    block = risk_block(Pairs.of(obs, cfg.r2), cfg) if sl is None else features[:, sl]
+    return block.reshape(-1, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=2).astype(np.int8)
 
 
 def _subset(p: Pairs, keep: np.ndarray) -> Pairs:

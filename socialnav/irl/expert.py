@@ -27,6 +27,12 @@ REQUIRED = ("states", "weights", "t", "offsets", "ped_ids", "cols", "horizon", "
 
 @dataclass(frozen=True)
 class ExpertData:
+    """The demonstrations of P pedestrians of one scene in one feature set (F = ``dim`` features).
+
+    ``ped_ids [P]`` and ``cols [P]`` (scene columns) name the pedestrians; ``trajectories`` holds
+    their P counted episodes (states ``[N, F + 2]``) and ``svf`` the expert SVF over them.
+    """
+
     scene: str
     feature_set: str
     dim: int
@@ -34,6 +40,23 @@ class ExpertData:
     cols: np.ndarray
     trajectories: StateTrajectories
     svf: SVF
+
+    def __post_init__(self) -> None:
+        if not self.dim >= 1:
+            raise ValueError(f"ExpertData.dim: expected >= 1 features, got {self.dim!r}")
+        P = self.trajectories.horizon.shape[0]
+        for name in ("ped_ids", "cols"):
+            value = getattr(self, name)
+            if not isinstance(value, np.ndarray) or value.shape != (P,) or value.dtype.kind not in "iu":
+                got = f"{value.shape} {value.dtype}" if isinstance(value, np.ndarray) else type(value).__name__
+                raise ValueError(f"ExpertData.{name}: expected integer shape ({P},) (one per episode), got {got}")
+        D = self.dim + 2
+        if self.trajectories.states.shape[1] != D:
+            raise ValueError(f"ExpertData.trajectories: expected states [N, {D}] (dim {self.dim} + 2 terminal bits), "
+                             f"got {self.trajectories.states.shape}")
+        if self.svf.dim != D:
+            raise ValueError(f"ExpertData.svf: expected states [S, {D}] (dim {self.dim} + 2 terminal bits), "
+                             f"got {self.svf.states.shape}")
 
     def first(self, n: int | None) -> ExpertData:
         """The first ``n`` pedestrians only, with their SVF renormalised by their own Σ H_p (tiny runs)."""

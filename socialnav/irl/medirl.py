@@ -28,29 +28,20 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import torch
 
+from socialnav.artifacts import RunFolder
 from socialnav.config import IrlConfig, RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import StateTrajectories, align, collect_states
+from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
 from socialnav.rl.a2c import A2C, greedy_actor, handcrafted_reward, handcrafted_state_reward, learned_reward
-from socialnav.rl.checkpoint import (
-    FORMAT,
-    HISTORY_FILE,
-    checkpoint_path,
-    list_checkpoints,
-    load_checkpoint,
-    read_history,
-    save_checkpoint,
-    write_history,
-)
+from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 
@@ -119,10 +110,12 @@ class Medirl:
         act = greedy_actor(self.policy, self.device)
         return collect_states(self.scene, self.cols, self.params, self.features, act=act)
 
-    def reward_update(self, trajectories: StateTrajectories) -> None:
-        """``irl.reward_steps`` steps of the reward optimiser on :func:`reward_loss` (+ ``irl.reward_l2`` · ‖W‖²)
-        over the union of agent and expert states; both SVFs are those of this iteration."""
-        states, mu_pi, mu_d = align(trajectories.svf(), self.expert.svf)
+    def reward_update(self, states: np.ndarray, mu_pi: np.ndarray, mu_d: np.ndarray) -> None:
+        """``irl.reward_steps`` steps of the reward optimiser on :func:`reward_loss` (+ ``irl.reward_l2`` · ‖W‖²).
+
+        ``states [U, F + 2]``, ``mu_pi [U]``, ``mu_d [U]``: this iteration's agent SVF and the expert's
+        on the union of their states, ``align(agent_svf, expert.svf)``.
+        """
         x = torch.from_numpy(states).to(device=self.device, dtype=torch.float32)
         mu_pi_t, mu_d_t = torch.from_numpy(mu_pi).to(x), torch.from_numpy(mu_d).to(x)
         weights = [p for name, p in self.reward_net.named_parameters() if name.endswith("weight")]
@@ -144,11 +137,10 @@ class Medirl:
             stats = self.a2c.train(self.irl.rl_updates_per_iter)
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
         tr = self.agent_trajectories()
-        svf = tr.svf()
-        _, mu_pi, mu_d = align(svf, self.expert.svf)
+        states, mu_pi, mu_d = align(tr.svf(), self.expert.svf)      # once per iteration: the row and the update
         row = {
             "iteration": k,
-            "svf_diff": float(np.abs(mu_d - mu_pi).sum()),
+            "svf_diff": svf_difference(mu_d, mu_pi),
             "mean_return": return_per_episode(tr, self.state_reward),
             "goal_rate": float(np.mean(tr.reason == Reason.GOAL)),
             "collision_rate": float(np.mean(tr.reason == Reason.COLLISION)),
@@ -156,7 +148,7 @@ class Medirl:
             "a2c_policy_loss": losses[0], "a2c_value_loss": losses[1], "a2c_entropy": losses[2],
         }
         if k > 0 and self.reward_net is not None:
-            self.reward_update(tr)
+            self.reward_update(states, mu_pi, mu_d)
         self.iteration = k
         row["wall_s"] = time.perf_counter() - start
         return row
@@ -187,11 +179,11 @@ class Medirl:
         self.iteration = int(sd["iteration"])
 
 
-def train(trainer: Medirl, iterations: int, out: str | Path, *, method: str, seed: int, fingerprint: str,
+def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
           progress: Callable[[dict], None] | None = None) -> tuple[list[dict], int | None]:
-    """Run iterations 0 … ``iterations`` writing ``<out>/checkpoints/iter_<k>.pt`` and ``<out>/history.tsv``.
+    """Run iterations 0 … ``iterations`` writing a checkpoint and ``history.tsv`` into the run folder after each.
 
-    If ``out`` already has checkpoints, the run continues from the last one (its history rows
+    If ``run`` already has checkpoints, the run continues from the last one (its history rows
     after it are dropped) and ends with the same results as an uninterrupted run. Checkpoints
     of a different configuration (``fingerprint``: everything that determines the results
     except the number of iterations, so raising it extends a run) are deleted with a warning
@@ -199,8 +191,8 @@ def train(trainer: Medirl, iterations: int, out: str | Path, *, method: str, see
     after every iteration (also for the rows restored on resume). Returns the rows of
     iterations 0 … max(iterations, last) and the iteration resumed from (None: fresh run).
     """
-    out = Path(out)
-    found = list_checkpoints(out)
+    out = run.path
+    found = run.checkpoints()
     rows: list[dict] = []
     resumed_from = None
     if found:
@@ -216,8 +208,7 @@ def train(trainer: Medirl, iterations: int, out: str | Path, *, method: str, see
     if found:
         resumed_from = max(found)
         trainer.load_state_dict(ck)
-        history = out / HISTORY_FILE
-        old = read_history(history) if history.exists() else []
+        old = run.read_history() if run.history_path.exists() else []
         rows = [r for r in old if r["iteration"] <= resumed_from]
         if [r["iteration"] for r in rows] != list(range(resumed_from + 1)):
             # History lost or out of step with the checkpoints: every checkpoint carries its row.
@@ -225,7 +216,7 @@ def train(trainer: Medirl, iterations: int, out: str | Path, *, method: str, see
             if missing:
                 raise InputError(f"{out}: history.tsv is incomplete and checkpoint(s) {missing} are missing")
             rows = [load_checkpoint(found[k])["row"] for k in range(resumed_from + 1)]
-        write_history(history, rows)
+        run.write_history(rows)
         if progress is not None:
             for r in rows:
                 progress(r)
@@ -236,9 +227,9 @@ def train(trainer: Medirl, iterations: int, out: str | Path, *, method: str, see
             "dims": trainer.dims, "hidden": trainer.hidden, "fingerprint": fingerprint, "row": row,
             **trainer.state_dict(),
         }
-        save_checkpoint(checkpoint_path(out, row["iteration"]), checkpoint)
+        save_checkpoint(run.checkpoint(row["iteration"]), checkpoint)
         rows.append(row)
-        write_history(out / HISTORY_FILE, rows)
+        run.write_history(rows)
         if progress is not None:
             progress(row)
     return rows, resumed_from

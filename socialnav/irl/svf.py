@@ -81,10 +81,16 @@ def align(a: SVF, b: SVF) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return u, mu_a, mu_b
 
 
-def svf_difference(expert: SVF, agent: SVF) -> float:
-    """‖μ_D − μ_π‖₁ over the union of visited states (the paper's "SVF difference")."""
-    _, mu_d, mu_pi = align(expert, agent)
-    return float(np.abs(mu_d - mu_pi).sum())
+def svf_difference(mu_expert: np.ndarray, mu_agent: np.ndarray) -> float:
+    """The paper's "SVF difference" ‖μ_D − μ_π‖₁ of two SVFs on the union of their visited states.
+
+    ``mu_expert``, ``mu_agent`` ``[U]``: the masses :func:`align` puts on one state list, so one
+    alignment serves both this and the reward update (``_, mu_d, mu_pi = align(expert, agent)``).
+    """
+    if mu_expert.shape != mu_agent.shape or mu_expert.ndim != 1:
+        raise ValueError(f"svf_difference: expected two aligned [U] masses, got {mu_expert.shape} and "
+                         f"{mu_agent.shape}")
+    return float(np.abs(mu_expert - mu_agent).sum())
 
 
 @dataclass(frozen=True)
@@ -106,6 +112,28 @@ class StateTrajectories:
     horizon: np.ndarray
     reason: np.ndarray
     steps: np.ndarray
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.states, np.ndarray) and self.states.ndim == 2 and self.states.dtype == np.uint8):
+            raise ValueError(f"StateTrajectories.states: expected a uint8 array [N, D], got "
+                             f"{getattr(self.states, 'shape', type(self.states).__name__)} "
+                             f"{getattr(self.states, 'dtype', '')}")
+        N = self.states.shape[0]
+        B = self.horizon.shape[0] if isinstance(self.horizon, np.ndarray) else -1
+        for name, shape, kinds in (("weights", (N,), "fiu"), ("episode", (N,), "iu"), ("t", (N,), "iu"),
+                                   ("horizon", (B,), "iu"), ("offsets", (B + 1,), "iu"), ("reason", (B,), "iu"),
+                                   ("steps", (B,), "iu")):
+            value = getattr(self, name)
+            if not isinstance(value, np.ndarray) or value.shape != shape or value.dtype.kind not in kinds:
+                what = "numeric" if "f" in kinds else "integer"
+                got = f"{value.shape} {value.dtype}" if isinstance(value, np.ndarray) else type(value).__name__
+                raise ValueError(f"StateTrajectories.{name}: expected {what} shape {shape} "
+                                 f"(N = {N} states, B = {B} episodes), got {got}")
+        if self.offsets[0] != 0 or self.offsets[-1] != N or (np.diff(self.offsets) < 0).any():
+            raise ValueError(f"StateTrajectories.offsets: expected non-decreasing from 0 to N = {N}, "
+                             f"got {self.offsets[:3].tolist()}...{self.offsets[-1:].tolist()}")
+        if not np.array_equal(self.episode, np.repeat(np.arange(B), np.diff(self.offsets))):
+            raise ValueError("StateTrajectories.episode: expected episode b on rows offsets[b]:offsets[b + 1]")
 
     def svf(self) -> SVF:
         """The SVF of these trajectories, normalised by Σ D_p."""

@@ -1,26 +1,28 @@
 """Read the artifacts the report is built from: evaluation metrics, training histories, recordings, scenes.
 
-Folder layout (dvc.yaml):
-- ``<eval>/<method>/<dataset>/metrics.json``: ``{"method", "dataset", "n_episodes", "seeds", "metrics":
-  {name: {"mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds"}}}``;
-- ``<models>/<method>/seeds/seed_<k>/history.tsv`` and ``<models>/<method>/selected.json``;
-- ``<recordings>/<method>/<dataset>/index.parquet`` (column ``file`` relative to that folder);
-- ``<scenes>/<scene>.json``.
-
-Everything missing is tolerated (the report says "not run"), except a malformed file, which raises
+The layout and the readers are :mod:`socialnav.artifacts`' (``metrics.json`` of every
+method and dataset, ``history.tsv`` of every seed of train.seeds and ``selected.json`` of
+every learned method, the recordings indexes, ``<scene>.json``). Everything missing is
+tolerated (the report says "not run"), except a malformed file, which raises
 :class:`~socialnav.errors.InputError` naming it.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
+from socialnav.artifacts import (
+    EvalMetrics,
+    MethodModels,
+    ScenesFolder,
+    Selection,
+    eval_folder,
+    recordings_folder,
+)
 from socialnav.config import LEARNED_METHODS
 from socialnav.errors import InputError
 
@@ -85,27 +87,9 @@ class EvalResult:
         return None if s is None else s.mean
 
 
-def _read_json(path: Path) -> dict:
-    try:
-        obj = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read: {e}") from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"{path}: not valid JSON: {e}") from None
-    if not isinstance(obj, dict):
-        raise InputError(f"{path}: expected a JSON object, got {type(obj).__name__}")
-    return obj
-
-
-def load_eval_result(path: Path, method: str, dataset: str) -> EvalResult:
-    """Read one ``metrics.json``; InputError if it lacks the ``metrics`` mapping."""
-    obj = _read_json(path)
-    metrics = obj.get("metrics")
-    if not isinstance(metrics, dict) or not all(isinstance(v, dict) for v in metrics.values()):
-        raise InputError(f"{path}: expected a 'metrics' object of {{name: {{mean, boot_lo, boot_hi, ...}}}}")
-    seeds = tuple(int(s) for s in obj.get("seeds") or ())
-    return EvalResult(method=str(obj.get("method", method)), dataset=str(obj.get("dataset", dataset)),
-                      n_episodes=int(obj.get("n_episodes") or 0), seeds=seeds, metrics=metrics, path=path)
+def eval_result(metrics: EvalMetrics, path: Path) -> EvalResult:
+    return EvalResult(method=metrics.method, dataset=metrics.dataset, n_episodes=metrics.n_episodes,
+                      seeds=metrics.seeds, metrics=metrics.metrics, path=path)
 
 
 def _require_eval_dir(eval_dir: Path) -> None:
@@ -123,14 +107,13 @@ def discover_methods(eval_dir: Path, known: list[str]) -> list[str]:
 
 def load_eval(eval_dir: Path, methods: list[str], datasets: list[str]) -> dict[tuple[str, str], EvalResult]:
     """Every ``(method, dataset)`` that has a metrics.json; a missing ``eval_dir`` is an InputError."""
-    eval_dir = Path(eval_dir)
     _require_eval_dir(eval_dir)
     out = {}
     for method in methods:
         for dataset in datasets:
-            path = eval_dir / method / dataset / "metrics.json"
-            if path.is_file():
-                out[method, dataset] = load_eval_result(path, method, dataset)
+            folder = eval_folder(eval_dir, method, dataset)
+            if folder.metrics_path.is_file():
+                out[method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path)
     return out
 
 
@@ -146,74 +129,40 @@ class Training:
     best_seed: dict[str, int] = field(default_factory=dict)
 
 
-def load_training(models: Path, methods: list[str]) -> Training:
-    """``history.tsv`` of every seed of every method and ``selected.json``; missing files are skipped."""
-    models = Path(models)
+def load_training(models: Path, methods: list[str], seeds: list[int]) -> Training:
+    """``history.tsv`` of every seed of every method and its ``selected.json``; missing files are skipped."""
     frames, selected, best = [], {}, {}
     for method in methods:
-        # dvc.yaml's layout is <method>/seeds/seed_<k>/; <method>/seed_<k>/ is read too.
-        runs = sorted((models / method / "seeds").glob("seed_*")) + sorted((models / method).glob("seed_*"))
-        if runs:
-            for run in runs:
-                path = run / "history.tsv"
-                if not path.is_file():
-                    continue
-                try:
-                    seed = int(run.name.removeprefix("seed_"))
-                    h = pd.read_csv(path, sep="\t")
-                except (ValueError, pd.errors.ParserError) as e:
-                    raise InputError(f"{path}: cannot read training history: {e}") from None
-                if "iteration" not in h.columns:
-                    raise InputError(f"{path}: expected an 'iteration' column, got {list(h.columns)}")
-                h = h.copy()
+        trained = MethodModels(Path(models), method)
+        for seed in seeds:
+            run = trained.run(seed)
+            if run.history_path.is_file():
+                h = pd.DataFrame(run.read_history())
                 h.insert(0, "seed", seed)
                 h.insert(0, "method", method)
-                if "svf_diff" not in h.columns:
-                    h["svf_diff"] = np.nan
                 frames.append(h)
-        sel_path = models / method / "selected.json"
-        if sel_path.is_file():
-            sel = _read_json(sel_path)
-            seeds = sel.get("seeds") or {}
-            selected[method] = {int(k): int(v["iteration"]) for k, v in seeds.items()
-                                if isinstance(v, dict) and v.get("iteration") is not None}
-            if sel.get("best_seed") is not None:
-                best[method] = int(sel["best_seed"])
+        if trained.selection.is_file():
+            sel = Selection.read(trained.selection, method)
+            selected[method] = {k: c.iteration for k, c in sel.seeds.items()}
+            best[method] = sel.best_seed
     history = (pd.concat(frames, ignore_index=True) if frames
                else pd.DataFrame(columns=list(HISTORY_COLUMNS)))
     return Training(history=history, selected=selected, best_seed=best)
 
 
 def load_recordings(recordings: Path, methods: list[str], datasets: list[str]) -> pd.DataFrame:
-    """All ``index.parquet`` rows, with ``path`` (the recording file) added; empty when there are none."""
-    recordings = Path(recordings)
+    """All ``index.parquet`` rows, with ``method``, ``dataset`` and ``path`` (the recording file); may be empty."""
     frames = []
     for method in methods:
         for dataset in datasets:
-            folder = recordings / method / dataset
-            path = folder / "index.parquet"
-            if not path.is_file():
-                continue
-            try:
-                idx = pd.read_parquet(path)
-            except Exception as e:  # pyarrow raises several types for a corrupt file
-                raise InputError(f"{path}: cannot read recordings index: {e}") from None
-            if "file" not in idx.columns:
-                raise InputError(f"{path}: expected a 'file' column, got {list(idx.columns)}")
-            idx = idx.copy()
-            idx["method"] = method
-            idx["dataset"] = dataset
-            idx["path"] = [folder / f for f in idx["file"]]
-            frames.append(idx)
+            idx = recordings_folder(recordings, method, dataset).read_index()
+            if idx is not None:
+                frames.append(idx.assign(method=method, dataset=dataset))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["file", "method", "dataset",
                                                                                    "path"])
 
 
 def load_scenes(scenes: Path, names: list[str]) -> dict[str, dict]:
     """``<scene>.json`` metadata of every name that has one."""
-    out = {}
-    for name in names:
-        path = Path(scenes) / f"{name}.json"
-        if path.is_file():
-            out[name] = _read_json(path)
-    return out
+    folder = ScenesFolder(Path(scenes))
+    return {name: meta for name in names if (meta := folder.metadata(name)) is not None}

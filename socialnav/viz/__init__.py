@@ -1,5 +1,6 @@
-"""Rerun recordings of evaluated episodes. The only package that imports ``rerun``."""
+"""Rerun recordings of evaluated episodes (:mod:`socialnav.viz.recording`). The only package that imports
+``rerun``.
 
-from socialnav.viz.recording import blueprint, recording_name, write_recording, write_recordings
-
-__all__ = ["blueprint", "recording_name", "write_recording", "write_recordings"]
+Submodules are imported explicitly (``from socialnav.viz.recording import write_recordings``):
+importing the package imports nothing else, so not rerun either.
+"""

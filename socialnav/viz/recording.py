@@ -43,10 +43,13 @@ import pandas as pd
 import rerun as rr
 import rerun.blueprint as rrb
 
+from socialnav.artifacts import RecordingsFolder
+from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, Reason, make_observation, neighbours, wrap_angle
+from socialnav.env.replay import EnvParams, Reason, contact_starts, make_observation, neighbours, wrap_angle
+from socialnav.eval.outcome import outcome
 from socialnav.eval.trace import EpisodeTrace
-from socialnav.features.core import Pairs, risk_block
+from socialnav.features.core import N_RISK_BINS, risk_levels
 from socialnav.io import atomic_dir, atomic_path
 
 APPLICATION_ID = "socialnav"
@@ -71,7 +74,6 @@ TRAIL_COLOUR = (250, 220, 80, 255)
 BOUNDS_COLOUR = (120, 120, 120, 255)
 RISK_COLOURS = {0: ("high", (235, 40, 40, 255)), 1: ("medium", (245, 150, 30, 255)), 2: ("low", (60, 190, 80, 120))}
 
-OUTCOMES = {Reason.RUNNING: "running", Reason.GOAL: "goal", Reason.COLLISION: "collision", Reason.TIMEOUT: "timeout"}
 KEYS = ("method", "dataset", "seed", "scene", "ped_id")
 
 
@@ -100,15 +102,11 @@ def _quantise(x: np.ndarray, quantum: float = POSITION_QUANTUM) -> np.ndarray:
     return (np.round(np.asarray(x, np.float64) / quantum) * quantum).astype(np.float32)
 
 
-def _env_params(params, fps: float) -> EnvParams:
-    return EnvParams.from_config(params.env, fps=fps)
-
-
-def risk_levels(scene: Scene, trace: EpisodeTrace, params) -> np.ndarray:
+def trace_risk_levels(scene: Scene, trace: EpisodeTrace, features: FeaturesConfig) -> np.ndarray:
     """``[n + 1, 16]`` int8 risk level per bin (0 high, 1 medium, 2 low) of every state of a trace.
 
     Uses ``trace.risk_levels`` when the rollout stored them, otherwise recomputes them with the
-    feature code itself (``socialnav.features.core.risk_block``), all states in one batch.
+    feature code itself (:func:`socialnav.features.core.risk_levels`), all states in one batch.
     """
     if trace.risk_levels is not None:
         return np.asarray(trace.risk_levels, np.int8)
@@ -116,8 +114,12 @@ def risk_levels(scene: Scene, trace: EpisodeTrace, params) -> np.ndarray:
     ped_pos, ped_vel, mask = neighbours(scene, trace.frames, np.full(n1, trace.col, np.int64))
     obs = make_observation(trace.pos, trace.heading, trace.heading, trace.speed,
                            np.broadcast_to(trace.goal, (n1, 2)), ped_pos, ped_vel, mask)
-    onehot = risk_block(Pairs.of(obs, params.features.r2), params.features).reshape(n1, 16, 3)
-    return onehot.argmax(axis=2).astype(np.int8)
+    return risk_levels(obs, features)
+
+
+def trace_outcome(trace: EpisodeTrace) -> str:
+    """The episode's outcome word (:data:`socialnav.eval.outcome.OUTCOMES`), as in the episodes table."""
+    return str(outcome(trace.reason == Reason.GOAL, np.asarray(trace.in_contact, bool).any()))
 
 
 def sector_outlines(r1: float, r2: float) -> list[np.ndarray]:
@@ -261,8 +263,7 @@ def log_metrics(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> 
     """Running metrics per state, one plot: distance to goal, nearest pedestrian, speed, cumulative contacts."""
     to_goal = np.hypot(*(trace.pos - trace.goal[None, :]).T)
     nearest = np.where(np.isfinite(trace.min_ped_dist), trace.min_ped_dist, np.nan)
-    contact = np.asarray(trace.in_contact, bool)
-    events = np.cumsum(contact & ~np.concatenate([[False], contact[:-1]]))
+    events = np.cumsum(contact_starts(trace.in_contact))
     _series(rec, "plots/state", ["distance to goal (m)", "nearest pedestrian (m)", "speed (m/s)", "contact events"],
             np.stack([to_goal, nearest, trace.speed, events], axis=1), index(),
             colours=[GOAL_COLOUR[:3] + (255,), PEDESTRIAN_COLOUR, TRAIL_COLOUR, CONTACT_COLOUR])
@@ -291,14 +292,12 @@ def log_reward(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> N
 
 def log_events(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> None:
     """Text log: start, every contact event, and why the episode ended."""
-    contact = np.asarray(trace.in_contact, bool)
-    starts = np.flatnonzero(contact & ~np.concatenate([[False], contact[:-1]]))
+    starts = np.flatnonzero(contact_starts(trace.in_contact))
     rows = np.concatenate([[0], starts, [trace.frames.size - 1]]).astype(np.int64)
-    outcome = OUTCOMES.get(Reason(trace.reason), str(trace.reason))
     text = [f"{trace.method} seed {trace.seed}: replaces pedestrian {trace.ped_id} of {trace.scene} "
             f"(horizon {trace.horizon} steps)"]
     text += [f"contact with a pedestrian (distance {trace.min_ped_dist[r]:.2f} m)" for r in starts]
-    text += [f"end after {trace.n_steps} steps: {outcome}"]
+    text += [f"end after {trace.n_steps} steps: {trace_outcome(trace)}"]
     level = ["INFO"] + ["WARN"] * starts.size + ["INFO" if trace.reason == Reason.GOAL else "WARN"]
     order = np.argsort(rows, kind="stable")
     rec.send_columns("events", index(rows[order]),
@@ -333,33 +332,34 @@ def recording_name(trace: EpisodeTrace) -> str:
     return name
 
 
-def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, params) -> int:
+def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, env: EnvConfig, features: FeaturesConfig) -> int:
     """Write one episode as a .rrd file (atomically: temporary file, then rename). Returns its size in bytes.
 
     Args:
         path: the .rrd file to write.
         scene: the scene the episode ran in (``scene.name == trace.scene``).
         trace: the episode.
-        params: the project's :class:`~socialnav.config.Params` (env radii, risk rings r1/r2).
+        env: the ``env`` params section (agent, pedestrian and goal radii).
+        features: the ``features`` params section (risk rings r1/r2, risk levels of a trace without them).
     """
     path = Path(path)
     if scene.name != trace.scene:
         raise ValueError(f"trace of scene {trace.scene!r} cannot be drawn on scene {scene.name!r}")
-    env = _env_params(params, scene.fps)
-    levels = risk_levels(scene, trace, params)
-    if levels.shape != (trace.frames.size, 16):
-        raise ValueError(f"risk levels must be [{trace.frames.size}, 16], got {levels.shape}")
+    env_params = EnvParams.from_config(env, fps=scene.fps)
+    levels = trace_risk_levels(scene, trace, features)
+    if levels.shape != (trace.frames.size, N_RISK_BINS):
+        raise ValueError(f"risk levels must be [{trace.frames.size}, {N_RISK_BINS}], got {levels.shape}")
     index = _Index(trace.frames, scene.fps)
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(trace), send_properties=True)
         try:
             rec.save(tmp, default_blueprint=blueprint(trace.reward is not None))
             rec.send_recording_name(recording_id(trace))
-            log_scene(rec, scene, trace, env)
+            log_scene(rec, scene, trace, env_params)
             log_pedestrians(rec, scene, trace, index,
-                            near=FULL_RATE_CONTACT_FACTOR * (env.agent_radius + env.ped_radius))
-            log_agent(rec, trace, env, index)
-            log_risk(rec, levels, params.features.r1, params.features.r2, index)
+                            near=FULL_RATE_CONTACT_FACTOR * (env_params.agent_radius + env_params.ped_radius))
+            log_agent(rec, trace, env_params, index)
+            log_risk(rec, levels, features.r1, features.r2, index)
             log_metrics(rec, trace, index)
             log_actions(rec, trace, index)
             log_reward(rec, trace, index)
@@ -374,13 +374,14 @@ def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, params) -> in
 
 
 def index_row(trace: EpisodeTrace, file: str) -> dict:
-    contact = np.asarray(trace.in_contact, bool)
+    """The recordings-index row of a trace; ``outcome`` in the episodes table's vocabulary (:func:`trace_outcome`)."""
+    starts = contact_starts(trace.in_contact)
     return {
         "file": file, "method": trace.method, "dataset": trace.dataset, "seed": int(trace.seed),
         "scene": trace.scene, "ped_id": int(trace.ped_id),
-        "outcome": OUTCOMES.get(Reason(trace.reason), str(trace.reason)),
-        "collided": bool(contact.any()),
-        "contact_events": int((contact & ~np.concatenate([[False], contact[:-1]])).sum()),
+        "outcome": trace_outcome(trace),
+        "collided": bool(starts.any()),
+        "contact_events": int(starts.sum()),
         "n_steps": trace.n_steps,
     }
 
@@ -391,7 +392,7 @@ def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame
                          ["file", *KEYS, "outcome", "collided", "contact_events", "n_steps"])
     if episodes is not None and len(episodes) and len(index):
         keys = [k for k in KEYS if k in episodes.columns]
-        # The episodes table is authoritative for what it has (e.g. its finer ``outcome``).
+        # The episodes table is authoritative for what it has (its ``outcome`` is the same word).
         extra = [c for c in episodes.columns if c not in keys and c not in ("file", "bytes")]
         if keys and extra:
             index = index.drop(columns=[c for c in extra if c in index.columns])
@@ -402,7 +403,7 @@ def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame
                 raise ValueError(f"episodes table has duplicate rows for keys {keys}")
             index = index.merge(ep, on=keys, how="left", validate="one_to_one")
     if len(index):
-        index["_fail"] = ~index["outcome"].isin(["goal", "success"])
+        index["_fail"] = index["outcome"] != "success"
         index["collided"] = index["collided"].astype(bool)
         index = index.sort_values(["collided", "_fail", "contact_events", "method", "dataset", "seed", "scene",
                                    "ped_id"], ascending=[False, False, False, True, True, True, True, True],
@@ -411,8 +412,10 @@ def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame
 
 
 def write_recordings(out_dir: Path, traces: list[EpisodeTrace], scenes: dict[str, Scene],
-                     episodes: pd.DataFrame | None, params) -> pd.DataFrame:
+                     episodes: pd.DataFrame | None, env: EnvConfig, features: FeaturesConfig) -> pd.DataFrame:
     """One .rrd per trace in ``out_dir`` plus ``out_dir/index.parquet``; returns the index.
+
+    ``env`` and ``features`` are the params sections :func:`write_recording` reads.
 
     The folder is built beside ``out_dir`` and renamed into place only when every file and the
     index are written, so a failure leaves ``out_dir`` as it was.
@@ -428,9 +431,9 @@ def write_recordings(out_dir: Path, traces: list[EpisodeTrace], scenes: dict[str
     with atomic_dir(out_dir) as tmp:
         rows = []
         for trace, name in zip(traces, names):
-            size = write_recording(tmp / name, scenes[trace.scene], trace, params)
+            size = write_recording(tmp / name, scenes[trace.scene], trace, env, features)
             rows.append({**index_row(trace, name), "bytes": size})
         index = build_index(rows, episodes)
-        with atomic_path(tmp / "index.parquet") as p:
+        with atomic_path(RecordingsFolder(tmp).index_path) as p:
             index.to_parquet(p, index=False)
     return index

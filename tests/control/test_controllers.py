@@ -7,9 +7,12 @@ import pytest
 import torch
 
 from socialnav.config import BASELINE_METHODS, Params
-from socialnav.control import LearnedPolicy, PotentialField, make_controller
+from socialnav.control.baselines import PotentialField
+from socialnav.control.learned import LearnedPolicy
+from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
-from socialnav.env import KEEP, N_ACTIONS, EnvParams, reset, step
+from socialnav.env.actions import N_ACTIONS
+from socialnav.env.replay import EnvParams, reset, step, step_decision
 from socialnav.errors import InputError
 from socialnav.eval.metrics import episode_metrics
 from socialnav.eval.rollout import rollout_scene
@@ -17,7 +20,15 @@ from socialnav.features.core import make_feature_set
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 PARAMS = Params()
-ENV = EnvParams.from_config(PARAMS.env)
+ENV = EnvParams.from_config(PARAMS.env, fps=25.0)
+
+
+def _make(method, env=ENV, **kwargs):
+    return make_controller(method, env, PARAMS.baselines, PARAMS.features, **kwargs)
+
+
+def _metrics(traces):
+    return episode_metrics(traces, ENV.dt, PARAMS.eval.intimate, PARAMS.eval.personal)
 
 
 def _scene(tracks):
@@ -39,14 +50,14 @@ def _crossing():
 
 
 def _run(method, scene, cols, controller=None):
-    ctrl = controller or make_controller(method, PARAMS, ENV)
+    ctrl = controller or _make(method)
     return rollout_scene(scene, np.asarray(cols), ctrl, ENV, PARAMS.features, method=method, seed=0,
                          dataset="synthetic")
 
 
 def test_potential_field_drives_straight_in_an_empty_scene():
     (tr,) = _run("potential_field", _empty_walker(), [0])
-    m = episode_metrics([tr], ENV.dt).iloc[0]
+    m = _metrics([tr]).iloc[0]
     assert m["goal_reached"] and m["success"]
     assert m["orientation_total_deg"] == pytest.approx(0.0, abs=1e-9)
     np.testing.assert_allclose(np.diff(tr.heading), 0.0, atol=1e-12)
@@ -72,14 +83,14 @@ def test_potential_field_slows_near_pedestrians():
     scene = _crossing()
     s, obs = reset(scene, np.array([0]), ENV, frame=np.array([0]), pos=np.array([[3.5, 0.0]]))
     _, speed = ctrl.motion(obs, s)
-    assert speed[0] < ctrl.preferred_speed * 0.8
+    assert speed[0] < PARAMS.baselines.potential_field.preferred_speed * 0.8
 
 
 @pytest.mark.parametrize("method", ["potential_field", "social_force", "orca"])
 def test_goal_seeking_controllers_reach_the_goal_when_facing_away(method):
     scene = _empty_walker()
     s, obs = reset(scene, np.array([0]), ENV, heading=np.array([np.pi]), speed=np.array([0.0]))
-    ctrl = make_controller(method, PARAMS, ENV)
+    ctrl = _make(method)
     ctrl.reset(scene, s)
     for _ in range(int(s.horizon[0])):
         s, obs = step(scene, s, ctrl.act(obs, s), ENV, terminate_on_collision=False)
@@ -96,9 +107,9 @@ def _head_on():
 @pytest.mark.parametrize("method", ["potential_field", "social_force", "orca"])
 def test_avoiding_controllers_keep_more_distance_than_keep_course(method):
     scene = _head_on()
-    blind = episode_metrics(_run("keep_course", scene, [0]), ENV.dt).iloc[0]
+    blind = _metrics(_run("keep_course", scene, [0])).iloc[0]
     assert blind["collisions"] == 1
-    m = episode_metrics(_run(method, scene, [0]), ENV.dt).iloc[0]
+    m = _metrics(_run(method, scene, [0])).iloc[0]
     assert m["goal_reached"] and m["min_ped_distance"] > blind["min_ped_distance"]
     if method == "potential_field":
         assert m["collisions"] == 0 and m["min_ped_distance"] > 0.3
@@ -111,20 +122,44 @@ def test_avoiding_controllers_keep_more_distance_than_keep_course(method):
 def test_keep_course_and_ground_truth_actions():
     scene = _crossing()
     (k,) = _run("keep_course", scene, [0])
-    assert (k.actions == KEEP).all()
+    assert (k.actions == ENV.actions.keep).all()
     (g,) = _run("ground_truth", scene, [0])
     assert (g.actions == -1).all()
     np.testing.assert_allclose(g.pos, scene.positions[g.frames, 0], atol=1e-6)
 
 
-def test_constant_velocity_accelerates_to_the_pedestrian_velocity_from_rest():
-    params = Params(env={"init_motion": "rest"})
-    env = EnvParams.from_config(params.env)
+def _l_walker():
+    """Walks 2 s along +x, then 2 s along +y, at 1 m/s: mean speed 1 m/s, goal 2·√2 m away at 45°."""
+    leg = straight_track((0.0, 0.0), (1.0, 0.0), 51)
+    turn = straight_track((2.0, 0.0), (0.0, 1.0), 51)
+    return _scene([np.concatenate([leg, turn[1:]])])
+
+
+def test_straight_to_goal_heads_for_the_goal_at_the_pedestrians_mean_speed():
+    scene = _l_walker()
+    assert scene.mean_speeds(np.array([0]))[0] == pytest.approx(1.0, abs=1e-4)
+    (tr,) = _run("straight_to_goal", scene, [0])
+    m = _metrics([tr]).iloc[0]
+    assert m["success"] and tr.n_steps < 100                       # the straight line is shorter than the L
+    turned = slice(5, None)                                        # 45° from the initial +x heading: 5 turns
+    to_goal = np.arctan2(2.0 - tr.pos[:, 1], 2.0 - tr.pos[:, 0])
+    dq, vq = np.deg2rad(10.0), 0.1125                              # the action quanta
+    assert np.abs(np.angle(np.exp(1j * (tr.heading - to_goal))))[turned].max() <= dq
+    assert np.abs(tr.speed - 1.0).max() <= vq
+    assert m["path_length_ratio"] < 1.05
+
+
+def test_straight_to_goal_from_rest_accelerates_to_the_mean_speed_and_ignores_pedestrians():
+    env = EnvParams.from_config(PARAMS.env.model_copy(update={"init_motion": "rest"}), fps=25.0)
     scene = _empty_walker()
-    ctrl = make_controller("constant_velocity", params, env)
-    (tr,) = rollout_scene(scene, np.array([0]), ctrl, env, params.features, method="constant_velocity", seed=0,
-                          dataset="synthetic")
-    assert tr.speed[0] == 0.0 and tr.speed[-1] == pytest.approx(np.hypot(1.0, 0.5), abs=0.06)
+    (tr,) = rollout_scene(scene, np.array([0]), _make("straight_to_goal", env), env, PARAMS.features,
+                          method="straight_to_goal", seed=0, dataset="synthetic")
+    v = np.hypot(1.0, 0.5)
+    assert tr.speed[0] == 0.0 and tr.reason == 1
+    assert np.abs(tr.speed[20:] - v).max() <= 0.1125
+    # Head-on: it walks straight through the oncoming walker, like keep course.
+    blind = _metrics(_run("straight_to_goal", _head_on(), [0])).iloc[0]
+    assert blind["collisions"] == 1 and blind["orientation_total_deg"] == pytest.approx(0.0, abs=1e-9)
 
 
 def _check_traces(traces, cols):
@@ -174,24 +209,23 @@ def test_learned_policy_is_greedy_over_its_logits(real_scene_factory):
 
 def test_make_controller_errors_and_checkpoint_loading(monkeypatch):
     with pytest.raises(InputError, match="expected one of"):
-        make_controller("nope", PARAMS, ENV)
+        _make("nope")
     with pytest.raises(InputError, match="checkpoint"):
-        make_controller("irl_risk", PARAMS, ENV)
+        _make("irl_risk")
     import socialnav.rl.checkpoint as ck
 
     monkeypatch.setattr(ck, "load_policy", lambda path: (PolicyNet(66, 8), None, {"feature_set": "risk"}))
-    ctrl = make_controller("rl_risk", PARAMS, ENV, checkpoint="x.pt")
-    assert isinstance(ctrl, LearnedPolicy) and ctrl.feature_set.name == "risk" and ctrl.reward_net is None
+    ctrl = _make("rl_risk", checkpoint="x.pt")
+    assert isinstance(ctrl, LearnedPolicy) and ctrl.feature_set.name == "risk" and not ctrl.has_reward
 
 
 def test_learned_policy_with_a_control_interval_replays_its_training_dynamics():
     # Evaluation steps every frame and the controller decides every k-th; training steps one decision
     # (k frames) at a time. Same policy, same scene: the same actions and the same positions at decisions.
-    from socialnav.env.replay import step_decision
     from socialnav.rl.a2c import greedy_actor
 
     k = 5
-    env = EnvParams.from_config(PARAMS.env.model_copy(update={"control_every": k}))
+    env = EnvParams.from_config(PARAMS.env.model_copy(update={"control_every": k}), fps=25.0)
     scene = _scene([straight_track((0.0, 0.0), (1.0, 0.5), 150), straight_track((0.5, 3.0), (0.8, -0.6), 150)])
     torch.manual_seed(3)
     fs = make_feature_set("risk", PARAMS.features, env)
@@ -210,12 +244,36 @@ def test_learned_policy_with_a_control_interval_replays_its_training_dynamics():
         np.testing.assert_allclose(s.pos[0], trace.pos[(j + 1) * k], atol=1e-9)
 
 
-def test_keep_course_uses_the_tables_keep_action_whatever_the_table():
+def test_keeping_course_uses_the_tables_keep_action_whatever_the_table():
     # A table whose zero heading change is not at index 3: action 17 would turn -30 deg every step.
-    cfg = PARAMS.env.model_copy(update={"heading_deltas_deg": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0]})
-    env = EnvParams.from_config(cfg)
+    # keep_course, the learned policy's hold between decisions and step_decision's hold all keep
+    # heading and speed.
+    k = 5
+    cfg = PARAMS.env.model_copy(update={"heading_deltas_deg": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0],
+                                        "control_every": k})
+    env = EnvParams.from_config(cfg, fps=25.0)
+    assert env.actions.keep == 20 and env.actions.dh[17] != 0
     scene = _empty_walker()
-    trace = rollout_scene(scene, np.array([0]), make_controller("keep_course", PARAMS, env), env, PARAMS.features,
+    trace = rollout_scene(scene, np.array([0]), _make("keep_course", env), env, PARAMS.features,
                           method="keep_course", seed=0, dataset="synthetic")[0]
-    assert env.actions.keep == 20 and (trace.actions == 20).all()
+    assert (trace.actions == 20).all()
     np.testing.assert_allclose(trace.heading, trace.heading[0])
+    np.testing.assert_allclose(trace.speed, trace.speed[0])
+
+    torch.manual_seed(0)
+    fs = make_feature_set("risk", PARAMS.features, env)
+    learned = LearnedPolicy(env, "irl_risk", PolicyNet(fs.dim, 16), fs)
+    trace = rollout_scene(scene, np.array([0]), learned, env, PARAMS.features, method="irl_risk", seed=0,
+                          dataset="synthetic")[0]
+    held = np.arange(trace.n_steps) % k != 0
+    assert (trace.actions[held] == 20).all()
+    after_hold = np.flatnonzero(held) + 1                         # each held step keeps the heading and speed
+    np.testing.assert_allclose(trace.heading[after_hold], trace.heading[after_hold - 1])
+    np.testing.assert_allclose(trace.speed[after_hold], trace.speed[after_hold - 1])
+
+    s, _ = reset(scene, np.array([0]), env)
+    s1, _ = step_decision(scene, s, np.array([env.actions.index(0, 3)]), env)   # -60 deg, +0.1125 m/s, then hold
+    np.testing.assert_allclose(s1.heading, s.heading - np.deg2rad(60.0))
+    np.testing.assert_allclose(s1.speed, s.speed + 0.1125)
+    step_len = np.hypot(*(s1.pos - s.pos).T) / k
+    np.testing.assert_allclose(step_len, s1.speed * env.dt, rtol=1e-9)   # straight: k equal steps in one line

@@ -42,6 +42,30 @@ def test_parquet_round_trip(tmp_path):
     np.testing.assert_array_equal(back.present, s.present)
 
 
+def test_load_takes_the_fps_from_the_metadata(tmp_path):
+    s = _scene()
+    s.to_table().to_parquet(tmp_path / "x.parquet")
+    with pytest.raises(SceneError, match=r"x\.json: scene metadata not found"):
+        Scene.load(tmp_path / "x.parquet")
+    (tmp_path / "x.json").write_text(json.dumps({"name": "x"}))
+    with pytest.raises(SceneError, match=r"x\.json: expected a key 'fps'"):
+        Scene.load(tmp_path / "x.parquet")
+    (tmp_path / "x.json").write_text(json.dumps({"fps": 12.5}))
+    assert Scene.load(tmp_path / "x.parquet").fps == 12.5
+
+
+def test_goals_and_mean_speeds():
+    # Ped 1: 9 frames of 1 m/s along x; ped 2: 1 m/s along y, then stands for 4 frames.
+    hold = np.concatenate([straight_track((1, 1), (0, 1), 5), np.tile([[1.0, 1.16]], (4, 1))])
+    s = scene_from_tracks([straight_track((0, 0), (1, 0), 10), hold], starts=[0, 1])
+    np.testing.assert_allclose(s.goals(np.array([1, 0])), [[1.0, 1.16], [0.36, 0.0]], atol=1e-6)
+    assert s.goals(np.array([0])).dtype == np.float64
+    # Path length / duration: ped 2 walks 0.16 m in 8 frames (0.32 s) -> 0.5 m/s.
+    np.testing.assert_allclose(s.mean_speeds(np.array([0, 1])), [1.0, 0.5], atol=1e-5)
+    one = scene_from_tracks([np.zeros((1, 2)), straight_track((0, 0), (1, 0), 3)])
+    assert one.mean_speeds(np.array([0]))[0] == 0.0                  # a one-frame track has no speed
+
+
 def test_scene_without_needed_arrays_fails_clearly(tmp_path):
     table = _scene().to_table().drop(columns=["vx"])
     with pytest.raises(SceneError, match=r"lacks column\(s\) \['vx'\]"):

@@ -7,13 +7,21 @@ import pytest
 
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
-from socialnav.env import EnvParams, Reason, reset, step
-from socialnav.env.replay import decision_horizons, decisions_taken, step_decision, step_ground_truth_decision
+from socialnav.env.replay import (
+    EnvParams,
+    Reason,
+    decision_horizons,
+    decisions_taken,
+    reset,
+    step,
+    step_decision,
+    step_ground_truth_decision,
+)
 from socialnav.features.core import make_feature_set
 from socialnav.irl.svf import collect_states
 
 K = 10
-P = EnvParams.from_config(EnvConfig(control_every=K))
+P = EnvParams.from_config(EnvConfig(control_every=K), fps=25.0)
 
 
 def _scene(extra=()):
@@ -43,7 +51,7 @@ def test_a_decision_is_applied_once_and_held_for_k_frames():
 
 def test_k_equal_one_is_a_plain_step():
     scene = _scene()
-    p1 = EnvParams.from_config(EnvConfig(control_every=1))
+    p1 = EnvParams.from_config(EnvConfig(control_every=1), fps=25.0)
     s, _ = reset(scene, np.array([0]), p1)
     a, b = step_decision(scene, s, np.array([5]), p1)[0], step(scene, s, np.array([5]), p1)[0]
     np.testing.assert_array_equal(a.pos, b.pos)

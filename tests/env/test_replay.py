@@ -7,20 +7,30 @@ import pytest
 
 from socialnav.config import EnvConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
-from socialnav.env import KEEP, N_ACTIONS, EnvParams, Reason, reset, step, step_ground_truth
-from socialnav.env.replay import action_for_motion
+from socialnav.env.actions import N_ACTIONS, ActionTable
+from socialnav.env.replay import EnvParams, Reason, action_for_motion, reset, step, step_ground_truth
 
-P = EnvParams.from_config(EnvConfig())
+P = EnvParams.from_config(EnvConfig(), fps=25.0)
 
 
 def test_action_table_layout():
     a = np.arange(N_ACTIONS)
-    assert KEEP == 17 and P.actions.keep == 17
+    assert P.actions.keep == 17
     assert P.actions.dh[17] == 0 and P.actions.dv[17] == 0
     np.testing.assert_allclose(np.rad2deg(P.actions.dh[a % 7 == 0]), -30.0)
     np.testing.assert_allclose(np.rad2deg(P.actions.dh[a % 7 == 6]), 30.0)
     np.testing.assert_allclose(P.actions.dv[a // 7 == 4], 0.225)
     assert P.actions.index(3, 2) == 17
+
+
+def test_action_table_needs_a_keep_action():
+    # The hold between decisions and keep_course need an action that changes neither heading nor speed.
+    with pytest.raises(ValueError, match=r"heading_deltas_deg: expected a zero change"):
+        ActionTable.from_deltas([-35.0, -25.0, -15.0, -5.0, 5.0, 15.0, 25.0], [-0.2, -0.1, 0.0, 0.1, 0.2])
+    with pytest.raises(ValueError, match=r"speed_deltas: expected a zero change"):
+        ActionTable.from_deltas([-30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0], [-0.2, -0.1, 0.05, 0.1, 0.2])
+    shifted = ActionTable.from_deltas([-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0], [0.0, 0.1, 0.2, 0.3, 0.4])
+    assert shifted.keep == 6 and shifted.dh[6] == 0 and shifted.dv[6] == 0
 
 
 def _walker_scene(n=60, v=(1.0, 0.0), extra=()):
@@ -34,7 +44,7 @@ def test_keep_course_moves_speed_times_dt():
     scene = _walker_scene()
     s, _ = reset(scene, np.array([0]), P)
     assert s.heading[0] == pytest.approx(0.0) and s.speed[0] == pytest.approx(1.0, abs=1e-5)
-    s2, _ = step(scene, s, np.array([KEEP]), P)
+    s2, _ = step(scene, s, np.array([P.actions.keep]), P)
     np.testing.assert_allclose(s2.pos[0] - s.pos[0], [1.0 * 0.04, 0.0], atol=1e-6)
     assert s2.t[0] == 1 and s2.frame[0] == s.frame[0] + 1
 
@@ -81,7 +91,7 @@ def test_collision_fires_exactly_at_overlap():
     s, _ = reset(scene, np.array([0]), P)
     hit_step = None
     for k in range(1, 40):
-        s, _ = step(scene, s, np.array([KEEP]), P)
+        s, _ = step(scene, s, np.array([P.actions.keep]), P)
         if s.done[0]:
             hit_step = k
             break
@@ -93,14 +103,14 @@ def test_collision_fires_exactly_at_overlap():
     # Without termination the contact is counted once and the episode goes on.
     s, _ = reset(scene, np.array([0]), P)
     for _ in range(30):
-        s, _ = step(scene, s, np.array([KEEP]), P, terminate_on_collision=False)
+        s, _ = step(scene, s, np.array([P.actions.keep]), P, terminate_on_collision=False)
     assert not s.done[0] and s.contacts[0] == 1 and s.ever_collided[0]
 
 
 def test_absorbing_terminal_state_does_not_move():
     scene = _walker_scene(n=10)
     s, _ = reset(scene, np.array([0]), P, goal=np.array([[1.05, 1.0]]))
-    s, _ = step(scene, s, np.array([KEEP]), P)
+    s, _ = step(scene, s, np.array([P.actions.keep]), P)
     assert s.done[0] and s.reason[0] == Reason.GOAL
     pos, t = s.pos.copy(), s.t.copy()
     for a in (0, 34, 17):
@@ -127,7 +137,7 @@ def test_clipped_to_scene_bounds():
     s, _ = reset(scene, np.array([0]), P, heading=np.array([np.pi / 2]), speed=np.array([1.8]),
                  goal=np.array([[100.0, 100.0]]))
     for _ in range(200):
-        s, _ = step(scene, s, np.array([KEEP]), P)
+        s, _ = step(scene, s, np.array([P.actions.keep]), P)
     assert ymin <= s.pos[0, 1] <= ymax and xmin <= s.pos[0, 0] <= xmax
 
 
@@ -174,7 +184,7 @@ def test_action_for_motion_picks_matching_action():
     s, _ = reset(scene, np.array([0, 0, 0]), P)
     want_h = np.deg2rad([0.0, 20.0, -90.0])
     a = action_for_motion(s, want_h, np.array([1.0, 1.0, 1.0]), P)
-    assert a[0] == KEEP
+    assert a[0] == P.actions.keep
     assert a[1] % 7 == 5          # +20 deg
     assert a[2] % 7 == 0          # turn as hard right as allowed
 

@@ -10,6 +10,7 @@ import pytest
 import torch
 
 from pipeline import evaluate
+from socialnav.artifacts import ScenesFolder, SeedChoice, Selection, run_folder
 from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.eval.metrics import METRIC_COLUMNS, OUTCOMES, drift_columns
@@ -22,14 +23,14 @@ TINY = {"eval": {"max_peds": 12, "bootstrap": 50, "datasets": {"students001": ["
 @pytest.fixture(scope="module")
 def scenes_dir(tmp_path_factory, real_scene_factory):
     d = tmp_path_factory.mktemp("scenes")
-    real_scene_factory("students001").to_table().to_parquet(d / "students001.parquet", index=False)
+    ScenesFolder(d).save(real_scene_factory("students001"))
     return d
 
 
 def test_ground_truth_evaluation(scenes_dir, tmp_path):
     params = Params(**TINY)
-    m = evaluate.run(params, "ground_truth", "students001", scenes_dir, tmp_path / "models", tmp_path / "out",
-                     recordings=None, progress=False)
+    m = evaluate.run(params, "ground_truth", "students001", scenes_dir, tmp_path / "out", recordings=None,
+                     progress=False)
     ep = pd.read_parquet(tmp_path / "out" / "episodes.parquet")
     assert len(ep) == 12 and (ep["seed"] == 0).all() and ep["ped_id"].is_unique
     for col in ["method", "seed", "dataset", "scene", "ped_id", "outcome", "steps", "horizon",
@@ -45,58 +46,82 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
     assert g["mean"] == 1.0 and g["boot_lo"] == g["boot_hi"] == 1.0 and g["seed_lo"] is None and g["n_seeds"] == 1
 
 
+def _selection(tmp_path, iterations=(1, 1), best_seed=1):
+    """A selected.json naming ``iterations`` of seeds 0, 1 and (empty) checkpoint files where it says."""
+    runs = tmp_path / "models" / "irl_risk" / "seeds"
+    for k, it in enumerate(iterations):
+        path = run_folder(runs, k).checkpoint(it)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("")
+    sel = Selection(method="irl_risk", select_by="svf_diff", best_seed=best_seed,
+                    seeds={k: SeedChoice(iteration=it, svf_diff=0.5, goal_rate=0.1) for k, it in enumerate(iterations)})
+    sel.write(tmp_path / "selected.json")
+    return tmp_path / "selected.json", runs
+
+
 def test_learned_method_uses_selected_checkpoints_per_seed(scenes_dir, tmp_path, monkeypatch):
     import socialnav.rl.checkpoint as ck
 
+    loaded = []
+
     def fake_load(path):
-        torch.manual_seed(int(path.stem[-1]))
+        loaded.append(path)
+        torch.manual_seed(int(path.parent.parent.name.removeprefix("seed_")))
         return PolicyNet(66, 16), RewardNet(68, 8), {"feature_set": "risk"}
 
     monkeypatch.setattr(ck, "load_policy", fake_load)
-    models = tmp_path / "models"
-    (models / "irl_risk").mkdir(parents=True)
-    for k in (0, 1):
-        (models / "irl_risk" / f"ck{k}").write_text("")
-    (models / "irl_risk" / "selected.json").write_text(json.dumps({
-        "method": "irl_risk", "best_seed": 1,
-        "seeds": {str(k): {"iteration": 1, "svf_diff": 0.5, "checkpoint": f"ck{k}"} for k in (0, 1)}}))
+    selection, runs = _selection(tmp_path, iterations=(3, 5))
     params = Params(**TINY)
     recorded = {}
-
-    def fake_write(out_dir, traces, scenes, episodes, params):
-        recorded.update(traces=traces, episodes=episodes)
-        return pd.DataFrame()
-
-    monkeypatch.setattr(evaluate, "write_recordings",
-                        lambda rec, traces, scenes, episodes, params: fake_write(rec, traces, scenes, episodes, params))
-    m = evaluate.run(params, "irl_risk", "students001", scenes_dir, models, tmp_path / "out",
+    monkeypatch.setattr(evaluate, "_record", lambda folder, traces, scenes, episodes, params:
+                        recorded.update(traces=traces, episodes=episodes))
+    m = evaluate.run(params, "irl_risk", "students001", scenes_dir, tmp_path / "out", selection=selection, runs=runs,
                      recordings=tmp_path / "rec", progress=False)
+    assert sorted(loaded) == [runs / "seed_0" / "checkpoints" / "iter_3.pt",
+                              runs / "seed_1" / "checkpoints" / "iter_5.pt"]
     assert m["seeds"] == [0, 1] and m["n_rows"] == 24 and m["metrics"]["success"]["n_seeds"] == 2
     traces = recorded["traces"]
-    assert {t.seed for t in traces} == {1} and 2 <= len(traces) <= 4
+    assert {t.seed for t in traces} == {1} and 2 <= len(traces) <= 4          # the best seed's episodes
     assert all(t.reward is not None for t in traces)
     assert list(recorded["episodes"]["ped_id"]) == [t.ped_id for t in traces]
 
 
-def test_recordings_are_written_when_viz_is_available(scenes_dir, tmp_path):
-    viz = pytest.importorskip("socialnav.viz")
-    if not hasattr(viz, "write_recordings"):
-        pytest.skip("socialnav.viz.write_recordings not available yet")
+def test_recordings_are_written(scenes_dir, tmp_path):
     params = Params(**{**TINY, "eval": {**TINY["eval"], "max_peds": 3, "drift_segments": [10]}})
-    evaluate.run(params, "potential_field", "students001", scenes_dir, tmp_path / "models", tmp_path / "out",
-                 recordings=tmp_path / "rec", progress=False)
+    evaluate.run(params, "potential_field", "students001", scenes_dir, tmp_path / "out", recordings=tmp_path / "rec",
+                 progress=False)
     assert len(list((tmp_path / "rec").glob("*.rrd"))) >= 2
 
 
 def test_input_errors(scenes_dir, tmp_path):
     params = Params(**TINY)
     with pytest.raises(InputError, match="students001"):
-        evaluate.run(params, "ground_truth", "nowhere", scenes_dir, tmp_path, tmp_path / "o", progress=False)
+        evaluate.run(params, "ground_truth", "nowhere", scenes_dir, tmp_path / "o", progress=False)
     with pytest.raises(InputError, match="potential_field"):
-        evaluate.run(params, "nope", "students001", scenes_dir, tmp_path, tmp_path / "o", progress=False)
-    with pytest.raises(InputError, match="selected.json"):
-        evaluate.run(params, "irl_risk", "students001", scenes_dir, tmp_path / "models", tmp_path / "o",
+        evaluate.run(params, "nope", "students001", scenes_dir, tmp_path / "o", progress=False)
+    with pytest.raises(InputError, match="give --selection"):
+        evaluate.run(params, "irl_risk", "students001", scenes_dir, tmp_path / "o", progress=False)
+    with pytest.raises(InputError, match="selected.json: selection not found"):
+        evaluate.run(params, "irl_risk", "students001", scenes_dir, tmp_path / "o",
+                     selection=tmp_path / "selected.json", runs=tmp_path, progress=False)
+    with pytest.raises(InputError, match="baseline: it takes no --selection"):
+        evaluate.run(params, "orca", "students001", scenes_dir, tmp_path / "o", selection=tmp_path / "selected.json",
                      progress=False)
     with pytest.raises(InputError, match="scene file not found"):
-        evaluate.run(params, "ground_truth", "students001", tmp_path / "empty", tmp_path, tmp_path / "o",
-                     progress=False)
+        evaluate.run(params, "ground_truth", "students001", tmp_path / "empty", tmp_path / "o", progress=False)
+    assert not (tmp_path / "o").exists()
+
+
+def test_selection_errors_name_the_seed_and_the_checkpoint(scenes_dir, tmp_path):
+    selection, runs = _selection(tmp_path)
+    with pytest.raises(InputError, match=r"no selected iteration for seed\(s\) \[2\]"):
+        evaluate.run(Params(**{**TINY, "train": {"seeds": [0, 2]}}), "irl_risk", "students001", scenes_dir,
+                     tmp_path / "o", selection=selection, runs=runs, progress=False)
+    run_folder(runs, 1).checkpoint(1).unlink()
+    with pytest.raises(InputError, match=r"seed_1/checkpoints/iter_1\.pt: checkpoint of iteration 1 not found"):
+        evaluate.run(Params(**TINY), "irl_risk", "students001", scenes_dir, tmp_path / "o", selection=selection,
+                     runs=runs, progress=False)
+    with pytest.raises(InputError, match="selection of method 'irl_risk', expected 'rl_risk'"):
+        evaluate.run(Params(**TINY), "rl_risk", "students001", scenes_dir, tmp_path / "o", selection=selection,
+                     runs=runs, progress=False)
+    assert not (tmp_path / "o").exists()

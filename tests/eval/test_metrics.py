@@ -6,15 +6,17 @@ import numpy as np
 import pytest
 
 from socialnav.config import Params
-from socialnav.control import make_controller
+from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
-from socialnav.env import EnvParams, Reason
+from socialnav.env.replay import EnvParams, Reason, contact_starts
 from socialnav.eval.metrics import OUTCOMES, episode_metrics
+from socialnav.eval.outcome import outcome
 from socialnav.eval.rollout import drift, segment_starts
 from socialnav.eval.trace import EpisodeTrace
 
 PARAMS = Params()
-ENV = EnvParams.from_config(PARAMS.env)
+ENV = EnvParams.from_config(PARAMS.env, fps=25.0)
+RADII = (PARAMS.eval.intimate, PARAMS.eval.personal)   # 0.45 m, 1.2 m
 
 
 def trace(heading, pos=None, contact=None, min_d=None, reason=Reason.GOAL, goal=None):
@@ -32,7 +34,7 @@ def trace(heading, pos=None, contact=None, min_d=None, reason=Reason.GOAL, goal=
 
 
 def test_straight_path_has_no_orientation_change_and_ratio_one():
-    m = episode_metrics([trace(np.zeros(11))], ENV.dt).iloc[0]
+    m = episode_metrics([trace(np.zeros(11))], ENV.dt, *RADII).iloc[0]
     assert m["orientation_change_deg"] == 0.0 and m["orientation_total_deg"] == 0.0
     assert m["path_length"] == pytest.approx(0.4) and m["path_length_ratio"] == pytest.approx(1.0)
     assert m["time_to_goal_s"] == pytest.approx(10 * ENV.dt) and m["outcome"] == "success"
@@ -40,12 +42,12 @@ def test_straight_path_has_no_orientation_change_and_ratio_one():
 
 
 def test_turns_are_wrapped():
-    left = episode_metrics([trace([0, 0, 10, 10, 10])], ENV.dt).iloc[0]
+    left = episode_metrics([trace([0, 0, 10, 10, 10])], ENV.dt, *RADII).iloc[0]
     assert left["orientation_total_deg"] == pytest.approx(10.0)
     assert left["orientation_change_deg"] == pytest.approx(10.0 / 4)
-    across = episode_metrics([trace([175, -175, -175])], ENV.dt).iloc[0]   # +10° through ±180°, not 350°
+    across = episode_metrics([trace([175, -175, -175])], ENV.dt, *RADII).iloc[0]   # +10° through ±180°, not 350°
     assert across["orientation_total_deg"] == pytest.approx(10.0)
-    zigzag = episode_metrics([trace([0, 10, 0, -10])], ENV.dt).iloc[0]
+    zigzag = episode_metrics([trace([0, 10, 0, -10])], ENV.dt, *RADII).iloc[0]
     assert zigzag["orientation_total_deg"] == pytest.approx(30.0)
 
 
@@ -56,7 +58,7 @@ def test_contact_events_and_outcomes():
         trace(np.zeros(6), contact=[True, True, False, True, True, False]),   # at reset + once more
         trace(np.zeros(6), contact=touching, reason=Reason.TIMEOUT),
         trace(np.zeros(6), reason=Reason.TIMEOUT),
-    ], ENV.dt)
+    ], ENV.dt, *RADII)
     assert rows["collisions"].tolist() == [1, 2, 1, 0]
     assert rows["outcome"].tolist() == ["goal_after_collision", "goal_after_collision", "collision", "timeout"]
     assert set(rows["outcome"]) <= set(OUTCOMES)
@@ -66,15 +68,15 @@ def test_contact_events_and_outcomes():
 
 
 def test_space_fractions_and_min_distance():
-    m = episode_metrics([trace(np.zeros(4), min_d=[2.0, 1.0, 0.4, 0.3])], ENV.dt).iloc[0]
+    m = episode_metrics([trace(np.zeros(4), min_d=[2.0, 1.0, 0.4, 0.3])], ENV.dt, *RADII).iloc[0]
     assert m["min_ped_distance"] == pytest.approx(0.3)
     assert m["intimate_fraction"] == pytest.approx(0.5) and m["personal_fraction"] == pytest.approx(0.75)
 
 
 def test_metrics_are_per_episode_in_a_batch():
     a, b = trace(np.zeros(11)), trace([0, 0, 10, 10, 10])
-    both = episode_metrics([a, b], ENV.dt)
-    alone = [episode_metrics([t], ENV.dt).iloc[0] for t in (a, b)]
+    both = episode_metrics([a, b], ENV.dt, *RADII)
+    alone = [episode_metrics([t], ENV.dt, *RADII).iloc[0] for t in (a, b)]
     for i, row in enumerate(alone):
         assert both["orientation_total_deg"].iloc[i] == pytest.approx(row["orientation_total_deg"])
         assert both["path_length"].iloc[i] == pytest.approx(row["path_length"])
@@ -89,7 +91,7 @@ def test_segment_starts():
 def test_ground_truth_has_zero_drift(real_scene_factory):
     scene = real_scene_factory("students001")
     cols = np.arange(25)
-    gt = make_controller("ground_truth", PARAMS, ENV)
+    gt = make_controller("ground_truth", ENV, PARAMS.baselines, PARAMS.features)
     for s in PARAMS.eval.drift_segments:
         d = drift(scene, cols, gt, ENV, s)
         ok = d.segments > 0
@@ -102,9 +104,50 @@ def test_ground_truth_has_zero_drift(real_scene_factory):
 def test_drift_of_a_straight_walker():
     # Keep course follows a constant-velocity pedestrian exactly; standing still drifts by the mean distance walked.
     scene = scene_from_tracks([straight_track((0, 0), (1, 0), 51), np.tile([[5.0, 5.0]], (51, 1))])
-    kc = drift(scene, np.array([0]), make_controller("keep_course", PARAMS, ENV), ENV, 25)
+    kc = drift(scene, np.array([0]), make_controller("keep_course", ENV, PARAMS.baselines, PARAMS.features), ENV, 25)
     assert kc.segments[0] == 2 and kc.mean[0] == pytest.approx(0.0, abs=1e-5)
-    env_rest = EnvParams.from_config(PARAMS.env, v_max=1e-9)  # speed capped to ~0: the agent cannot move
-    still = drift(scene, np.array([0]), make_controller("keep_course", PARAMS, env_rest), env_rest, 25)
+    env_rest = EnvParams.from_config(PARAMS.env, fps=25.0, v_max=1e-9)  # speed capped to ~0: the agent cannot move
+    still = drift(scene, np.array([0]), make_controller("keep_course", env_rest, PARAMS.baselines, PARAMS.features),
+                  env_rest, 25)
     # mean over t = 1..25 of t·0.04 m = 0.52 m, per segment; accumulated over 2 segments.
     assert still.mean[0] == pytest.approx(0.52, abs=1e-4) and still.accumulated[0] == pytest.approx(1.04, abs=2e-4)
+
+
+def test_outcome_vocabulary_is_exhaustive_and_exclusive():
+    goal = np.array([True, True, False, False])
+    collided = np.array([False, True, True, False])
+    assert outcome(goal, collided).tolist() == list(OUTCOMES)
+    assert str(outcome(True, False)) == "success"
+
+
+def test_contact_starts_are_rising_edges():
+    c = np.array([True, True, False, True, False, False, True])
+    assert np.flatnonzero(contact_starts(c)).tolist() == [0, 3, 6]        # a contact at the reset state counts
+    # Batched form (the environment's): this step's contact against the previous step's.
+    assert contact_starts(np.array([True, True, False]), np.array([False, True, True])).tolist() == [True, False,
+                                                                                                     False]
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("frames", np.arange(4), r"frames: expected shape \(6,\), got \(4,\)"),
+    ("frames", np.arange(6.0), "frames: expected integer values, got dtype float64"),
+    ("pos", np.zeros((6, 3)), r"pos: expected shape \(6, 2\), got \(6, 3\)"),
+    ("heading", np.zeros(5), r"heading: expected shape \(6,\)"),
+    ("speed", np.zeros(6, int), "speed: expected float values"),
+    ("goal", np.zeros(3), r"goal: expected shape \(2,\), got \(3,\)"),
+    ("actions", np.zeros((5, 1), int), r"actions: expected shape \(n,\)"),
+    ("actions", np.zeros(5), "actions: expected integer values"),
+    ("in_contact", np.zeros(6), "in_contact: expected bool values"),
+    ("min_ped_dist", np.zeros(7), r"min_ped_dist: expected shape \(6,\)"),
+    ("risk_levels", np.zeros((6, 8), np.int8), r"risk_levels: expected shape \(6, 16\), got \(6, 8\)"),
+    ("risk_levels", np.zeros((6, 16)), "risk_levels: expected integer values"),
+    ("reward", np.zeros(5, np.float32), r"reward: expected shape \(6,\), got \(5,\)"),
+    ("reason", 7, r"reason: expected a Reason \(0 RUNNING, 1 GOAL, 2 COLLISION, 3 TIMEOUT\), got 7"),
+    ("horizon", 0, "horizon: expected H_p >= 1"),
+    ("pos", [[0.0, 0.0]] * 6, "pos: expected a numpy array, got list"),
+])
+def test_episode_trace_validates_every_field(field, value, message):
+    good = trace(np.zeros(6))
+    EpisodeTrace(**{**good.__dict__, "risk_levels": np.zeros((6, 16), np.int8), "reward": np.zeros(6, np.float32)})
+    with pytest.raises(ValueError, match=f"EpisodeTrace.{message}"):
+        EpisodeTrace(**{**good.__dict__, field: value})

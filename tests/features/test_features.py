@@ -5,13 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from socialnav.config import EnvConfig, FeaturesConfig
-from socialnav.env import EnvParams, reset, step
-from socialnav.env.replay import Observation, make_observation
+from socialnav.config import FEATURE_SETS, EnvConfig, FeaturesConfig
+from socialnav.env.replay import EnvParams, Observation, make_observation, reset, step, wrap_angle
 from socialnav.errors import InputError
-from socialnav.features import FEATURE_SETS, make_feature_set, with_terminal_bits
+from socialnav.features.core import make_feature_set, risk_levels, with_terminal_bits
 
-P = EnvParams.from_config(EnvConfig())
+P = EnvParams.from_config(EnvConfig(), fps=25.0)
 CFG = FeaturesConfig()
 RISK = make_feature_set("risk", CFG, P)
 HIGH, MED, LOW = 0, 1, 2
@@ -101,7 +100,7 @@ def test_orientation_change_bins_for_each_heading_action():
     scene = scene_from_tracks([straight_track((1, 1), (0.6, 0.5), 50)] * 1)
     expected = {0: 3, 1: 2, 2: 1, 3: 0, 4: 1, 5: 2, 6: 3}   # |30|->[25,45), |20|->[15,25), |10|->[5,15), 0->[0,5)
     cols = np.zeros(7, np.int64)
-    s, obs = reset(scene, cols, EnvParams.from_config(scene_cfg), heading=np.full(7, 0.7))
+    s, obs = reset(scene, cols, EnvParams.from_config(scene_cfg, fps=scene.fps), heading=np.full(7, 0.7))
     assert (RISK(obs)[:, 12] == 1).all()                 # first step counts as no change
     s, obs = step(scene, s, np.arange(7) + 14, P)
     bins = RISK(obs)[:, 12:18].argmax(axis=1)
@@ -155,6 +154,32 @@ def test_deterministic_and_batch_independent(name, real_scene_factory):
     for k in range(5):
         s, obs = step(scene, s, rng.integers(0, 35, cols.size), P)
         np.testing.assert_array_equal(fs(obs), outs[k])
+
+
+def test_risk_levels_read_the_risk_block_wherever_it_is(real_scene_factory):
+    scene = real_scene_factory("students003")
+    s, obs = reset(scene, np.arange(scene.n_peds), P)
+    for _ in range(3):
+        s, obs = step(scene, s, np.full(s.batch, P.actions.keep), P)
+    computed = risk_levels(obs, CFG)
+    assert computed.shape == (scene.n_peds, 16) and computed.dtype == np.int8 and (computed == HIGH).any()
+    for name, where in (("risk", slice(18, 66)), ("risk_ext", slice(18, 66)), ("sam_gc", None)):
+        fs = make_feature_set(name, CFG, P)
+        assert fs.block_slice("risk") == where
+        np.testing.assert_array_equal(risk_levels(obs, CFG, fs(obs), fs), computed)
+    assert make_feature_set("sam_gc", CFG, P).block_slice("goal_vector") == slice(71, 79)
+
+
+def test_wrap_angle_is_half_open_at_minus_pi():
+    a = np.array([-np.pi, np.pi, 3 * np.pi, -3 * np.pi, 0.1 - 2 * np.pi, 2 * np.pi])
+    np.testing.assert_allclose(wrap_angle(a), [np.pi, np.pi, np.pi, np.pi, 0.1, 0.0], atol=1e-12)
+    # The goal-vector sector and goal-angle bin of a goal straight behind do not depend on the side of ±pi.
+    behind = make_observation(np.zeros((2, 2)), np.array([0.0, 0.0]), np.zeros(2), np.zeros(2),
+                              np.array([[-1.0, 1e-17], [-1.0, -1e-17]]), np.zeros((2, 1, 2)), np.zeros((2, 1, 2)),
+                              np.zeros((2, 1), bool))
+    g = RISK(behind)
+    np.testing.assert_array_equal(g[0, :12], g[1, :12])
+    assert g[0, 4] == 1 and g[0, 8 + 3] == 1                             # sector 4 (behind), |angle| >= 3π/4
 
 
 def test_risk_ext_speed_and_intimate():

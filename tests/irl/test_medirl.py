@@ -8,11 +8,12 @@ import numpy as np
 import pytest
 import torch
 
+from socialnav.artifacts import RunFolder
 from socialnav.config import IrlConfig, RlConfig
 from socialnav.errors import InputError
 from socialnav.irl.medirl import Medirl, return_per_episode, reward_loss, train
 from socialnav.irl.svf import SVF, align
-from socialnav.rl.checkpoint import checkpoint_path, list_checkpoints, load_checkpoint, read_history
+from socialnav.rl.checkpoint import load_checkpoint
 from socialnav.rl.networks import RewardNet
 
 IRL = IrlConfig(iterations=2, rl_updates_per_iter=3, reward_hidden=32)
@@ -59,7 +60,8 @@ def _trainer(tiny, seed=0, learn_reward=True) -> Medirl:
 
 def _run(tiny, out, iterations=2, seed=0, learn_reward=True):
     method = "irl_risk" if learn_reward else "rl_risk"
-    return train(_trainer(tiny, seed, learn_reward), iterations, out, method=method, seed=seed, fingerprint="f")
+    return train(_trainer(tiny, seed, learn_reward), iterations, RunFolder(out), method=method, seed=seed,
+                 fingerprint="f")
 
 
 def assert_same(a, b, path="checkpoint"):
@@ -92,21 +94,21 @@ def test_same_seed_gives_identical_checkpoints_and_history(tiny, tmp_path, learn
     rows_a, _ = _run(tiny, tmp_path / "a", learn_reward=learn_reward)
     rows_b, _ = _run(tiny, tmp_path / "b", learn_reward=learn_reward)
     assert [r["iteration"] for r in rows_a] == [0, 1, 2]
-    assert list(list_checkpoints(tmp_path / "a")) == [0, 1, 2]
+    assert list(RunFolder(tmp_path / "a").checkpoints()) == [0, 1, 2]
     for k in range(3):
-        assert_same(load_checkpoint(checkpoint_path(tmp_path / "a", k)),
-                    load_checkpoint(checkpoint_path(tmp_path / "b", k)))
-    assert _strip(read_history(tmp_path / "a" / "history.tsv")) == _strip(read_history(tmp_path / "b" / "history.tsv"))
-    assert _strip(rows_a) == _strip(read_history(tmp_path / "a" / "history.tsv"))
+        assert_same(load_checkpoint(RunFolder(tmp_path / "a").checkpoint(k)),
+                    load_checkpoint(RunFolder(tmp_path / "b").checkpoint(k)))
+    assert _strip(RunFolder(tmp_path / "a").read_history()) == _strip(RunFolder(tmp_path / "b").read_history())
+    assert _strip(rows_a) == _strip(RunFolder(tmp_path / "a").read_history())
     # Training changed something, and a different seed gives a different run.
-    a0, a2 = (load_checkpoint(checkpoint_path(tmp_path / "a", k)) for k in (0, 2))
+    a0, a2 = (load_checkpoint(RunFolder(tmp_path / "a").checkpoint(k)) for k in (0, 2))
     assert not torch.equal(a0["policy"]["action_head.weight"], a2["policy"]["action_head.weight"])
     if learn_reward:
         assert not torch.equal(a0["reward"]["net.0.weight"], a2["reward"]["net.0.weight"])
     else:
         assert a2["reward"] is None
     _run(tiny, tmp_path / "c", seed=1, learn_reward=learn_reward)
-    c2 = load_checkpoint(checkpoint_path(tmp_path / "c", 2))
+    c2 = load_checkpoint(RunFolder(tmp_path / "c").checkpoint(2))
     assert not torch.equal(a2["policy"]["action_head.weight"], c2["policy"]["action_head.weight"])
 
 
@@ -118,34 +120,35 @@ def test_resume_matches_an_uninterrupted_run(tiny, tmp_path):
     rows, resumed = _run(tiny, tmp_path / "resumed", iterations=2)      # a fresh process would do the same
     assert resumed == 1 and [r["iteration"] for r in rows] == [0, 1, 2]
     for k in range(3):
-        assert_same(load_checkpoint(checkpoint_path(tmp_path / "full", k)),
-                    load_checkpoint(checkpoint_path(tmp_path / "resumed", k)))
-    assert _strip(read_history(tmp_path / "full" / "history.tsv")) == \
-        _strip(read_history(tmp_path / "resumed" / "history.tsv"))
+        assert_same(load_checkpoint(RunFolder(tmp_path / "full").checkpoint(k)),
+                    load_checkpoint(RunFolder(tmp_path / "resumed").checkpoint(k)))
+    assert _strip(RunFolder(tmp_path / "full").read_history()) == \
+        _strip(RunFolder(tmp_path / "resumed").read_history())
 
 
 def test_resume_drops_history_rows_after_the_last_checkpoint(tiny, tmp_path):
     _run(tiny, tmp_path / "full", iterations=2)
     shutil.copytree(tmp_path / "full", tmp_path / "cut")
-    checkpoint_path(tmp_path / "cut", 2).unlink()      # interrupted after writing row 2 but before its checkpoint
+    RunFolder(tmp_path / "cut").checkpoint(2).unlink()      # interrupted after writing row 2 but before its checkpoint
     with open(tmp_path / "cut" / "history.tsv", "a") as f:
         f.write("\t".join(["3"] + ["0.5"] * 9) + "\n")
     rows, resumed = _run(tiny, tmp_path / "cut", iterations=2)
     assert resumed == 1
-    assert _strip(rows) == _strip(read_history(tmp_path / "full" / "history.tsv"))
-    assert_same(load_checkpoint(checkpoint_path(tmp_path / "full", 2)),
-                load_checkpoint(checkpoint_path(tmp_path / "cut", 2)))
+    assert _strip(rows) == _strip(RunFolder(tmp_path / "full").read_history())
+    assert_same(load_checkpoint(RunFolder(tmp_path / "full").checkpoint(2)),
+                load_checkpoint(RunFolder(tmp_path / "cut").checkpoint(2)))
 
 
 def test_checkpoints_of_another_configuration_are_discarded(tiny, tmp_path):
     _run(tiny, tmp_path / "run", iterations=2)
     _run(tiny, tmp_path / "other", iterations=1, seed=1)
     with pytest.warns(UserWarning, match="different run configuration"):
-        rows, resumed = train(_trainer(tiny, seed=1), 1, tmp_path / "run", method="irl_risk", seed=1, fingerprint="f")
-    assert resumed is None and list(list_checkpoints(tmp_path / "run")) == [0, 1]
-    assert_same(load_checkpoint(checkpoint_path(tmp_path / "run", 1)),
-                load_checkpoint(checkpoint_path(tmp_path / "other", 1)))
-    assert len(read_history(tmp_path / "run" / "history.tsv")) == 2
+        rows, resumed = train(_trainer(tiny, seed=1), 1, RunFolder(tmp_path / "run"), method="irl_risk", seed=1,
+                              fingerprint="f")
+    assert resumed is None and list(RunFolder(tmp_path / "run").checkpoints()) == [0, 1]
+    assert_same(load_checkpoint(RunFolder(tmp_path / "run").checkpoint(1)),
+                load_checkpoint(RunFolder(tmp_path / "other").checkpoint(1)))
+    assert len(RunFolder(tmp_path / "run").read_history()) == 2
 
 
 def test_expert_of_another_feature_set_is_refused(tiny, params):

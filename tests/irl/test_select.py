@@ -1,4 +1,4 @@
-"""`select`: the checkpoint kept per seed, by the paper's SVF rule or by the training goal rate."""
+"""`select`: the iteration kept per seed, by the paper's SVF rule or by the training goal rate."""
 
 from __future__ import annotations
 
@@ -6,49 +6,76 @@ import math
 
 import pytest
 
-from pipeline.select import run, select_seed
+from pipeline.select import run
+from socialnav.artifacts import HISTORY_COLUMNS, RunFolder, Selection
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.rl.checkpoint import HISTORY_COLUMNS, checkpoint_path, write_history
+from socialnav.irl.selection import choose
 
 
-def _run_folder(root, svf, goal):
+def _run_folder(root, svf, goal, checkpoints=True):
+    run = RunFolder(root)
     rows = []
     for k, (d, g) in enumerate(zip(svf, goal)):
         row = dict.fromkeys(HISTORY_COLUMNS, math.nan)
         row.update(iteration=k, svf_diff=d, goal_rate=g)
         rows.append(row)
-        path = checkpoint_path(root, k)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(b"")
-    write_history(root / "history.tsv", rows)
-    return root
+        if checkpoints:
+            run.checkpoint(k).parent.mkdir(parents=True, exist_ok=True)
+            run.checkpoint(k).write_bytes(b"")
+    run.write_history(rows)
+    return run
 
 
 def test_known_answers_for_both_rules(tmp_path):
     # A standing policy at iteration 2 has the smallest SVF difference; iterations 3 and 4 walk.
-    run_dir = _run_folder(tmp_path / "r", svf=[1.9, 1.5, 1.36, 1.40, 1.38], goal=[0.0, 0.1, 0.01, 0.47, 0.47])
-    assert select_seed(run_dir)["iteration"] == 2
-    by_goal = select_seed(run_dir, "goal_rate")
-    assert by_goal["iteration"] == 4                      # tie on goal rate: the smaller SVF difference
-    assert by_goal["goal_rate"] == 0.47 and by_goal["checkpoint"].endswith("iter_4.pt")
+    run = _run_folder(tmp_path / "r", svf=[1.9, 1.5, 1.36, 1.40, 1.38], goal=[0.0, 0.1, 0.01, 0.47, 0.47])
+    assert choose(run, "svf_diff").iteration == 2
+    by_goal = choose(run, "goal_rate")
+    assert by_goal.iteration == 4                      # tie on goal rate: the smaller SVF difference
+    assert by_goal.goal_rate == 0.47 and by_goal.svf_diff == 1.38
 
 
-def test_select_stage_records_its_rule_and_best_seed(tmp_path):
-    models = tmp_path / "models"
-    _run_folder(models / "irl_risk" / "seeds" / "seed_0", svf=[1.5, 1.2], goal=[0.3, 0.1])
-    _run_folder(models / "irl_risk" / "seeds" / "seed_1", svf=[1.4, 1.3], goal=[0.2, 0.6])
-    p = Params.model_validate({"train": {"seeds": [0, 1], "select_by": "goal_rate"}})
-    sel = run(p, "irl_risk", models)
-    assert sel["select_by"] == "goal_rate" and sel["best_seed"] == 1
-    assert {k: v["iteration"] for k, v in sel["seeds"].items()} == {"0": 0, "1": 1}
-    sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "irl_risk", models)
-    assert sel["select_by"] == "svf_diff" and sel["best_seed"] == 0
-    assert {k: v["iteration"] for k, v in sel["seeds"].items()} == {"0": 1, "1": 1}
+def test_nan_rows_are_skipped_and_an_all_nan_history_is_an_input_error(tmp_path):
+    run = _run_folder(tmp_path / "r", svf=[math.nan, 1.2, 1.1], goal=[0.9, 0.1, 0.0])
+    assert choose(run, "goal_rate").iteration == 1     # the NaN row's 0.9 does not count
+    empty = _run_folder(tmp_path / "e", svf=[math.nan], goal=[0.5])
+    with pytest.raises(InputError, match="history.tsv: no iteration with an SVF difference"):
+        choose(empty, "svf_diff")
 
 
-def test_unknown_rule_is_a_params_error():
+def test_a_missing_checkpoint_of_the_chosen_iteration_is_named(tmp_path):
+    run = _run_folder(tmp_path / "r", svf=[1.5, 1.2], goal=[0.3, 0.1], checkpoints=False)
+    with pytest.raises(InputError, match=r"iter_1\.pt: checkpoint of iteration 1 not found"):
+        choose(run, "svf_diff")
+
+
+def test_select_stage_writes_iterations_not_paths(tmp_path):
+    runs = tmp_path / "models" / "irl_risk" / "seeds"
+    _run_folder(runs / "seed_0", svf=[1.5, 1.2], goal=[0.3, 0.1])
+    _run_folder(runs / "seed_1", svf=[1.4, 1.3], goal=[0.2, 0.6])
+    out = tmp_path / "selected.json"
+    sel = run(Params.model_validate({"train": {"seeds": [0, 1], "select_by": "goal_rate"}}), "irl_risk", runs, out)
+    assert sel.select_by == "goal_rate" and sel.best_seed == 1
+    assert {k: c.iteration for k, c in sel.seeds.items()} == {0: 0, 1: 1}
+    assert Selection.read(out, "irl_risk") == sel
+    assert "checkpoint" not in out.read_text() and str(tmp_path) not in out.read_text()
+    sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "irl_risk", runs, out)
+    assert sel.select_by == "svf_diff" and sel.best_seed == 0
+    assert {k: c.iteration for k, c in sel.seeds.items()} == {0: 1, 1: 1}
+    # The checkpoints are found from the run folders the selection is given, wherever they are.
+    moved = tmp_path / "elsewhere"
+    runs.rename(moved)
+    assert sel.checkpoints(moved, [0, 1]) == {0: moved / "seed_0" / "checkpoints" / "iter_1.pt",
+                                             1: moved / "seed_1" / "checkpoints" / "iter_1.pt"}
+
+
+def test_missing_run_folders_and_bad_names_fail_before_writing(tmp_path):
+    out = tmp_path / "selected.json"
+    with pytest.raises(InputError, match=r"missing training run folder\(s\) for irl_risk: .*seed_2"):
+        run(Params.model_validate({"train": {"seeds": [2]}}), "irl_risk", tmp_path / "runs", out)
+    with pytest.raises(InputError, match="unknown learned method"):
+        run(Params(), "nope", tmp_path, out)
     with pytest.raises(ValueError, match="select_by"):
         Params.model_validate({"train": {"select_by": "best"}})
-    with pytest.raises(InputError, match="unknown learned method"):
-        run(Params(), "nope", "x")
+    assert not out.exists()

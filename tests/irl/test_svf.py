@@ -6,15 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from socialnav.env.actions import KEEP
 from socialnav.env.replay import Reason
-from socialnav.irl.svf import SVF, align, collect_states, svf_difference, unique_rows
+from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, svf_difference, unique_rows
 from socialnav.rl.a2c import greedy_actor
 from socialnav.rl.networks import PolicyNet
-
-
-def keep_course(obs, phi):
-    return np.full(obs.batch, KEEP)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +24,7 @@ def rollouts(real_scene_factory, params):
     policy = PolicyNet(fs.dim, 32, generator=torch.Generator().manual_seed(0))
     return {
         "expert": collect_states(scene, cols, env, fs),
-        "keep": collect_states(scene, cols, env, fs, act=keep_course),
+        "keep": collect_states(scene, cols, env, fs, act=lambda obs, phi: np.full(obs.batch, env.actions.keep)),
         "greedy": collect_states(scene, cols, env, fs, act=greedy_actor(policy)),
     }
 
@@ -61,9 +56,9 @@ def test_terminal_states_keep_their_features_and_carry_the_rest_of_the_horizon(r
 
 def test_expert_against_itself_is_zero_and_difference_is_bounded(rollouts):
     e = rollouts["expert"].svf()
-    assert svf_difference(e, e) == 0.0
+    assert svf_difference(*align(e, e)[1:]) == 0.0
     for kind in ("keep", "greedy"):
-        d = svf_difference(e, rollouts[kind].svf())
+        d = svf_difference(*align(e, rollouts[kind].svf())[1:])
         assert 0.0 < d <= 2.0 + 1e-12
 
 
@@ -74,7 +69,7 @@ def test_align_puts_both_on_their_union():
     np.testing.assert_array_equal(u, [[0, 1], [1, 0], [1, 1]])
     np.testing.assert_allclose(mu_a, [0.25, 0.75, 0.0])
     np.testing.assert_allclose(mu_b, [0.0, 0.5, 0.5])
-    assert svf_difference(a, b) == pytest.approx(0.25 + 0.25 + 0.5)
+    assert svf_difference(mu_a, mu_b) == pytest.approx(0.25 + 0.25 + 0.5)
 
 
 def test_align_on_real_svfs_preserves_mass(rollouts):
@@ -94,3 +89,29 @@ def test_unique_rows_counts_with_weights():
     u, w = unique_rows(x, np.array([1.0, 2.0, 3.0, 4.0, 5.0]))
     np.testing.assert_array_equal(u, [[0, 0], [1, 2], [3, 3]])
     np.testing.assert_allclose(w, [6.0, 4.0, 5.0])
+
+
+def _trajectories(**change):
+    # Two episodes: rows 0-2 and 3-4.
+    fields = dict(states=np.zeros((5, 4), np.uint8), weights=np.ones(5), episode=np.array([0, 0, 0, 1, 1]),
+                  t=np.array([0, 1, 2, 0, 1]), offsets=np.array([0, 3, 5]), horizon=np.array([3, 2]),
+                  reason=np.array([3, 3], np.int8), steps=np.array([3, 2]))
+    return StateTrajectories(**{**fields, **change})
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"states": np.zeros((5, 4))}, r"states: expected a uint8 array \[N, D\], got \(5, 4\) float64"),
+    ({"states": np.zeros(5, np.uint8)}, r"states: expected a uint8 array \[N, D\], got \(5,\)"),
+    ({"weights": np.ones(4)}, r"weights: expected numeric shape \(5,\) \(N = 5 states, B = 2 episodes\), got \(4,\)"),
+    ({"episode": np.zeros(5)}, r"episode: expected integer shape \(5,\).*got \(5,\) float64"),
+    ({"t": np.zeros((5, 1), int)}, r"t: expected integer shape \(5,\)"),
+    ({"offsets": np.array([0, 5])}, r"offsets: expected integer shape \(3,\)"),
+    ({"offsets": np.array([0, 3, 4])}, "offsets: expected non-decreasing from 0 to N = 5"),
+    ({"reason": np.array([3])}, r"reason: expected integer shape \(2,\)"),
+    ({"steps": [3, 2]}, r"steps: expected integer shape \(2,\).*got list"),
+    ({"episode": np.array([0, 0, 1, 1, 1])}, r"episode: expected episode b on rows offsets\[b\]:offsets\[b \+ 1\]"),
+])
+def test_state_trajectories_are_validated(change, message):
+    _trajectories()
+    with pytest.raises(ValueError, match=f"StateTrajectories.{message}"):
+        _trajectories(**change)

@@ -10,12 +10,13 @@ import yaml
 from typer.testing import CliRunner
 
 from pipeline.cli import app
+from socialnav.artifacts import MethodModels, Selection
 from socialnav.config import Params
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import make_feature_set
 from socialnav.irl.expert import save_expert
 from socialnav.irl.svf import collect_states
-from socialnav.rl.checkpoint import load_policy, read_history
+from socialnav.rl.checkpoint import load_policy
 
 
 @pytest.fixture(scope="module")
@@ -52,30 +53,29 @@ def _invoke(*args):
 @pytest.mark.parametrize("method", ["irl_risk", "rl_risk"])
 def test_train_then_select(stage_inputs, method):
     root = stage_inputs
-    for seed in (0, 1):   # both run-folder layouts: dvc.yaml's <method>/seeds/seed_<k> and <method>/seed_<k>
-        out = root / "models" / method / ("seeds" if seed == 0 else "") / f"seed_{seed}"
+    trained = MethodModels(root / "models", method)
+    for seed in (0, 1):
+        run = trained.run(seed)
         r = _invoke("train", "--method", method, "--seed", seed, "--scenes", root / "scenes",
-                    "--features", root / "features", "--out", out, "--params", root / "params.yaml")
+                    "--features", root / "features", "--out", run.path, "--params", root / "params.yaml")
         assert r.exit_code == 0, r.output
-        assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["iter_0.pt", "iter_1.pt", "iter_2.pt"]
-        rows = read_history(out / "history.tsv")
-        assert [row["iteration"] for row in rows] == [0, 1, 2]
-        run = json.loads((out / "run.json").read_text())
-        assert run["method"] == method and run["seed"] == seed and run["feature_set"] == "risk"
-        assert run["dims"] == {"features": 66, "state": 68} and run["n_pedestrians"] == 6
-    r = _invoke("select", "--method", method, "--models", root / "models", "--params", root / "params.yaml")
+        assert list(run.checkpoints()) == [0, 1, 2]
+        assert [row["iteration"] for row in run.read_history()] == [0, 1, 2]
+        summary = run.read_summary()
+        assert summary["method"] == method and summary["seed"] == seed and summary["feature_set"] == "risk"
+        assert summary["dims"] == {"features": 66, "state": 68} and summary["n_pedestrians"] == 6
+    r = _invoke("select", "--method", method, "--runs", trained.runs, "--out", trained.selection,
+                "--params", root / "params.yaml")
     assert r.exit_code == 0, r.output
-    sel = json.loads((root / "models" / method / "selected.json").read_text())
-    assert sel["method"] == method and set(sel["seeds"]) == {"0", "1"}
-    for k, chosen in sel["seeds"].items():
-        run = root / "models" / method / ("seeds" if k == "0" else "") / f"seed_{k}"
-        assert chosen["checkpoint"].startswith(str(run))
-        rows = read_history(run / "history.tsv")
-        assert chosen["svf_diff"] == min(row["svf_diff"] for row in rows)
-        policy, reward, meta = load_policy(chosen["checkpoint"])
-        assert meta["iteration"] == chosen["iteration"] and meta["feature_set"] == "risk"
+    sel = Selection.read(trained.selection, method)
+    assert sel.method == method and set(sel.seeds) == {0, 1}
+    for k, chosen in sel.seeds.items():
+        rows = trained.run(k).read_history()
+        assert chosen.svf_diff == min(row["svf_diff"] for row in rows)
+        policy, reward, meta = load_policy(sel.checkpoints(trained.runs, [k])[k])
+        assert meta["iteration"] == chosen.iteration and meta["feature_set"] == "risk"
         assert (reward is None) == (method == "rl_risk")
-    assert sel["best_seed"] == min((0, 1), key=lambda k: sel["seeds"][str(k)]["svf_diff"])
+    assert sel.best_seed == min((0, 1), key=lambda k: sel.seeds[k].svf_diff)
 
 
 def test_bad_method_and_missing_seeds_are_clean_errors(stage_inputs, tmp_path):
@@ -86,5 +86,6 @@ def test_bad_method_and_missing_seeds_are_clean_errors(stage_inputs, tmp_path):
     r = _invoke("train", "--method", "irl_sam_gc", "--seed", 0, "--scenes", root / "scenes", "--features",
                 root / "features", "--out", tmp_path / "x", "--params", root / "params.yaml")
     assert r.exit_code == 2 and "sam_gc" in r.output and "not found" in r.output
-    r = _invoke("select", "--method", "irl_risk", "--models", tmp_path / "none", "--params", root / "params.yaml")
-    assert r.exit_code == 2 and "seed_0" in r.output and "seed_1" in r.output
+    r = _invoke("select", "--method", "irl_risk", "--runs", tmp_path / "none", "--out", tmp_path / "s.json",
+                "--params", root / "params.yaml")
+    assert r.exit_code == 2 and "seed_0" in r.output and "seed_1" in r.output and not (tmp_path / "s.json").exists()

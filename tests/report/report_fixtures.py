@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from socialnav.artifacts import MethodModels, SeedChoice, Selection
 from socialnav.config import Params
 
 SEGMENTS = [10, 25, 50, 100, 200]
 LEARNED = ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk"]
-BASELINES = ["potential_field", "social_force", "orca", "constant_velocity", "keep_course", "ground_truth"]
+BASELINES = ["potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth"]
 DATASETS = ["students001", "zara", "students003"]
 
 # (success, collided, orientation change deg/step, drift scale) per method on students001: every claim holds.
@@ -31,7 +32,7 @@ HOLDING = {
     "potential_field": (0.69, 0.12, 5.0, 1.4),
     "social_force": (0.70, 0.08, 1.5, 1.2),
     "orca": (0.75, 0.05, 1.8, 1.3),
-    "constant_velocity": (0.20, 0.40, 0.0, 2.0),
+    "straight_to_goal": (0.20, 0.40, 0.0, 2.0),
     "keep_course": (0.10, 0.50, 0.0, 2.5),
     "ground_truth": (0.95, 0.30, 3.5, 0.0),
 }
@@ -145,11 +146,9 @@ def write_tree(root: Path, table: dict | None = None, methods: list[str] | None 
                               "a2c_value_loss": 0.2, "a2c_entropy": 3.5, "wall_s": 1.0 + it}
                              ).to_csv(run / "history.tsv", sep="\t", index=False)
                 best = int(np.argmin(svf))
-                sel[str(seed)] = {"iteration": best, "svf_diff": float(svf[best]),
-                                  "checkpoint": f"seeds/seed_{seed}/checkpoints/iter_{best:04d}.pt"}
-            (tree.models / method).mkdir(parents=True, exist_ok=True)
-            json.dump({"method": method, "seeds": sel, "best_seed": int(m_seeds[0])},
-                      (tree.models / method / "selected.json").open("w"))
+                sel[seed] = SeedChoice(iteration=best, svf_diff=float(svf[best]), goal_rate=0.1 * best)
+            Selection(method=method, select_by="svf_diff", seeds=sel, best_seed=int(m_seeds[0])).write(
+                MethodModels(tree.models, method).selection)
     tree.scenes.mkdir(parents=True)
     for i, scene in enumerate(["students001", "students003", "crowds_zara01", "crowds_zara02", "crowds_zara03"]):
         json.dump({"name": scene, "fps": 25.0, "n_pedestrians": 100 + i,

@@ -38,7 +38,7 @@ def walkers():
 
 def _state(t, horizon, at_goal=False, collided=False) -> EnvState:
     s, _ = reset(scene_from_tracks([straight_track([0, 0], [1, 0], 10)]), np.array([0]),
-                 EnvParams.from_config(EnvConfig()))
+                 EnvParams.from_config(EnvConfig(), fps=25.0))
     one = np.array
     return replace(s, t=one([t]), horizon=one([horizon]), at_goal=one([at_goal]), collided=one([collided]),
                    done=one([at_goal or collided or t >= horizon]))
@@ -84,7 +84,7 @@ def test_handcrafted_reward_known_answers(walkers):
     scene, env, fs = walkers
     cfg = RlConfig(goal_reward=1.0, collision_reward=-1.0, progress_reward=0.5)
     prev, _ = reset(scene, np.arange(3), env, speed=np.array([1.0, 1.0, 1.0]))
-    new, obs = step(scene, prev, np.array([17, 17, 17]), env)      # 0.04 m towards the goal
+    new, obs = step(scene, prev, np.full(3, env.actions.keep), env)      # 0.04 m towards the goal
     vec = with_terminal_bits(fs(obs), obs)
     vec[1, -2] = 1                                                  # pretend episode 1 reached its goal
     vec[2, -1] = 1                                                  # and episode 2 collided

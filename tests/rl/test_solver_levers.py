@@ -22,7 +22,7 @@ from socialnav.rl.networks import PolicyNet, RewardNet
 
 def _state(t, horizon, at_goal=False):
     s, _ = reset(scene_from_tracks([straight_track([0, 0], [1, 0], 10)]), np.array([0]),
-                 EnvParams.from_config(EnvConfig()))
+                 EnvParams.from_config(EnvConfig(), fps=25.0))
     one = np.array
     return replace(s, t=one([t]), horizon=one([horizon]), at_goal=one([at_goal]), collided=one([False]),
                    done=one([at_goal or t >= horizon]))
@@ -87,7 +87,7 @@ def _trainer(walkers, irl: IrlConfig) -> Medirl:
     scene, env, fs = walkers
     cols = np.arange(4)
     tr = collect_states(scene, cols, env, fs)
-    ex = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids, cols=cols,
+    ex = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
                     trajectories=tr, svf=tr.svf())
     return Medirl(scene, ex, env, fs, irl, RlConfig(hidden=16), learn_reward=True, rng=np.random.default_rng(0),
                   generator=torch.Generator().manual_seed(0))
@@ -99,7 +99,7 @@ def test_l2_alone_shrinks_the_weights_by_the_sgd_factor(walkers):
     lr, l2, steps = 0.1, 0.5, 3
     m = _trainer(walkers, IrlConfig(reward_hidden=8, reward_lr=lr, reward_l2=l2, reward_steps=steps))
     before = {k: v.clone() for k, v in m.reward_net.state_dict().items()}
-    m.reward_update(m.expert.trajectories)
+    m.reward_update(*align(m.expert.svf, m.expert.svf))
     after = m.reward_net.state_dict()
     for k in before:
         factor = (1 - 2 * lr * l2) ** steps if k.endswith("weight") else 1.0
@@ -112,13 +112,13 @@ def test_reward_steps_and_adam_lower_the_loss_of_eq3(walkers):
     # An agent that stands in one non-expert state for the whole horizon.
     fake = np.zeros_like(tr.states[:1])
     agent = StateTrajectories(states=fake, weights=np.array([float(tr.horizon.sum())]), episode=np.zeros(1, int),
-                              t=np.zeros(1, int), offsets=np.array([0, 1]), horizon=tr.horizon,
+                              t=np.zeros(1, int), offsets=np.array([0, 1, 1, 1, 1]), horizon=tr.horizon,
                               reason=tr.reason, steps=tr.steps)
     states, mu_pi, mu_d = align(agent.svf(), m.expert.svf)
     x, mu_pi, mu_d = (torch.tensor(v, dtype=torch.float32) for v in (states, mu_pi, mu_d))
     losses = [float(reward_loss(m.reward_net, x, mu_pi, mu_d).detach())]
     for _ in range(3):
-        m.reward_update(agent)
+        m.reward_update(*align(agent.svf(), m.expert.svf))
         losses.append(float(reward_loss(m.reward_net, x, mu_pi, mu_d).detach()))
     assert losses[0] == 0.0                      # the output layer starts at zero: R ≡ 0
     assert all(b < a for a, b in zip(losses, losses[1:]))
@@ -139,7 +139,7 @@ def test_linear_reward_output_is_unbounded():
 def test_svf_sizes_match_between_agent_and_expert_at_k(walkers):
     scene, env, fs = walkers
     ex = collect_states(scene, np.arange(4), env, fs)
-    ag = collect_states(scene, np.arange(4), env, fs, act=lambda obs, phi: np.full(obs.batch, 17))
+    ag = collect_states(scene, np.arange(4), env, fs, act=lambda obs, phi: np.full(obs.batch, env.actions.keep))
     np.testing.assert_array_equal(ex.horizon, ag.horizon)
     assert isinstance(ag.svf(), SVF) and ag.svf().mass.sum() == pytest.approx(1.0)
 

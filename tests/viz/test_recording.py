@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -11,13 +12,14 @@ import pandas as pd
 import pytest
 
 from socialnav.config import Params
-from socialnav.control import make_controller
+from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.env.replay import EnvParams, Reason
+from socialnav.eval.metrics import OUTCOMES, episode_metrics
 from socialnav.eval.rollout import rollout_scene
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.viz import recording as rec_mod
-from socialnav.viz import recording_name, write_recording, write_recordings
+from socialnav.viz.recording import recording_name, write_recording, write_recordings
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -41,8 +43,9 @@ def scene():
 
 def traces_for(scene, params, method: str, cols=(0, 1)) -> list[EpisodeTrace]:
     env = EnvParams.from_config(params.env, fps=scene.fps)
-    return rollout_scene(scene, np.asarray(cols), make_controller(method, params, env), env, params.features,
-                         method=method, seed=0, dataset="students001")
+    ctrl = make_controller(method, env, params.baselines, params.features)
+    return rollout_scene(scene, np.asarray(cols), ctrl, env, params.features, method=method, seed=0,
+                         dataset="students001")
 
 
 def hand_trace(n: int = 40, reward: bool = True) -> EpisodeTrace:
@@ -61,7 +64,7 @@ def test_recording_verifies_and_holds_a_blueprint(tmp_path, scene, params):
     traces = traces_for(scene, params, "keep_course") + traces_for(scene, params, "ground_truth") + [hand_trace()]
     for tr in traces:
         path = tmp_path / recording_name(tr)
-        size = write_recording(path, scene, tr, params)
+        size = write_recording(path, scene, tr, params.env, params.features)
         assert path.stat().st_size == size > 0
         res = rerun_cli("rrd", "verify", str(path))
         assert res.returncode == 0, res.stderr
@@ -76,7 +79,7 @@ def test_recording_verifies_and_holds_a_blueprint(tmp_path, scene, params):
 def test_collision_course_is_recorded(scene, params):
     (tr,) = traces_for(scene, params, "keep_course", cols=(0,))
     assert tr.in_contact.any()       # ped 2 walks into the agent
-    levels = rec_mod.risk_levels(scene, EpisodeTrace(**{**tr.__dict__, "risk_levels": None}), params)
+    levels = rec_mod.trace_risk_levels(scene, EpisodeTrace(**{**tr.__dict__, "risk_levels": None}), params.features)
     np.testing.assert_array_equal(levels, tr.risk_levels)   # recomputed = the rollout's own
     assert (levels == 0).any()
 
@@ -88,15 +91,17 @@ def test_failure_leaves_no_partial_file(tmp_path, scene, params, monkeypatch):
     monkeypatch.setattr(rec_mod, "log_risk", boom)
     path = tmp_path / "x.rrd"
     with pytest.raises(RuntimeError):
-        write_recording(path, scene, hand_trace(), params)
+        write_recording(path, scene, hand_trace(), params.env, params.features)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_bad_data_fails_instead_of_warning(tmp_path, scene, params):
     tr = hand_trace()
-    bad = EpisodeTrace(**{**tr.__dict__, "reward": np.zeros(3, np.float32)})    # wrong length
+    with pytest.raises(ValueError, match=r"EpisodeTrace.reward: expected shape \(41,\), got \(3,\)"):
+        EpisodeTrace(**{**tr.__dict__, "reward": np.zeros(3, np.float32)})
+    object.__setattr__(tr, "reward", np.zeros(3, np.float32))    # wrong length, past the trace's own check
     with pytest.raises(ValueError, match="same length"):     # strict: rerun raises, never just warns
-        write_recording(tmp_path / "bad.rrd", scene, bad, params)
+        write_recording(tmp_path / "bad.rrd", scene, tr, params.env, params.features)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -105,8 +110,22 @@ def test_size_bound(tmp_path, scene, params):
     (tr,) = traces_for(scene, params, "ground_truth", cols=(0,))
     n = tr.n_steps
     assert n > 100                   # it walks to its goal (0.3 m early)
-    size = write_recording(tmp_path / "a.rrd", scene, tr, params)
+    size = write_recording(tmp_path / "a.rrd", scene, tr, params.env, params.features)
     assert size < 80_000 + 350 * n, size     # ~124 KB: blueprint and statics ~70 KB, then ~400 B per step
+
+
+def test_index_outcome_is_the_episodes_tables(tmp_path, scene, params):
+    # Same words as the metrics (success, goal_after_collision, collision, timeout), without the join too.
+    traces = traces_for(scene, params, "keep_course", cols=(0, 1, 2)) + [hand_trace()]
+    env = EnvParams.from_config(params.env, fps=scene.fps)
+    episodes = episode_metrics(traces, env.dt, params.eval.intimate, params.eval.personal)
+    rows = pd.DataFrame([rec_mod.index_row(t, recording_name(t)) for t in traces])
+    assert rows["outcome"].tolist() == episodes["outcome"].tolist()
+    assert rows["contact_events"].tolist() == episodes["collisions"].tolist()
+    assert rows["outcome"].tolist() == ["goal_after_collision", "goal_after_collision", "success", "timeout"]
+    index = write_recordings(tmp_path / "rec", traces, {"students001": scene}, None, params.env, params.features)
+    assert index["outcome"].iloc[0] == "goal_after_collision"     # collisions first
+    assert set(index["outcome"]) <= set(OUTCOMES)
 
 
 def test_write_recordings_index(tmp_path, scene, params):
@@ -114,7 +133,7 @@ def test_write_recordings_index(tmp_path, scene, params):
     episodes = pd.DataFrame([{"method": t.method, "seed": t.seed, "dataset": t.dataset, "scene": t.scene,
                               "ped_id": t.ped_id, "path_length": float(i)} for i, t in enumerate(traces)])
     out = tmp_path / "rec"
-    index = write_recordings(out, traces, {"students001": scene}, episodes, params)
+    index = write_recordings(out, traces, {"students001": scene}, episodes, params.env, params.features)
     assert len(index) == len(traces)
     assert sorted(index["file"]) == sorted(p.name for p in out.glob("*.rrd"))
     assert (out / "index.parquet").exists()
@@ -147,7 +166,7 @@ def test_write_recordings_is_atomic(tmp_path, scene, params, monkeypatch):
 
     monkeypatch.setattr(rec_mod, "write_recording", second_fails)
     with pytest.raises(RuntimeError):
-        write_recordings(out, traces, {"students001": scene}, None, params)
+        write_recordings(out, traces, {"students001": scene}, None, params.env, params.features)
     assert [p.name for p in tmp_path.iterdir()] == ["rec"]
     assert [p.name for p in out.iterdir()] == ["old.txt"]
 
@@ -155,7 +174,7 @@ def test_write_recordings_is_atomic(tmp_path, scene, params, monkeypatch):
 def test_duplicate_names_rejected(tmp_path, scene, params):
     tr = hand_trace()
     with pytest.raises(ValueError, match="same recording"):
-        write_recordings(tmp_path / "r", [tr, tr], {"students001": scene}, None, params)
+        write_recordings(tmp_path / "r", [tr, tr], {"students001": scene}, None, params.env, params.features)
 
 
 def test_record_command(tmp_path, scene, params):
@@ -164,6 +183,7 @@ def test_record_command(tmp_path, scene, params):
     scenes = tmp_path / "scenes"
     scenes.mkdir()
     scene.to_table().to_parquet(scenes / "students001.parquet")
+    (scenes / "students001.json").write_text(json.dumps(scene.metadata()))
     path = record.run(params, method="keep_course", dataset="students001", ped=2, seed=0, scene=None,
                       scenes=scenes, models=tmp_path / "models", out=tmp_path / "out")
     assert path.name == "keep_course__students001__seed0__students001__ped2.rrd"

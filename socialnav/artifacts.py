@@ -1,0 +1,430 @@
+"""The on-disk contracts between stages: one layout, typed readers and writers, no fallbacks.
+
+Every path a stage reads or writes is built here (dvc.yaml spells the same layout and passes
+each stage its exact folders)::
+
+    <scenes>/<scene>.parquet, <scene>.json                 ScenesFolder      (parse)
+    <features>/<feature_set>/<scene>.npz, summary.json     FeaturesFolder, FeatureSetFolder (features)
+    <models>/<method>/seeds/seed_<k>/                      RunFolder         (train, one seed)
+        checkpoints/iter_<i>.pt, history.tsv, run.json
+    <models>/<method>/selected.json                        Selection         (select)
+    <eval>/<method>/<dataset>/episodes.parquet, metrics.json   EvalFolder    (evaluate)
+    <recordings>/<method>/<dataset>/index.parquet, *.rrd   RecordingsFolder  (evaluate, record)
+
+Readers validate what they read and raise :class:`~socialnav.errors.InputError` naming the
+file (and line or key) and what was expected; writers are atomic (``socialnav.io``). This module
+imports no torch and nothing above ``socialnav.data``: any layer may use it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import pandas as pd
+
+from socialnav.errors import InputError
+from socialnav.io import atomic_path, write_json
+
+if TYPE_CHECKING:  # pragma: no cover
+    from socialnav.data.scene import Scene
+
+SELECT_BY = ("svf_diff", "goal_rate")
+HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",
+                   "a2c_policy_loss", "a2c_value_loss", "a2c_entropy", "wall_s")
+CHECKPOINT_DIR = "checkpoints"
+HISTORY_FILE = "history.tsv"
+RUN_FILE = "run.json"
+SELECTION_FILE = "selected.json"
+EPISODES_FILE = "episodes.parquet"
+METRICS_FILE = "metrics.json"
+RECORDINGS_INDEX = "index.parquet"
+METRIC_STATS = ("mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds")
+
+
+def read_json(path: str | Path) -> dict:
+    """A JSON object from ``path``; InputError naming the file if it is missing, unreadable or not an object."""
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: not found") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: cannot read: {e}") from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"{path}: not valid JSON: {e}") from None
+    if not isinstance(obj, dict):
+        raise InputError(f"{path}: expected a JSON object, got {type(obj).__name__}")
+    return obj
+
+
+def _field(obj: dict, key: str, kind: type | tuple[type, ...], path: Path, where: str = "") -> object:
+    """``obj[key]`` if it is of ``kind`` (a bool is not an int here); InputError naming file and key otherwise."""
+    kinds = kind if isinstance(kind, tuple) else (kind,)
+    value = obj.get(key)
+    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
+        names = "/".join(k.__name__ for k in kinds)
+        raise InputError(f"{path}: key {where}{key!r}: expected {names}, got {value!r}")
+    return value
+
+
+# ----------------------------------------------------------------------------- scenes
+@dataclass(frozen=True)
+class ScenesFolder:
+    """Parsed scenes: ``<scene>.parquet`` (the tracks) and ``<scene>.json`` (metadata)."""
+
+    path: Path
+
+    def parquet(self, name: str) -> Path:
+        return Path(self.path) / f"{name}.parquet"
+
+    def metadata_path(self, name: str) -> Path:
+        return Path(self.path) / f"{name}.json"
+
+    def load(self, name: str) -> Scene:
+        """The scene ``name``; InputError naming the file if it is missing or malformed."""
+        from socialnav.data.scene import Scene, SceneError
+
+        try:
+            return Scene.load(self.parquet(name))
+        except SceneError as e:
+            raise InputError(str(e)) from None
+
+    def save(self, scene: Scene, metadata: dict | None = None) -> None:
+        """``<scene>.parquet`` and ``<scene>.json`` (``metadata``, default ``scene.metadata()``), each atomically."""
+        table = scene.to_table()
+        with atomic_path(self.parquet(scene.name)) as tmp:
+            table.to_parquet(tmp, index=False)
+        write_json(self.metadata_path(scene.name), scene.metadata() if metadata is None else metadata)
+
+    def load_all(self, names: Iterable[str]) -> dict[str, Scene]:
+        return {name: self.load(name) for name in names}
+
+    def metadata(self, name: str) -> dict | None:
+        """``<scene>.json``, or None where it does not exist."""
+        path = self.metadata_path(name)
+        return read_json(path) if path.is_file() else None
+
+
+@dataclass(frozen=True)
+class FeatureSetFolder:
+    """One feature set's expert demonstrations: ``<scene>.npz`` per scene and ``summary.json``."""
+
+    path: Path
+
+    def expert(self, scene: str) -> Path:
+        return Path(self.path) / f"{scene}.npz"
+
+    @property
+    def summary_path(self) -> Path:
+        return Path(self.path) / "summary.json"
+
+
+@dataclass(frozen=True)
+class FeaturesFolder:
+    """All precomputed features: ``<root>/<feature_set>/`` (:class:`FeatureSetFolder`)."""
+
+    path: Path
+
+    def feature_set(self, name: str) -> FeatureSetFolder:
+        return FeatureSetFolder(Path(self.path) / name)
+
+    def expert(self, feature_set: str, scene: str) -> Path:
+        return self.feature_set(feature_set).expert(scene)
+
+
+# ----------------------------------------------------------------------------- training runs
+@dataclass(frozen=True)
+class RunFolder:
+    """One training run (one method, one seed): checkpoints, ``history.tsv`` and ``run.json``."""
+
+    path: Path
+
+    @property
+    def checkpoints_dir(self) -> Path:
+        return Path(self.path) / CHECKPOINT_DIR
+
+    @property
+    def history_path(self) -> Path:
+        return Path(self.path) / HISTORY_FILE
+
+    @property
+    def summary_path(self) -> Path:
+        return Path(self.path) / RUN_FILE
+
+    def checkpoint(self, iteration: int) -> Path:
+        return self.checkpoints_dir / f"iter_{int(iteration)}.pt"
+
+    def checkpoints(self) -> dict[int, Path]:
+        """``{iteration: path}`` of the checkpoints present, by iteration."""
+        if not self.checkpoints_dir.is_dir():
+            return {}
+        found = {}
+        for p in self.checkpoints_dir.iterdir():
+            stem = p.name.removeprefix("iter_").removesuffix(".pt")
+            if p.name.startswith("iter_") and p.name.endswith(".pt") and stem.isdigit():
+                found[int(stem)] = p
+        return dict(sorted(found.items()))
+
+    def existing_checkpoint(self, iteration: int) -> Path:
+        """The checkpoint of ``iteration``; InputError if it is not there."""
+        path = self.checkpoint(iteration)
+        if not path.is_file():
+            raise InputError(f"{path}: checkpoint of iteration {iteration} not found (run `socialnav train`)")
+        return path
+
+    def write_history(self, rows: list[dict]) -> None:
+        """``history.tsv`` atomically, floats in full precision (``repr``)."""
+        lines = ["\t".join(HISTORY_COLUMNS)]
+        lines += ["\t".join(_fmt(row[c]) for c in HISTORY_COLUMNS) for row in rows]
+        with atomic_path(self.history_path) as tmp:
+            tmp.write_text("\n".join(lines) + "\n")
+
+    def read_history(self) -> list[dict]:
+        """Rows of ``history.tsv``: ``iteration`` int, every other column float; InputError naming file:line."""
+        path = self.history_path
+        if not path.is_file():
+            raise InputError(f"{path}: training history not found (run `socialnav train`)")
+        lines = [ln for ln in path.read_text().splitlines() if ln.strip()]
+        if not lines:
+            raise InputError(f"{path}: empty history (expected a header {list(HISTORY_COLUMNS)})")
+        header = lines[0].split("\t")
+        missing = [c for c in HISTORY_COLUMNS if c not in header]
+        if missing:
+            raise InputError(f"{path}: header lacks column(s) {missing}; expected {list(HISTORY_COLUMNS)}")
+        rows = []
+        for n, line in enumerate(lines[1:], start=2):
+            cells = line.split("\t")
+            if len(cells) != len(header):
+                raise InputError(f"{path}:{n}: expected {len(header)} tab-separated values, got {len(cells)}")
+            try:
+                row = {c: float(v) for c, v in zip(header, cells)}
+                row["iteration"] = int(cells[header.index("iteration")])
+            except ValueError as e:
+                raise InputError(f"{path}:{n}: {e}") from None
+            rows.append(row)
+        return rows
+
+    def write_summary(self, summary: dict) -> None:
+        write_json(self.summary_path, summary)
+
+    def read_summary(self) -> dict:
+        return read_json(self.summary_path)
+
+
+def _fmt(value: object) -> str:
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+@dataclass(frozen=True)
+class MethodModels:
+    """Everything trained for one method: ``<models>/<method>/seeds/seed_<k>/`` and ``selected.json``."""
+
+    models: Path
+    method: str
+
+    @property
+    def path(self) -> Path:
+        return Path(self.models) / self.method
+
+    @property
+    def runs(self) -> Path:
+        """The folder that holds one run folder per seed (dvc.yaml's ``--runs``)."""
+        return self.path / "seeds"
+
+    @property
+    def selection(self) -> Path:
+        return self.path / SELECTION_FILE
+
+    def run(self, seed: int) -> RunFolder:
+        return run_folder(self.runs, seed)
+
+
+def run_folder(runs: str | Path, seed: int) -> RunFolder:
+    """The run folder of ``seed`` in a folder of runs: ``<runs>/seed_<k>``."""
+    return RunFolder(Path(runs) / f"seed_{int(seed)}")
+
+
+# ----------------------------------------------------------------------------- selection
+@dataclass(frozen=True)
+class SeedChoice:
+    """The iteration kept for one seed, with the history values it was chosen by."""
+
+    iteration: int
+    svf_diff: float
+    goal_rate: float
+
+
+@dataclass(frozen=True)
+class Selection:
+    """``selected.json``: per seed the iteration to evaluate (not a path: the run folder is given apart)."""
+
+    method: str
+    select_by: str
+    seeds: dict[int, SeedChoice]
+    best_seed: int
+
+    def __post_init__(self) -> None:
+        if self.select_by not in SELECT_BY:
+            raise ValueError(f"select_by {self.select_by!r}: expected one of {list(SELECT_BY)}")
+        if not self.seeds:
+            raise ValueError("a selection needs at least one seed")
+        if self.best_seed not in self.seeds:
+            raise ValueError(f"best_seed {self.best_seed} is not one of the seeds {sorted(self.seeds)}")
+
+    def to_json(self) -> dict:
+        return {"method": self.method, "select_by": self.select_by,
+                "seeds": {str(k): {"iteration": c.iteration, "svf_diff": c.svf_diff, "goal_rate": c.goal_rate}
+                          for k, c in sorted(self.seeds.items())},
+                "best_seed": self.best_seed}
+
+    def write(self, path: str | Path) -> None:
+        write_json(path, self.to_json())
+
+    @classmethod
+    def read(cls, path: str | Path, method: str | None = None) -> Selection:
+        """Read and validate ``selected.json`` (of ``method`` when given); InputError naming the file and key."""
+        path = Path(path)
+        if not path.is_file():
+            hint = f"; run `socialnav select --method {method}` first" if method else ""
+            raise InputError(f"{path}: selection not found{hint}")
+        obj = read_json(path)
+        name = _field(obj, "method", str, path)
+        if method is not None and name != method:
+            raise InputError(f"{path}: selection of method {name!r}, expected {method!r}")
+        by = _field(obj, "select_by", str, path)
+        if by not in SELECT_BY:
+            raise InputError(f"{path}: key 'select_by': expected one of {list(SELECT_BY)}, got {by!r}")
+        raw = _field(obj, "seeds", dict, path)
+        seeds = {}
+        for key, entry in raw.items():
+            if not str(key).lstrip("-").isdigit() or not isinstance(entry, dict):
+                raise InputError(f"{path}: seeds[{key!r}]: expected an integer seed -> {{iteration, svf_diff, "
+                                 "goal_rate}}")
+            it = _field(entry, "iteration", int, path, f"seeds[{key!r}].")
+            if it < 0:
+                raise InputError(f"{path}: key seeds[{key!r}].'iteration': expected >= 0, got {it}")
+            seeds[int(key)] = SeedChoice(iteration=it,
+                                         svf_diff=float(_field(entry, "svf_diff", (int, float), path,
+                                                               f"seeds[{key!r}].")),
+                                         goal_rate=float(_field(entry, "goal_rate", (int, float), path,
+                                                                f"seeds[{key!r}].")))
+        if not seeds:
+            raise InputError(f"{path}: key 'seeds': expected at least one seed")
+        best = _field(obj, "best_seed", int, path)
+        if best not in seeds:
+            raise InputError(f"{path}: key 'best_seed': {best} is not one of the seeds {sorted(seeds)}")
+        return cls(method=name, select_by=by, seeds=seeds, best_seed=best)
+
+    def checkpoints(self, runs: str | Path, seeds: Iterable[int]) -> dict[int, Path]:
+        """``{seed: checkpoint}`` for ``seeds`` in the folder of runs ``runs``; InputError naming what is missing."""
+        seeds = list(seeds)
+        missing = [s for s in seeds if s not in self.seeds]
+        if missing:
+            raise InputError(f"selection of {self.method}: no selected iteration for seed(s) {missing} "
+                             f"(it lists {sorted(self.seeds)}); rerun `socialnav select`")
+        return {s: run_folder(runs, s).existing_checkpoint(self.seeds[s].iteration) for s in seeds}
+
+
+# ----------------------------------------------------------------------------- evaluation
+@dataclass(frozen=True)
+class EvalMetrics:
+    """``metrics.json`` of one method on one dataset."""
+
+    method: str
+    dataset: str
+    n_episodes: int                  # per seed
+    n_rows: int                      # all seeds
+    seeds: tuple[int, ...]
+    metrics: dict[str, dict]         # name -> {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds}
+
+    def to_json(self) -> dict:
+        return {"method": self.method, "dataset": self.dataset, "n_episodes": self.n_episodes,
+                "n_rows": self.n_rows, "seeds": list(self.seeds), "metrics": self.metrics}
+
+    @classmethod
+    def from_json(cls, obj: dict, path: Path) -> EvalMetrics:
+        metrics = _field(obj, "metrics", dict, path)
+        for name, stats in metrics.items():
+            if not isinstance(stats, dict) or "mean" not in stats:
+                raise InputError(f"{path}: metrics[{name!r}]: expected an object with {list(METRIC_STATS)}")
+        seeds = _field(obj, "seeds", list, path)
+        if not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+            raise InputError(f"{path}: key 'seeds': expected a list of integers, got {seeds!r}")
+        return cls(method=_field(obj, "method", str, path), dataset=_field(obj, "dataset", str, path),
+                   n_episodes=_field(obj, "n_episodes", int, path), n_rows=_field(obj, "n_rows", int, path),
+                   seeds=tuple(seeds), metrics=metrics)
+
+
+@dataclass(frozen=True)
+class EvalFolder:
+    """The evaluation of one method on one dataset: ``episodes.parquet`` and ``metrics.json``."""
+
+    path: Path
+
+    @property
+    def episodes_path(self) -> Path:
+        return Path(self.path) / EPISODES_FILE
+
+    @property
+    def metrics_path(self) -> Path:
+        return Path(self.path) / METRICS_FILE
+
+    def write(self, episodes: pd.DataFrame, metrics: EvalMetrics) -> None:
+        """Both files, each atomically; episodes first, so a metrics.json always has its episodes."""
+        with atomic_path(self.episodes_path) as tmp:
+            episodes.to_parquet(tmp, index=False)
+        write_json(self.metrics_path, metrics.to_json())
+
+    def read_metrics(self) -> EvalMetrics:
+        return EvalMetrics.from_json(read_json(self.metrics_path), self.metrics_path)
+
+    def read_episodes(self) -> pd.DataFrame:
+        try:
+            return pd.read_parquet(self.episodes_path)
+        except FileNotFoundError:
+            raise InputError(f"{self.episodes_path}: not found (run `socialnav evaluate`)") from None
+        except Exception as e:  # pyarrow raises several types for a corrupt file
+            raise InputError(f"{self.episodes_path}: cannot read episodes table: {e}") from None
+
+
+def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:
+    """``<eval>/<method>/<dataset>``."""
+    return EvalFolder(Path(eval_root) / method / dataset)
+
+
+@dataclass(frozen=True)
+class RecordingsFolder:
+    """Rerun recordings of one method on one dataset: ``*.rrd`` and ``index.parquet`` (column ``file``)."""
+
+    path: Path
+
+    @property
+    def index_path(self) -> Path:
+        return Path(self.path) / RECORDINGS_INDEX
+
+    def read_index(self) -> pd.DataFrame | None:
+        """The index with ``path`` (each recording's file) added, or None where there is no index."""
+        path = self.index_path
+        if not path.is_file():
+            return None
+        try:
+            idx = pd.read_parquet(path)
+        except Exception as e:  # pyarrow raises several types for a corrupt file
+            raise InputError(f"{path}: cannot read recordings index: {e}") from None
+        if "file" not in idx.columns:
+            raise InputError(f"{path}: expected a 'file' column, got {list(idx.columns)}")
+        idx = idx.copy()
+        idx["path"] = [Path(self.path) / f for f in idx["file"]]
+        return idx
+
+
+def recordings_folder(recordings_root: str | Path, method: str, dataset: str) -> RecordingsFolder:
+    """``<recordings>/<method>/<dataset>``."""
+    return RecordingsFolder(Path(recordings_root) / method / dataset)

@@ -1,0 +1,50 @@
+"""``make_controller``: any evaluated method's controller by name (``socialnav.config.METHODS``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from socialnav.config import BASELINE_METHODS, LEARNED_METHODS, METHODS, BaselinesConfig, FeaturesConfig
+from socialnav.control.base import Controller
+from socialnav.control.baselines import GroundTruth, KeepCourse, Orca, PotentialField, SocialForce, StraightToGoal
+from socialnav.env.replay import EnvParams
+from socialnav.errors import InputError
+
+
+def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, features: FeaturesConfig,
+                    checkpoint: str | Path | None = None, device: str = "cpu") -> Controller:
+    """The controller of ``method``.
+
+    Args:
+        method: a name of ``socialnav.config.METHODS``.
+        env: the environment constants of the scene it will run in.
+        baselines: the ``baselines`` params section (potential field, social force, ORCA).
+        features: the ``features`` params section (the feature set of a learned method).
+        checkpoint: learned methods load their policy (and reward net) from it
+            (:func:`socialnav.rl.checkpoint.load_policy`).
+        device: torch device of a learned policy.
+
+    Raises InputError for an unknown method (naming the known ones) or a learned method without
+    a checkpoint. Only learned methods import torch.
+    """
+    if method in BASELINE_METHODS:
+        table = {
+            "potential_field": lambda: PotentialField(env, baselines.potential_field),
+            "social_force": lambda: SocialForce(env, baselines.social_force),
+            "orca": lambda: Orca(env, baselines.orca),
+            "straight_to_goal": lambda: StraightToGoal(env),
+            "keep_course": lambda: KeepCourse(env),
+            "ground_truth": lambda: GroundTruth(env),
+        }
+        return table[method]()
+    if method in LEARNED_METHODS:
+        if checkpoint is None:
+            raise InputError(f"{method}: a learned method needs a checkpoint")
+        from socialnav.control.learned import LearnedPolicy
+        from socialnav.features.core import make_feature_set
+        from socialnav.rl.checkpoint import load_policy
+
+        policy, reward_net, meta = load_policy(Path(checkpoint))
+        fs = make_feature_set(meta["feature_set"], features, env)
+        return LearnedPolicy(env, method, policy, fs, reward_net, device=device)
+    raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)}")

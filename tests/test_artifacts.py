@@ -1,0 +1,188 @@
+"""socialnav.artifacts: the one layout, round trips of every reader/writer, and bad files named with their key."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from socialnav.artifacts import (
+    HISTORY_COLUMNS,
+    EvalFolder,
+    EvalMetrics,
+    MethodModels,
+    RecordingsFolder,
+    RunFolder,
+    ScenesFolder,
+    SeedChoice,
+    Selection,
+    eval_folder,
+    recordings_folder,
+)
+from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.errors import InputError
+
+
+def _row(k: int) -> dict:
+    row = {c: 0.1 * k + i / 7 for i, c in enumerate(HISTORY_COLUMNS)}
+    row["iteration"] = k
+    row["a2c_entropy"] = float("nan")
+    return row
+
+
+def test_the_layout_is_the_one_dvc_yaml_spells(tmp_path):
+    trained = MethodModels(tmp_path / "models", "irl_risk")
+    assert trained.runs == tmp_path / "models" / "irl_risk" / "seeds"
+    assert trained.selection == tmp_path / "models" / "irl_risk" / "selected.json"
+    run = trained.run(2)
+    assert run.path == trained.runs / "seed_2"
+    assert run.checkpoint(7) == run.path / "checkpoints" / "iter_7.pt"
+    assert (run.history_path.name, run.summary_path.name) == ("history.tsv", "run.json")
+    assert eval_folder(tmp_path, "orca", "zara").metrics_path == tmp_path / "orca" / "zara" / "metrics.json"
+    assert recordings_folder(tmp_path, "orca", "zara").index_path == tmp_path / "orca" / "zara" / "index.parquet"
+
+
+def test_history_round_trip_is_exact(tmp_path):
+    run = RunFolder(tmp_path)
+    rows = [_row(k) for k in range(3)]
+    run.write_history(rows)
+    back = run.read_history()
+    assert [r["iteration"] for r in back] == [0, 1, 2]
+    for a, b in zip(rows, back):
+        for c in HISTORY_COLUMNS:
+            assert (math.isnan(a[c]) and math.isnan(b[c])) if c == "a2c_entropy" else a[c] == b[c]
+
+
+def test_bad_history_names_the_file_and_line(tmp_path):
+    run = RunFolder(tmp_path)
+    with pytest.raises(InputError, match="not found"):
+        run.read_history()
+    run.history_path.write_text("iteration\tsvf_diff\n0\t1.0\n")
+    with pytest.raises(InputError, match="lacks column"):
+        run.read_history()
+    run.write_history([_row(0)])
+    run.history_path.write_text(run.history_path.read_text() + "1\tx\n")
+    with pytest.raises(InputError, match=r"history.tsv:3"):
+        run.read_history()
+
+
+def test_checkpoints_are_listed_by_iteration_and_strays_ignored(tmp_path):
+    run = RunFolder(tmp_path)
+    run.checkpoints_dir.mkdir()
+    for name in ("iter_10.pt", "iter_2.pt", "iter_x.pt", "notes.txt", ".iter_3.pt.tmp"):
+        (run.checkpoints_dir / name).write_bytes(b"")
+    assert list(run.checkpoints()) == [2, 10]
+    assert run.existing_checkpoint(10) == run.checkpoint(10)
+    with pytest.raises(InputError, match=r"iter_3\.pt: checkpoint of iteration 3 not found"):
+        run.existing_checkpoint(3)
+    assert RunFolder(tmp_path / "empty").checkpoints() == {}
+
+
+def _selection() -> Selection:
+    return Selection(method="irl_risk", select_by="goal_rate", best_seed=1,
+                     seeds={0: SeedChoice(3, 1.25, 0.5), 1: SeedChoice(0, 1.5, 0.75)})
+
+
+def test_selection_round_trip_names_iterations_only(tmp_path):
+    sel = _selection()
+    sel.write(tmp_path / "selected.json")
+    assert Selection.read(tmp_path / "selected.json", "irl_risk") == sel
+    obj = json.loads((tmp_path / "selected.json").read_text())
+    assert obj["seeds"]["0"] == {"iteration": 3, "svf_diff": 1.25, "goal_rate": 0.5}
+    assert sel.to_json() == obj
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda o: o.pop("select_by"), "key 'select_by': expected str"),
+    (lambda o: o.update(select_by="best"), "expected one of"),
+    (lambda o: o.update(best_seed=5), r"'best_seed': 5 is not one of the seeds \[0, 1\]"),
+    (lambda o: o.update(best_seed=True), "'best_seed': expected int"),
+    (lambda o: o["seeds"]["0"].update(iteration="3"), r"seeds\['0'\]\.'iteration': expected int"),
+    (lambda o: o["seeds"]["0"].update(iteration=-1), "expected >= 0"),
+    (lambda o: o["seeds"]["1"].pop("goal_rate"), r"seeds\['1'\]\.'goal_rate'"),
+    (lambda o: o["seeds"].update(x={}), r"seeds\['x'\]: expected an integer seed"),
+    (lambda o: o.update(seeds={}), "at least one seed"),
+    (lambda o: o.update(method="rl_risk"), "selection of method 'rl_risk', expected 'irl_risk'"),
+])
+def test_bad_selection_names_the_file_and_key(tmp_path, edit, match):
+    obj = _selection().to_json()
+    edit(obj)
+    path = tmp_path / "selected.json"
+    path.write_text(json.dumps(obj))
+    with pytest.raises(InputError, match=match) as e:
+        Selection.read(path, "irl_risk")
+    assert str(path) in str(e.value)
+
+
+def test_unreadable_json_is_named(tmp_path):
+    path = tmp_path / "selected.json"
+    with pytest.raises(InputError, match="selection not found; run `socialnav select --method irl_risk`"):
+        Selection.read(path, "irl_risk")
+    path.write_text('{"method": "irl_risk", ')
+    with pytest.raises(InputError, match="not valid JSON"):
+        Selection.read(path)
+    path.write_text("[1, 2]")
+    with pytest.raises(InputError, match="expected a JSON object, got list"):
+        Selection.read(path)
+
+
+def test_selection_checkpoints_come_from_the_runs_given(tmp_path):
+    sel = _selection()
+    for seed, choice in sel.seeds.items():
+        path = MethodModels(tmp_path, "irl_risk").run(seed).checkpoint(choice.iteration)
+        path.parent.mkdir(parents=True)
+        path.write_bytes(b"")
+    runs = MethodModels(tmp_path, "irl_risk").runs
+    assert sel.checkpoints(runs, [1, 0]) == {1: runs / "seed_1/checkpoints/iter_0.pt",
+                                             0: runs / "seed_0/checkpoints/iter_3.pt"}
+    with pytest.raises(InputError, match=r"no selected iteration for seed\(s\) \[4\]"):
+        sel.checkpoints(runs, [0, 4])
+
+
+def test_eval_folder_round_trip_and_bad_metrics(tmp_path):
+    folder = EvalFolder(tmp_path / "eval")
+    episodes = pd.DataFrame({"seed": [0, 0], "success": [True, False]})
+    metrics = EvalMetrics(method="orca", dataset="zara", n_episodes=2, n_rows=2, seeds=(0,),
+                          metrics={"success": {"mean": 0.5, "boot_lo": 0.0, "boot_hi": 1.0, "seed_lo": None,
+                                               "seed_hi": None, "n_seeds": 1}})
+    folder.write(episodes, metrics)
+    assert folder.read_metrics() == metrics
+    pd.testing.assert_frame_equal(folder.read_episodes(), episodes)
+    obj = metrics.to_json()
+    obj["metrics"]["success"] = 0.5
+    folder.metrics_path.write_text(json.dumps(obj))
+    with pytest.raises(InputError, match=r"metrics\['success'\]: expected an object"):
+        folder.read_metrics()
+    obj["metrics"], obj["seeds"] = {}, ["0"]
+    folder.metrics_path.write_text(json.dumps(obj))
+    with pytest.raises(InputError, match="'seeds': expected a list of integers"):
+        folder.read_metrics()
+    folder.episodes_path.write_bytes(b"PAR1 truncated")
+    with pytest.raises(InputError, match="episodes.parquet: cannot read"):
+        folder.read_episodes()
+
+
+def test_recordings_index_paths_and_bad_index(tmp_path):
+    folder = RecordingsFolder(tmp_path)
+    assert folder.read_index() is None
+    pd.DataFrame({"file": ["a.rrd", "b.rrd"], "seed": [0, 1]}).to_parquet(folder.index_path)
+    idx = folder.read_index()
+    assert list(idx["path"]) == [tmp_path / "a.rrd", tmp_path / "b.rrd"]
+    pd.DataFrame({"name": ["a.rrd"]}).to_parquet(folder.index_path)
+    with pytest.raises(InputError, match="expected a 'file' column"):
+        folder.read_index()
+
+
+def test_scenes_folder_round_trip_and_missing_scene(tmp_path):
+    scene = scene_from_tracks([straight_track((0, 0), (1, 0), 30), straight_track((0, 3), (0.5, 0.2), 20)],
+                              name="toy")
+    folder = ScenesFolder(tmp_path)
+    folder.save(scene)
+    back = folder.load("toy")
+    assert back.fps == scene.fps and np.array_equal(back.positions, scene.positions)
+    assert folder.metadata("toy")["n_pedestrians"] == 2 and folder.metadata("other") is None
+    with pytest.raises(InputError, match="other.parquet: scene file not found"):
+        folder.load_all(["toy", "other"])
