@@ -1,12 +1,17 @@
 # socialnav pipeline: fetch → parse → features → train → select → evaluate → report.
-# Every path lives here and reaches the code as an argument. Each stage declares the
-# package code it imports and exactly the params it reads, so a change reruns what it must.
+# Every path lives here and reaches the code as an argument (the layout: socialnav/artifacts.py).
+# Each stage declares the package code it can execute (tests/pipeline/test_dvc_deps.py derives it
+# from the imports of pipeline/<command>.py and fails when a dep is missing) and exactly the
+# params it reads, so a change reruns what it must.
 stages:
   fetch:
     cmd: socialnav fetch --out data/raw/ucy
     deps:
-      - socialnav/data/fetch.py
       - pipeline/fetch.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data/fetch.py
     params:
       - data.scenes
       - data.download
@@ -17,8 +22,12 @@ stages:
     cmd: socialnav parse --raw data/raw/ucy --out data/scenes
     deps:
       - data/raw/ucy
-      - socialnav/data
       - pipeline/parse.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data
     params:
       - data
     outs:
@@ -30,12 +39,16 @@ stages:
       cmd: socialnav features --feature-set ${item} --scenes data/scenes --out data/features/${item}
       deps:
         - data/scenes
-        - socialnav/data
+        - pipeline/features.py
+        - socialnav/artifacts.py
+        - socialnav/config.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
-        - socialnav/irl/svf.py
         - socialnav/irl/expert.py
-        - pipeline/features.py
+        - socialnav/irl/svf.py
       params:
         - env
         - features
@@ -52,12 +65,18 @@ stages:
     deps:
       - data/scenes
       - data/features
-      - socialnav/data
+      - pipeline/train.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl
+      - socialnav/irl/expert.py
+      - socialnav/irl/medirl.py
+      - socialnav/irl/svf.py
       - socialnav/rl
-      - pipeline/train.py
     params:
       - env
       - features
@@ -79,10 +98,16 @@ stages:
   select:
     foreach: ${train.methods}
     do:
-      cmd: socialnav select --method ${item} --models data/models --out data/models/${item}/selected.json
+      cmd: socialnav select --method ${item} --runs data/models/${item}/seeds --out data/models/${item}/selected.json
       deps:
         - data/models/${item}/seeds
         - pipeline/select.py
+        - socialnav/artifacts.py
+        - socialnav/config.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/data/scene.py
+        - socialnav/irl/selection.py
       params:
         - train.seeds
         - train.select_by
@@ -96,20 +121,25 @@ stages:
       dataset: ${eval.datasets}
     cmd: >-
       socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/scenes
-      --models data/models --out data/eval/${item.method}/${item.dataset}
-      --recordings data/recordings/${item.method}/${item.dataset}
+      --selection data/models/${item.method}/selected.json --runs data/models/${item.method}/seeds
+      --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
     deps:
       - data/scenes
       - data/models/${item.method}/selected.json
       - data/models/${item.method}/seeds
-      - socialnav/data
+      - pipeline/evaluate.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/rl
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
       - socialnav/viz
-      - pipeline/evaluate.py
     params:
       - env
       - features
@@ -130,17 +160,22 @@ stages:
       dataset: ${eval.datasets}
     cmd: >-
       socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/scenes
-      --models data/models --out data/eval/${item.method}/${item.dataset}
-      --recordings data/recordings/${item.method}/${item.dataset}
+      --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
     deps:
       - data/scenes
-      - socialnav/data
+      - pipeline/evaluate.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
       - socialnav/viz
-      - pipeline/evaluate.py
     params:
       - env
       - features
@@ -163,8 +198,13 @@ stages:
       - data/models
       - data/recordings
       - data/scenes
-      - socialnav/report
       - pipeline/report.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/data/scene.py
+      - socialnav/report
     params:   # every section: the report prints the params hash of the whole file
       - data
       - env

@@ -1,0 +1,117 @@
+"""dvc.yaml's deps cover every package module a stage imports, so a code change makes its stage stale.
+
+Each stage runs ``socialnav <command>``, which calls ``pipeline/<command>.py``. The modules a stage
+can execute are that file plus the transitive closure of its ``import`` statements inside
+``socialnav`` and ``pipeline`` — found statically, so imports inside functions (torch, rerun and
+the learned controller are imported lazily) count too. ``pipeline/cli.py`` is not a dep: it only
+parses arguments, and dvc.yaml passes every argument explicitly. Docstring-only ``__init__.py``
+files execute nothing and are skipped.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGES = ("socialnav", "pipeline")
+
+
+def _module_file(name: str) -> Path | None:
+    """The file of module ``name`` in this repository (a package: its __init__.py), or None."""
+    base = ROOT.joinpath(*name.split("."))
+    for cand in (base.with_suffix(".py"), base / "__init__.py"):
+        if cand.is_file():
+            return cand
+    return None
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module name an ``import`` statement in ``path`` may load (anywhere in the file)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            out.add(node.module)
+            out.update(f"{node.module}.{a.name}" for a in node.names)    # `from pkg import submodule`
+    return {n for n in out if n.split(".")[0] in PACKAGES}
+
+
+def _executes_code(path: Path) -> bool:
+    body = ast.parse(path.read_text()).body
+    return not (path.name == "__init__.py" and all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
+                                                   for n in body))
+
+
+def closure(entry: Path) -> set[Path]:
+    """The repository files (relative to the root) that running ``entry`` can execute."""
+    seen: set[Path] = set()
+    todo = [entry]
+    while todo:
+        path = todo.pop()
+        if path in seen:
+            continue
+        seen.add(path)
+        for name in _imports(path):
+            parts = name.split(".")
+            for i in range(1, len(parts) + 1):          # importing a.b.c runs a/__init__, a/b/__init__, a/b/c
+                f = _module_file(".".join(parts[:i]))
+                if f is not None and f not in seen:
+                    todo.append(f)
+    return {p.relative_to(ROOT) for p in seen if _executes_code(p)}
+
+
+def stages() -> dict[str, tuple[Path, list[str]]]:
+    """``{stage: (pipeline/<command>.py, deps)}`` of every dvc.yaml stage."""
+    spec = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    out = {}
+    for name, stage in spec.items():
+        body = stage.get("do", stage)
+        command = body["cmd"].split()[1]
+        out[name] = (Path("pipeline") / f"{command}.py", [str(d) for d in body["deps"]])
+    return out
+
+
+def uncovered(entry: Path, deps: list[str]) -> list[str]:
+    """Files of ``closure(entry)`` that no dep (a file or a folder above it) names."""
+    covered = [Path(d) for d in deps]
+    return sorted(str(f) for f in closure(ROOT / entry)
+                  if not any(f == d or d in f.parents for d in covered))
+
+
+@pytest.mark.parametrize("stage", sorted(stages()))
+def test_deps_cover_every_imported_module(stage):
+    entry, deps = stages()[stage]
+    assert (ROOT / entry).is_file(), f"{stage}: {entry} does not exist"
+    missing = uncovered(entry, deps)
+    assert not missing, f"dvc.yaml stage {stage!r}: deps do not cover {missing}"
+
+
+def test_the_check_fails_when_a_dep_is_removed():
+    entry, deps = stages()["evaluate_baseline"]
+    code = [d for d in deps if d.startswith(("socialnav", "pipeline"))]
+    assert {"socialnav/rl/checkpoint.py", "socialnav/config.py", "pipeline/evaluate.py"} <= set(code)
+    for d in code:   # every code dep is needed: without it something the stage runs is uncovered
+        missing = uncovered(entry, [x for x in deps if x != d])
+        assert missing and all(m == d or m.startswith(d + "/") for m in missing), d
+
+
+def test_lazy_imports_inside_functions_are_found():
+    # The learned controller (torch) is imported inside make_controller; rerun inside the recorder.
+    files = closure(ROOT / "pipeline" / "evaluate.py")
+    assert Path("socialnav/control/learned.py") in files and Path("socialnav/rl/checkpoint.py") in files
+    assert Path("socialnav/viz/recording.py") in files
+    assert not any(f.parts[0] == "pipeline" and f.name != "evaluate.py" for f in files)
+
+
+def test_stages_import_only_the_library():
+    # Stage modules share code through socialnav/, never through each other; only the CLI imports stages.
+    for path in sorted((ROOT / "pipeline").glob("*.py")):
+        if path.name in ("cli.py", "__init__.py"):
+            continue
+        others = sorted(n for n in _imports(path) if n.split(".")[0] == "pipeline")
+        assert not others, f"{path.relative_to(ROOT)} imports {others}"
