@@ -5,7 +5,7 @@
 # params it reads, so a change reruns what it must.
 stages:
   fetch:
-    cmd: socialnav fetch --out data/raw/ucy
+    cmd: socialnav fetch --out data/raw
     deps:
       - pipeline/fetch.py
       - socialnav/config.py
@@ -16,12 +16,12 @@ stages:
       - data.scenes
       - data.download
     outs:
-      - data/raw/ucy
+      - data/raw
 
   parse:
-    cmd: socialnav parse --raw data/raw/ucy --out data/scenes
+    cmd: socialnav parse --raw data/raw --out data/scenes
     deps:
-      - data/raw/ucy
+      - data/raw
       - pipeline/parse.py
       - socialnav/artifacts.py
       - socialnav/config.py
@@ -32,6 +32,23 @@ stages:
       - data
     outs:
       - data/scenes
+
+  dataset:
+    foreach: ${eval.datasets}
+    do:
+      cmd: socialnav dataset --name ${key} --scenes data/scenes --out data/datasets/${key}
+      deps:
+        - data/scenes
+        - pipeline/dataset.py
+        - socialnav/artifacts.py
+        - socialnav/config.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/data/scene.py
+      params:
+        - eval.datasets.${key}
+      outs:
+        - data/datasets/${key}
 
   features:
     foreach: ${features.sets}
@@ -63,8 +80,7 @@ stages:
       socialnav train --method ${item.method} --seed ${item.seed} --scenes data/scenes
       --features data/features --out data/models/${item.method}/seeds/seed_${item.seed}
     deps:
-      - data/scenes
-      - data/features
+      - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
       - socialnav/artifacts.py
       - socialnav/config.py
@@ -77,12 +93,22 @@ stages:
       - socialnav/irl/medirl.py
       - socialnav/irl/svf.py
       - socialnav/rl
-    params:
+    params:   # features.* but sets and scenes (they choose what is computed, not how)
       - env
-      - features
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
       - irl
       - rl
-      - train.scene
+      - train.scenes
       - train.max_peds
       - train.device
     outs:
@@ -120,11 +146,11 @@ stages:
       method: ${train.methods}
       dataset: ${eval.datasets}
     cmd: >-
-      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/scenes
+      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/datasets/${item.dataset}
       --selection data/models/${item.method}/selected.json --runs data/models/${item.method}/seeds
       --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
     deps:
-      - data/scenes
+      - data/datasets/${item.dataset}
       - data/models/${item.method}/selected.json
       - data/models/${item.method}/seeds
       - pipeline/evaluate.py
@@ -140,10 +166,26 @@ stages:
       - socialnav/control
       - socialnav/eval
       - socialnav/viz
-    params:
+    params:   # eval.* but datasets (only this one's scenes) and baselines; features.* but sets and scenes
       - env
-      - features
-      - eval
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - eval.datasets.${item.dataset}
+      - eval.drift_segments
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
       - record
       - train.seeds
       - train.device
@@ -159,10 +201,10 @@ stages:
       method: ${eval.baselines}
       dataset: ${eval.datasets}
     cmd: >-
-      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/scenes
+      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/datasets/${item.dataset}
       --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
     deps:
-      - data/scenes
+      - data/datasets/${item.dataset}
       - pipeline/evaluate.py
       - socialnav/artifacts.py
       - socialnav/config.py
@@ -176,11 +218,27 @@ stages:
       - socialnav/control
       - socialnav/eval
       - socialnav/viz
-    params:
+    params:   # eval.* but datasets (only this one's scenes) and baselines; features.* but sets and scenes
       - env
-      - features
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
       - baselines
-      - eval
+      - eval.datasets.${item.dataset}
+      - eval.drift_segments
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
       - record
     outs:
       - data/eval/${item.method}/${item.dataset}/episodes.parquet

@@ -2,18 +2,50 @@
 # or an out-of-range value fails with the key's name. Units in the comments.
 
 data:
-  scenes: [students001, students003, crowds_zara01, crowds_zara02, crowds_zara03, uni_examples]  # scenes to fetch + parse
-  mirror: null               # local folder with the raw .vsp files ($SOCIALNAV_DATA_MIRROR wins)
+  # The scene registry: name -> where its raw file comes from and how to read it. Names are free;
+  # features.scenes, train.scenes and eval.datasets may only use registered names. Per scene:
+  #   format: vsp (UCY splines, pixels) | social_gan ("frame ped x y", m) | obsmat (ETH "frame ped x z y vx vz vy", m)
+  #   file: absolute path, path relative to the repository, or a file name in the data mirror
+  #   url: pinned public URL (used when data.download and no local copy);  sha256: full digest (null: unpinned,
+  #   accepted and its digest recorded in <scene>.json);  video_fps: rate of the frame indices (default 25);
+  #   frame_step: text formats, video frames between rows (null: most common spacing);
+  #   pixel_to_metre: vsp only, {x_scale, x_offset, y_scale, y_offset} (null: UCY's, homography/students03/H.txt)
+  scenes:
+    students001:
+      format: vsp
+      file: students001.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/students01/annotation.vsp
+      sha256: 9336fb77b6962caf5fa10eaece13c302c6012033558e41f7e07e33213b8c7b0d
+    students003:
+      format: vsp
+      file: students003.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/students03/annotation.vsp
+      sha256: 4bdb5ce1bbeccc66c74aa35e2fbd0e1ecc0bdc650d7f5382e704cc07cbb47838
+    crowds_zara01:
+      format: vsp
+      file: crowds_zara01.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/zara01/annotation.vsp
+      sha256: 20ddd7a32b249315cdb9420dee07ed61ff2068f7032406dbf9fdf5725c2dc739
+    crowds_zara02:
+      format: vsp
+      file: crowds_zara02.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/zara02/annotation.vsp
+      sha256: e8498fa91f3d83785ff3a767800b868a6abde82a49711a6a35c516890f281861
+    crowds_zara03:
+      format: vsp
+      file: crowds_zara03.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/zara03/annotation.vsp
+      sha256: aa0b3dfa51f763f7ddd1645ffc8963a4ec40419b028f4f35b58863ccbfb932c3
+    uni_examples:
+      format: vsp
+      file: uni_examples.vsp
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/uni_examples/annotation.vsp
+      sha256: 77b1bce56a629482af5b4cca53f1ac1b13a4c6358509bd5a65bea155dbc57296
+  mirror: null               # local folder with the raw files ($SOCIALNAV_DATA_MIRROR wins)
   download: true             # fall back to the pinned public URLs (OpenTraj) if not found locally
-  interpolation: linear      # linear | pchip (both never overshoot between control points)
-  min_control_points: 4      # splines with fewer control points are dropped (paper's counts)
+  interpolation: linear      # linear | pchip (both never overshoot between control points / rows)
+  min_control_points: 4      # vsp splines with fewer control points are dropped (paper's counts)
   fps: 25.0                  # frames/s of the resampled scenes (the environment's dt = 1/fps s)
-  video_fps: {}              # scene -> video frames/s for frame-indexed text formats (default 25)
-  pixel_to_metre:            # fixed affine .vsp pixel -> metre map (homography/students03/H.txt)
-    x_scale: 0.02104651      # m/px
-    x_offset: 360.0          # px
-    y_scale: 0.02386598      # m/px
-    y_offset: 288.0          # px
 
 env:
   heading_deltas_deg: [-30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0]  # heading change per action, degrees
@@ -67,7 +99,7 @@ rl:
   progress_reward: 1.0       # rl_risk baseline: reward per metre of decrease of distance to the goal (METHOD.md 0.001: too weak)
 
 train:
-  scene: students003         # training scene
+  scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)
   methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext]  # learned methods
   seeds: [0, 1, 2]           # seeds to train: learned-method intervals are t intervals across them (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)

@@ -4,7 +4,7 @@ Not a DVC stage: a research tool for choosing defaults (README "Ablations"). Eac
 (variant, method, seed) runs in its own worker process with one torch thread:
 
 1. the variant is params.yaml with ``--set section.key=value`` overrides (validated like params.yaml);
-2. the expert demonstrations of ``train.scene`` are computed in the worker (≈ 1 s), so a
+2. the expert demonstrations of ``train.scenes`` are computed in the worker (≈ 1 s), so a
    variant may change anything that the features depend on (env.control_every, …);
 3. the method is trained for ``irl.iterations`` into ``<work>/<variant>/<method>/seeds/seed_<k>``
    (``socialnav.artifacts.MethodModels``), and the iteration is selected by ``train.select_by``,
@@ -66,7 +66,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     from socialnav.env.replay import EnvParams
     from socialnav.eval.evaluate import evaluate_method
     from socialnav.features.core import make_feature_set
-    from socialnav.irl.expert import ExpertData
+    from socialnav.irl.expert import ExpertData, training_set
     from socialnav.irl.medirl import Medirl, train
     from socialnav.irl.selection import best_row
     from socialnav.irl.svf import collect_states
@@ -75,13 +75,17 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     params = Params.model_validate(json.loads(params_json))
     fs_name = feature_set_of(method)
     folder = ScenesFolder(Path(scenes))
-    scene = folder.load(params.train.scene)
-    env = EnvParams.from_config(params.env, scene.fps)
-    fs = make_feature_set(fs_name, params.features, env)
-    cols = np.arange(scene.n_peds)
-    tr = collect_states(scene, cols, env, fs)
-    expert = ExpertData(scene=scene.name, feature_set=fs_name, dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
-                        trajectories=tr, svf=tr.svf()).first(params.train.max_peds)
+    parts, experts = [], []
+    for name in params.train.scenes:
+        part = folder.load(name)
+        env = EnvParams.from_config(params.env, part.fps)
+        fs = make_feature_set(fs_name, params.features, env)
+        cols = np.arange(part.n_peds)
+        tr = collect_states(part, cols, env, fs)
+        parts.append(part)
+        experts.append(ExpertData(scene=name, feature_set=fs_name, dim=fs.dim, ped_ids=part.ped_ids[cols], cols=cols,
+                                  trajectories=tr, svf=tr.svf()).first(params.train.max_peds))
+    scene, expert = training_set(parts, experts, params.env.horizon_factor)
     t0 = time.perf_counter()
     trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method != "rl_risk",
                      rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))

@@ -50,12 +50,12 @@ def _run(fn, *args, **kwargs):
 
 @app.command()
 def fetch(
-    out: Path = typer.Option(Path("data/raw/ucy"), help="folder that receives the verified .vsp files"),
+    out: Path = typer.Option(Path("data/raw"), help="folder that receives the raw file of every registered scene"),
     mirror: Optional[Path] = typer.Option(None, help="local folder with the raw files "
                                           "(default: $SOCIALNAV_DATA_MIRROR, then data.mirror)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Get the UCY .vsp files (data/raw, then the mirror, then the pinned URL), each sha256-verified."""
+    """Get every registered scene's raw file (data/raw, its file or the mirror, then its URL), sha256-checked."""
     from pipeline import fetch as stage
 
     _run(stage.run, _params(params), out=out, mirror=mirror)
@@ -63,15 +63,40 @@ def fetch(
 
 @app.command()
 def parse(
-    raw: Path = typer.Option(Path("data/raw/ucy"), help="folder with the raw .vsp files"),
+    raw: Path = typer.Option(Path("data/raw"), help="folder with the fetched raw files"),
     out: Path = typer.Option(Path("data/scenes"), help="folder for <scene>.parquet and <scene>.json"),
-    scene: Optional[list[str]] = typer.Option(None, help="parse only these scenes (default: data.scenes)"),
+    scene: Optional[list[str]] = typer.Option(None, help="parse only these registered scenes (default: all of "
+                                              "data.scenes)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Turn raw annotations into 25 fps scenes in metres: <scene>.parquet + <scene>.json."""
+    """Turn every registered raw file (vsp, social_gan, obsmat) into a scene at data.fps in metres."""
     from pipeline import parse as stage
 
     _run(stage.run, _params(params), raw=raw, out=out, only=scene)
+
+
+@app.command()
+def scenes(
+    scenes_dir: Path = typer.Option(Path("data/scenes"), "--scenes", help="folder with parsed scenes"),
+    params: Path = ParamsOpt,
+) -> None:
+    """List the registered scenes (data.scenes): format, source, pin, pedestrians, lengths, annotation rate."""
+    from pipeline import scenes as stage
+
+    _run(stage.run, _params(params), scenes=scenes_dir)
+
+
+@app.command()
+def dataset(
+    name: str = typer.Option(..., help="evaluation dataset (eval.datasets key)"),
+    scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
+    out: Path = typer.Option(..., help="folder that receives the dataset's scenes"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Copy the scenes of one evaluation dataset into their own folder (what `evaluate` reads)."""
+    from pipeline import dataset as stage
+
+    _run(stage.run, _params(params), name=name, scenes=scenes, out=out)
 
 
 @app.command()

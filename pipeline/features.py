@@ -28,7 +28,8 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
     if feature_set not in FEATURE_SETS:
         raise InputError(f"unknown feature set {feature_set!r}; expected one of {list(FEATURE_SETS)}")
     folder = FeatureSetFolder(Path(out))
-    loaded = ScenesFolder(Path(scenes)).load_all(params.features.scenes)  # fail before writing
+    scene_folder = ScenesFolder(Path(scenes))
+    loaded = scene_folder.load_all(params.features.scenes)  # fail before writing
     summary = {}
     for name in tqdm(params.features.scenes, desc=f"features {feature_set}", unit="scene"):
         scene = loaded[name]
@@ -38,11 +39,12 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
         t0 = time.perf_counter()
         tr = collect_states(scene, cols, env, fs)
         svf = save_expert(folder.expert(name), scene=name, feature_set=feature_set, dim=fs.dim,
+                          scene_sha256=scene_folder.sha256(name),
                           ped_ids=scene.ped_ids, cols=cols, tr=tr)
+        # No timings in the file: identical inputs give identical bytes, so DVC reruns nothing downstream.
         summary[name] = {"pedestrians": int(cols.size), "counted_states": int(tr.states.shape[0]),
-                         "distinct_states": int(svf.states.shape[0]), "total_horizon": int(tr.horizon.sum()),
-                         "seconds": round(time.perf_counter() - t0, 3)}
+                         "distinct_states": int(svf.states.shape[0]), "total_horizon": int(tr.horizon.sum())}
         tqdm.write(f"{feature_set}/{name}: {cols.size} pedestrians, {svf.states.shape[0]} distinct states "
-                   f"({summary[name]['seconds']} s)")
+                   f"({time.perf_counter() - t0:.2f} s)")
     write_json(folder.summary_path, {"feature_set": feature_set, "dim": fs.dim, "scenes": summary})
     return summary

@@ -53,7 +53,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
     methods = discover_methods(eval_dir, known)
     results = load_eval(eval_dir, methods, list(datasets))
     learned = [m for m in methods if m in params.train.methods or m.startswith(("irl_", "rl_"))]
-    scene_names = list(dict.fromkeys([params.train.scene] + [s for v in datasets.values() for s in v]))
+    scene_names = list(dict.fromkeys(list(params.train.scenes) + [s for v in datasets.values() for s in v]))
     return ReportInputs(
         methods=methods,
         datasets=datasets,
@@ -62,7 +62,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         training=load_training(models, learned, list(params.train.seeds)),
         recordings=load_recordings(recordings, methods, list(datasets)),
         scenes=load_scenes(scenes, scene_names),
-        train_scene=params.train.scene,
+        train_scenes=list(params.train.scenes),
         seeds=list(params.train.seeds),
         params_hash=params_hash(params),
         git_commit=git_commit(Path(params_path).resolve().parent if params_path else None),

@@ -1,7 +1,8 @@
 """Stage `train`: one learned method and seed on the training scene (deterministic MEDIRL or the RL baseline).
 
-Reads params sections env, features, irl, rl, train; inputs ``<scenes>/<train.scene>.parquet``
-and ``<features>/<feature_set>/<train.scene>.npz``; writes the run folder ``<out>/``
+Reads params sections env, features, irl, rl, train; inputs ``<scenes>/<s>.parquet`` and
+``<features>/<feature_set>/<s>.npz`` of every training scene s (``train.scenes``, pooled
+demonstrations when there are several: ``socialnav.irl.expert.training_set``); writes the run folder ``<out>/``
 (``socialnav.artifacts.RunFolder``): ``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every
 iteration, ``run.json`` at the end. A run folder with checkpoints is resumed from its last one.
 """
@@ -22,7 +23,7 @@ from socialnav.config import Params, feature_set_of
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import load_expert
+from socialnav.irl.expert import load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
 
 
@@ -32,7 +33,7 @@ def fingerprint(params: Params, method: str, seed: int) -> str:
         "method": method, "seed": seed,
         "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
         "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
-        "train": params.train.model_dump(mode="json", include={"scene", "max_peds", "device"}),
+        "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
     }
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -49,19 +50,27 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
 
-    scene_folder = ScenesFolder(Path(scenes))
-    scene_path = scene_folder.parquet(cfg.scene)
-    scene = scene_folder.load(cfg.scene)
-    expert_path = FeaturesFolder(Path(features)).expert(fs_name, cfg.scene)
-    expert = load_expert(expert_path).first(cfg.max_peds)
-    if expert.scene != cfg.scene:
-        raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {cfg.scene!r}")
+    scene_folder, feature_folder = ScenesFolder(Path(scenes)), FeaturesFolder(Path(features))
+    parts, experts = [], []
+    for name in cfg.scenes:   # each scene's demonstrations checked against it, then pooled
+        scene = scene_folder.load(name)
+        expert_path = feature_folder.expert(fs_name, name)
+        expert = load_expert(expert_path).first(cfg.max_peds)
+        if expert.scene != name:
+            raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {name!r}")
+        if expert.scene_sha256 is not None and expert.scene_sha256 != scene_folder.sha256(name):
+            raise InputError(f"{expert_path}: computed from another {scene_folder.parquet(name)} (sha256 differs; "
+                             "stale features? rerun `socialnav features`)")
+        env_params = EnvParams.from_config(params.env, scene.fps)
+        if expert.cols.max() >= scene.n_peds or not np.array_equal(
+                expert.trajectories.horizon,
+                decision_horizons(horizons(scene, expert.cols, env_params.horizon_factor), env_params.control_every)):
+            raise InputError(f"{expert_path}: does not match {scene_folder.parquet(name)}, env.horizon_factor and "
+                             "env.control_every (stale features? rerun `socialnav features`)")
+        parts.append(scene)
+        experts.append(expert)
+    scene, expert = training_set(parts, experts, params.env.horizon_factor)
     env_params = EnvParams.from_config(params.env, scene.fps)
-    if expert.cols.max() >= scene.n_peds or not np.array_equal(
-            expert.trajectories.horizon,
-            decision_horizons(horizons(scene, expert.cols, env_params.horizon_factor), env_params.control_every)):
-        raise InputError(f"{expert_path}: does not match {scene_path}, env.horizon_factor and env.control_every "
-                         "(stale features? rerun `socialnav features`)")
     feature_set = make_feature_set(fs_name, params.features, env_params)
 
     rng = np.random.default_rng(seed)
@@ -84,7 +93,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
 
     best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
     summary = {
-        "method": method, "seed": seed, "feature_set": fs_name, "scene": cfg.scene,
+        "method": method, "seed": seed, "feature_set": fs_name, "scenes": list(cfg.scenes),
         "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(expert.cols.size),
         "iterations": len(rows) - 1, "resumed_from": resumed_from,
         "best": {"iteration": best["iteration"], "svf_diff": best["svf_diff"],

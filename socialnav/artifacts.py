@@ -85,6 +85,15 @@ class ScenesFolder:
     def metadata_path(self, name: str) -> Path:
         return Path(self.path) / f"{name}.json"
 
+    def sha256(self, name: str) -> str:
+        """Digest of ``<scene>.parquet`` (the expert features record it; train checks it)."""
+        import hashlib
+
+        try:
+            return hashlib.sha256(self.parquet(name).read_bytes()).hexdigest()
+        except FileNotFoundError:
+            raise InputError(f"{self.parquet(name)}: scene file not found (run `socialnav parse`)") from None
+
     def load(self, name: str) -> Scene:
         """The scene ``name``; InputError naming the file if it is missing or malformed."""
         from socialnav.data.scene import Scene, SceneError

@@ -10,21 +10,26 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
+import warnings
 from pathlib import Path
 from typing import Annotated, Literal
 
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-# The six UCY scenes the project knows (METHOD.md §1).
-UCY_SCENES = (
-    "students001",
-    "students003",
-    "crowds_zara01",
-    "crowds_zara02",
-    "crowds_zara03",
-    "uni_examples",
-)
+# The six UCY scenes of the default scene registry (METHOD.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
+UCY_PINS = {
+    "students001": ("students01", "9336fb77b6962caf5fa10eaece13c302c6012033558e41f7e07e33213b8c7b0d"),
+    "students003": ("students03", "4bdb5ce1bbeccc66c74aa35e2fbd0e1ecc0bdc650d7f5382e704cc07cbb47838"),
+    "crowds_zara01": ("zara01", "20ddd7a32b249315cdb9420dee07ed61ff2068f7032406dbf9fdf5725c2dc739"),
+    "crowds_zara02": ("zara02", "e8498fa91f3d83785ff3a767800b868a6abde82a49711a6a35c516890f281861"),
+    "crowds_zara03": ("zara03", "aa0b3dfa51f763f7ddd1645ffc8963a4ec40419b028f4f35b58863ccbfb932c3"),
+    "uni_examples": ("uni_examples", "77b1bce56a629482af5b4cca53f1ac1b13a4c6358509bd5a65bea155dbc57296"),
+}
+UCY_SCENES = tuple(UCY_PINS)
+OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
+SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
 LEARNED_METHODS = ("irl_risk", "irl_risk_ext", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk")
 BASELINE_METHODS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
@@ -52,7 +57,15 @@ def _known(names: tuple[str, ...], what: str) -> AfterValidator:
     return AfterValidator(check)
 
 
-SceneNames = Annotated[list[str], _known(UCY_SCENES, "scene")]
+def _unique(what: str):
+    def check(values: list[str]) -> list[str]:
+        if len(set(values)) != len(values):
+            raise ValueError(f"duplicate {what}(s) in {values}")
+        return values
+
+    return check
+
+
 FeatureSetNames = Annotated[list[str], _known(FEATURE_SETS, "feature set")]
 LearnedNames = Annotated[list[str], _known(LEARNED_METHODS, "learned method")]
 BaselineNames = Annotated[list[str], _known(BASELINE_METHODS, "baseline")]
@@ -73,20 +86,84 @@ class PixelToMetre(Section):
     y_offset: float = Field(288.0, description="pixels added to y before scaling")
 
 
-class DataConfig(Section):
-    """Where the raw UCY files come from and how they become 25 fps scenes (METHOD.md §1)."""
+class SceneSource(Section):
+    """One registered scene: where its raw file comes from and how to read it (``data.scenes.<name>``).
 
-    scenes: SceneNames = Field(default_factory=lambda: list(UCY_SCENES), min_length=1,
-                              description="scenes to fetch and parse")
+    Sources, first that has the file wins (each checked against ``sha256`` when it is set):
+    ``data/raw/``, then ``file`` (an absolute path, a path relative to the working directory,
+    or a file name looked up in the data mirror), then ``url`` (when ``data.download``).
+    """
+
+    format: Literal["vsp", "social_gan", "obsmat"] = Field(
+        ..., description="vsp: UCY splines in pixels (25 fps); social_gan: 'frame ped x y' in metres; obsmat: ETH "
+        "'frame ped x z y vx vz vy' in metres")
+    file: str | None = Field(None, description="local file: absolute, relative to the working directory, or a "
+                             "name in the data mirror")
+    url: str | None = Field(None, description="pinned public URL (used when no local copy has the file)")
+    sha256: str | None = Field(None, pattern=r"^[0-9a-f]{64}$", description="full sha256 of the file (null: "
+                               "accepted unpinned, its sha256 recorded in <scene>.json)")
+    video_fps: float = Field(25.0, gt=0, description="frames per second of the file's frame indices")
+    frame_step: int | None = Field(None, ge=1, description="text formats: video frames between annotated rows; "
+                                   "rows off that step are errors (null: the most common spacing)")
+    pixel_to_metre: PixelToMetre | None = Field(None, description="vsp: pixel -> metre map (null: UCY's)")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> SceneSource:
+        if self.file is None and self.url is None:
+            raise ValueError("give file or url (or both)")
+        if self.format == "vsp" and self.frame_step is not None:
+            raise ValueError("frame_step is for frame-indexed text formats, not vsp")
+        if self.format != "vsp" and self.pixel_to_metre is not None:
+            raise ValueError(f"pixel_to_metre is for vsp (pixels); {self.format} files are in metres")
+        return self
+
+    @property
+    def suffix(self) -> str:
+        """Extension of the raw copy in ``data/raw``."""
+        return ".vsp" if self.format == "vsp" else ".txt"
+
+    @property
+    def metres(self) -> PixelToMetre:
+        """The pixel -> metre map of a vsp scene."""
+        return self.pixel_to_metre or PixelToMetre()
+
+
+def ucy_registry() -> dict[str, SceneSource]:
+    """The default registry: the six UCY .vsp files, pinned (mirror file name, OpenTraj URL, sha256)."""
+    return {name: SceneSource(format="vsp", file=f"{name}.vsp", url=OPENTRAJ_URL.format(dir=folder), sha256=sha)
+            for name, (folder, sha) in UCY_PINS.items()}
+
+
+def _scene_names(names: dict) -> dict:
+    bad = [n for n in names if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", str(n))]
+    if bad:
+        raise ValueError(f"scene names {bad}: expected letters, digits, '_', '.', '-' (they become file names)")
+    return names
+
+
+class DataConfig(Section):
+    """The scene registry and how raw files become scenes at ``fps`` (METHOD.md §1)."""
+
+    scenes: Annotated[dict[str, SceneSource], AfterValidator(_scene_names)] = Field(
+        default_factory=ucy_registry, min_length=1, description="scene registry: name -> source (fetch + parse all)")
     mirror: str | None = Field(None, description="local folder with the raw files; "
                                "the SOCIALNAV_DATA_MIRROR environment variable takes precedence")
     download: bool = Field(True, description="fall back to the pinned public URLs")
     interpolation: Literal["linear", "pchip"] = "linear"
-    min_control_points: int = Field(4, ge=2, description="splines with fewer control points are dropped")
+    min_control_points: int = Field(4, ge=2, description="vsp splines with fewer control points are dropped")
     fps: float = Field(25.0, gt=0, description="frames per second of the resampled scenes")
-    video_fps: dict[str, float] = Field(default_factory=dict,
-                                        description="video fps per scene for frame-indexed text formats (default 25)")
-    pixel_to_metre: PixelToMetre = Field(default_factory=PixelToMetre)
+
+    @model_validator(mode="after")
+    def _one_file_once(self) -> DataConfig:
+        seen: dict[str, str] = {}
+        for name, src in self.scenes.items():
+            for key in (src.sha256, src.file):
+                if key and key in seen and seen[key] != name:
+                    warnings.warn(f"data.scenes: {name!r} and {seen[key]!r} register the same file ({key})",
+                                  UserWarning, stacklevel=2)
+                elif key:
+                    seen[key] = name
+        return self
 
 
 class EnvConfig(Section):
@@ -126,9 +203,9 @@ class FeaturesConfig(Section):
 
     sets: FeatureSetNames = Field(default_factory=lambda: list(FEATURE_SETS), min_length=1,
                             description="feature sets to precompute")
-    scenes: SceneNames = Field(default_factory=lambda: ["students003", "students001", "crowds_zara01",
-                                                       "crowds_zara02", "crowds_zara03"],
-                              description="scenes whose expert features are precomputed")
+    scenes: Annotated[list[str], AfterValidator(_unique("scene"))] = Field(
+        default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03"],
+        min_length=1, description="registered scenes whose expert features are precomputed (must hold train.scenes)")
     r1: float = Field(0.8, gt=0, description="inner risk ring radius, m")
     r2: float = Field(1.35, gt=0, description="outer risk ring radius, m")
     tau: float = Field(0.36, gt=0, description="apparent-safety threshold for high risk, m")
@@ -211,7 +288,9 @@ class RlConfig(Section):
 class TrainConfig(Section):
     """The train stage: which methods and seeds, where, on what hardware."""
 
-    scene: str = Field("students003", description="training scene")
+    scenes: Annotated[list[str], AfterValidator(_unique("scene"))] = Field(
+        default_factory=lambda: ["students003"], min_length=1,
+        description="training scenes, their demonstrations pooled (the paper: students003 alone)")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext"],
                                min_length=1, description="learned methods to train")
@@ -223,13 +302,6 @@ class TrainConfig(Section):
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed: smallest SVF difference (paper Sec. V-B) or highest "
         "training goal rate of the greedy SVF rollout (ties: smaller SVF difference)")
-
-    @field_validator("scene")
-    @classmethod
-    def _scene(cls, v: str) -> str:
-        if v not in UCY_SCENES:
-            raise ValueError(f"unknown scene {v!r}; expected one of {list(UCY_SCENES)}")
-        return v
 
 
 class PotentialFieldConfig(Section):
@@ -287,9 +359,8 @@ class EvalConfig(Section):
     @classmethod
     def _scenes(cls, v: dict[str, list[str]]) -> dict[str, list[str]]:
         for name, scenes in v.items():
-            unknown = [s for s in scenes if s not in UCY_SCENES]
-            if unknown or not scenes:
-                raise ValueError(f"dataset {name!r}: unknown or empty scenes {scenes}")
+            if not scenes or len(set(scenes)) != len(scenes):
+                raise ValueError(f"dataset {name!r}: expected distinct scenes, got {scenes}")
         return v
 
 
@@ -323,6 +394,22 @@ class Params(Section):
     record: RecordConfig = Field(default_factory=RecordConfig)
     report: ReportConfig = Field(default_factory=ReportConfig)
 
+    @model_validator(mode="after")
+    def _registered(self) -> Params:
+        """Every scene named outside ``data.scenes`` is registered there; training scenes have features."""
+        known = list(self.data.scenes)
+        uses = [("features.scenes", self.features.scenes), ("train.scenes", self.train.scenes)]
+        uses += [(f"eval.datasets.{name}", scenes) for name, scenes in self.eval.datasets.items()]
+        for key, names in uses:
+            unknown = [n for n in names if n not in self.data.scenes]
+            if unknown:
+                raise ValueError(f"{key}: scene(s) {unknown} not registered in data.scenes (registered: {known})")
+        missing = [n for n in self.train.scenes if n not in self.features.scenes]
+        if missing:
+            raise ValueError(f"train.scenes: {missing} must also be in features.scenes (their expert features "
+                             "are the demonstrations)")
+        return self
+
 
 class ConfigError(ValueError):
     """A params file that does not validate; the message names every bad key."""
@@ -334,6 +421,8 @@ def _format_errors(path: Path, err: ValidationError) -> str:
         key = ".".join(str(p) for p in e["loc"])
         if e["type"] == "extra_forbidden":
             lines.append(f"  {key}: unknown key (misspelt?)")
+        elif not key:   # a check across sections: its message names the keys
+            lines.append(f"  {e['msg'].removeprefix('Value error, ')}")
         else:
             lines.append(f"  {key}: {e['msg']} (got {e.get('input')!r})")
     return "\n".join(lines)

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
 import tempfile
+import zipfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -52,3 +54,21 @@ def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> None:
 
 def write_json(path: str | Path, obj: object) -> None:
     write_atomic(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n"))
+
+
+def write_npz(path: str | Path, arrays: dict[str, object]) -> None:
+    """Like ``np.savez_compressed``, but byte-identical for identical arrays (atomically).
+
+    numpy stamps every member of the zip with the current time, so rewriting the same arrays
+    changes the file and DVC reruns every stage downstream; here each member carries a fixed
+    date, in the order given.
+    """
+    import numpy as np
+
+    with atomic_path(path) as tmp, zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, value in arrays.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, np.asanyarray(value), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, buf.getvalue())

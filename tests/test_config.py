@@ -23,9 +23,16 @@ def test_shipped_params_equal_the_defaults():
 
 
 def test_every_params_key_has_a_comment():
+    in_registry = False   # data.scenes entries: their keys are documented in the comment block above them
     for lineno, line in enumerate((REPO / "params.yaml").read_text().splitlines(), 1):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
+            continue
+        indent = len(line) - len(line.lstrip(" "))
+        if in_registry and indent > 2:
+            continue
+        in_registry = line.rstrip() == "  scenes:"
+        if in_registry:
             continue
         is_section = not line.startswith(" ")
         if ":" in stripped and not is_section and not stripped.startswith("-") and not stripped.endswith(":"):
@@ -54,7 +61,7 @@ def test_unknown_section_is_named(tmp_path):
     ("features", "r2", 0.5, "r2"),
     ("train", "methods", ["irl_foo"], "unknown learned method"),
     ("data", "interpolation", "cubic", "data.interpolation"),
-    ("data", "scenes", ["students002"], "unknown scene"),
+    ("data", "scenes", {"mine": {"format": "csv", "file": "mine.csv"}}, "data.scenes.mine.format"),
     ("eval", "baselines", ["magic"], "unknown baseline"),
     ("rl", "gamma", 1.5, "rl.gamma"),
     ("env", "heading_deltas_deg", [0.0, 10.0], "7 increasing"),

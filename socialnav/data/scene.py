@@ -141,6 +141,42 @@ class Scene:
             raise KeyError(f"scene {self.name}: no pedestrian with id {ped_id}")
         return int(hits[0])
 
+    @classmethod
+    def concat(cls, scenes: list[Scene], name: str, gaps: list[int]) -> tuple[Scene, np.ndarray, np.ndarray]:
+        """Several scenes as one, back to back in time: scene i's frames follow scene i − 1's and ``gaps[i - 1]``
+        empty frames (so an episode that runs past its scene's end meets nobody of the next one).
+
+        Pedestrians of different scenes never share a frame, so episodes of the pooled scene are
+        exactly the episodes of the scenes it pools (their metric frames may differ). Returns the
+        scene and, per input scene, the offset of its columns and of its pedestrian ids (ids are
+        shifted to stay unique). Every scene must have the same fps.
+        """
+        if not scenes:
+            raise SceneError("concat: no scenes")
+        if len({s.fps for s in scenes}) != 1:
+            raise SceneError(f"concat: scenes {[s.name for s in scenes]} have different fps {[s.fps for s in scenes]}")
+        if len(gaps) != len(scenes) - 1 or any(g < 0 for g in gaps):
+            raise SceneError(f"concat: expected {len(scenes) - 1} non-negative gaps, got {gaps}")
+        T = sum(s.n_frames for s in scenes) + sum(gaps)
+        P = sum(s.n_peds for s in scenes)
+        pos = np.zeros((T, P, 2), np.float32)
+        vel = np.zeros((T, P, 2), np.float32)
+        present = np.zeros((T, P), bool)
+        col_off = np.zeros(len(scenes), np.int64)
+        id_off = np.zeros(len(scenes), np.int64)
+        ids, t0, c0, next_id = [], 0, 0, 0
+        for i, s in enumerate(scenes):
+            col_off[i], id_off[i] = c0, next_id - int(s.ped_ids.min())
+            sl = (slice(t0, t0 + s.n_frames), slice(c0, c0 + s.n_peds))
+            pos[sl], vel[sl], present[sl] = s.positions, s.velocities, s.present
+            ids.append(s.ped_ids + id_off[i])
+            next_id = int(ids[-1].max()) + 1
+            t0 += s.n_frames + (gaps[i] if i < len(gaps) else 0)
+            c0 += s.n_peds
+        pooled = cls(name=name, fps=scenes[0].fps, frame0=0, ped_ids=np.concatenate(ids), positions=pos,
+                     velocities=vel, present=present)
+        return pooled, col_off, id_off
+
     # ---------------------------------------------------------------- tables
     @classmethod
     def from_table(cls, name: str, table: pd.DataFrame, fps: float) -> Scene:

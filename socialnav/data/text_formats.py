@@ -6,9 +6,10 @@
   columns 2 (x) and 4 (y), metres; ``pos_z``/``v_z`` are unused.
 
 The frame indices are video frames. The annotation time step is never assumed: it is the
-frame spacing divided by the stated video fps (``params.data.video_fps[scene]``, default
-25). Every pedestrian is resampled by linear interpolation over its own span to the
-environment's rate (``params.data.fps``), producing a Scene whose velocities are finite
+frame spacing divided by the stated video fps (``data.scenes.<scene>.video_fps``); a stated
+``frame_step`` makes every row off that step an error naming its line. Every pedestrian is
+resampled over its own span to the environment's rate (``params.data.fps``) with
+``data.interpolation`` (linear or PCHIP), producing a Scene whose velocities are finite
 differences (METHOD.md §1). The obsmat velocities are not used, so both formats give the
 same kind of Scene as the .vsp parser.
 """
@@ -24,9 +25,6 @@ from socialnav.config import DataConfig
 from socialnav.data.interpolate import Interpolation, Track, resample_tracks
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
-
-DEFAULT_VIDEO_FPS = 25.0
-
 
 
 @dataclass(frozen=True)
@@ -106,12 +104,22 @@ def read_rows(path: str | Path, fmt: TextFormat = SOCIAL_GAN) -> tuple[np.ndarra
     return np.array(rows, np.float64), np.array(linenos, np.int64)
 
 
-def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray) -> tuple[list[Track], list[dict], int]:
+def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray,
+                   frame_step: int | None = None) -> tuple[list[Track], list[dict], int]:
     """Group rows by pedestrian (frames sorted). Returns tracks, dropped, and the common frame step.
 
-    A pedestrian with a single row cannot be interpolated and is dropped; a repeated
-    ``(frame, ped_id)`` is an InputError naming both lines.
+    A pedestrian with a single row (it cannot be interpolated) is an InputError naming its line; a repeated
+    ``(frame, ped_id)`` is an InputError naming both lines, and so is, with a stated
+    ``frame_step``, a row whose frame is not on that step (``(frame - first frame) % step``).
     """
+    if frame_step is not None:
+        frames = rows[:, 0].astype(np.int64)
+        off = np.flatnonzero((frames - frames.min()) % frame_step != 0)
+        if off.size:
+            i = int(off[np.argmin(linenos[off])])
+            raise InputError(f"{path}:{int(linenos[i])}: frame {frames[i]} is not on the stated annotation step "
+                             f"(frame_step {frame_step} from frame {frames.min()}); expected frames "
+                             f"{frames.min()} + k·{frame_step}")
     order = np.lexsort((rows[:, 0], rows[:, 1]))  # by pedestrian, then frame
     rows, linenos = rows[order], linenos[order]
     ped = rows[:, 1].astype(np.int64)
@@ -123,7 +131,8 @@ def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray) -> tuple[l
         raise InputError(f"{path}:{b}: pedestrian {ped[j]} at frame {frame[j]} appears twice (lines {a} and {b}); "
                          f"expected one row per pedestrian and frame")
     steps = np.diff(frame)[ped[1:] == ped[:-1]]
-    frame_step = int(np.bincount(steps).argmax()) if steps.size else 1
+    if frame_step is None:
+        frame_step = int(np.bincount(steps).argmax()) if steps.size else 1
     starts = np.flatnonzero(np.r_[True, ped[1:] != ped[:-1]])
     ends = np.r_[starts[1:], ped.size]
     tracks: list[Track] = []
@@ -131,8 +140,8 @@ def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray) -> tuple[l
     for s, e in zip(starts, ends, strict=True):
         pid = int(ped[s])
         if e - s < 2:
-            dropped.append({"ped_id": pid, "line": int(linenos[s]), "reason": "a single row cannot be interpolated"})
-            continue
+            raise InputError(f"{path}:{int(linenos[s])}: pedestrian {pid} has a single row; expected at least two "
+                             "rows per pedestrian (one row cannot be interpolated: remove it or add its track)")
         tracks.append(Track(ped_id=pid, frames=rows[s:e, 0].copy(), xy=rows[s:e, 2:4].copy()))
     return tracks, dropped, frame_step
 
@@ -145,13 +154,14 @@ def load_text_scene(
     video_fps: float,
     fps: float,
     method: Interpolation = "linear",
+    frame_step: int | None = None,
 ) -> TextScene:
-    """Read a frame-indexed metre file and resample every pedestrian to ``fps``."""
+    """Read a frame-indexed metre file and resample every pedestrian to ``fps`` (``method``)."""
     path = Path(path)
     if not video_fps > 0:
         raise InputError(f"{path}: video_fps must be positive, got {video_fps}")
     rows, linenos = read_rows(path, fmt)
-    tracks, dropped, step = rows_to_tracks(path, rows, linenos)
+    tracks, dropped, step = rows_to_tracks(path, rows, linenos, frame_step)
     if not tracks:
         raise InputError(f"{path}: no pedestrian has two or more rows; expected trajectories {fmt.layout}")
     scene, unsampled = resample_tracks(name, tracks, video_fps=video_fps, fps=fps, method=method)
@@ -162,21 +172,20 @@ def load_text_scene(
                      dropped=dropped, source=path)
 
 
-def _rates(name: str, config: DataConfig | None) -> tuple[float, float]:
+def load_social_gan(path: str | Path, name: str, *, video_fps: float,
+                    config: DataConfig | None = None, frame_step: int | None = None) -> TextScene:
+    """Social-GAN ``frame ped_id x y`` file → Scene at ``config.fps`` (``config.interpolation``)."""
     config = config or DataConfig()
-    return config.video_fps.get(name, DEFAULT_VIDEO_FPS), config.fps
+    return load_text_scene(path, name, fmt=SOCIAL_GAN, video_fps=video_fps, fps=config.fps,
+                           method=config.interpolation, frame_step=frame_step)
 
 
-def load_social_gan(path: str | Path, name: str, config: DataConfig | None = None) -> TextScene:
-    """Social-GAN ``frame ped_id x y`` file → Scene at ``config.fps`` (linear resampling)."""
-    video_fps, fps = _rates(name, config)
-    return load_text_scene(path, name, fmt=SOCIAL_GAN, video_fps=video_fps, fps=fps)
-
-
-def load_obsmat(path: str | Path, name: str, config: DataConfig | None = None) -> TextScene:
-    """ETH ``obsmat.txt`` (x = column 2, y = column 4) → Scene at ``config.fps`` (linear resampling)."""
-    video_fps, fps = _rates(name, config)
-    return load_text_scene(path, name, fmt=OBSMAT, video_fps=video_fps, fps=fps)
+def load_obsmat(path: str | Path, name: str, *, video_fps: float,
+                config: DataConfig | None = None, frame_step: int | None = None) -> TextScene:
+    """ETH ``obsmat.txt`` (x = column 2, y = column 4) → Scene at ``config.fps`` (``config.interpolation``)."""
+    config = config or DataConfig()
+    return load_text_scene(path, name, fmt=OBSMAT, video_fps=video_fps, fps=config.fps,
+                           method=config.interpolation, frame_step=frame_step)
 
 
 def social_gan_rows(path: str | Path) -> np.ndarray:

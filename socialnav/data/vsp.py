@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from socialnav.config import UCY_SCENES, DataConfig, PixelToMetre
+from socialnav.config import DataConfig, PixelToMetre
 from socialnav.data.interpolate import Track, resample_tracks
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
@@ -175,11 +175,13 @@ def read_vsp(path: str | Path) -> tuple[list[Spline], str]:
     return parse_vsp_text(path, data), hashlib.sha256(data).hexdigest()
 
 
-def splines_to_scene(name: str, splines: list[Spline], config: DataConfig) -> tuple[Scene, list[dict]]:
+def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
+                     pixel_to_metre: PixelToMetre | None = None) -> tuple[Scene, list[dict]]:
     """Drop short splines, convert to metres and interpolate to ``config.fps`` (METHOD.md §1).
 
     Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``).
     """
+    p2m = pixel_to_metre or PixelToMetre()
     dropped: list[dict] = []
     tracks: list[Track] = []
     for sp in splines:
@@ -188,7 +190,7 @@ def splines_to_scene(name: str, splines: list[Spline], config: DataConfig) -> tu
                             "reason": f"{sp.n_points} control points < min_control_points "
                                       f"{config.min_control_points}"})
             continue
-        tracks.append(Track(ped_id=sp.ped_id, frames=sp.frames.astype(np.float64), xy=sp.metres(config.pixel_to_metre)))
+        tracks.append(Track(ped_id=sp.ped_id, frames=sp.frames.astype(np.float64), xy=sp.metres(p2m)))
     if not tracks:
         raise InputError(f"scene {name}: every one of the {len(splines)} splines has fewer than "
                          f"min_control_points={config.min_control_points} control points")
@@ -202,18 +204,18 @@ def splines_to_scene(name: str, splines: list[Spline], config: DataConfig) -> tu
     return scene, dropped
 
 
-def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: str | None = None) -> VspScene:
+def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: str | None = None,
+                   pixel_to_metre: PixelToMetre | None = None) -> VspScene:
     """Read, verify and resample one scene's .vsp file.
 
     Args:
         path: the .vsp file.
-        name: scene name, one of ``UCY_SCENES``.
-        config: the ``data`` params (interpolation, min_control_points, fps, pixel_to_metre).
+        name: scene name.
+        config: the ``data`` params (interpolation, min_control_points, fps).
+        pixel_to_metre: the pixel -> metre map (None: UCY's, ``PixelToMetre()``).
         sha256: expected hex digest of the file (None: not checked).
     """
     path = Path(path)
-    if name not in UCY_SCENES:
-        raise InputError(f"{path}: unknown scene {name!r}; expected one of {list(UCY_SCENES)}")
     data = _read_bytes(path)
     digest = hashlib.sha256(data).hexdigest()
     # Checked before parsing: a different file would otherwise fail with a misleading line error.
@@ -221,5 +223,5 @@ def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: s
         raise InputError(f"{path}: sha256 mismatch for scene {name}: expected {sha256}, got {digest} "
                          f"(a different or damaged file; run `socialnav fetch` again)")
     splines = parse_vsp_text(path, data)
-    scene, dropped = splines_to_scene(name, splines, config)
+    scene, dropped = splines_to_scene(name, splines, config, pixel_to_metre)
     return VspScene(scene=scene, n_splines=len(splines), dropped=dropped, sha256=digest, source=path)

@@ -17,8 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
+from socialnav.data.scene import Scene
+from socialnav.env.replay import horizons
 from socialnav.errors import InputError
-from socialnav.io import atomic_path
+from socialnav.io import write_npz
 from socialnav.irl.svf import SVF, StateTrajectories
 
 REQUIRED = ("states", "weights", "t", "offsets", "ped_ids", "cols", "horizon", "reason", "steps", "svf_states",
@@ -40,6 +42,7 @@ class ExpertData:
     cols: np.ndarray
     trajectories: StateTrajectories
     svf: SVF
+    scene_sha256: str | None = None   # digest of the <scene>.parquet the demonstrations come from
 
     def __post_init__(self) -> None:
         if not self.dim >= 1:
@@ -68,18 +71,65 @@ class ExpertData:
                                 t=tr.t[:end], offsets=tr.offsets[: n + 1], horizon=tr.horizon[:n],
                                 reason=tr.reason[:n], steps=tr.steps[:n])
         return ExpertData(scene=self.scene, feature_set=self.feature_set, dim=self.dim, ped_ids=self.ped_ids[:n],
-                          cols=self.cols[:n], trajectories=sub, svf=sub.svf())
+                          cols=self.cols[:n], trajectories=sub, svf=sub.svf(), scene_sha256=self.scene_sha256)
+
+
+def pool(experts: list[ExpertData], scene: str, col_offsets: np.ndarray, id_offsets: np.ndarray) -> ExpertData:
+    """The demonstrations of several scenes as those of their pooled scene (``Scene.concat``'s offsets).
+
+    Episodes are concatenated in scene order; the SVF is recounted over all of them, so every
+    pedestrian weighs the same whatever scene it comes from.
+    """
+    if len({(e.feature_set, e.dim) for e in experts}) != 1:
+        raise ValueError(f"pool: experts of different feature sets {[(e.feature_set, e.dim) for e in experts]}")
+    trs = [e.trajectories for e in experts]
+    starts = np.cumsum([0] + [int(t.offsets[-1]) for t in trs[:-1]])
+    n_eps = np.cumsum([0] + [t.horizon.size for t in trs[:-1]])
+    tr = StateTrajectories(
+        states=np.concatenate([t.states for t in trs]), weights=np.concatenate([t.weights for t in trs]),
+        episode=np.concatenate([t.episode + n for t, n in zip(trs, n_eps)]),
+        t=np.concatenate([t.t for t in trs]),
+        offsets=np.concatenate([[0]] + [t.offsets[1:] + s for t, s in zip(trs, starts)]).astype(trs[0].offsets.dtype),
+        horizon=np.concatenate([t.horizon for t in trs]), reason=np.concatenate([t.reason for t in trs]),
+        steps=np.concatenate([t.steps for t in trs]))
+    e0 = experts[0]
+    return ExpertData(scene=scene, feature_set=e0.feature_set, dim=e0.dim,
+                      ped_ids=np.concatenate([e.ped_ids + o for e, o in zip(experts, id_offsets)]),
+                      cols=np.concatenate([e.cols + o for e, o in zip(experts, col_offsets)]),
+                      trajectories=tr, svf=tr.svf())
+
+
+def training_set(scenes: list[Scene], experts: list[ExpertData], horizon_factor: float) -> tuple[Scene, ExpertData]:
+    """The scene and demonstrations to train on: one scene as it is, several pooled (``train.scenes``).
+
+    Pooled scenes are put back to back (``Scene.concat``) with enough empty frames between them
+    that no episode, run to its horizon H_p, reaches the next scene's frames.
+    """
+    if len(scenes) != len(experts) or not scenes:
+        raise ValueError(f"training_set: {len(scenes)} scenes and {len(experts)} experts")
+    if len(scenes) == 1:
+        return scenes[0], experts[0]
+    gaps = []
+    for sc in scenes[:-1]:
+        end = int((sc.first + horizons(sc, np.arange(sc.n_peds), horizon_factor)).max())
+        gaps.append(max(0, end - sc.n_frames + 1) + 1)
+    pooled, col_off, id_off = Scene.concat(scenes, "+".join(s.name for s in scenes), gaps)
+    return pooled, pool(experts, pooled.name, col_off, id_off)
 
 
 def save_expert(path: str | Path, scene: str, feature_set: str, dim: int, ped_ids: np.ndarray, cols: np.ndarray,
-                tr: StateTrajectories) -> SVF:
+                tr: StateTrajectories, scene_sha256: str | None = None) -> SVF:
+    """Write the demonstrations (byte-identical for identical inputs, so DVC sees an unchanged output).
+
+    ``scene_sha256``: digest of the ``<scene>.parquet`` they were computed from (train checks it).
+    """
     svf = tr.svf()
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(
-                f, states=tr.states, weights=tr.weights, t=tr.t, offsets=tr.offsets, ped_ids=ped_ids, cols=cols,
-                horizon=tr.horizon, reason=tr.reason, steps=tr.steps, svf_states=svf.states, svf_mass=svf.mass,
-                feature_set=np.array(feature_set), dim=np.array(dim), scene=np.array(scene))
+    arrays = dict(states=tr.states, weights=tr.weights, t=tr.t, offsets=tr.offsets, ped_ids=ped_ids, cols=cols,
+                  horizon=tr.horizon, reason=tr.reason, steps=tr.steps, svf_states=svf.states, svf_mass=svf.mass,
+                  feature_set=np.array(feature_set), dim=np.array(dim), scene=np.array(scene))
+    if scene_sha256 is not None:
+        arrays["scene_sha256"] = np.array(scene_sha256)
+    write_npz(path, arrays)
     return svf
 
 
@@ -92,10 +142,11 @@ def load_expert(path: str | Path) -> ExpertData:
         if missing:
             raise InputError(f"{path}: missing array(s) {missing}; expected {list(REQUIRED)}")
         d = {k: z[k] for k in REQUIRED}
+        scene_sha256 = str(z["scene_sha256"]) if "scene_sha256" in z.files else None
     offsets = d["offsets"]
     episode = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
     tr = StateTrajectories(states=d["states"], weights=d["weights"], episode=episode, t=d["t"], offsets=offsets,
                            horizon=d["horizon"], reason=d["reason"], steps=d["steps"])
     return ExpertData(scene=str(d["scene"]), feature_set=str(d["feature_set"]), dim=int(d["dim"]),
                       ped_ids=d["ped_ids"], cols=d["cols"], trajectories=tr,
-                      svf=SVF(states=d["svf_states"], mass=d["svf_mass"]))
+                      svf=SVF(states=d["svf_states"], mass=d["svf_mass"]), scene_sha256=scene_sha256)

@@ -36,7 +36,7 @@ class ReportInputs:
     training: Training
     recordings: pd.DataFrame                   # recordings index rows with a 'path' column
     scenes: dict[str, dict]                    # scene -> <scene>.json
-    train_scene: str
+    train_scenes: list[str]
     seeds: list[int]
     params_hash: str
     git_commit: str | None
@@ -197,7 +197,7 @@ def build_report(inp: ReportInputs, out: Path, report_dir: Path) -> Path:
                                  for s in ("Setup", "Results", "The paper's claims", "Training", "Recordings")),
         "",
         setup_section(params_hash=inp.params_hash, git_commit=inp.git_commit, versions=inp.versions,
-                      seeds=inp.seeds, train_scene=inp.train_scene, datasets=inp.datasets, scenes=inp.scenes,
+                      seeds=inp.seeds, train_scenes=inp.train_scenes, datasets=inp.datasets, scenes=inp.scenes,
                       confidence=inp.confidence, report_confidence=inp.report_confidence,
                       control_every=inp.control_every, fps=inp.fps),
         "",

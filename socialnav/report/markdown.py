@@ -33,14 +33,22 @@ def link(target: Path, report_dir: Path) -> str:
     return Path(os.path.relpath(Path(target).resolve(), Path(report_dir).resolve())).as_posix()
 
 
+def source(meta: dict) -> str:
+    """The provenance of a parsed scene: format, annotation rate and whether its file is pinned."""
+    fmt = meta.get("format", "vsp")
+    rate = f", {meta['annotation_hz']:g} Hz rows" if meta.get("annotation_hz") else ""
+    pin = "" if meta.get("pinned", True) else ", unpinned"
+    return f"{fmt}{rate}{pin}"
+
+
 def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[str, str], seeds: list[int],
-                  train_scene: str, datasets: dict[str, list[str]], scenes: dict[str, dict],
+                  train_scenes: list[str], datasets: dict[str, list[str]], scenes: dict[str, dict],
                   confidence: float, report_confidence: float, control_every: int = 1, fps: float = 25.0) -> str:
     out = ["## Setup", ""]
     out.append(markdown_table(["Item", "Value"], [
         ["params hash (socialnav.config.params_hash)", f"`{params_hash}`"],
         ["git commit", f"`{git_commit}`" if git_commit else "unavailable"],
-        ["training scene", train_scene],
+        ["training scene(s) (train.scenes)", " + ".join(train_scenes)],
         ["training seeds (train.seeds)", ", ".join(map(str, seeds))],
         ["evaluation datasets", "; ".join(f"{d} = {' + '.join(s)}" for d, s in datasets.items())],
         ["confidence level", f"{confidence:g} (eval.confidence)"],
@@ -51,7 +59,7 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
         out += ["", f"Note: report.confidence is {report_confidence:g}, but the intervals come from the "
                 f"evaluate stage at eval.confidence = {confidence:g}."]
     out += ["", "### Data", ""]
-    roles: dict[str, list[str]] = {train_scene: ["training"]}
+    roles: dict[str, list[str]] = {name: ["training"] for name in train_scenes}
     for d, names in datasets.items():
         for s in names:
             roles.setdefault(s, []).append(f"eval: {d}")
@@ -59,7 +67,7 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
     for name, role in roles.items():
         meta = scenes.get(name)
         if meta is None:
-            rows.append([name, ", ".join(role), "not parsed", "", "", "", ""])
+            rows.append([name, ", ".join(role), "not parsed", "", "", "", "", ""])
             continue
         lf, lp = meta.get("length_frames") or {}, meta.get("length_paper") or {}
         conc = meta.get("concurrency") or {}
@@ -67,9 +75,9 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
         def rng(d: dict) -> str:
             return f"{d['min']}–{d['max']} (mean {d['mean']:.1f})" if {"min", "max", "mean"} <= set(d) else "—"
 
-        rows.append([name, ", ".join(role), str(meta.get("n_pedestrians", "—")), rng(lf), rng(lp),
+        rows.append([name, ", ".join(role), source(meta), str(meta.get("n_pedestrians", "—")), rng(lf), rng(lp),
                      str(conc.get("peak", "—")), f"`{str(meta.get('sha256', ''))[:12]}`"])
-    out.append(markdown_table(["Scene", "Role", "Pedestrians", "Length (frames present)",
+    out.append(markdown_table(["Scene", "Role", "Source", "Pedestrians", "Length (frames present)",
                                "Length (paper convention, last−first−1)", "Peak on screen", "sha256"], rows))
     out += ["", "Scenes at 25 fps in metres (METHOD.md §1). The paper's students001 lengths are about 1.54× "
             "what the annotation file gives; the table shows this project's.", "", "### Software", ""]

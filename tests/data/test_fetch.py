@@ -1,4 +1,5 @@
-"""fetch: out folder, then mirror, then pinned URL; full sha256; atomic copies; one error listing every gap.
+"""fetch: out folder, then the registered file / mirror, then the pinned URL; full sha256; atomic copies;
+one error listing every gap; unpinned user files accepted with their digest.
 
 The network is never used: ``offline`` (tests/data/conftest.py) makes urlopen fail the test.
 """
@@ -14,20 +15,27 @@ from pathlib import Path
 import pytest
 
 from pipeline import fetch as stage
-from socialnav.config import UCY_SCENES, DataConfig, Params
-from socialnav.data.fetch import (
-    MIRROR_ENV,
-    VSP_SHA256,
-    fetch_scenes,
-    pinned_url,
-    resolve_mirror,
-    sha256_file,
-    urllib_download,
-)
+from socialnav.config import UCY_SCENES, DataConfig, Params, SceneSource, ucy_registry
+from socialnav.data.fetch import MIRROR_ENV, fetch_scenes, resolve_mirror, sha256_file, urllib_download
 from socialnav.errors import InputError
 
+REGISTRY = ucy_registry()
+VSP_SHA256 = {name: src.sha256 for name, src in REGISTRY.items()}
 
-def _params(**data) -> Params:
+
+def pinned_url(scene: str) -> str:
+    return REGISTRY[scene].url
+
+
+def _ucy(*names: str) -> dict[str, SceneSource]:
+    return {n: REGISTRY[n] for n in names}
+
+
+def _params(scenes: list[str] | None = None, **data) -> Params:
+    if scenes is not None:
+        data["scenes"] = _ucy(*scenes)
+        return Params.model_validate({"data": data, "features": {"scenes": scenes[:1]},
+                                      "train": {"scenes": scenes[:1]}, "eval": {"datasets": {"d": scenes[:1]}}})
     return Params(data=DataConfig(**data))
 
 
@@ -103,7 +111,7 @@ def test_bad_mirror_file_never_reaches_out(tmp_path):
     (bad / "students003.vsp").write_text("1 - the number of splines\r\n")
     out = tmp_path / "raw"
     with pytest.raises(InputError) as err:
-        fetch_scenes(["students003"], out, mirror=bad, download=False)
+        fetch_scenes(_ucy("students003"), out, mirror=bad, download=False)
     msg = str(err.value)
     assert "students003.vsp" in msg and "sha256" in msg and "download disabled" in msg
     assert _listing(out) == []  # no copy, no temporary file
@@ -113,7 +121,7 @@ def test_wrong_file_in_out_is_replaced(tmp_path, mirror):
     out = tmp_path / "raw"
     out.mkdir()
     (out / "uni_examples.vsp").write_text("not the file")
-    fetched = fetch_scenes(["uni_examples"], out, mirror=mirror, download=False)
+    fetched = fetch_scenes(_ucy("uni_examples"), out, mirror=mirror, download=False)
     assert fetched[0].source == "mirror" and sha256_file(out / "uni_examples.vsp") == VSP_SHA256["uni_examples"]
 
 
@@ -122,7 +130,7 @@ def test_wrong_file_in_out_is_removed_when_no_source(tmp_path):
     out.mkdir()
     (out / "uni_examples.vsp").write_text("not the file")
     with pytest.raises(InputError, match="removed"):
-        fetch_scenes(["uni_examples"], out, mirror=None, download=False)
+        fetch_scenes(_ucy("uni_examples"), out, mirror=None, download=False)
     assert _listing(out) == []
 
 
@@ -140,7 +148,7 @@ def test_downloaded_file_with_wrong_hash_is_discarded(tmp_path):
     out = tmp_path / "raw"
     fake = FakeDownloader(payload=b"<html>rate limited</html>")
     with pytest.raises(InputError, match="sha256"):
-        fetch_scenes(["students003"], out, mirror=None, download=True, downloader=fake)
+        fetch_scenes(_ucy("students003"), out, mirror=None, download=True, downloader=fake)
     assert fake.urls == [pinned_url("students003")]
     assert _listing(out) == []
 
@@ -148,7 +156,7 @@ def test_downloaded_file_with_wrong_hash_is_discarded(tmp_path):
 def test_no_download_when_disabled(tmp_path):
     fake = FakeDownloader(error=AssertionError("must not be called"))
     with pytest.raises(InputError):
-        fetch_scenes(["students003"], tmp_path / "raw", mirror=None, download=False, downloader=fake)
+        fetch_scenes(_ucy("students003"), tmp_path / "raw", mirror=None, download=False, downloader=fake)
     assert fake.urls == []
 
 
@@ -160,15 +168,36 @@ def test_one_error_lists_every_missing_file(tmp_path):
     msg = str(err.value)
     assert msg.startswith("6 raw file(s) missing")
     for scene in UCY_SCENES:
-        assert f"{scene}.vsp (sha256 {VSP_SHA256[scene]})" in msg
+        assert f"{scene}.vsp (data.scenes.{scene}, sha256 {VSP_SHA256[scene]})" in msg
     assert "no route to host" in msg and "not found" in msg
     assert MIRROR_ENV in msg and "data.mirror" in msg and f"copy the files into {out}" in msg
     assert len(fake.urls) == 6
 
 
-def test_unknown_scene(tmp_path):
-    with pytest.raises(InputError, match="unknown scene"):
-        fetch_scenes(["students004"], tmp_path, mirror=None, download=False)
+def test_a_user_file_without_a_pin_is_accepted_and_its_digest_reported(tmp_path, capsys):
+    mine = tmp_path / "my_walk.txt"
+    mine.write_text("0 1 0.0 0.0\n10 1 0.4 0.0\n")
+    params = Params.model_validate({"data": {"scenes": {"mine": {"format": "social_gan", "file": str(mine)}},
+                                             "download": False},
+                                    "features": {"scenes": ["mine"]}, "train": {"scenes": ["mine"]},
+                                    "eval": {"datasets": {"mine": ["mine"]}}})
+    (f,) = stage.run(params, out=tmp_path / "raw", mirror=None)
+    assert (f.source, f.pinned, f.path.name) == ("file", False, "mine.txt")
+    assert f.sha256 == sha256_file(mine) and (tmp_path / "raw" / "mine.txt").read_bytes() == mine.read_bytes()
+    out = capsys.readouterr().out
+    assert "UNPINNED" in out and "['mine'] have no sha256 pin" in out
+    mine.write_text("0 1 0.0 0.0\n10 1 0.8 0.0\n")          # an edited unpinned file is picked up again
+    (f,) = stage.run(params, out=tmp_path / "raw", mirror=None)
+    assert f.source == "file" and (tmp_path / "raw" / "mine.txt").read_bytes() == mine.read_bytes()
+
+
+def test_a_registered_file_that_does_not_exist_is_named(tmp_path):
+    src = SceneSource(format="obsmat", file=str(tmp_path / "eth" / "obsmat.txt"))
+    with pytest.raises(InputError) as err:
+        fetch_scenes({"eth": src}, tmp_path / "raw", mirror=None, download=True)
+    msg = str(err.value)
+    assert "eth.txt (data.scenes.eth, unpinned)" in msg and f"tried {tmp_path / 'eth' / 'obsmat.txt'}: not found" in msg
+    assert _listing(tmp_path / "raw") == []
 
 
 def test_default_downloader_uses_pinned_url_and_short_timeout(tmp_path, mirror, monkeypatch):
@@ -180,7 +209,7 @@ def test_default_downloader_uses_pinned_url_and_short_timeout(tmp_path, mirror, 
         return io.BytesIO(body)
 
     monkeypatch.setattr(urllib.request, "urlopen", fake_urlopen)
-    fetched = fetch_scenes(["uni_examples"], tmp_path / "raw", mirror=None, download=True)
+    fetched = fetch_scenes(_ucy("uni_examples"), tmp_path / "raw", mirror=None, download=True)
     assert fetched[0].source == "url"
     assert calls == [(pinned_url("uni_examples"), pytest.approx(20.0))]
     assert urllib_download.__defaults__ == (20.0,)

@@ -10,19 +10,27 @@ import shutil
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from pipeline import fetch as fetch_stage
 from pipeline import parse as stage
 from pipeline.cli import app
-from socialnav.config import DataConfig, Params
-from socialnav.data.fetch import VSP_SHA256
+from socialnav.config import UCY_PINS, DataConfig, Params, ucy_registry
 from socialnav.data.scene import COLUMNS, Scene
 from socialnav.errors import InputError
 
+VSP_SHA256 = {name: sha for name, (_, sha) in UCY_PINS.items()}
 
-def _params(**data) -> Params:
-    return Params(data=DataConfig(download=False, **data))
+
+def _params(scenes: list[str] | None = None, **data) -> Params:
+    """Params with the UCY registry (or the subset ``scenes``) and no download."""
+    if scenes is None:
+        return Params(data=DataConfig(download=False, **data))
+    registry = {n: s.model_dump() for n, s in ucy_registry().items() if n in scenes}
+    return Params.model_validate({"data": {"download": False, "scenes": registry, **data},
+                                  "features": {"scenes": scenes[:1]}, "train": {"scenes": scenes[:1]},
+                                  "eval": {"datasets": {"d": scenes}}})
 
 
 @pytest.fixture
@@ -74,13 +82,13 @@ def test_only_and_pchip(tmp_path, raw):
 
 def test_unknown_scene_writes_nothing(tmp_path, raw):
     out = tmp_path / "scenes"
-    with pytest.raises(InputError, match=r"unknown scene\(s\) \['students004'\]"):
+    with pytest.raises(InputError, match=r"scene\(s\) \['students004'\] not registered in data.scenes"):
         stage.run(_params(), raw=raw, out=out, only=["uni_examples", "students004"])
     assert _listing(out) == []
 
 
 def test_missing_raw_file(tmp_path):
-    with pytest.raises(InputError, match=r"uni_examples.vsp: file not found.*socialnav fetch"):
+    with pytest.raises(InputError, match=r"uni_examples.vsp: raw file not found.*socialnav fetch"):
         stage.run(_params(), raw=tmp_path / "raw", out=tmp_path / "scenes", only=["uni_examples"])
 
 
@@ -99,10 +107,12 @@ def test_broken_file_after_good_ones_writes_nothing(tmp_path, raw, monkeypatch, 
     broken = "\r\n".join(vsp_text(good_splines).split("\r\n")[:14])  # ends inside spline 3
     path = raw / "uni_examples.vsp"
     path.write_text(broken)
-    monkeypatch.setitem(VSP_SHA256, "uni_examples", hashlib.sha256(broken.encode()).hexdigest())
+    registry = {n: s.model_dump() for n, s in ucy_registry().items()}
+    registry["uni_examples"]["sha256"] = hashlib.sha256(broken.encode()).hexdigest()   # pinned to the broken bytes
+    params = Params.model_validate({"data": {"scenes": registry, "download": False}})
     out = tmp_path / "scenes"
     with pytest.raises(InputError) as err:
-        stage.run(_params(), raw=raw, out=out, only=["students003", "crowds_zara01", "uni_examples"])
+        stage.run(params, raw=raw, out=out, only=["students003", "crowds_zara01", "uni_examples"])
     assert f"{path}:14:" in str(err.value)
     assert _listing(out) == []
 
@@ -120,7 +130,10 @@ def test_cli_fetch_and_parse(tmp_path, mirror, vsp_text, good_splines):
     runner = CliRunner()
     raw, out = tmp_path / "raw", tmp_path / "scenes"
     params = tmp_path / "params.yaml"
-    params.write_text("data:\n  scenes: [uni_examples]\n  download: false\n")
+    params.write_text(yaml.safe_dump({"data": {"scenes": {"uni_examples": ucy_registry()["uni_examples"].model_dump()},
+                                               "download": False},
+                                      "features": {"scenes": ["uni_examples"]}, "train": {"scenes": ["uni_examples"]},
+                                      "eval": {"datasets": {"uni": ["uni_examples"]}}}))
     res = runner.invoke(app, ["fetch", "--out", str(raw), "--mirror", str(mirror), "--params", str(params)])
     assert res.exit_code == 0, res.output
     res = runner.invoke(app, ["parse", "--raw", str(raw), "--out", str(out), "--params", str(params)])

@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from socialnav.config import DataConfig
 from socialnav.data.text_formats import load_obsmat, load_social_gan, obsmat_rows, social_gan_rows
 from socialnav.errors import InputError
 
@@ -21,7 +20,7 @@ def _check_rows_reproduced(scene, rows: np.ndarray) -> None:
 
 
 def test_social_gan_students003(mirror):
-    parsed = load_social_gan(mirror / "students003.txt", "students003")
+    parsed = load_social_gan(mirror / "students003.txt", "students003", video_fps=25.0)
     s = parsed.scene
     assert (parsed.frame_step, parsed.video_fps, parsed.annotation_dt) == (10, 25.0, 0.4)
     assert s.fps == 25.0 and s.n_peds == 434 and parsed.dropped == []
@@ -38,7 +37,7 @@ def test_social_gan_students003(mirror):
 
 def test_social_gan_agrees_with_vsp(mirror, real_vsp):
     """Both routes give the same pedestrians at the txt rows inside the spline spans (README §2b)."""
-    txt = load_social_gan(mirror / "students003.txt", "students003").scene
+    txt = load_social_gan(mirror / "students003.txt", "students003", video_fps=25.0).scene
     vsp = real_vsp("students003").scene
     frames = np.arange(0, 5401, 10)
     for pid in vsp.ped_ids[:50]:
@@ -49,7 +48,7 @@ def test_social_gan_agrees_with_vsp(mirror, real_vsp):
 
 def test_obsmat_students03(mirror):
     path = mirror / "opentraj_obsmat" / "students03" / "obsmat.txt"
-    parsed = load_obsmat(path, "students03")
+    parsed = load_obsmat(path, "students03", video_fps=25.0)
     s = parsed.scene
     assert (parsed.frame_step, parsed.annotation_dt) == (10, 0.4)
     assert s.n_peds == 428 and int(s.ped_ids.max()) == 473
@@ -72,7 +71,7 @@ def test_time_step_from_frame_spacing_and_video_fps(tmp_path):
     path.write_text("\n".join([_obsmat_line(0, 1, 0.0, 0.0), _obsmat_line(6, 1, 0.4, 0.0),
                                _obsmat_line(12, 1, 0.8, 0.4), _obsmat_line(6, 2, 5.0, 5.0),
                                _obsmat_line(12, 2, 5.0, 5.0)]) + "\n")
-    parsed = load_obsmat(path, "eth", DataConfig(video_fps={"eth": 15.0}))
+    parsed = load_obsmat(path, "eth", video_fps=15.0)
     s = parsed.scene
     assert parsed.frame_step == 6 and parsed.annotation_dt == pytest.approx(0.4)
     # 0.8 s at 25 fps: frames 0..20; pedestrian 2 from 0.4 s = frame 10
@@ -83,21 +82,28 @@ def test_time_step_from_frame_spacing_and_video_fps(tmp_path):
     np.testing.assert_allclose(s.velocities[3, 0], [1.0, 0.0], atol=1e-5)  # 0.4 m in 0.4 s
     np.testing.assert_allclose(s.velocities[12:, 1], 0.0, atol=1e-6)
     # the same rows read as 25 fps video would be 0.24 s apart: a different scene
-    assert load_obsmat(path, "eth").scene.n_frames == 13
+    assert load_obsmat(path, "eth", video_fps=25.0).scene.n_frames == 13
 
 
-def test_single_row_pedestrian_dropped(tmp_path):
+def test_single_row_pedestrian_is_an_error_naming_its_line(tmp_path):
     path = tmp_path / "s.txt"
     path.write_text("0\t1\t1.0\t2.0\n10\t1\t2.0\t2.0\n10\t2\t5.0\t5.0\n")
-    parsed = load_social_gan(path, "s")
-    np.testing.assert_array_equal(parsed.scene.ped_ids, [1])
-    assert parsed.dropped == [{"ped_id": 2, "line": 3, "reason": "a single row cannot be interpolated"}]
+    with pytest.raises(InputError, match=r"s\.txt:3: pedestrian 2 has a single row"):
+        load_social_gan(path, "s", video_fps=25.0)
+
+
+def test_frames_off_the_stated_step_are_an_error_naming_the_line(tmp_path):
+    path = tmp_path / "s.txt"
+    path.write_text("0 1 1.0 2.0\n10 1 2.0 2.0\n25 1 3.0 2.0\n")
+    with pytest.raises(InputError, match=r"s\.txt:3: frame 25 is not on the stated annotation step \(frame_step 10"):
+        load_social_gan(path, "s", video_fps=25.0, frame_step=10)
+    assert load_social_gan(path, "s", video_fps=25.0).frame_step in (10, 15)     # not stated: inferred
 
 
 def test_rows_in_any_order(tmp_path):
     path = tmp_path / "s.txt"
     path.write_text("20 1 3.0 0.0\n0 1 1.0 0.0\n10 1 2.0 0.0\n")
-    s = load_social_gan(path, "s").scene
+    s = load_social_gan(path, "s", video_fps=25.0).scene
     np.testing.assert_allclose(s.positions[:, 0, 0], np.linspace(1.0, 3.0, 21), atol=1e-6)
 
 
@@ -112,7 +118,7 @@ def test_bad_text_names_file_and_line(tmp_path, text, line, words):
     path = tmp_path / "bad.txt"
     path.write_text(text)
     with pytest.raises(InputError) as err:
-        load_social_gan(path, "bad")
+        load_social_gan(path, "bad", video_fps=25.0)
     assert f"{path}:{line}:" in str(err.value) and words in str(err.value), str(err.value)
 
 
@@ -120,11 +126,11 @@ def test_bad_obsmat_columns(tmp_path):
     path = tmp_path / "obsmat.txt"
     path.write_text("1 1 0.5 0.0 1.0\n")
     with pytest.raises(InputError, match=r"obsmat.txt:1: expected 8 columns"):
-        load_obsmat(path, "eth")
+        load_obsmat(path, "eth", video_fps=25.0)
 
 
 def test_empty_text(tmp_path):
     path = tmp_path / "empty.txt"
     path.write_text("\n\n")
     with pytest.raises(InputError, match="empty.txt: empty file"):
-        load_social_gan(path, "empty")
+        load_social_gan(path, "empty", video_fps=25.0)

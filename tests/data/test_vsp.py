@@ -6,10 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from socialnav.config import UCY_SCENES, DataConfig
-from socialnav.data.fetch import VSP_SHA256
+from socialnav.config import UCY_PINS, UCY_SCENES, DataConfig, PixelToMetre
 from socialnav.data.vsp import load_vsp_scene, read_vsp
 from socialnav.errors import InputError
+
+VSP_SHA256 = {name: sha for name, (_, sha) in UCY_PINS.items()}
 
 SX, OX, SY, OY = 0.02104651, 360.0, 0.02386598, 288.0  # METHOD.md §1 pixel -> metre map
 
@@ -157,11 +158,14 @@ def test_missing_file(tmp_path):
         load_vsp_scene(tmp_path / "students003.vsp", "students003", DataConfig())
 
 
-def test_unknown_scene(write_vsp, good_splines):
-    path = write_vsp(good_splines, name="students004.vsp")
-    with pytest.raises(InputError, match="unknown scene 'students004'") as err:
-        load_vsp_scene(path, "students004", DataConfig())
-    assert "students004.vsp" in str(err.value)
+def test_any_name_and_its_own_pixel_map(write_vsp, good_splines):
+    # Names are free (the registry names scenes); a registered pixel -> metre map replaces UCY's.
+    path = write_vsp(good_splines, name="my_camera.vsp")
+    ucy = load_vsp_scene(path, "my_camera", DataConfig()).scene
+    twice = PixelToMetre(x_scale=2 * SX, x_offset=OX, y_scale=2 * SY, y_offset=OY)
+    doubled = load_vsp_scene(path, "my_camera", DataConfig(), pixel_to_metre=twice).scene
+    assert ucy.name == "my_camera"
+    np.testing.assert_allclose(doubled.positions[ucy.present], 2 * ucy.positions[ucy.present], rtol=1e-6)
 
 
 def test_checksum_mismatch(write_vsp, good_splines):
@@ -237,7 +241,7 @@ def test_linear_reproduces_social_gan_txt(name, mirror, all_real):
 def test_real_pchip_stays_between_control_points(name, mirror, real_vsp, segment_bounds):
     s = real_vsp(name, interpolation="pchip").scene
     splines = {sp.ped_id: sp for sp in read_vsp(mirror / f"{name}.vsp")[0]}
-    p2m = DataConfig().pixel_to_metre
+    p2m = PixelToMetre()
     for j, pid in enumerate(s.ped_ids):
         sp = splines[int(pid)]
         at = np.arange(s.first[j], s.last[j] + 1)

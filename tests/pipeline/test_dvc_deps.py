@@ -115,3 +115,25 @@ def test_stages_import_only_the_library():
             continue
         others = sorted(n for n in _imports(path) if n.split(".")[0] == "pipeline")
         assert not others, f"{path.relative_to(ROOT)} imports {others}"
+
+
+def _params_of(stage: str) -> list[str]:
+    spec = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"][stage]
+    return [str(p) for p in spec.get("do", spec)["params"]]
+
+
+@pytest.mark.parametrize("stage, section, model, left_out", [
+    ("train", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("evaluate_learned", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("evaluate_baseline", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("evaluate_learned", "eval", "EvalConfig", {"datasets", "baselines"}),
+    ("evaluate_baseline", "eval", "EvalConfig", {"datasets", "baselines"}),
+])
+def test_sections_listed_key_by_key_list_every_key_they_read(stage, section, model, left_out):
+    # These stages list a section key by key, so that adding a scene or a dataset does not make
+    # them stale; a new key in the section must be added here (or it would be silently ignored).
+    import socialnav.config as config
+
+    fields = set(getattr(config, model).model_fields)
+    listed = {p.split(".", 1)[1] for p in _params_of(stage) if p.startswith(section + ".")}
+    assert listed - {"datasets.${item.dataset}"} == fields - left_out, (stage, section)

@@ -1,8 +1,9 @@
 """End to end: `dvc repro` of the whole DAG on a tiny params set, in a copy of the repo.
 
 Checks every stage's outputs exist and agree with each other (the report's numbers equal
-the evaluation metrics), that a second `dvc repro` does nothing, and that changing an
-`eval` param reruns only the evaluation and report stages.
+the evaluation metrics), that a second `dvc repro` does nothing, that changing an `eval`
+param reruns only the evaluation and report stages, and that registering a new scene with a
+dataset of its own trains nothing again and evaluates only that dataset.
 """
 
 from __future__ import annotations
@@ -19,13 +20,13 @@ import pandas as pd
 import pytest
 import yaml
 
-from socialnav.config import Params
+from socialnav.config import Params, ucy_registry
 
 REPO = Path(__file__).resolve().parents[2]
 BIN = Path(sys.executable).parent
 
 TINY = {
-    "data": {"scenes": ["students003", "students001"]},
+    "data": {"scenes": {n: s.model_dump() for n, s in ucy_registry().items() if n in ("students003", "students001")}},
     "features": {"sets": ["risk"], "scenes": ["students003"]},
     "irl": {"iterations": 2, "rl_updates_per_iter": 2},
     "rl": {"n_steps": 4},
@@ -83,13 +84,13 @@ def test_full_dag_tiny(tiny_repo: Path):
     root = tiny_repo
     out = _run(["dvc", "repro"], root)
     ran = _ran(out)
-    for stage in ("fetch", "parse", "features@risk", "train@irl_risk-0", "select@irl_risk",
+    for stage in ("fetch", "parse", "dataset@students001", "features@risk", "train@irl_risk-0", "select@irl_risk",
                   "evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
                   "evaluate_baseline@ground_truth-students001", "report"):
         assert stage in ran, f"stage {stage} did not run; ran {sorted(ran)}"
 
     # Every stage's outputs exist and are consistent.
-    assert sorted(p.stem for p in (root / "data/raw/ucy").glob("*.vsp")) == ["students001", "students003"]
+    assert sorted(p.name for p in (root / "data/raw").iterdir()) == ["students001.vsp", "students003.vsp"]
     meta = json.loads((root / "data/scenes/students003.json").read_text())
     assert meta["n_pedestrians"] == 430
     assert (root / "data/features/risk/students003.npz").exists()
@@ -146,3 +147,19 @@ def test_full_dag_tiny(tiny_repo: Path):
     assert stale == {"parse", "report"}, stale
     assert _ran(_run(["dvc", "repro", "--single-item", "parse"], root)) == {"parse"}
     assert not _ran(_run(["dvc", "repro", "--single-item", "parse"], root))
+
+    # A new scene from another format, with a dataset of its own: fetch, parse and the stages that
+    # read every scene rerun, but their outputs for the old scenes are byte-identical, so nothing is
+    # trained again and only the new dataset is evaluated.
+    _run(["dvc", "repro"], root)
+    raw["data"]["scenes"]["s1_sgan"] = {"format": "social_gan", "file": "students001.txt", "frame_step": 10}
+    raw["eval"]["datasets"]["s1_sgan"] = ["s1_sgan"]
+    (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    ran = _ran(_run(["dvc", "repro"], root))
+    new = {"evaluate_learned@irl_risk-s1_sgan", "evaluate_baseline@potential_field-s1_sgan",
+           "evaluate_baseline@ground_truth-s1_sgan", "dataset@s1_sgan"}
+    assert new <= ran and "report" in ran, ran
+    assert not {s for s in ran if s.startswith(("train", "select")) or s.endswith("-students001")}, ran
+    meta = json.loads((root / "data/scenes/s1_sgan.json").read_text())
+    assert meta["format"] == "social_gan" and meta["pinned"] is False and meta["annotation_hz"] == 2.5
+    assert "s1_sgan" in (root / "reports/report.md").read_text()

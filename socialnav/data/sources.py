@@ -1,0 +1,69 @@
+"""Registered scenes (``data.scenes``) from raw file to Scene, whatever the format.
+
+:func:`parse_registered` reads one fetched raw file with the parser of its registry entry
+(``vsp``: UCY splines in pixels; ``social_gan`` / ``obsmat``: frame-indexed metres), checks its
+sha256 against the pin (when there is one) before parsing, and returns the Scene with the
+provenance that `parse` writes into ``<scene>.json``: format, file, digest and whether it was
+pinned, the annotation rate and how the rows were resampled to ``data.fps``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from pathlib import Path
+
+from socialnav.config import DataConfig, SceneSource
+from socialnav.data.scene import Scene
+from socialnav.data.text_formats import OBSMAT, SOCIAL_GAN, load_text_scene
+from socialnav.data.vsp import VSP_VIDEO_FPS, load_vsp_scene
+from socialnav.errors import InputError
+
+
+@dataclass(frozen=True)
+class ParsedScene:
+    """A parsed registered scene: the Scene, its provenance for ``<scene>.json`` and a one-line summary."""
+
+    scene: Scene
+    provenance: dict
+    summary: str
+
+
+def file_sha256(path: Path) -> str:
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        raise InputError(f"{path}: raw file not found (run `socialnav fetch`)") from None
+
+
+def parse_registered(name: str, source: SceneSource, path: str | Path, cfg: DataConfig) -> ParsedScene:
+    """Read ``path`` (the fetched raw file of scene ``name``) as its registry entry says."""
+    path = Path(path)
+    digest = file_sha256(path)
+    if source.sha256 is not None and digest != source.sha256:
+        raise InputError(f"{path}: sha256 mismatch for scene {name}: expected {source.sha256} (data.scenes.{name}."
+                         f"sha256), got {digest} (a different or damaged file; run `socialnav fetch` again)")
+    common = {"format": source.format, "source_file": path.name, "registered_file": source.file,
+              "url": source.url, "sha256": digest, "pinned": source.sha256 is not None,
+              "interpolation": cfg.interpolation, "resampled_fps": cfg.fps}
+    if source.format == "vsp":
+        parsed = load_vsp_scene(path, name, cfg, sha256=source.sha256, pixel_to_metre=source.metres)
+        provenance = {**common, "video_fps": VSP_VIDEO_FPS, "annotation": "splines (control points)",
+                      "min_control_points": cfg.min_control_points,
+                      "pixel_to_metre": source.metres.model_dump(), "n_splines": parsed.n_splines,
+                      "n_dropped": len(parsed.dropped), "dropped": parsed.dropped}
+        note = f"{len(parsed.dropped)} of {parsed.n_splines} splines dropped"
+    else:
+        fmt = SOCIAL_GAN if source.format == "social_gan" else OBSMAT
+        parsed = load_text_scene(path, name, fmt=fmt, video_fps=source.video_fps, fps=cfg.fps,
+                                 method=cfg.interpolation, frame_step=source.frame_step)
+        dt = parsed.annotation_dt
+        provenance = {**common, "video_fps": source.video_fps, "frame_step": parsed.frame_step,
+                      "frame_step_stated": source.frame_step is not None, "annotation_dt_s": dt,
+                      "annotation_hz": 1.0 / dt, "n_dropped": len(parsed.dropped), "dropped": parsed.dropped}
+        note = f"{len(parsed.dropped)} dropped, annotated at {1.0 / dt:g} Hz"
+    s = parsed.scene
+    summary = (f"{name:<14} {source.format:<10} {s.n_peds:4d} peds ({note})  length "
+               f"{s.lengths.min()}–{s.lengths.max()} frames  peak {s.peak_concurrency} on screen"
+               + ("" if source.sha256 else f"  UNPINNED sha256 {digest[:16]}…"))
+    return ParsedScene(scene=s, provenance=provenance, summary=summary)
