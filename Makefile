@@ -18,7 +18,11 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+# Up to the features with dvc, the train matrix on every core (socialnav train-all commits each
+# finished run to dvc.lock), then the rest with dvc: a second `make repro` does nothing.
 repro: setup
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro features
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav train-all
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro
 
 test: setup

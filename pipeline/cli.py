@@ -128,6 +128,18 @@ def train(
     _run(stage.run, _params(params), method=method, seed=seed, scenes=scenes, features=features_dir, out=out)
 
 
+@app.command("train-all")
+def train_all(
+    workers: Optional[int] = typer.Option(None, min=1, help="worker processes (default: train.workers, else every "
+                                          "core)"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Run every stale train@<method>-<seed> stage of dvc.yaml in parallel and commit them to dvc.lock."""
+    from pipeline import train_all as stage
+
+    _run(stage.run, _params(params), repo_dir=Path("."), workers=workers)
+
+
 @app.command()
 def select(
     method: str = typer.Option(..., help="learned method"),
