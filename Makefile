@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
 
-.PHONY: setup repro test lint bench clean
+.PHONY: setup repro test test-ray lint bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -27,6 +27,12 @@ repro: setup
 
 test: setup
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q
+
+# The multi-node test: a 2-node Ray cluster on 127.0.0.1, inside a network namespace (Ray binds to
+# the machine's interface otherwise). Installs the ray extra first (needs the package index).
+test-ray: setup
+	$(BIN)/python -m pip install -q -e '.[dev,ray]'
+	unshare -n sh -c 'ip link set lo up && PATH=$(CURDIR)/$(BIN):$$PATH RAY_AUTH_MODE=disabled $(BIN)/python -m pytest -q tests/pipeline/test_train_ray.py'
 
 lint: setup
 	$(BIN)/ruff check socialnav pipeline tests

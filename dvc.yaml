@@ -2,7 +2,8 @@
 # Every path lives here and reaches the code as an argument (the layout: socialnav/artifacts.py).
 # Each stage declares the package code it can execute (tests/pipeline/test_dvc_deps.py derives it
 # from the imports of pipeline/<command>.py and fails when a dep is missing) and exactly the
-# params it reads, so a change reruns what it must.
+# params it reads, so a change reruns what it must. Every output is cached, so `dvc push` / `dvc pull`
+# (default remote: ../socialnav-dvc-remote, beside the clone) share and restore all of it.
 stages:
   fetch:
     cmd: socialnav fetch --out data/raw
@@ -117,7 +118,6 @@ stages:
       - data/models/${item.method}/seeds/seed_${item.seed}/run.json
     plots:
       - data/models/${item.method}/seeds/seed_${item.seed}/history.tsv:
-          cache: false
           x: iteration
           y: svf_diff
 
@@ -138,8 +138,7 @@ stages:
         - train.seeds
         - train.select_by
       outs:
-        - data/models/${item}/selected.json:
-            cache: false
+        - data/models/${item}/selected.json
 
   evaluate_learned:
     matrix:
@@ -193,8 +192,7 @@ stages:
       - data/eval/${item.method}/${item.dataset}/episodes.parquet
       - data/recordings/${item.method}/${item.dataset}
     metrics:
-      - data/eval/${item.method}/${item.dataset}/metrics.json:
-          cache: false
+      - data/eval/${item.method}/${item.dataset}/metrics.json
 
   evaluate_baseline:
     matrix:
@@ -244,8 +242,7 @@ stages:
       - data/eval/${item.method}/${item.dataset}/episodes.parquet
       - data/recordings/${item.method}/${item.dataset}
     metrics:
-      - data/eval/${item.method}/${item.dataset}/metrics.json:
-          cache: false
+      - data/eval/${item.method}/${item.dataset}/metrics.json
 
   report:
     cmd: >-
@@ -275,15 +272,11 @@ stages:
       - record
       - report
     outs:
-      - reports/report.md:
-          cache: false
-      - reports/figures:
-          cache: false
-      - reports/plots:
-          cache: false
+      - reports/report.md
+      - reports/figures
+      - reports/plots
     metrics:
-      - reports/metrics.json:
-          cache: false
+      - reports/metrics.json
 
 plots:
   - reports/plots/drift.csv:

@@ -10,6 +10,12 @@ and report. A worker that fails (killed, out of memory) is retried once; the tra
 from that seed's last checkpoint, so the retry ends where an uninterrupted run would.
 Nothing listens on a network port: the workers are child processes of this command.
 
+``train.executor: ray`` sends the same commands, one Ray task each (one CPU), to an existing
+Ray cluster (``train.ray_address``, else ``$RAY_ADDRESS``); the nodes must see this repository
+at the same path (one machine, or a shared file system). Ray is an optional extra
+(``pip install -e '.[ray]'``); on these machines it must run inside a network namespace
+(``make test-ray`` shows how).
+
 Run ``dvc repro features`` first (``make repro`` does: features, then this, then ``dvc repro``).
 """
 
@@ -60,16 +66,65 @@ def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int
     return code, time.perf_counter() - t0
 
 
+class _Local:
+    """Worker processes on this machine; threads of this process only wait on them."""
+
+    def __init__(self, workers: int) -> None:
+        self.pool = ThreadPoolExecutor(max_workers=workers)
+
+    def submit(self, job: Job, repo_dir: Path, threads: int, log_dir: Path) -> Future:
+        return self.pool.submit(_run_job, job, repo_dir, threads, log_dir)
+
+    def wait(self, handles: list) -> list:
+        return list(wait(handles, return_when=FIRST_COMPLETED)[0])
+
+    def result(self, handle: Future) -> tuple[int, float]:
+        return handle.result()
+
+    def close(self) -> None:
+        self.pool.shutdown()
+
+
+class _Ray:
+    """One Ray task (one CPU) per stage command, on an existing cluster."""
+
+    def __init__(self, address: str | None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise InputError("train.executor: ray needs the ray extra (pip install -e '.[ray]')") from None
+        address = address or os.environ.get("RAY_ADDRESS")
+        if not address:
+            raise InputError("train.executor: ray needs a cluster: set train.ray_address or $RAY_ADDRESS")
+        self.ray = ray
+        ray.init(address=address, log_to_driver=False)
+        self.task = ray.remote(num_cpus=1)(_run_job)
+
+    def submit(self, job: Job, repo_dir: Path, threads: int, log_dir: Path):
+        return self.task.remote(job, repo_dir, threads, log_dir)
+
+    def wait(self, handles: list) -> list:
+        return self.ray.wait(handles, num_returns=1)[0]
+
+    def result(self, handle) -> tuple[int, float]:
+        try:
+            return self.ray.get(handle)
+        except self.ray.exceptions.RayError:      # the task's worker died: a failed run, retried once
+            return -1, 0.0
+
+    def close(self) -> None:
+        self.ray.shutdown()
+
+
 def run(params: Params, repo_dir: Path = Path("."), workers: int | None = None) -> dict[str, float]:
     """Train every stale (method, seed) in parallel and commit each to dvc.lock; ``{stage: seconds}``."""
     cfg = params.train
-    if cfg.executor != "local":
-        raise InputError(f"train.executor: {cfg.executor!r} is not available here (expected 'local')")
     repo_dir = Path(repo_dir).resolve()
     n_workers = workers or cfg.workers or os.cpu_count() or 1
     jobs, total = stale_jobs(repo_dir)
-    print(f"train-all: {len(jobs)} of {total} train stage(s) stale; {min(n_workers, max(len(jobs), 1))} "
-          f"worker(s), {cfg.num_threads} torch thread(s) each")
+    where = f"{min(n_workers, max(len(jobs), 1))} worker(s)" if cfg.executor == "local" else "a Ray cluster"
+    print(f"train-all: {len(jobs)} of {total} train stage(s) stale; {where}, {cfg.num_threads} torch "
+          "thread(s) each")
     if not jobs:
         return {}
     log_dir = repo_dir / ".train-all"
@@ -77,14 +132,14 @@ def run(params: Params, repo_dir: Path = Path("."), workers: int | None = None) 
     done: dict[str, float] = {}
     failed: list[str] = []
     tries = {j.stage: 0 for j in jobs}
+    executor = _Local(n_workers) if cfg.executor == "local" else _Ray(cfg.ray_address)
     bar = tqdm(total=len(jobs), desc="train-all", unit="run")
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:   # threads only wait on the worker processes
-        running: dict[Future, Job] = {pool.submit(_run_job, j, repo_dir, cfg.num_threads, log_dir): j for j in jobs}
+    try:
+        running = {executor.submit(j, repo_dir, cfg.num_threads, log_dir): j for j in jobs}
         while running:
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                job = running.pop(fut)
-                code, seconds = fut.result()
+            for handle in executor.wait(list(running)):
+                job = running.pop(handle)
+                code, seconds = executor.result(handle)
                 tries[job.stage] += 1
                 if code == 0:
                     done[job.stage] = seconds
@@ -92,12 +147,14 @@ def run(params: Params, repo_dir: Path = Path("."), workers: int | None = None) 
                     tqdm.write(f"{job.stage}: done in {seconds:.0f} s")
                 elif tries[job.stage] <= RETRIES:
                     tqdm.write(f"{job.stage}: exit code {code}; retrying (it resumes from its last checkpoint)")
-                    running[pool.submit(_run_job, job, repo_dir, cfg.num_threads, log_dir)] = job
+                    running[executor.submit(job, repo_dir, cfg.num_threads, log_dir)] = job
                 else:
                     failed.append(job.stage)
                     bar.update(1)
                     tqdm.write(f"{job.stage}: failed twice (exit code {code}); see {_log(log_dir, job)}")
-    bar.close()
+    finally:
+        bar.close()
+        executor.close()
     _commit(repo_dir, list(done))
     if failed:
         raise InputError(f"train-all: {len(failed)} stage(s) failed: {failed} (logs in {log_dir}); the "

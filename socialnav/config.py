@@ -299,9 +299,11 @@ class TrainConfig(Section):
     max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, description="torch threads per process")
-    executor: Literal["local"] = Field("local", description="how `socialnav train-all` runs the stale train "
-                                       "stages: local = worker processes on this machine")
-    workers: int | None = Field(None, ge=1, description="train-all worker processes (null: every core)")
+    executor: Literal["local", "ray"] = Field("local", description="how `socialnav train-all` runs the stale "
+                                              "train stages: local = worker processes on this machine; ray = "
+                                              "tasks on an existing Ray cluster")
+    workers: int | None = Field(None, ge=1, description="local train-all worker processes (null: every core)")
+    ray_address: str | None = Field(None, description="Ray cluster address for executor ray (null: $RAY_ADDRESS)")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed: smallest SVF difference (paper Sec. V-B) or highest "
         "training goal rate of the greedy SVF rollout (ties: smaller SVF difference)")

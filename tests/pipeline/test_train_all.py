@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import time
@@ -88,3 +89,20 @@ def test_a_killed_worker_is_retried_and_ends_as_an_uninterrupted_run(matrix_repo
     _run(["socialnav", "train", "--method", "irl_risk", "--seed", "0", "--scenes", "data/scenes", "--features",
           "data/features", "--out", str(root / "uninterrupted")], root)
     _same_run(root / "data/models/irl_risk/seeds/seed_0", root / "uninterrupted")
+
+
+@pytest.mark.slow
+def test_models_pushed_to_the_default_remote_come_back_and_nothing_reruns(matrix_repo):
+    root = matrix_repo
+    _run(["dvc", "repro"], root)
+    remote = (root / ".dvc" / "../../socialnav-dvc-remote").resolve()       # .dvc/config's default remote
+    assert "remote" in _run(["dvc", "remote", "list"], root)
+    _run(["dvc", "push"], root)
+    assert remote.is_dir() and any(remote.rglob("*"))
+    shutil.rmtree(root / "data" / "models")
+    shutil.rmtree(root / ".dvc" / "cache")
+    _run(["dvc", "pull"], root)
+    assert (root / "data/models/irl_risk/selected.json").is_file()
+    assert (root / "data/models/rl_risk/seeds/seed_1/history.tsv").is_file()
+    ran = _ran(_run(["dvc", "repro"], root))
+    assert not ran, f"after dvc pull, dvc repro reran {ran}"
