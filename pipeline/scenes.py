@@ -19,7 +19,7 @@ def table(params: Params, scenes: Path) -> pd.DataFrame:
     folder = ScenesFolder(Path(scenes))
     rows = []
     for name, src in params.data.scenes.items():
-        meta = folder.metadata(name) if folder.metadata_path(name).is_file() else None
+        meta = folder.metadata(name)
         roles = (["train"] if name in params.train.scenes else []) + (
             ["features"] if name in params.features.scenes else []) + [
             f"eval:{d}" for d, names in params.eval.datasets.items() if name in names]

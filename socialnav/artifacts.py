@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 import pandas as pd
 
 from socialnav.errors import InputError
-from socialnav.io import atomic_path, write_json
+from socialnav.io import atomic_path, sha256_file, write_json
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
@@ -87,10 +87,8 @@ class ScenesFolder:
 
     def sha256(self, name: str) -> str:
         """Digest of ``<scene>.parquet`` (the expert features record it; train checks it)."""
-        import hashlib
-
         try:
-            return hashlib.sha256(self.parquet(name).read_bytes()).hexdigest()
+            return sha256_file(self.parquet(name))
         except FileNotFoundError:
             raise InputError(f"{self.parquet(name)}: scene file not found (run `socialnav parse`)") from None
 

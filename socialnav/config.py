@@ -50,9 +50,7 @@ def _known(names: tuple[str, ...], what: str) -> AfterValidator:
         unknown = [v for v in values if v not in names]
         if unknown:
             raise ValueError(f"unknown {what}(s) {unknown}; expected some of {list(names)}")
-        if len(set(values)) != len(values):
-            raise ValueError(f"duplicate {what}(s) in {values}")
-        return values
+        return _unique(what)(values)
 
     return AfterValidator(check)
 

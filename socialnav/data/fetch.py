@@ -18,7 +18,6 @@ the ways to supply them. The downloader is an argument, so tests never touch the
 
 from __future__ import annotations
 
-import hashlib
 import http.client
 import os
 import shutil
@@ -29,7 +28,7 @@ from pathlib import Path
 
 from socialnav.config import SceneSource
 from socialnav.errors import InputError
-from socialnav.io import atomic_path
+from socialnav.io import atomic_path, sha256_file
 
 MIRROR_ENV = "SOCIALNAV_DATA_MIRROR"
 DOWNLOAD_TIMEOUT_S = 20.0
@@ -41,14 +40,6 @@ Downloader = Callable[[str, Path], None]
 def raw_name(scene: str, source: SceneSource) -> str:
     """File name of a scene's raw copy in the fetch output folder: ``<scene>.vsp`` or ``<scene>.txt``."""
     return f"{scene}{source.suffix}"
-
-
-def sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def urllib_download(url: str, dest: Path, timeout: float = DOWNLOAD_TIMEOUT_S) -> None:

@@ -9,7 +9,6 @@ pinned, the annotation rate and how the rows were resampled to ``data.fps``.
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from socialnav.data.scene import Scene
 from socialnav.data.text_formats import OBSMAT, SOCIAL_GAN, load_text_scene
 from socialnav.data.vsp import VSP_VIDEO_FPS, load_vsp_scene
 from socialnav.errors import InputError
+from socialnav.io import sha256_file
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class ParsedScene:
 
 def file_sha256(path: Path) -> str:
     try:
-        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+        return sha256_file(path)
     except FileNotFoundError:
         raise InputError(f"{path}: raw file not found (run `socialnav fetch`)") from None
 
@@ -47,7 +47,7 @@ def parse_registered(name: str, source: SceneSource, path: str | Path, cfg: Data
               "url": source.url, "sha256": digest, "pinned": source.sha256 is not None,
               "interpolation": cfg.interpolation, "resampled_fps": cfg.fps}
     if source.format == "vsp":
-        parsed = load_vsp_scene(path, name, cfg, sha256=source.sha256, pixel_to_metre=source.metres)
+        parsed = load_vsp_scene(path, name, cfg, pixel_to_metre=source.metres)   # the pin is checked above
         provenance = {**common, "video_fps": VSP_VIDEO_FPS, "annotation": "splines (control points)",
                       "min_control_points": cfg.min_control_points,
                       "pixel_to_metre": source.metres.model_dump(), "n_splines": parsed.n_splines,

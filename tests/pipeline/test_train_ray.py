@@ -7,7 +7,6 @@ runs it under ``unshare -n`` (it skips anywhere else, e.g. in ``make test``).
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 from pathlib import Path
@@ -68,5 +67,4 @@ def test_the_matrix_on_a_two_node_cluster_equals_a_sequential_run(cluster, tiny_
         _same_run(root / f"data/models/{method}/seeds/seed_{seed}", seq)
     lock = yaml.safe_load((root / "dvc.lock").read_text())["stages"]
     assert {f"train@{m}-{s}" for m in TRAIN["methods"] for s in TRAIN["seeds"]} <= set(lock)
-    assert json.loads(json.dumps(list(lock)))   # dvc.lock is well-formed YAML/JSON-able
-    assert Path(root / ".train-all").is_dir()
+    assert (root / ".train-all" / "train_irl_risk-0.log").is_file()     # each worker's output kept
