@@ -1,4 +1,6 @@
 # The README's two commands: `make repro` (set up + run the pipeline) and `make test`.
+# The venv gets the dev tools and the optional gym + sb3 extras (the Gymnasium adapter, SB3 PPO), so
+# the tests run them; the package itself needs neither (`pip install -e .`).
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -13,7 +15,7 @@ export SOCIALNAV_DATA_MIRROR
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q -e '.[dev,gym,sb3]'
 	touch $(STAMP)
 
 setup: $(STAMP)
@@ -25,13 +27,15 @@ repro: setup
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav train-all
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro
 
+# Two workers (the CI machine has 2 cores), each test file on one of them: module fixtures are built once.
+TEST_WORKERS ?= 2
 test: setup
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # The multi-node test: a 2-node Ray cluster on 127.0.0.1, inside a network namespace (Ray binds to
 # the machine's interface otherwise). Installs the ray extra first (needs the package index).
 test-ray: setup
-	$(BIN)/python -m pip install -q -e '.[dev,ray]'
+	$(BIN)/python -m pip install -q -e '.[dev,gym,sb3,ray]'
 	unshare -n sh -c 'ip link set lo up && PATH=$(CURDIR)/$(BIN):$$PATH RAY_AUTH_MODE=disabled $(BIN)/python -m pytest -q tests/pipeline/test_train_ray.py'
 
 lint: setup

@@ -5,9 +5,22 @@
 # params it reads, so a change reruns what it must. Every output is cached, so `dvc push` / `dvc pull`
 # (default remote: ../socialnav-dvc-remote, beside the clone) share and restore all of it.
 stages:
+  validate:   # every key of params.yaml: a bad file stops `dvc repro` before any stage runs
+    cmd: socialnav validate --out data/params.valid
+    deps:
+      - pipeline/validate.py
+      - socialnav/config.py
+      - socialnav/errors.py
+      - socialnav/io.py
+    params:
+      - params.yaml:
+    outs:
+      - data/params.valid
+
   fetch:
     cmd: socialnav fetch --out data/raw
     deps:
+      - data/params.valid
       - pipeline/fetch.py
       - socialnav/config.py
       - socialnav/errors.py
@@ -80,6 +93,7 @@ stages:
     cmd: >-
       socialnav train --method ${item.method} --seed ${item.seed} --scenes data/scenes
       --features data/features --out data/models/${item.method}/seeds/seed_${item.seed}
+      --timings data/timings/train/${item.method}/seed_${item.seed}.json
     deps:
       - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
@@ -116,6 +130,8 @@ stages:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true   # an interrupted run resumes from its last checkpoint
       - data/models/${item.method}/seeds/seed_${item.seed}/run.json
+      - data/timings/train/${item.method}/seed_${item.seed}.json:   # outside the run folder: nothing downstream
+          persist: true                                             # reruns because a run took longer
     plots:
       - data/models/${item.method}/seeds/seed_${item.seed}/history.tsv:
           x: iteration
@@ -243,6 +259,33 @@ stages:
       - data/recordings/${item.method}/${item.dataset}
     metrics:
       - data/eval/${item.method}/${item.dataset}/metrics.json
+
+  record_scenes:   # the scene layer: each scene's replayed crowd, once, shared by every episode recording
+    foreach: ${eval.datasets}
+    do:
+      cmd: >-
+        socialnav record --scene-layer --dataset ${key} --scenes data/datasets/${key}
+        --out data/recordings/scenes/${key}
+      deps:
+        - data/datasets/${key}
+        - pipeline/record.py
+        - socialnav/artifacts.py
+        - socialnav/config.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/data/scene.py
+        - socialnav/env
+        - socialnav/features
+        - socialnav/rl/checkpoint.py
+        - socialnav/rl/networks.py
+        - socialnav/control
+        - socialnav/eval
+        - socialnav/viz
+      params:
+        - env.ped_radius
+        - eval.datasets.${key}
+      outs:
+        - data/recordings/scenes/${key}
 
   report:
     cmd: >-

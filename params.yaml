@@ -85,6 +85,10 @@ irl:
   reward_l2: 0.0             # L2 penalty on the reward net's weights, added to Eq. 3's loss
 
 rl:
+  solver: a2c                # policy solver of rl_risk and of MEDIRL's inner loop: a2c (ours) | sb3_ppo (the sb3 extra)
+  ppo_epochs: 4              # sb3_ppo: optimisation epochs over each rollout
+  ppo_minibatches: 4         # sb3_ppo: minibatches per epoch (size n_steps x slots / this)
+  ppo_clip_range: 0.2        # sb3_ppo: clip range of the probability ratio
   lr: 1.0e-3                 # Adam learning rate of the policy (paper 1e-4 over 72 h)
   hidden: 256                # shared hidden units of the policy
   gamma: null                # discount per decision; null: from horizon_s (set one of the two)
@@ -140,7 +144,7 @@ eval:
   max_peds: null             # evaluate only the first N pedestrians per scene (null: all)
 
 record:
-  episodes: sample           # all (every episode, every seed) | sample (first per_dataset episodes + up to per_dataset collisions, best seed) | none
+  episodes: all              # all (every episode of every method, dataset and seed) | sample (first per_dataset episodes + up to per_dataset collisions, best seed) | none
   per_dataset: 20            # episodes recorded per method and dataset with `sample`
   methods: null              # record only these methods (null: every evaluated one)
 

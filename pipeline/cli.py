@@ -1,4 +1,4 @@
-"""The `socialnav` command: one sub-command per DVC stage, plus `record` and `bench`.
+"""The `socialnav` command: one sub-command per DVC stage, plus `record`, `view` and `bench`.
 
 Each command loads params.yaml, calls one stage function in `pipeline.<stage>` and
 returns. Heavy imports happen inside the commands so `--help` stays instant.
@@ -39,13 +39,37 @@ def _fail(message: str) -> None:
 
 
 def _run(fn, *args, **kwargs):
-    """Call a stage; turn expected input errors into a clean one-message exit."""
+    """Call a stage; turn bad input and output that cannot be written into one ``error: <file>: ...`` line, exit 2.
+
+    Input errors and the atomic writers' OutputError (a full or read-only disk) name their file;
+    any other OSError (a folder that cannot be made, a missing permission) names its own file,
+    else the stage's ``out``. Every other exception is a bug and keeps its traceback.
+    """
     from socialnav.errors import InputError
 
     try:
         return fn(*args, **kwargs)
     except InputError as e:
         _fail(str(e))
+    except OSError as e:
+        from socialnav.io import describe_write_failure
+
+        _fail(describe_write_failure(e, fallback=kwargs.get("out")))
+
+
+@app.command()
+def validate(
+    out: Optional[Path] = typer.Option(None, help="marker file written when the params file validates "
+                                       "(dvc.yaml: data/params.valid)"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Validate the whole params file (every section, key and value); exit 2 naming every bad key."""
+    from pipeline import validate as stage
+
+    loaded = _params(params)
+    if out is not None:
+        _run(stage.run, loaded, out=out)
+    typer.echo(f"{params}: valid")
 
 
 @app.command()
@@ -116,16 +140,19 @@ def features(
 @app.command()
 def train(
     method: str = typer.Option(..., help="learned method: irl_<feature_set> or rl_risk"),
-    seed: int = typer.Option(..., help="random seed"),
+    seed: int = typer.Option(..., min=0, max=2**32 - 1, help="random seed"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
     features_dir: Path = typer.Option(Path("data/features"), "--features", help="folder with precomputed features"),
-    out: Path = typer.Option(..., help="run folder (checkpoints + history.tsv)"),
+    out: Path = typer.Option(..., help="run folder (checkpoints + history.tsv + run.json)"),
+    timings: Optional[Path] = typer.Option(None, help="JSON file that collects the wall time of every iteration "
+                                           "(dvc.yaml: data/timings/train/<method>/seed_<k>.json)"),
     params: Path = ParamsOpt,
 ) -> None:
     """Train one method and seed with deterministic MEDIRL (or the RL baseline); resumable."""
     from pipeline import train as stage
 
-    _run(stage.run, _params(params), method=method, seed=seed, scenes=scenes, features=features_dir, out=out)
+    _run(stage.run, _params(params), method=method, seed=seed, scenes=scenes, features=features_dir, out=out,
+         timings=timings)
 
 
 @app.command("train-all")
@@ -177,21 +204,56 @@ def evaluate(
 
 @app.command()
 def record(
-    method: str = typer.Option(..., help="method (learned or baseline)"),
     dataset: str = typer.Option(..., help="evaluation dataset (eval.datasets key)"),
-    ped: int = typer.Option(..., help="pedestrian id to replace"),
+    scene_layer: bool = typer.Option(False, "--scene-layer", help="write the scene layer (the replayed crowd, "
+                                     "once per scene) of every scene of the dataset instead of one episode"),
+    method: Optional[str] = typer.Option(None, help="method (learned or baseline) of the episode"),
+    ped: Optional[int] = typer.Option(None, help="pedestrian id the agent replaces"),
     seed: int = typer.Option(0, help="seed of the learned model"),
     scene: Optional[str] = typer.Option(None, help="scene inside the dataset (default: the first with that id)"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
     models: Path = typer.Option(Path("data/models"), help="folder with <method>/seeds/ and <method>/selected.json"),
-    out: Path = typer.Option(Path("data/recordings/adhoc"), help="folder for the .rrd file"),
+    out: Optional[Path] = typer.Option(None, help="output folder (default: data/recordings/adhoc; with "
+                                       "--scene-layer data/recordings/scenes/<dataset>)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Write one Rerun recording (.rrd) of one evaluated episode, on demand."""
+    """Write one Rerun recording (.rrd) of one evaluated episode on demand, or a dataset's scene layers."""
     from pipeline import record as stage
 
+    if scene_layer:
+        _run(stage.scene_layers, _params(params), dataset=dataset, scenes=scenes,
+             out=out or Path("data/recordings/scenes") / dataset)
+        return
+    if method is None or ped is None:
+        _fail("give --method and --ped (one episode), or --scene-layer")
     _run(stage.run, _params(params), method=method, dataset=dataset, ped=ped, seed=seed, scene=scene,
-         scenes=scenes, models=models, out=out)
+         scenes=scenes, models=models, out=out or Path("data/recordings/adhoc"))
+
+
+@app.command()
+def view(
+    dataset: str = typer.Option(..., help="evaluation dataset (eval.datasets key)"),
+    ped: int = typer.Option(..., help="pedestrian id the agents replaced"),
+    method: Optional[list[str]] = typer.Option(None, help="method to show (repeatable; default: every evaluated "
+                                               "method with a recording of this pedestrian)"),
+    seed: Optional[int] = typer.Option(None, help="seed of the learned methods (default: every seed; baselines "
+                                       "have seed 0 only)"),
+    scene: Optional[str] = typer.Option(None, help="scene inside the dataset, when the id is in several"),
+    recordings: Path = typer.Option(Path("data/recordings"), help="folder with <method>/<dataset>/index.parquet "
+                                    "and scenes/<dataset>/<scene>.rrd"),
+    print_only: bool = typer.Option(False, "--print", help="only print the viewer command"),
+    screenshot: Optional[Path] = typer.Option(None, help="save a headless screenshot (PNG) instead of opening "
+                                              "a window (needs a Vulkan driver, e.g. Debian mesa-vulkan-drivers)"),
+    frame: Optional[int] = typer.Option(None, help="scene frame of the screenshot (default: mid-episode)"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Open one pedestrian's episodes (several methods overlaid, in the scene's crowd) in the Rerun viewer."""
+    from pipeline import view as stage
+
+    code = _run(stage.run, _params(params), dataset=dataset, ped=ped, methods=method or None, seed=seed,
+                scene=scene, recordings=recordings, print_only=print_only, screenshot=screenshot, frame=frame)
+    if code:
+        raise typer.Exit(code=code)
 
 
 @app.command()
@@ -216,7 +278,7 @@ def bench(
                                 "if missing)"),
     scene: str = typer.Option("students003", help="scene to benchmark on"),
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
-    what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval"),
+    what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval, gym"),
     json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file"),
     params: Path = ParamsOpt,
 ) -> None:

@@ -14,7 +14,7 @@ from pathlib import Path
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.io import atomic_dir
+from socialnav.io import atomic_dir, ensure_writable_dir
 
 
 def run(params: Params, name: str, scenes: Path, out: Path) -> list[str]:
@@ -22,11 +22,17 @@ def run(params: Params, name: str, scenes: Path, out: Path) -> list[str]:
         raise InputError(f"unknown dataset {name!r}; eval.datasets has {sorted(params.eval.datasets)}")
     source = ScenesFolder(Path(scenes))
     names = list(params.eval.datasets[name])
-    for scene in names:                 # every file there before anything is written
+    for scene in names:                 # every file there and readable before anything is written
         for path in (source.parquet(scene), source.metadata_path(scene)):
             if not path.is_file():
                 raise InputError(f"{path}: not found (dataset {name!r} needs scene {scene!r}; run `socialnav parse`)")
-    with atomic_dir(Path(out)) as tmp:
+        source.load(scene)              # a damaged scene fails here, naming its file, not in `evaluate`
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: exists and is not a folder; expected the folder of dataset {name!r} (remove it or "
+                         "pick another --out)")
+    ensure_writable_dir(out.parent, f"the folder of dataset {name!r}")   # it is built beside out, then renamed
+    with atomic_dir(out) as tmp:
         target = ScenesFolder(tmp)
         for scene in names:
             shutil.copyfile(source.parquet(scene), target.parquet(scene))

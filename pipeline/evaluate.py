@@ -9,7 +9,10 @@
 - ``<out>/metrics.json``: ``{"method", "dataset", "n_episodes" (per seed), "n_rows", "seeds",
   "metrics": {name: {"mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds"}}}``; bootstrap
   over all rows, t interval over the per-seed means (null with one seed).
-- ``<recordings>/``: Rerun recordings of the episodes chosen by params.record, when a folder is given.
+- ``<recordings>/``: when a folder is given, one Rerun recording per episode chosen by params.record
+  (``all``, the default: every episode of every seed, written by a writer process while the
+  evaluation goes on) and ``index.parquet`` (``socialnav.viz.recording``); the crowd is in the scene layer,
+  written once per scene by ``socialnav record --scene-layer``.
 
 Learned methods (irl_*, rl_risk) evaluate, for each seed of train.seeds, the iteration that
 ``selection`` (selected.json) names, loaded from ``<runs>/seed_<k>/``; baselines are
@@ -18,12 +21,14 @@ deterministic, have seed 0 only and take neither. Layouts: ``socialnav.artifacts
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from pathlib import Path
 
 from socialnav.artifacts import EvalFolder, ScenesFolder, Selection
 from socialnav.config import LEARNED_METHODS, METHODS, Params
 from socialnav.errors import InputError
-from socialnav.eval.evaluate import evaluate_method, select_recorded, summarize_episodes
+from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
+from socialnav.io import ensure_writable_dir
 
 
 def checkpoints(params: Params, method: str, selection: Path | None,
@@ -50,23 +55,39 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes)).load_all(params.eval.datasets[dataset])
+    ensure_writable_dir(Path(out).parent, "the evaluation")       # inputs good: check the outputs before the work
+    if recordings is not None:
+        ensure_writable_dir(Path(recordings).parent, "the recordings")
     import torch
 
     torch.set_num_threads(params.train.num_threads)
-    episodes, traces = evaluate_method(method, dataset, scene_map, ck, env=params.env, features=params.features,
-                                       baselines=params.baselines, cfg=params.eval, device=params.train.device,
-                                       progress=progress)
-    metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
-    EvalFolder(Path(out)).write(episodes, metrics)
-    if recordings is not None:
-        chosen = select_recorded(params.record, method, episodes, recorded_seed)
-        _record(Path(recordings), [traces[i] for i in chosen], scene_map,
-                episodes.iloc[chosen].reset_index(drop=True), params)
+    with ExitStack() as stack:
+        # `all`: each (seed, scene)'s recordings are written in another process while its drift is computed.
+        writer = None
+        if recordings is not None and records_every_episode(params.record, method):
+            writer = stack.enter_context(_recordings_writer(Path(recordings), scene_map, params))
+        episodes, traces = evaluate_method(method, dataset, scene_map, ck, env=params.env, features=params.features,
+                                           baselines=params.baselines, cfg=params.eval, device=params.train.device,
+                                           progress=progress, on_job=writer.submit if writer else None)
+        metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
+        EvalFolder(Path(out)).write(episodes, metrics)
+        if writer is not None:
+            writer.finish(episodes)
+        elif recordings is not None:
+            chosen = select_recorded(params.record, method, episodes, recorded_seed)
+            _record(Path(recordings), [traces[i] for i in chosen], scene_map,
+                    episodes.iloc[chosen].reset_index(drop=True), params)
     m = metrics.metrics
     print(f"{method} on {dataset}: {metrics.n_episodes} episodes x {len(ck)} seed(s); "
           f"success {m['success']['mean']:.3f}, collided {m['collided']['mean']:.3f}, "
           f"orientation change {m['orientation_change_deg']['mean']:.2f} deg/step")
     return metrics.to_json()
+
+
+def _recordings_writer(folder: Path, scenes, params: Params):
+    from socialnav.viz.recording import RecordingsWriter  # rerun: imported only when recordings are written
+
+    return RecordingsWriter(folder, scenes, params.env, params.features)
 
 
 def _record(folder: Path, traces, scenes, episodes, params: Params) -> None:

@@ -19,7 +19,7 @@ from socialnav.config import FEATURE_SETS, Params
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.io import write_json
+from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.expert import save_expert
 from socialnav.irl.svf import collect_states
 
@@ -30,6 +30,7 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
     folder = FeatureSetFolder(Path(out))
     scene_folder = ScenesFolder(Path(scenes))
     loaded = scene_folder.load_all(params.features.scenes)  # fail before writing
+    ensure_writable_dir(folder.path, f"the {feature_set} expert features")
     summary = {}
     for name in tqdm(params.features.scenes, desc=f"features {feature_set}", unit="scene"):
         scene = loaded[name]

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from socialnav.config import Params
 from socialnav.data.fetch import Downloader, Fetched, fetch_scenes, resolve_mirror, urllib_download
+from socialnav.io import ensure_writable_dir
 
 
 def run(params: Params, out: Path, mirror: Path | None = None,
@@ -20,6 +21,7 @@ def run(params: Params, out: Path, mirror: Path | None = None,
     is injectable so tests never reach the network.
     """
     cfg = params.data
+    ensure_writable_dir(out, "the raw files")
     folder = resolve_mirror(mirror, cfg.mirror)
     fetched = fetch_scenes(dict(cfg.scenes), Path(out), mirror=folder, download=cfg.download, downloader=downloader)
     for f in fetched:

@@ -27,6 +27,7 @@ from socialnav.data.fetch import raw_name
 from socialnav.data.scene import Scene
 from socialnav.data.sources import ParsedScene, parse_registered
 from socialnav.errors import InputError
+from socialnav.io import ensure_writable_dir
 
 LENGTH_CONVENTION = ("length_frames = last - first + 1 (frames present); "
                      "length_paper = last - first - 1 (ranok92/deepirl: samples np.arange(first, last), "
@@ -65,7 +66,7 @@ def run(params: Params, raw: Path, out: Path, only: list[str] | None = None) -> 
         src = registry[name]
         parsed[name] = parse_registered(name, src, raw / raw_name(name, src), params.data)
     # Phase 2: write, each file atomically.
-    folder = ScenesFolder(out)
+    folder = ScenesFolder(ensure_writable_dir(out, "the parsed scenes"))
     for p in parsed.values():
         folder.save(p.scene, scene_metadata(p))
     for p in parsed.values():

@@ -4,7 +4,8 @@ Reads params sections env, features, irl, rl, train; inputs ``<scenes>/<s>.parqu
 ``<features>/<feature_set>/<s>.npz`` of every training scene s (``train.scenes``, pooled
 demonstrations when there are several: ``socialnav.irl.expert.training_set``); writes the run folder ``<out>/``
 (``socialnav.artifacts.RunFolder``): ``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every
-iteration, ``run.json`` at the end. A run folder with checkpoints is resumed from its last one.
+iteration, ``run.json`` at the end (none of them holds a timing; those go to ``--timings``). A run
+folder with checkpoints is resumed from its last one; it is locked while this runs.
 """
 
 from __future__ import annotations
@@ -18,11 +19,12 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
+from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder, TrainTimings
 from socialnav.config import Params, feature_set_of
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
+from socialnav.io import ensure_writable_dir
 from socialnav.irl.expert import load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
 
@@ -38,8 +40,14 @@ def fingerprint(params: Params, method: str, seed: int) -> str:
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path) -> dict:
-    """Train ``method`` with ``seed``; returns the run summary also written to ``<out>/run.json``."""
+def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path,
+        timings: Path | None = None) -> dict:
+    """Train ``method`` with ``seed``; returns the run summary also written to ``<out>/run.json``.
+
+    ``timings``: a JSON file that receives the wall time of every iteration this process ran
+    (added to what it already holds, so a resumed run keeps the earlier ones). Timings live
+    there and nowhere in the run folder, whose bytes depend only on the parameters.
+    """
     t0 = time.perf_counter()
     try:
         fs_name = feature_set_of(method)
@@ -70,6 +78,9 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         parts.append(scene)
         experts.append(expert)
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
+    ensure_writable_dir(out, "the run folder")   # inputs good: check the output before minutes of work
+    if timings is not None:
+        ensure_writable_dir(Path(timings).parent, "the training timings")
     env_params = EnvParams.from_config(params.env, scene.fps)
     feature_set = make_feature_set(fs_name, params.features, env_params)
 
@@ -85,32 +96,31 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         bar.update(1)
         bar.set_postfix(svf_diff=f"{row['svf_diff']:.4f}", goal=f"{row['goal_rate']:.2f}")
 
+    wall: dict[int, float] = {}
     try:
-        rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
-                                   fingerprint=fingerprint(params, method, seed), progress=progress)
+        with run_dir.lock():   # one writer per run folder: a second run fails at once
+            rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
+                                       fingerprint=fingerprint(params, method, seed), progress=progress,
+                                       timings=wall)
+            best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
+            # Only what the run computed: identical runs (and a resumed one) write identical bytes.
+            summary = {
+                "method": method, "seed": seed, "feature_set": fs_name, "scenes": list(cfg.scenes),
+                "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(expert.cols.size),
+                "iterations": len(rows) - 1,
+                "best": {"iteration": best["iteration"], "svf_diff": best["svf_diff"],
+                         "checkpoint": str(run_dir.checkpoint(best["iteration"]).relative_to(run_dir.path))},
+                "params": {
+                    "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
+                    "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
+                    "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+                },
+                "fingerprint": fingerprint(params, method, seed),
+            }
+            run_dir.write_summary(summary)
     finally:
         bar.close()
-
-    best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
-    summary = {
-        "method": method, "seed": seed, "feature_set": fs_name, "scenes": list(cfg.scenes),
-        "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(expert.cols.size),
-        "iterations": len(rows) - 1, "resumed_from": resumed_from,
-        "best": {"iteration": best["iteration"], "svf_diff": best["svf_diff"],
-                 "checkpoint": str(run_dir.checkpoint(best["iteration"]))},
-        "params": {
-            "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-            "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
-            "train": params.train.model_dump(mode="json"),
-        },
-        "fingerprint": fingerprint(params, method, seed),
-        "timings": {
-            "this_process_s": time.perf_counter() - t0,
-            "iterations_s": float(sum(r["wall_s"] for r in rows)),
-            "to_selected_s": float(sum(r["wall_s"] for r in rows if r["iteration"] <= best["iteration"])),
-            "mean_iteration_s": float(np.mean([r["wall_s"] for r in rows[1:]])) if len(rows) > 1 else None,
-            "num_threads": cfg.num_threads,
-        },
-    }
-    run_dir.write_summary(summary)
+    if timings is not None:
+        TrainTimings(Path(timings)).add(wall, resumed_from=resumed_from, process_s=time.perf_counter() - t0,
+                                        num_threads=cfg.num_threads)
     return summary

@@ -10,6 +10,7 @@ each stage its exact folders)::
     <models>/<method>/selected.json                        Selection         (select)
     <eval>/<method>/<dataset>/episodes.parquet, metrics.json   EvalFolder    (evaluate)
     <recordings>/<method>/<dataset>/index.parquet, *.rrd   RecordingsFolder  (evaluate, record)
+    <recordings>/scenes/<dataset>/<scene>.rrd              scene_layer_path  (record --scene-layer)
 
 Readers validate what they read and raise :class:`~socialnav.errors.InputError` naming the
 file (and line or key) and what was expected; writers are atomic (``socialnav.io``). This module
@@ -18,9 +19,13 @@ imports no torch and nothing above ``socialnav.data``: any layer may use it.
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import math
-from collections.abc import Iterable
+import os
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -28,17 +33,20 @@ from typing import TYPE_CHECKING
 import pandas as pd
 
 from socialnav.errors import InputError
-from socialnav.io import atomic_path, sha256_file, write_json
+from socialnav.io import atomic_path, read_verified_zip, sha256_file, write_json
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
 
 SELECT_BY = ("svf_diff", "goal_rate")
 HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",
-                   "a2c_policy_loss", "a2c_value_loss", "a2c_entropy", "wall_s")
+                   "a2c_policy_loss", "a2c_value_loss", "a2c_entropy")   # no timings: same run, same bytes
 CHECKPOINT_DIR = "checkpoints"
+CHECKPOINT_REMEDY = ("delete it (and the later ones) and rerun `socialnav train`: it resumes from the last good "
+                     "checkpoint")
 HISTORY_FILE = "history.tsv"
 RUN_FILE = "run.json"
+LOCK_FILE = ".socialnav.lock"   # .dvcignore'd: never part of an output's hash
 SELECTION_FILE = "selected.json"
 EPISODES_FILE = "episodes.parquet"
 METRICS_FILE = "metrics.json"
@@ -50,13 +58,17 @@ def read_json(path: str | Path) -> dict:
     """A JSON object from ``path``; InputError naming the file if it is missing, unreadable or not an object."""
     path = Path(path)
     try:
-        obj = json.loads(path.read_text())
+        obj = json.loads(path.read_text(encoding="utf-8-sig"))   # a BOM (a hand edit) is dropped
     except FileNotFoundError:
         raise InputError(f"{path}: not found") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read: {e}") from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"{path}: not valid JSON: {e}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder; expected a JSON file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start}); expected a JSON file") from None
+    except (ValueError, RecursionError) as e:   # JSONDecodeError, an integer of > 4300 digits, deep nesting
+        raise InputError(f"{path}: not valid JSON: {' '.join(str(e).split()) or type(e).__name__}") from None
     if not isinstance(obj, dict):
         raise InputError(f"{path}: expected a JSON object, got {type(obj).__name__}")
     return obj
@@ -91,6 +103,8 @@ class ScenesFolder:
             return sha256_file(self.parquet(name))
         except FileNotFoundError:
             raise InputError(f"{self.parquet(name)}: scene file not found (run `socialnav parse`)") from None
+        except OSError as e:
+            raise InputError(f"{self.parquet(name)}: cannot read: {e.strerror or e}") from None
 
     def load(self, name: str) -> Scene:
         """The scene ``name``; InputError naming the file if it is missing or malformed."""
@@ -178,10 +192,11 @@ class RunFolder:
         return dict(sorted(found.items()))
 
     def existing_checkpoint(self, iteration: int) -> Path:
-        """The checkpoint of ``iteration``; InputError if it is not there."""
+        """The checkpoint of ``iteration``, CRC-checked; InputError if it is not there or damaged."""
         path = self.checkpoint(iteration)
         if not path.is_file():
             raise InputError(f"{path}: checkpoint of iteration {iteration} not found (run `socialnav train`)")
+        read_verified_zip(path, "checkpoint", CHECKPOINT_REMEDY)
         return path
 
     def write_history(self, rows: list[dict]) -> None:
@@ -219,8 +234,64 @@ class RunFolder:
     def write_summary(self, summary: dict) -> None:
         write_json(self.summary_path, summary)
 
+    @contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the run folder for one writer: a second one fails at once, naming the holder's PID.
+
+        An advisory ``flock`` on ``<run>/.socialnav.lock``: the kernel drops it when the holder
+        exits, however it exits (``kill -9`` too), so a stale lock file never blocks a resume.
+        """
+        Path(self.path).mkdir(parents=True, exist_ok=True)
+        path = Path(self.path) / LOCK_FILE
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as e:
+                if e.errno not in (errno.EAGAIN, errno.EACCES):
+                    raise
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+                raise InputError(f"{self.path}: another training run (PID {holder}) is writing this run folder; "
+                                 "wait for it to finish or stop it") from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+            yield      # the file stays (removing it would let a waiter lock a deleted inode)
+        finally:
+            os.close(fd)   # releases the lock
+
     def read_summary(self) -> dict:
         return read_json(self.summary_path)
+
+
+@dataclass(frozen=True)
+class TrainTimings:
+    """Wall times of one training run (its own DVC output, outside the run folder): JSON ::
+
+        {"iterations_s": {"<k>": s, ...}, "processes": [{"resumed_from": k | null, "process_s": s,
+         "num_threads": n}, ...]}
+
+    Each process adds the iterations it ran; an unreadable file is started afresh (timings are
+    measurements, not results).
+    """
+
+    path: Path
+
+    def read(self) -> dict:
+        try:
+            obj = read_json(self.path)
+            if isinstance(obj.get("iterations_s"), dict) and isinstance(obj.get("processes"), list):
+                return obj
+        except InputError:
+            pass
+        return {"iterations_s": {}, "processes": []}
+
+    def add(self, iterations_s: dict[int, float], **process: object) -> dict:
+        obj = self.read() if Path(self.path).is_file() else {"iterations_s": {}, "processes": []}
+        merged = {int(k): float(v) for k, v in obj["iterations_s"].items()} | iterations_s
+        obj = {"iterations_s": {str(k): v for k, v in sorted(merged.items())},
+               "processes": [*obj["processes"], process]}
+        write_json(self.path, obj)
+        return obj
 
 
 def _fmt(value: object) -> str:
@@ -435,3 +506,16 @@ class RecordingsFolder:
 def recordings_folder(recordings_root: str | Path, method: str, dataset: str) -> RecordingsFolder:
     """``<recordings>/<method>/<dataset>``."""
     return RecordingsFolder(Path(recordings_root) / method / dataset)
+
+
+SCENE_LAYERS = "scenes"   # <recordings>/scenes/<dataset>/<scene>.rrd: the crowd, once per scene (not a method)
+
+
+def scene_layers_folder(recordings_root: str | Path, dataset: str) -> Path:
+    """``<recordings>/scenes/<dataset>``: the scene layer ``<scene>.rrd`` of every scene of the dataset."""
+    return Path(recordings_root) / SCENE_LAYERS / dataset
+
+
+def scene_layer_path(recordings_root: str | Path, dataset: str, scene: str) -> Path:
+    """``<recordings>/scenes/<dataset>/<scene>.rrd``."""
+    return scene_layers_folder(recordings_root, dataset) / f"{scene}.rrd"

@@ -28,6 +28,7 @@ UCY_PINS = {
     "uni_examples": ("uni_examples", "77b1bce56a629482af5b4cca53f1ac1b13a4c6358509bd5a65bea155dbc57296"),
 }
 UCY_SCENES = tuple(UCY_PINS)
+MAX_SEED = 2**32 - 1   # numpy's SeedSequence and torch.Generator both take it
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
@@ -70,9 +71,13 @@ BaselineNames = Annotated[list[str], _known(BASELINE_METHODS, "baseline")]
 
 
 class Section(BaseModel):
-    """Base of every section: unknown keys are errors, models are immutable."""
+    """Base of every section: unknown keys are errors, models are immutable, values are not coerced.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    ``strict``: a YAML ``true`` or ``"5"`` is not an integer and ``1`` is not a boolean (an int is
+    still a float); ``allow_inf_nan=False``: every float is finite (``.inf`` / ``.nan`` are errors).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
 
 
 class PixelToMetre(Section):
@@ -260,6 +265,13 @@ class RlConfig(Section):
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
     progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease "
                                    "of the distance to the goal (METHOD.md: 0.001; too weak to learn, see README)")
+    solver: Literal["a2c", "sb3_ppo"] = Field(
+        "a2c", description="policy solver of the RL baseline and of MEDIRL's inner loop: a2c (ours) or sb3_ppo "
+        "(Stable-Baselines3 PPO on the same slots, rewards and PolicyNet; the sb3 extra). One update of either "
+        "takes n_steps decisions x B slots of environment steps (socialnav.rl.sb3_ppo)")
+    ppo_epochs: int = Field(4, ge=1, description="sb3_ppo: optimisation epochs over each rollout")
+    ppo_minibatches: int = Field(4, ge=1, description="sb3_ppo: minibatches per epoch (size n_steps x B / this)")
+    ppo_clip_range: float = Field(0.2, gt=0, description="sb3_ppo: PPO's clip range of the probability ratio")
 
     @model_validator(mode="before")
     @classmethod
@@ -292,8 +304,9 @@ class TrainConfig(Section):
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext"],
                                min_length=1, description="learned methods to train")
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1,
-                             description="seeds to train (>= 3 for t intervals across seeds; the paper: 21)")
+    seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
+        default_factory=lambda: [0, 1, 2], min_length=1,
+        description="seeds to train, distinct, 0 .. 2**32 - 1 (>= 3 for t intervals across seeds; the paper: 21)")
     max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, description="torch threads per process")
@@ -350,8 +363,9 @@ class EvalConfig(Section):
     baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
                                                           "straight_to_goal", "keep_course", "ground_truth"],
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
-    drift_segments: list[int] = Field(default_factory=lambda: [10, 25, 50, 100, 200],
-                                      description="drift segment lengths S_T, frames")
+    drift_segments: Annotated[list[Annotated[int, Field(ge=1)]], AfterValidator(_unique("drift segment"))] = Field(
+        default_factory=lambda: [10, 25, 50, 100, 200], min_length=1,
+        description="drift segment lengths S_T, frames (distinct, >= 1)")
     intimate: float = Field(0.45, gt=0, description="intimate-space radius, m")
     personal: float = Field(1.2, gt=0, description="personal-space radius, m")
     bootstrap: int = Field(1000, ge=10, description="bootstrap resamples over episodes")
@@ -371,8 +385,9 @@ class RecordConfig(Section):
     """Which evaluated episodes get a Rerun recording."""
 
     episodes: Literal["all", "sample", "none"] = Field(
-        "sample", description="all: every evaluated episode (every seed); sample: the first per_dataset "
-        "episodes of the dataset plus up to per_dataset collided episodes from anywhere in it (best seed); none")
+        "all", description="all: every evaluated episode (every method, dataset and seed; the crowd is in one "
+        "scene layer per scene, so each file holds only its episode); sample: the first per_dataset episodes "
+        "of the dataset plus up to per_dataset collided episodes from anywhere in it (best seed); none")
     per_dataset: int = Field(20, ge=0, description="episodes recorded per method and dataset with 'sample'")
     methods: Annotated[list[str], _known(METHODS, "method")] | None = Field(
         None, description="record only these methods (null: all evaluated)")
@@ -411,6 +426,10 @@ class Params(Section):
         if missing:
             raise ValueError(f"train.scenes: {missing} must also be in features.scenes (their expert features "
                              "are the demonstrations)")
+        without = {m: feature_set_of(m) for m in self.train.methods if feature_set_of(m) not in self.features.sets}
+        if without:
+            raise ValueError(f"train.methods: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
+                             f"that features.sets ({self.features.sets}) does not compute")
         return self
 
 
@@ -431,15 +450,49 @@ def _format_errors(path: Path, err: ValidationError) -> str:
     return "\n".join(lines)
 
 
-def load_params(path: str | Path = "params.yaml") -> Params:
-    """Read and validate a params file; raise ConfigError naming the bad keys."""
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """YAML's safe loader, but a key given twice in one mapping is an error (DVC refuses such a file too)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: dict[object, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line}); the second would "
+                    "silently replace the first", key_node.start_mark)
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def read_yaml(path: str | Path) -> object:
+    """A YAML file's content (duplicate keys refused); ConfigError naming the file otherwise."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text()) or {}
+        text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise ConfigError(f"{path}: params file not found") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, expected a params file") from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{path}: cannot read: {e}") from None
+    try:
+        return yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
         raise ConfigError(f"{path}: not valid YAML: {e}") from None
+
+
+def load_params(path: str | Path = "params.yaml") -> Params:
+    """Read and validate a params file; raise ConfigError naming the bad keys.
+
+    An empty file is an error, not "all defaults": a truncated or wiped params.yaml must not
+    run the pipeline silently (write ``{}`` for every default).
+    """
+    path = Path(path)
+    raw = read_yaml(path)
+    if raw is None:
+        raise ConfigError(f"{path}: empty params file (expected a mapping of sections; `{{}}` for all defaults)")
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of sections, got {type(raw).__name__}")
     try:

@@ -1,5 +1,13 @@
-"""Errors raised for bad input: the CLI prints their message and exits 2."""
+"""Errors raised for bad input and for outputs that cannot be written: the CLI prints their message and exits 2."""
 
 
 class InputError(ValueError):
     """Bad input (file, parameter, argument). The message names the file/line or key and what was expected."""
+
+
+class OutputError(InputError):
+    """An output that cannot be written (a full or read-only disk, no permission, a file in the way).
+
+    Raised by the atomic writers of ``socialnav.io`` naming the artifact, not its temporary; the
+    CLI prints it like an input error (one line, exit 2), and nothing half-written stays behind.
+    """

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import io
 import json
@@ -16,7 +17,11 @@ from pathlib import Path
 
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; rename it into place only if the block succeeds."""
+    """Yield a temporary path next to ``path``; rename it into place only if the block succeeds.
+
+    A write that fails (an OSError with no file name, or naming the temporary: a full disk, a
+    read-only file system) raises :class:`~socialnav.errors.OutputError` naming ``path``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -26,14 +31,20 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield tmp_path
         os.chmod(tmp_path, 0o644)  # mkstemp creates 0600; artifacts are meant to be shared
         os.replace(tmp_path, path)
+    except OSError as e:
+        _raise_if_write_failure(e, path)
+        raise
     finally:
-        if tmp_path.exists():
+        if tmp_path.is_symlink() or tmp_path.exists():
             tmp_path.unlink()
 
 
 @contextmanager
 def atomic_dir(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary folder next to ``path``; replace ``path`` with it only if the block succeeds."""
+    """Yield a temporary folder next to ``path``; replace ``path`` with it only if the block succeeds.
+
+    Failed writes inside it raise :class:`~socialnav.errors.OutputError` naming the file in ``path``.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
@@ -43,9 +54,31 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
         if path.exists():
             shutil.rmtree(path)
         os.replace(tmp, path)
+    except OSError as e:
+        _raise_if_write_failure(e, path)
+        raise
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+
+
+def _raise_if_write_failure(e: OSError, artifact: Path) -> None:
+    """Re-raise ``e`` as OutputError naming ``artifact`` when it is a failed write of it (not a failed read)."""
+    from socialnav.errors import OutputError
+
+    if e.errno is None:
+        return          # not the file system's (a URLError while downloading, say)
+    named = artifact_of_temp(e.filename) if e.filename else None
+    if e.filename and named is None and Path(e.filename) != artifact:
+        return          # about another file (an input the block read): not this write's failure
+    raise OutputError(f"{named or artifact}: {os_reason(e)}") from e
+
+
+def os_reason(e: OSError) -> str:
+    """The system's words for an OSError's number ("No space left on device"), else its own message."""
+    if e.errno is not None and e.errno in errno.errorcode:
+        return os.strerror(e.errno)      # pyarrow, for one, wraps ENOSPC in a longer message of its own
+    return e.strerror or str(e) or type(e).__name__
 
 
 def sha256_file(path: str | Path) -> str:
@@ -82,3 +115,128 @@ def write_npz(path: str | Path, arrays: dict[str, object]) -> None:
             info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
             zf.writestr(info, buf.getvalue())
+
+
+def read_verified_zip(path: str | Path, what: str, remedy: str) -> bytes:
+    """The bytes of the zip file ``path`` after checking every member against its CRC-32.
+
+    ``what`` names the file in messages ("checkpoint"), ``remedy`` says what to do about a bad
+    one. InputError if the file is missing, unreadable, not a zip or damaged.
+    """
+    from socialnav.errors import InputError
+
+    path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: {what} not found ({remedy})")
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise InputError(f"{path}: cannot read {what}: {e.strerror or e}") from None
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            bad = zf.testzip()
+    except Exception as e:  # noqa: BLE001 - a damaged zip directory raises many kinds of errors
+        raise InputError(f"{path}: damaged {what} (not a readable zip: {e}); {remedy}") from None
+    if bad is not None:
+        raise InputError(f"{path}: damaged {what} (CRC-32 mismatch in {bad}); {remedy}")
+    return data
+
+
+# ----------------------------------------------------------------------------- output folders and write failures
+def ensure_writable_dir(path: str | Path, what: str) -> Path:
+    """Create the folder ``path`` if needed and check a file can be created in it (then removed).
+
+    Stages call it before their long work, so a mistyped ``--out`` (a file), a read-only disk or a
+    folder without write permission fails at once, naming the folder, instead of after the work.
+    ``what`` says what the folder is for (``"the expert features"``). Raises InputError.
+    """
+    from socialnav.errors import InputError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path}: exists and is not a folder; expected a folder for {what} (remove it or pick "
+                         "another --out)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-check.", suffix=".tmp", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        # Name the ancestor in the way where one is (mkdir failed there), else the folder, never the probe.
+        blocked = Path(e.filename) if e.filename else path
+        where = blocked if blocked in path.parents else path
+        raise InputError(f"{where}: cannot write {what} here: {e.strerror or e}; expected a writable "
+                         "folder") from None
+    return path
+
+
+def artifact_of_temp(path: str | Path) -> Path | None:
+    """The artifact that an :func:`atomic_path` / :func:`atomic_dir` temporary ``path`` stands for; None if it is no
+    such temporary.
+
+    Temporaries are ``<parent>/.<name>.<random>.tmp`` (``tempfile`` with the prefix and suffix those
+    functions give), for a file or a folder; a path inside a temporary folder maps into the real one.
+    """
+    parts = list(Path(path).parts)
+    found = False
+    for i, part in enumerate(parts):
+        if part.startswith(".") and part.endswith(".tmp") and part.count(".") >= 3:
+            parts[i] = part[1:-len(".tmp")].rsplit(".", 1)[0]
+            found = True
+    return Path(*parts) if found else None
+
+
+def describe_write_failure(exc: OSError, fallback: str | Path | None = None) -> str:
+    """``"<file>: <reason>"`` for an OSError that escaped the atomic writers (a folder that cannot be made, say).
+
+    ``<file>`` is the error's own file name (the artifact where that is an atomic temporary), else
+    ``fallback`` (the stage's output folder).
+    """
+    name = (artifact_of_temp(exc.filename) or exc.filename) if exc.filename else None
+    return f"{name or fallback or 'output'}: {os_reason(exc)}"
+
+
+def read_npz(path: str | Path, hint: str = "") -> dict[str, object]:
+    """Every array of an ``.npz`` file (as :func:`write_npz` writes it), ``{name: np.ndarray}``; no pickles.
+
+    Each member is read to its end, so zipfile checks its CRC-32 (``np.load`` reads arrays lazily
+    and never gets there: a flipped bit would load as a wrong number). Whatever is wrong with the
+    file (missing, a folder, empty, truncated, not a zip, a bad CRC, an unreadable array) raises
+    InputError naming it; ``hint`` ends the message (``"rerun `socialnav features`"``).
+    """
+    import struct
+    import zlib
+
+    import numpy as np
+
+    from socialnav.errors import InputError
+
+    path = Path(path)
+    tail = f"; {hint}" if hint else ""
+    try:
+        arrays = {}
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                if not info.filename.endswith(".npy") or info.is_dir():
+                    raise InputError(f"{path}: member {info.filename!r} is not an array; expected only "
+                                     f"<name>.npy members{tail}")
+                data = zf.read(info)
+                arrays[info.filename[: -len(".npy")]] = np.lib.format.read_array(io.BytesIO(data),
+                                                                                allow_pickle=False)
+        return arrays
+    except InputError:
+        raise
+    except FileNotFoundError:
+        raise InputError(f"{path}: not found{tail}") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder; expected an .npz file{tail}") from None
+    except zipfile.BadZipFile as e:
+        raise InputError(f"{path}: damaged or not an .npz (zip) file ({e}){tail}") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror or e}{tail}") from None
+    except (EOFError, ValueError, KeyError, RuntimeError, NotImplementedError, OverflowError, zlib.error,
+            struct.error) as e:
+        # EOFError: a member cut short; zlib.error: damaged compressed data; ValueError: a bad .npy header or
+        # a pickled object; RuntimeError/NotImplementedError: encrypted or unsupported members.
+        detail = f"{type(e).__name__}: {e}" if str(e) else type(e).__name__
+        raise InputError(f"{path}: damaged .npz file ({detail}){tail}") from None

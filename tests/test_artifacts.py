@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 
 import numpy as np
 import pandas as pd
@@ -73,9 +74,12 @@ def test_checkpoints_are_listed_by_iteration_and_strays_ignored(tmp_path):
     run = RunFolder(tmp_path)
     run.checkpoints_dir.mkdir()
     for name in ("iter_10.pt", "iter_2.pt", "iter_x.pt", "notes.txt", ".iter_3.pt.tmp"):
-        (run.checkpoints_dir / name).write_bytes(b"")
+        zipfile.ZipFile(run.checkpoints_dir / name, "w").close()
     assert list(run.checkpoints()) == [2, 10]
     assert run.existing_checkpoint(10) == run.checkpoint(10)
+    run.checkpoint(2).write_bytes(b"")                      # a damaged one is found, not handed on
+    with pytest.raises(InputError, match=r"iter_2\.pt: damaged checkpoint"):
+        run.existing_checkpoint(2)
     with pytest.raises(InputError, match=r"iter_3\.pt: checkpoint of iteration 3 not found"):
         run.existing_checkpoint(3)
     assert RunFolder(tmp_path / "empty").checkpoints() == {}
@@ -134,7 +138,7 @@ def test_selection_checkpoints_come_from_the_runs_given(tmp_path):
     for seed, choice in sel.seeds.items():
         path = MethodModels(tmp_path, "irl_risk").run(seed).checkpoint(choice.iteration)
         path.parent.mkdir(parents=True)
-        path.write_bytes(b"")
+        zipfile.ZipFile(path, "w").close()
     runs = MethodModels(tmp_path, "irl_risk").runs
     assert sel.checkpoints(runs, [1, 0]) == {1: runs / "seed_1/checkpoints/iter_0.pt",
                                              0: runs / "seed_0/checkpoints/iter_3.pt"}

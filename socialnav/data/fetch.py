@@ -116,6 +116,9 @@ def fetch_scene(
     target = out / raw_name(scene, source)
     tried: list[str] = []
     pinned = expected is not None
+    if target.exists() and not target.is_file():
+        raise InputError(f"{target}: is a folder (or another non-file) where the raw file of scene {scene} goes; "
+                         "expected a file or nothing there (remove it)")
     if target.is_file() and pinned:
         got = sha256_file(target)
         if got == expected:

@@ -16,11 +16,13 @@ control points are far apart in time, shared/data/README.md §2a).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
 
-from socialnav.data.scene import Scene, finite_difference_velocity
+from socialnav.data.scene import MAX_DENSE_CELLS, Scene, finite_difference_velocity
+from socialnav.errors import InputError
 
 Interpolation = Literal["linear", "pchip"]
 INTERPOLATIONS: tuple[str, ...] = ("linear", "pchip")
@@ -88,6 +90,7 @@ def resample_tracks(
     video_fps: float,
     fps: float,
     method: Interpolation = "linear",
+    source: str | Path | None = None,
 ) -> tuple[Scene, list[dict]]:
     """Interpolate every track to every frame at ``fps`` inside its span and build a Scene.
 
@@ -97,6 +100,10 @@ def resample_tracks(
         video_fps: frames per second of the frame indices in the tracks.
         fps: frames per second of the returned Scene (the environment's 25).
         method: ``linear`` or ``pchip``.
+        source: the file the tracks come from, to name it in errors.
+
+    Raises InputError (naming ``source``) when the scene's dense ``[frames, pedestrians]`` grid
+    would exceed :data:`~socialnav.data.scene.MAX_DENSE_CELLS`, or no pedestrian is left.
 
     Returns:
         The Scene (positions m, velocities m/s by finite differences, METHOD.md §1) and the
@@ -105,6 +112,16 @@ def resample_tracks(
     """
     if method not in INTERPOLATIONS:
         raise ValueError(f"unknown interpolation {method!r}; expected one of {list(INTERPOLATIONS)}")
+    where = f"{source}: scene {name}" if source is not None else f"scene {name}"
+    if tracks:   # checked before any sample is made: frames far apart must fail, not allocate without bound
+        ratio = fps / video_fps
+        first = min(float(tr.frames[0]) for tr in tracks) * ratio
+        last = max(float(tr.frames[-1]) for tr in tracks) * ratio
+        cells = (last - first + 1) * len(tracks)
+        if cells > MAX_DENSE_CELLS:
+            raise InputError(f"{where}: frames {first:.0f}..{last:.0f} (at {fps:g} fps) x {len(tracks)} pedestrians "
+                             f"is {cells:.3g} dense cells, more than {MAX_DENSE_CELLS:.0e}; expected a scene "
+                             "of at most a few hours (a damaged frame number?)")
     kept: list[tuple[int, np.ndarray, np.ndarray]] = []
     dropped: list[dict] = []
     for tr in tracks:
@@ -116,7 +133,7 @@ def resample_tracks(
         at = np.clip(out_frames * (video_fps / fps), tr.frames[0], tr.frames[-1])
         kept.append((tr.ped_id, out_frames, interpolate(tr.frames, tr.xy, at, method)))
     if not kept:
-        raise ValueError(f"scene {name}: no pedestrian left to resample")
+        raise InputError(f"{where}: no pedestrian left to resample")
     frame0 = min(int(f[0]) for _, f, _ in kept)
     n_frames = max(int(f[-1]) for _, f, _ in kept) - frame0 + 1
     n_peds = len(kept)

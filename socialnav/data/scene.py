@@ -14,6 +14,7 @@ On disk a scene is a long parquet table (one row per pedestrian per frame:
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,6 +22,10 @@ import numpy as np
 import pandas as pd
 
 COLUMNS = ("frame", "ped_id", "x", "y", "vx", "vy")
+# Largest dense [frames, pedestrians] grid a parsed scene may have: ~1.5 GB and a few seconds to build
+# (~75 bytes per cell with the per-frame views), 8x the largest UCY scene (students003, 2.3e6 cells).
+# A damaged frame number must fail here, not allocate without bound.
+MAX_DENSE_CELLS = 20_000_000
 
 
 class SceneError(ValueError):
@@ -186,19 +191,32 @@ class Scene:
             raise SceneError(f"scene {name}: table lacks column(s) {missing}; expected {list(COLUMNS)}")
         if table.empty:
             raise SceneError(f"scene {name}: empty table")
-        frames = table["frame"].to_numpy(np.int64)
+        try:
+            frames = table["frame"].to_numpy(np.int64)
+            ped = table["ped_id"].to_numpy(np.int64)
+            with np.errstate(over="ignore"):   # float32 as stored: a damaged 1e300 becomes inf, rejected below
+                xy = table[["x", "y"]].to_numpy(np.float32)
+                vxy = table[["vx", "vy"]].to_numpy(np.float32)
+        except (ValueError, TypeError) as e:
+            raise SceneError(f"scene {name}: expected integer frame/ped_id and numeric x, y, vx, vy columns ({e})"
+                             ) from None
+        if not (np.isfinite(xy).all() and np.isfinite(vxy).all()):
+            raise SceneError(f"scene {name}: expected finite positions and velocities, found NaN or inf")
         frame0 = int(frames.min())
         T = int(frames.max()) - frame0 + 1
-        ped_ids, col = np.unique(table["ped_id"].to_numpy(np.int64), return_inverse=True)
+        ped_ids, col = np.unique(ped, return_inverse=True)
         P = ped_ids.size
+        if T * P > MAX_DENSE_CELLS:
+            raise SceneError(f"scene {name}: frames {frame0}..{frame0 + T - 1} x {P} pedestrians is more than "
+                             f"{MAX_DENSE_CELLS:.0e} dense cells; expected a scene of a few hours at most")
         t = frames - frame0
         if np.unique(t * P + col).size != len(table):
             raise SceneError(f"scene {name}: duplicate (frame, ped_id) rows")
         pos = np.zeros((T, P, 2), np.float32)
         vel = np.zeros((T, P, 2), np.float32)
         present = np.zeros((T, P), bool)
-        pos[t, col] = table[["x", "y"]].to_numpy(np.float32)
-        vel[t, col] = table[["vx", "vy"]].to_numpy(np.float32)
+        pos[t, col] = xy
+        vel[t, col] = vxy
         present[t, col] = True
         return cls(name=name, fps=fps, frame0=frame0, ped_ids=ped_ids, positions=pos,
                    velocities=vel, present=present)
@@ -231,17 +249,42 @@ class Scene:
     @classmethod
     def load(cls, parquet: str | Path) -> Scene:
         """Load ``<scene>.parquet`` and its frame rate from the ``<scene>.json`` beside it (both written by
-        `socialnav parse`)."""
+        `socialnav parse`). SceneError naming the file for anything missing, unreadable or malformed."""
         parquet = Path(parquet)
         meta_path = parquet.with_suffix(".json")
+        rerun = "rerun `socialnav parse`"
         if not parquet.exists():
             raise SceneError(f"{parquet}: scene file not found (run `socialnav parse`)")
         if not meta_path.exists():
             raise SceneError(f"{meta_path}: scene metadata not found (run `socialnav parse`); it holds the fps")
-        meta = json.loads(meta_path.read_text())
+        try:
+            meta = json.loads(meta_path.read_text(encoding="utf-8-sig"))   # a BOM (a hand edit) is dropped
+        except (OSError, UnicodeDecodeError) as e:
+            raise SceneError(f"{meta_path}: cannot read: {getattr(e, 'strerror', None) or e} ({rerun})") from None
+        except (ValueError, RecursionError) as e:   # JSONDecodeError, an integer of > 4300 digits, deep nesting
+            raise SceneError(f"{meta_path}: not valid JSON ({_one_line(e)}); expected the scene metadata ({rerun})"
+                             ) from None
         if not isinstance(meta, dict) or "fps" not in meta:
             raise SceneError(f"{meta_path}: expected a key 'fps' (frames per second of the scene)")
-        return cls.from_table(parquet.stem, pd.read_parquet(parquet), float(meta["fps"]))
+        fps = meta["fps"]
+        if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not math.isfinite(fps) or fps <= 0:
+            raise SceneError(f"{meta_path}: key 'fps': expected a positive finite number (frames per second of "
+                             f"the scene), got {fps!r}")
+        try:
+            table = pd.read_parquet(parquet)
+        except Exception as e:  # pyarrow raises several types (ArrowInvalid, OSError, ...) for a damaged file
+            reason = _one_line(e).split(f"'{parquet}': ", 1)[-1]   # pyarrow repeats the path
+            raise SceneError(f"{parquet}: cannot read the scene table ({type(e).__name__}: {reason}); "
+                             f"expected a parquet table {list(COLUMNS)} ({rerun})") from None
+        try:
+            return cls.from_table(parquet.stem, table, float(fps))
+        except SceneError as e:
+            raise SceneError(f"{parquet}: {e}") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    """An exception's message on one line (the CLI prints one line per error)."""
+    return " ".join(str(exc).split()) or type(exc).__name__
 
 
 def finite_difference_velocity(pos: np.ndarray, present: np.ndarray, fps: float) -> np.ndarray:

@@ -42,6 +42,13 @@ class TextFormat:
     layout: str
 
 
+# Range checks of a row (generous: the UCY and ETH scenes span tens of metres and ~10^4 frames).
+# Beyond them a number is damage: it would make inf velocities (|x| = 1e300) or ask for a dense
+# scene of any size (a frame of 7e9).
+MAX_ABS_METRES = 1e4           # |x|, |y| in metres
+MAX_FRAME = 10_000_000         # frames lie in [0, MAX_FRAME] (111 hours at 25 fps)
+MAX_PED_ID = 1_000_000_000     # |ped_id|: an int64 for sure, and more pedestrians than any data set has
+
 SOCIAL_GAN = TextFormat(4, (0, 1, 2, 3), "'frame ped_id x y'")
 OBSMAT = TextFormat(8, (0, 1, 2, 4), "'frame ped_id pos_x pos_z pos_y v_x v_z v_y'")
 
@@ -71,12 +78,14 @@ def read_rows(path: str | Path, fmt: TextFormat = SOCIAL_GAN) -> tuple[np.ndarra
     """Read ``frame, ped_id, x, y`` rows; return them ``[N, 4]`` float64 and their line numbers ``[N]``.
 
     Raises InputError (file, line, what was expected) on a wrong column count, a non-numeric
-    or non-finite field, a non-integer frame or pedestrian id, or an empty file.
+    or non-finite field, a non-integer frame or pedestrian id, a value outside the range checks
+    (:data:`MAX_FRAME`, :data:`MAX_PED_ID`, :data:`MAX_ABS_METRES`), or an empty file. A UTF-8
+    byte-order mark at the start is accepted.
     """
     path = Path(path)
     n_cols, cols, desc = fmt.n_columns, fmt.columns, fmt.layout
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")   # a byte-order mark at the start is dropped
     except FileNotFoundError:
         raise InputError(f"{path}: file not found; expected rows {desc}") from None
     except (OSError, UnicodeDecodeError) as e:
@@ -97,6 +106,15 @@ def read_rows(path: str | Path, fmt: TextFormat = SOCIAL_GAN) -> tuple[np.ndarra
             raise InputError(f"{path}:{i}: expected finite numbers, got {line.strip()!r}")
         if values[0] != round(values[0]) or values[1] != round(values[1]):
             raise InputError(f"{path}:{i}: expected integer frame and pedestrian id, got {line.strip()!r}")
+        if not 0 <= values[0] <= MAX_FRAME:
+            raise InputError(f"{path}:{i}: frame out of range: expected an integer frame in [0, {MAX_FRAME}], got "
+                             f"{line.strip()!r}")
+        if abs(values[1]) > MAX_PED_ID:
+            raise InputError(f"{path}:{i}: pedestrian id out of range: expected |ped_id| <= {MAX_PED_ID}, got "
+                             f"{line.strip()!r}")
+        if abs(values[2]) > MAX_ABS_METRES or abs(values[3]) > MAX_ABS_METRES:
+            raise InputError(f"{path}:{i}: position out of range: expected |x|, |y| <= {MAX_ABS_METRES:g} metres, "
+                             f"got {line.strip()!r}")
         rows.append(values)
         linenos.append(i)
     if not rows:
@@ -131,8 +149,9 @@ def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray,
         raise InputError(f"{path}:{b}: pedestrian {ped[j]} at frame {frame[j]} appears twice (lines {a} and {b}); "
                          f"expected one row per pedestrian and frame")
     steps = np.diff(frame)[ped[1:] == ped[:-1]]
-    if frame_step is None:
-        frame_step = int(np.bincount(steps).argmax()) if steps.size else 1
+    if frame_step is None:   # the most common step (the smallest of equals); no bincount: steps reach MAX_FRAME
+        values, counts = np.unique(steps, return_counts=True)
+        frame_step = int(values[counts.argmax()]) if steps.size else 1
     starts = np.flatnonzero(np.r_[True, ped[1:] != ped[:-1]])
     ends = np.r_[starts[1:], ped.size]
     tracks: list[Track] = []
@@ -164,7 +183,7 @@ def load_text_scene(
     tracks, dropped, step = rows_to_tracks(path, rows, linenos, frame_step)
     if not tracks:
         raise InputError(f"{path}: no pedestrian has two or more rows; expected trajectories {fmt.layout}")
-    scene, unsampled = resample_tracks(name, tracks, video_fps=video_fps, fps=fps, method=method)
+    scene, unsampled = resample_tracks(name, tracks, video_fps=video_fps, fps=fps, method=method, source=path)
     first_line = {int(p): int(n) for p, n in zip(rows[::-1, 1], linenos[::-1], strict=True)}
     dropped += [{"ped_id": d["ped_id"], "line": first_line[d["ped_id"]], "reason": d["reason"]} for d in unsampled]
     dropped.sort(key=lambda d: d["ped_id"])

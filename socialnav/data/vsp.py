@@ -12,7 +12,8 @@ stops after spline N. One spline is one pedestrian; its id is its 1-based positi
 file, so dropped splines leave gaps (the Social-GAN ``.txt`` files use the same ids).
 
 Every problem raises :class:`socialnav.errors.InputError` naming the file, the line number
-(1-based) and what was expected.
+(1-based) and what was expected; that includes numbers outside the range checks
+(:data:`MAX_ABS_PIXEL`, :data:`MAX_VSP_FRAME`). A UTF-8 byte-order mark at the start is accepted.
 """
 
 from __future__ import annotations
@@ -31,6 +32,12 @@ from socialnav.errors import InputError
 # The .vsp frame indices are video frames of the 25 fps UCY videos (METHOD.md §1).
 VSP_VIDEO_FPS = 25.0
 _COMMENT = " - "
+# Range checks of a control point (generous: the images are 720 x 576 px around their centre and the
+# longest UCY video has ~10^4 frames). Beyond them a number is damage, and would make inf positions
+# (|x| = 1e300) or ask for a dense scene of any size (a last frame of 7e9: 53 GiB).
+MAX_ABS_PIXEL = 1e5            # |x|, |y| in pixels
+MAX_VSP_FRAME = 10_000_000     # frames lie in [0, MAX_VSP_FRAME] (111 hours at 25 fps)
+_MAX_COUNT_DIGITS = 9          # a spline or control-point count has at most this many digits
 
 
 @dataclass(frozen=True)
@@ -89,7 +96,9 @@ def _fields(text: str) -> list[str]:
 
 def _count(path: Path, lineno: int, text: str, what: str) -> int:
     fields = _fields(text)
-    if len(fields) != 1 or not fields[0].isdigit() or int(fields[0]) < 1:
+    # isdigit() alone admits '²' and other Unicode digits that int() refuses.
+    if (len(fields) != 1 or not (fields[0].isascii() and fields[0].isdigit())
+            or len(fields[0].lstrip("0")) > _MAX_COUNT_DIGITS or int(fields[0]) < 1):
         raise InputError(f"{path}:{lineno}: expected '<count> - {what}' with a positive integer count, "
                          f"got {text.strip()!r}")
     return int(fields[0])
@@ -106,14 +115,17 @@ def _point(path: Path, lineno: int, text: str) -> tuple[float, float, int, float
         raise InputError(f"{path}:{lineno}: expected 4 numbers 'x y frame gaze', got {text.strip()!r}") from None
     if not np.isfinite([x, y, frame, gaze]).all():
         raise InputError(f"{path}:{lineno}: expected finite numbers, got {text.strip()!r}")
-    if frame != round(frame) or frame < 0:
-        raise InputError(f"{path}:{lineno}: expected a non-negative integer frame, got {fields[2]!r}")
+    if abs(x) > MAX_ABS_PIXEL or abs(y) > MAX_ABS_PIXEL:
+        raise InputError(f"{path}:{lineno}: pixel coordinate out of range: expected |x|, |y| <= {MAX_ABS_PIXEL:g} "
+                         f"(the image is 720 x 576 px), got {text.strip()!r}")
+    if frame != round(frame) or not 0 <= frame <= MAX_VSP_FRAME:
+        raise InputError(f"{path}:{lineno}: expected an integer frame in [0, {MAX_VSP_FRAME}], got {fields[2]!r}")
     return x, y, int(frame), gaze
 
 
 def _decode(path: Path, data: bytes) -> list[str]:
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")   # a byte-order mark at the start (some editors write one) is dropped
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
         raise InputError(f"{path}:{line}: expected a text file, found a byte that is not UTF-8") from None
@@ -176,10 +188,12 @@ def read_vsp(path: str | Path) -> tuple[list[Spline], str]:
 
 
 def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
-                     pixel_to_metre: PixelToMetre | None = None) -> tuple[Scene, list[dict]]:
+                     pixel_to_metre: PixelToMetre | None = None,
+                     source: Path | None = None) -> tuple[Scene, list[dict]]:
     """Drop short splines, convert to metres and interpolate to ``config.fps`` (METHOD.md §1).
 
-    Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``).
+    Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``);
+    ``source`` (the file) names the errors.
     """
     p2m = pixel_to_metre or PixelToMetre()
     dropped: list[dict] = []
@@ -192,10 +206,11 @@ def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
             continue
         tracks.append(Track(ped_id=sp.ped_id, frames=sp.frames.astype(np.float64), xy=sp.metres(p2m)))
     if not tracks:
-        raise InputError(f"scene {name}: every one of the {len(splines)} splines has fewer than "
+        where = f"{source}: scene {name}" if source is not None else f"scene {name}"
+        raise InputError(f"{where}: every one of the {len(splines)} splines has fewer than "
                          f"min_control_points={config.min_control_points} control points")
     scene, unsampled = resample_tracks(name, tracks, video_fps=VSP_VIDEO_FPS, fps=config.fps,
-                                       method=config.interpolation)
+                                       method=config.interpolation, source=source)
     by_id = {sp.ped_id: sp for sp in splines}
     for d in unsampled:
         sp = by_id[d["ped_id"]]
@@ -223,5 +238,5 @@ def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: s
         raise InputError(f"{path}: sha256 mismatch for scene {name}: expected {sha256}, got {digest} "
                          f"(a different or damaged file; run `socialnav fetch` again)")
     splines = parse_vsp_text(path, data)
-    scene, dropped = splines_to_scene(name, splines, config, pixel_to_metre)
+    scene, dropped = splines_to_scene(name, splines, config, pixel_to_metre, source=path)
     return VspScene(scene=scene, n_splines=len(splines), dropped=dropped, sha256=digest, source=path)

@@ -20,7 +20,7 @@ import numpy as np
 from socialnav.data.scene import Scene
 from socialnav.env.replay import horizons
 from socialnav.errors import InputError
-from socialnav.io import write_npz
+from socialnav.io import read_npz, write_npz
 from socialnav.irl.svf import SVF, StateTrajectories
 
 REQUIRED = ("states", "weights", "t", "offsets", "ped_ids", "cols", "horizon", "reason", "steps", "svf_states",
@@ -134,19 +134,40 @@ def save_expert(path: str | Path, scene: str, feature_set: str, dim: int, ped_id
 
 
 def load_expert(path: str | Path) -> ExpertData:
+    """Read ``<scene>.npz`` (written by :func:`save_expert`); InputError naming the file if it is missing,
+    damaged (truncated, not a zip, a bad CRC-32, a folder) or its arrays do not fit together."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: expert features not found (run `socialnav features`)")
-    with np.load(path) as z:
-        missing = [k for k in REQUIRED if k not in z.files]
-        if missing:
-            raise InputError(f"{path}: missing array(s) {missing}; expected {list(REQUIRED)}")
+    rerun = "rerun `socialnav features`"
+    z = read_npz(path, hint=rerun)
+    missing = [k for k in REQUIRED if k not in z]
+    if missing:
+        raise InputError(f"{path}: missing array(s) {missing}; expected {list(REQUIRED)} ({rerun})")
+    try:
         d = {k: z[k] for k in REQUIRED}
-        scene_sha256 = str(z["scene_sha256"]) if "scene_sha256" in z.files else None
-    offsets = d["offsets"]
-    episode = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
-    tr = StateTrajectories(states=d["states"], weights=d["weights"], episode=episode, t=d["t"], offsets=offsets,
-                           horizon=d["horizon"], reason=d["reason"], steps=d["steps"])
-    return ExpertData(scene=str(d["scene"]), feature_set=str(d["feature_set"]), dim=int(d["dim"]),
-                      ped_ids=d["ped_ids"], cols=d["cols"], trajectories=tr,
-                      svf=SVF(states=d["svf_states"], mass=d["svf_mass"]), scene_sha256=scene_sha256)
+        scalars = {k: d[k] for k in ("feature_set", "dim", "scene")}
+        sha = z.get("scene_sha256")
+        if sha is not None:
+            scalars["scene_sha256"] = sha
+        for key, value in scalars.items():
+            kind = "iu" if key == "dim" else "U"
+            if value.shape != () or value.dtype.kind not in kind:
+                raise ValueError(f"array {key!r}: expected a single {'integer' if key == 'dim' else 'string'}, "
+                                 f"got {value.dtype} of shape {value.shape}")
+        offsets = d["offsets"]
+        n = d["states"].shape[0] if d["states"].ndim >= 1 else -1
+        # Checked before np.repeat: a damaged offsets array could ask for any amount of memory.
+        if (offsets.ndim != 1 or offsets.size < 1 or offsets.dtype.kind not in "iu" or offsets[0] != 0
+                or offsets[-1] != n or (np.diff(offsets) < 0).any()):
+            raise ValueError(f"array 'offsets': expected integers non-decreasing from 0 to the {n} states, got "
+                             f"{offsets.dtype} of shape {offsets.shape}")
+        episode = np.repeat(np.arange(offsets.size - 1), np.diff(offsets))
+        tr = StateTrajectories(states=d["states"], weights=d["weights"], episode=episode, t=d["t"], offsets=offsets,
+                               horizon=d["horizon"], reason=d["reason"], steps=d["steps"])
+        return ExpertData(scene=str(d["scene"]), feature_set=str(d["feature_set"]), dim=int(d["dim"]),
+                          ped_ids=d["ped_ids"], cols=d["cols"], trajectories=tr,
+                          svf=SVF(states=d["svf_states"], mass=d["svf_mass"]),
+                          scene_sha256=None if sha is None else str(sha))
+    except (ValueError, TypeError, IndexError) as e:
+        raise InputError(f"{path}: arrays do not fit together: {e} ({rerun})") from None

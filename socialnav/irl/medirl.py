@@ -6,7 +6,8 @@ solver; :func:`train` runs the iterations with a checkpoint and a history row af
 and resumes a run folder from its last checkpoint.
 
 Iteration k ≥ 1:
-  1. ``irl.rl_updates_per_iter`` A2C updates on the current reward (policy warm-started);
+  1. ``irl.rl_updates_per_iter`` A2C updates on the current reward (policy warm-started; with
+     ``rl.solver: sb3_ppo`` as many PPO iterations, the same n_steps · B environment steps each);
   2. the agent SVF μ_π: one greedy (argmax) lock-step rollout from every training
      pedestrian's start (Eq. 5), counted with absorbing padding to H_p like the expert's;
   3. one SGD step of the reward net on Σ_s R_θ(s)(μ_π(s) − μ_D(s)) over the union of the
@@ -41,7 +42,7 @@ from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
 from socialnav.rl.a2c import A2C, greedy_actor, handcrafted_reward, handcrafted_state_reward, learned_reward
-from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint
+from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, verify_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 
@@ -92,7 +93,13 @@ class Medirl:
         else:
             reward_fn = handcrafted_reward(rl)
             self.state_reward = handcrafted_state_reward(rl)
-        self.a2c = A2C(scene, self.cols, params, features, self.policy, rl, reward_fn, rng, device=self.device)
+        if rl.solver == "sb3_ppo":   # SB3's PPO behind A2C's interface (the sb3 extra): socialnav.rl.sb3_ppo
+            from socialnav.rl.sb3_ppo import SB3PPO
+
+            self.a2c = SB3PPO(scene, self.cols, params, features, self.policy, rl, reward_fn, rng,
+                              device=self.device)
+        else:
+            self.a2c = A2C(scene, self.cols, params, features, self.policy, rl, reward_fn, rng, device=self.device)
         self.iteration = -1  # the last completed iteration
 
     @property
@@ -128,8 +135,11 @@ class Medirl:
             self.reward_optimizer.step()
 
     def run_iteration(self) -> dict:
-        """Run the next iteration (0: evaluation of the initial policy only) and return its history row."""
-        start = time.perf_counter()
+        """Run the next iteration (0: evaluation of the initial policy only) and return its history row.
+
+        Raises :class:`Diverged` the first time a loss, the return or a weight is not finite: no
+        NaN model is ever written (the checkpoint of this iteration is not saved).
+        """
         k = self.iteration + 1
         nan = float("nan")
         losses = (nan, nan, nan)
@@ -147,10 +157,14 @@ class Medirl:
             "timeout_rate": float(np.mean(tr.reason == Reason.TIMEOUT)),
             "a2c_policy_loss": losses[0], "a2c_value_loss": losses[1], "a2c_entropy": losses[2],
         }
+        checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
+        if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
+            checked |= {"A2C policy loss": losses[0], "A2C value loss": losses[1], "A2C entropy": losses[2]}
+        _finite(k, checked, self.policy, "policy", "rl.lr")
         if k > 0 and self.reward_net is not None:
             self.reward_update(states, mu_pi, mu_d)
+            _finite(k, {}, self.reward_net, "reward net", "irl.reward_lr")
         self.iteration = k
-        row["wall_s"] = time.perf_counter() - start
         return row
 
     # ------------------------------------------------------------------ checkpoint
@@ -179,8 +193,22 @@ class Medirl:
         self.iteration = int(sd["iteration"])
 
 
+class Diverged(InputError):
+    """Training produced a non-finite loss, return or weight (too large a learning rate, usually)."""
+
+
+def _finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
+    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``."""
+    bad = [name for name, v in values.items() if not np.isfinite(v)]
+    bad += [f"{what} weight {name}" for name, p in net.named_parameters() if not torch.isfinite(p).all()]
+    if bad:
+        raise Diverged(f"iteration {iteration}: {bad[0]} is not finite; training stopped before writing this "
+                       f"iteration's checkpoint (lower {lr_key}?)")
+
+
 def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
-          progress: Callable[[dict], None] | None = None) -> tuple[list[dict], int | None]:
+          progress: Callable[[dict], None] | None = None,
+          timings: dict[int, float] | None = None) -> tuple[list[dict], int | None]:
     """Run iterations 0 … ``iterations`` writing a checkpoint and ``history.tsv`` into the run folder after each.
 
     If ``run`` already has checkpoints, the run continues from the last one (its history rows
@@ -190,12 +218,16 @@ def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed
     and the run starts afresh. ``progress(row)`` is called
     after every iteration (also for the rows restored on resume). Returns the rows of
     iterations 0 … max(iterations, last) and the iteration resumed from (None: fresh run).
+    ``timings`` (when given) receives the wall time of every iteration run by this call, s: rows
+    and checkpoints hold no timings, so identical runs (and a resumed run) write identical bytes.
     """
     out = run.path
     found = run.checkpoints()
     rows: list[dict] = []
     resumed_from = None
     if found:
+        for path in found.values():      # every one, not only the last: select and evaluate read them
+            verify_checkpoint(path)
         ck = load_checkpoint(found[max(found)])
         if ck.get("fingerprint") != fingerprint or ck.get("method") != method or ck.get("seed") != seed:
             # Stale checkpoints of another configuration (dvc.yaml persists the checkpoints folder across
@@ -221,7 +253,10 @@ def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed
             for r in rows:
                 progress(r)
     while trainer.iteration < iterations:
+        start = time.perf_counter()
         row = trainer.run_iteration()
+        if timings is not None:
+            timings[row["iteration"]] = time.perf_counter() - start
         checkpoint = {
             "format": FORMAT, "method": method, "seed": seed, "feature_set": trainer.features.name,
             "dims": trainer.dims, "hidden": trainer.hidden, "fingerprint": fingerprint, "row": row,

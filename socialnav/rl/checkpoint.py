@@ -10,34 +10,47 @@ dicts (``reward`` None for the RL baseline), ``policy_optimizer`` / ``reward_opt
 ``a2c`` (queue position and in-flight episodes), ``rng`` (numpy bit-generator state and torch
 generator state). Only tensors, numbers, strings, lists and dicts: every file loads with
 ``torch.load(weights_only=True)``.
+
+Identical runs give byte-identical files: the dict holds no timings, and it is serialised in
+memory (torch names the zip's folder after the file it writes to; a buffer gets the fixed name
+``archive``, not the random temporary name). Every read checks the zip's CRC-32 of every member
+first (:func:`verify_checkpoint`), so a damaged file is refused, never loaded as NaN weights.
 """
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import torch
 
+from socialnav.artifacts import CHECKPOINT_REMEDY
 from socialnav.errors import InputError
-from socialnav.io import atomic_path
+from socialnav.io import atomic_path, read_verified_zip
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 FORMAT = 1
 
 
 def save_checkpoint(path: str | Path, checkpoint: dict) -> None:
-    """Write a checkpoint dict atomically (temporary file + rename)."""
+    """Write a checkpoint dict atomically (temporary file + rename); same dict, same bytes."""
+    buf = io.BytesIO()
+    torch.save(checkpoint, buf)
     with atomic_path(path) as tmp:
-        torch.save(checkpoint, tmp)
+        tmp.write_bytes(buf.getvalue())
+
+
+def verify_checkpoint(path: str | Path) -> bytes:
+    """The file's bytes, after checking it is a zip whose every member matches its CRC-32; InputError otherwise."""
+    return read_verified_zip(path, "checkpoint", CHECKPOINT_REMEDY)
 
 
 def load_checkpoint(path: str | Path) -> dict:
-    """Read a checkpoint written by :func:`save_checkpoint` (weights only: no code is unpickled)."""
+    """Read a checkpoint written by :func:`save_checkpoint`: CRC-checked, weights only (no code is unpickled)."""
     path = Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: checkpoint not found (run `socialnav train`)")
+    data = verify_checkpoint(path)
     try:
-        ck = torch.load(path, map_location="cpu", weights_only=True)
+        ck = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is the same input error
         raise InputError(f"{path}: not a readable checkpoint ({e})") from None
     if not isinstance(ck, dict) or ck.get("format") != FORMAT:

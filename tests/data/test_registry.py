@@ -144,7 +144,7 @@ def test_obsmat_in_its_own_metre_frame_runs_through_fetch_parse_features_evaluat
     obsmat = mirror / "opentraj_obsmat" / "students03" / "obsmat.txt"
     p = _params({"students03_obsmat": {"format": "obsmat", "file": str(obsmat)}},
                 eval={"max_peds": 6, "bootstrap": 20, "drift_segments": [10]}, features={"sets": ["risk"]},
-                record={"episodes": "none"})
+                train={"methods": ["irl_risk"]}, record={"episodes": "none"})
     (f,) = fetch_stage.run(p, out=tmp_path / "raw", mirror=None)
     assert f.source == "file" and not f.pinned
     parse_stage.run(p, raw=tmp_path / "raw", out=tmp_path / "scenes")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 
 import numpy as np
 import pandas as pd
@@ -47,12 +48,12 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
 
 
 def _selection(tmp_path, iterations=(1, 1), best_seed=1):
-    """A selected.json naming ``iterations`` of seeds 0, 1 and (empty) checkpoint files where it says."""
+    """A selected.json naming ``iterations`` of seeds 0, 1 and (empty zip) checkpoint files where it says."""
     runs = tmp_path / "models" / "irl_risk" / "seeds"
     for k, it in enumerate(iterations):
         path = run_folder(runs, k).checkpoint(it)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text("")
+        zipfile.ZipFile(path, "w").close()       # passes the CRC check; the tests fake what loads it
     sel = Selection(method="irl_risk", select_by="svf_diff", best_seed=best_seed,
                     seeds={k: SeedChoice(iteration=it, svf_diff=0.5, goal_rate=0.1) for k, it in enumerate(iterations)})
     sel.write(tmp_path / "selected.json")

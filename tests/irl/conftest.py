@@ -2,32 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 import torch
 
-from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
-from socialnav.features.core import FeatureSet, make_feature_set
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import collect_states
-
-
-@dataclass(frozen=True)
-class Setup:
-    scene: Scene
-    env: EnvParams
-    features: FeatureSet
-    expert: ExpertData
-
-
-def expert_of(scene: Scene, env: EnvParams, features: FeatureSet, cols: np.ndarray) -> ExpertData:
-    """The expert demonstrations of ``cols`` (what the features stage writes, without the file)."""
-    tr = collect_states(scene, cols, env, features)
-    return ExpertData(scene=scene.name, feature_set=features.name, dim=features.dim, ped_ids=scene.ped_ids[cols],
-                      cols=cols, trajectories=tr, svf=tr.svf())
+from socialnav.features.core import make_feature_set
+from tests.support import Setup, expert_of
 
 
 @pytest.fixture(autouse=True, scope="session")

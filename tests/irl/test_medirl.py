@@ -15,6 +15,7 @@ from socialnav.irl.medirl import Medirl, return_per_episode, reward_loss, train
 from socialnav.irl.svf import SVF, align
 from socialnav.rl.checkpoint import load_checkpoint
 from socialnav.rl.networks import RewardNet
+from tests.support import same_run_bytes
 
 IRL = IrlConfig(iterations=2, rl_updates_per_iter=3, reward_hidden=32)
 RL = RlConfig(hidden=32, n_steps=4)
@@ -64,29 +65,9 @@ def _run(tiny, out, iterations=2, seed=0, learn_reward=True):
                  fingerprint="f")
 
 
-def assert_same(a, b, path="checkpoint"):
-    """Recursive equality of checkpoint contents (tensors bit for bit), ignoring wall-clock times."""
-    if isinstance(a, torch.Tensor):
-        assert isinstance(b, torch.Tensor) and a.dtype == b.dtype and torch.equal(a, b), path
-    elif isinstance(a, dict):
-        assert a.keys() == b.keys(), path
-        for k in a:
-            if k != "wall_s":
-                assert_same(a[k], b[k], f"{path}.{k}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), path
-        for i, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{path}[{i}]")
-    elif isinstance(a, float) and np.isnan(a):
-        assert isinstance(b, float) and np.isnan(b), path
-    else:
-        assert a == b, path
-
-
 def _strip(rows):
-    """History rows without wall-clock times, NaN made comparable."""
-    return [{k: ("nan" if isinstance(v, float) and np.isnan(v) else v) for k, v in r.items() if k != "wall_s"}
-            for r in rows]
+    """History rows, NaN made comparable."""
+    return [{k: ("nan" if isinstance(v, float) and np.isnan(v) else v) for k, v in r.items()} for r in rows]
 
 
 @pytest.mark.parametrize("learn_reward", [True, False])
@@ -95,10 +76,7 @@ def test_same_seed_gives_identical_checkpoints_and_history(tiny, tmp_path, learn
     rows_b, _ = _run(tiny, tmp_path / "b", learn_reward=learn_reward)
     assert [r["iteration"] for r in rows_a] == [0, 1, 2]
     assert list(RunFolder(tmp_path / "a").checkpoints()) == [0, 1, 2]
-    for k in range(3):
-        assert_same(load_checkpoint(RunFolder(tmp_path / "a").checkpoint(k)),
-                    load_checkpoint(RunFolder(tmp_path / "b").checkpoint(k)))
-    assert _strip(RunFolder(tmp_path / "a").read_history()) == _strip(RunFolder(tmp_path / "b").read_history())
+    same_run_bytes(tmp_path / "a", tmp_path / "b")     # no temporary name, no timing inside: same run, same bytes
     assert _strip(rows_a) == _strip(RunFolder(tmp_path / "a").read_history())
     # Training changed something, and a different seed gives a different run.
     a0, a2 = (load_checkpoint(RunFolder(tmp_path / "a").checkpoint(k)) for k in (0, 2))
@@ -119,11 +97,7 @@ def test_resume_matches_an_uninterrupted_run(tiny, tmp_path):
     (tmp_path / "resumed" / "history.tsv").unlink()    # dvc persists checkpoints only: rows come from them
     rows, resumed = _run(tiny, tmp_path / "resumed", iterations=2)      # a fresh process would do the same
     assert resumed == 1 and [r["iteration"] for r in rows] == [0, 1, 2]
-    for k in range(3):
-        assert_same(load_checkpoint(RunFolder(tmp_path / "full").checkpoint(k)),
-                    load_checkpoint(RunFolder(tmp_path / "resumed").checkpoint(k)))
-    assert _strip(RunFolder(tmp_path / "full").read_history()) == \
-        _strip(RunFolder(tmp_path / "resumed").read_history())
+    same_run_bytes(tmp_path / "full", tmp_path / "resumed")
 
 
 def test_resume_drops_history_rows_after_the_last_checkpoint(tiny, tmp_path):
@@ -131,12 +105,11 @@ def test_resume_drops_history_rows_after_the_last_checkpoint(tiny, tmp_path):
     shutil.copytree(tmp_path / "full", tmp_path / "cut")
     RunFolder(tmp_path / "cut").checkpoint(2).unlink()      # interrupted after writing row 2 but before its checkpoint
     with open(tmp_path / "cut" / "history.tsv", "a") as f:
-        f.write("\t".join(["3"] + ["0.5"] * 9) + "\n")
+        f.write("\t".join(["3"] + ["0.5"] * 8) + "\n")
     rows, resumed = _run(tiny, tmp_path / "cut", iterations=2)
     assert resumed == 1
     assert _strip(rows) == _strip(RunFolder(tmp_path / "full").read_history())
-    assert_same(load_checkpoint(RunFolder(tmp_path / "full").checkpoint(2)),
-                load_checkpoint(RunFolder(tmp_path / "cut").checkpoint(2)))
+    same_run_bytes(tmp_path / "full", tmp_path / "cut")
 
 
 def test_checkpoints_of_another_configuration_are_discarded(tiny, tmp_path):
@@ -146,8 +119,7 @@ def test_checkpoints_of_another_configuration_are_discarded(tiny, tmp_path):
         rows, resumed = train(_trainer(tiny, seed=1), 1, RunFolder(tmp_path / "run"), method="irl_risk", seed=1,
                               fingerprint="f")
     assert resumed is None and list(RunFolder(tmp_path / "run").checkpoints()) == [0, 1]
-    assert_same(load_checkpoint(RunFolder(tmp_path / "run").checkpoint(1)),
-                load_checkpoint(RunFolder(tmp_path / "other").checkpoint(1)))
+    same_run_bytes(tmp_path / "run", tmp_path / "other")
     assert len(RunFolder(tmp_path / "run").read_history()) == 2
 
 

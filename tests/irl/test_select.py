@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import zipfile
 
 import pytest
 
@@ -22,7 +23,7 @@ def _run_folder(root, svf, goal, checkpoints=True):
         rows.append(row)
         if checkpoints:
             run.checkpoint(k).parent.mkdir(parents=True, exist_ok=True)
-            run.checkpoint(k).write_bytes(b"")
+            zipfile.ZipFile(run.checkpoint(k), "w").close()    # an empty zip: passes the CRC check
     run.write_history(rows)
     return run
 

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
-import numpy as np
 import pytest
 import yaml
 from typer.testing import CliRunner
@@ -12,11 +9,8 @@ from typer.testing import CliRunner
 from pipeline.cli import app
 from socialnav.artifacts import MethodModels, Selection
 from socialnav.config import Params
-from socialnav.env.replay import EnvParams
-from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import save_expert
-from socialnav.irl.svf import collect_states
 from socialnav.rl.checkpoint import load_policy
+from tests.support import write_stage_inputs
 
 
 @pytest.fixture(scope="module")
@@ -30,16 +24,7 @@ def stage_inputs(tmp_path_factory, mirror):
         "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32},
         "rl": {"hidden": 32, "n_steps": 8},
     })
-    scene = load_vsp_scene(mirror / "students003.vsp", "students003", params.data).scene
-    (root / "scenes").mkdir()
-    scene.to_table().to_parquet(root / "scenes" / "students003.parquet")
-    (root / "scenes" / "students003.json").write_text(json.dumps(scene.metadata()))
-    env = EnvParams.from_config(params.env, scene.fps)
-    fs = make_feature_set("risk", params.features, env)
-    cols = np.arange(20)
-    tr = collect_states(scene, cols, env, fs)
-    save_expert(root / "features" / "risk" / "students003.npz", "students003", "risk", fs.dim, scene.ped_ids[cols],
-                cols, tr)
+    write_stage_inputs(root, load_vsp_scene(mirror / "students003.vsp", "students003", params.data).scene, params, 20)
     (root / "params.yaml").write_text(yaml.safe_dump(params.model_dump(mode="json", by_alias=True)))
     return root
 

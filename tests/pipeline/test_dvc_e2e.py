@@ -135,8 +135,9 @@ def test_full_dag_tiny(tiny_repo: Path):
     raw["eval"]["personal"] = 1.0
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     changed = _ran(_run(["dvc", "repro"], root))
-    assert changed == {"evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
-                       "evaluate_baseline@ground_truth-students001", "report"}, changed
+    assert changed == {"validate", "evaluate_learned@irl_risk-students001",
+                       "evaluate_baseline@potential_field-students001", "evaluate_baseline@ground_truth-students001",
+                       "report"}, changed
 
     # A data param: parse is out of date, fetch is not (the report lists every section for its
     # params hash), and `dvc repro parse` runs parse alone.
@@ -144,7 +145,7 @@ def test_full_dag_tiny(tiny_repo: Path):
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     status = _run(["dvc", "status", "--json"], root)
     stale = set(json.loads(status[status.index("{"):]))
-    assert stale == {"parse", "report"}, stale
+    assert stale == {"validate", "parse", "report"}, stale
     assert _ran(_run(["dvc", "repro", "--single-item", "parse"], root)) == {"parse"}
     assert not _ran(_run(["dvc", "repro", "--single-item", "parse"], root))
 
@@ -163,3 +164,36 @@ def test_full_dag_tiny(tiny_repo: Path):
     meta = json.loads((root / "data/scenes/s1_sgan.json").read_text())
     assert meta["format"] == "social_gan" and meta["pinned"] is False and meta["annotation_hz"] == 2.5
     assert "s1_sgan" in (root / "reports/report.md").read_text()
+
+    # Failure and recovery (README): a params file that does not validate stops `dvc repro` before
+    # any stage runs; a stage that fails loses its outputs (DVC deletes them before the command), and
+    # `dvc checkout` brings back the last good ones from the cache, byte for byte.
+    good = (root / "params.yaml").read_text()
+    (root / "params.yaml").write_text(good + "trian:\n  seeds: [0]\n")
+    proc = _repro_with(root)
+    assert proc.returncode != 0 and "trian: unknown key (misspelt?)" in proc.stderr + proc.stdout
+    assert _ran(proc.stdout + proc.stderr) == {"validate"}
+    (root / "params.yaml").write_text(good)
+    _run(["dvc", "repro"], root)
+    before = {p: p.read_bytes() for p in (root / "reports").rglob("*") if p.is_file()}
+    raw = yaml.safe_load(good)
+    raw["report"]["recordings_per_kind"] = 1
+    (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    fake = root / "failing-bin"                     # the report command fails (a crash, a full disk, ...)
+    fake.mkdir()
+    (fake / "socialnav").write_text(f'#!/bin/sh\n[ "$1" = report ] && {{ echo "error: simulated" >&2; exit 2; }}\n'
+                                    f'exec {BIN / "socialnav"} "$@"\n')
+    (fake / "socialnav").chmod(0o755)
+    proc = _repro_with(root, fake)
+    assert proc.returncode != 0 and _ran(proc.stdout + proc.stderr) == {"validate", "report"}
+    assert not (root / "reports/report.md").exists()            # DVC removed the outputs first
+    _run(["dvc", "checkout"], root)
+    assert {p: p.read_bytes() for p in (root / "reports").rglob("*") if p.is_file()} == before
+
+
+def _repro_with(root: Path, *first: Path) -> subprocess.CompletedProcess:
+    """``dvc repro`` with ``first`` ahead of the venv on PATH; the completed process, failed or not."""
+    path = os.pathsep.join([*map(str, first), str(BIN), os.environ.get("PATH", "")])
+    return subprocess.run(["dvc", "repro"], cwd=root, env={**os.environ, "PATH": path}, capture_output=True,
+                          text=True, timeout=900)
+

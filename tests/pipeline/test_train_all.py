@@ -5,7 +5,6 @@ A tiny copy of the repository (tests/pipeline/test_dvc_e2e.py's fixture shape): 
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import signal
@@ -14,11 +13,10 @@ import time
 from pathlib import Path
 
 import pytest
-import torch
 import yaml
 
-from socialnav.artifacts import RunFolder
 from tests.pipeline.test_dvc_e2e import BIN, _ran, _run, _tiny_params, tiny_repo  # noqa: F401 - fixture
+from tests.support import same_run_bytes
 
 TRAIN = {"methods": ["irl_risk", "rl_risk"], "seeds": [0, 1], "max_peds": 6}
 
@@ -35,14 +33,8 @@ def matrix_repo(tiny_repo):  # noqa: F811 - the fixture imported above
 
 
 def _same_run(a: Path, b: Path) -> None:
-    ra, rb = RunFolder(a), RunFolder(b)
-    strip = [{k: v for k, v in r.items() if k != "wall_s"} for r in ra.read_history()]
-    assert json.dumps(strip, default=str) == json.dumps([{k: v for k, v in r.items() if k != "wall_s"}
-                                                          for r in rb.read_history()], default=str)
-    assert list(ra.checkpoints()) == list(rb.checkpoints())
-    for k in ra.checkpoints():
-        x, y = (torch.load(p, weights_only=True) for p in (ra.checkpoint(k), rb.checkpoint(k)))
-        assert all(torch.equal(x["policy"][n], y["policy"][n]) for n in x["policy"])
+    """Byte-identical run folders: every checkpoint, history.tsv and run.json (no timings in any of them)."""
+    same_run_bytes(a, b, files=("history.tsv", "run.json"))
 
 
 @pytest.mark.slow

@@ -37,7 +37,7 @@ def test_unreadable_checkpoints_are_input_errors(tmp_path):
     with pytest.raises(InputError, match="not found"):
         load_checkpoint(tmp_path / "iter_0.pt")
     (tmp_path / "junk.pt").write_text("not a checkpoint")
-    with pytest.raises(InputError, match="not a readable checkpoint"):
+    with pytest.raises(InputError, match=r"junk\.pt: damaged checkpoint \(not a readable zip"):
         load_checkpoint(tmp_path / "junk.pt")
     torch.save({"format": 99}, tmp_path / "other.pt")
     with pytest.raises(InputError, match="format"):
