@@ -9,7 +9,12 @@ Figures, all single process on the CPU:
 - ``a2c``: seconds per A2C update at B = all pedestrians; ``irl``: one IRL iteration at the
   params' budget;
 - ``eval``: seconds to evaluate potential_field and ground_truth on students001 (410 episodes,
-  drift included), and to write a Rerun recording of every ground-truth episode, with sizes.
+  drift included), and to write a Rerun recording of every ground-truth episode, with sizes;
+- ``gym`` (the gym / sb3 extras; skipped without them): agent-steps/s of the raw lock-step
+  ``step_decision`` + risk features (as ``env``: collisions not terminating) against the Gymnasium
+  adapter (``socialnav.gym``: training episodes, handcrafted reward, autoreset) and SB3's VecEnv over
+  the same slots, at 1 frame per decision and at ``env.control_every``, B = every pedestrian; the
+  ratio adapter / raw; and seconds per PPO update (``rl.solver: sb3_ppo``) at the params' budget.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
 from socialnav.irl.svf import collect_states
 
-GROUPS = ("env", "svf", "a2c", "irl", "eval")
+GROUPS = ("env", "svf", "a2c", "irl", "eval", "gym")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
@@ -125,7 +130,7 @@ def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | 
         result["agent_steps_per_s"] = bench_env(sc, params, steps)
     if "svf" in groups:
         result["svf"] = bench_svf(sc, params)
-    extra = _optional_benches(sc, params, groups, scenes)
+    extra = _optional_benches(sc, params, groups, scenes, steps)
     result.update(extra)
     _print_table(result)
     print(json.dumps(result, indent=2))
@@ -134,13 +139,104 @@ def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | 
     return result
 
 
-def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: Path) -> dict:
+def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: Path, steps: int = 200) -> dict:
     out: dict = {}
     if "a2c" in groups or "irl" in groups:
         out["training"] = bench_training(scene, params, a2c="a2c" in groups, irl="irl" in groups)
     if "eval" in groups:
         out["evaluation"] = bench_evaluation(_scene(params, scenes, "students001"), params)
+    if "gym" in groups:
+        out["gym"] = bench_gym(scene, params, steps)
     return out
+
+
+def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
+    """Raw lock-step decisions + risk features vs the Gymnasium adapter (and SB3's VecEnv), agent-steps/s.
+
+    One agent-step = one decision of one slot (``k`` frames). Each measurement covers ``steps``
+    frames (``steps // k`` decisions, at least 10) of random actions; the variants are timed in
+    turn, 3 rounds, best of each (a shared machine's load then hits them alike).
+    """
+    try:
+        from socialnav.gym.env import ReplayVectorEnv
+    except ImportError:
+        return {"skipped": "gymnasium is not installed: pip install -e '.[gym,sb3]'"}
+    from socialnav.env.replay import step_decision
+
+    try:
+        from socialnav.rl.sb3_ppo import SlotsVecEnv
+    except ImportError:
+        SlotsVecEnv = None
+    cols = np.arange(scene.n_peds)
+    out: dict = {}
+    for k in sorted({1, params.env.control_every}):
+        p = params.model_copy(update={"env": params.env.model_copy(update={"control_every": k})})
+        env = EnvParams.from_config(p.env, fps=scene.fps)
+        fs = make_feature_set("risk", p.features, env)
+        actions = np.random.default_rng(0).integers(0, 35, (max(steps // k, 10), cols.size))
+
+        def raw(env=env, fs=fs, actions=actions) -> float:
+            s, _ = reset(scene, cols, env)
+            t0 = time.perf_counter()
+            for a in actions:
+                s, obs = step_decision(scene, s, a, env, terminate_on_collision=False)
+                fs(obs)
+            return time.perf_counter() - t0
+
+        def timed(make: Callable[[], object], actions=actions) -> Callable[[], float]:
+            def once() -> float:
+                envs = make()
+                t0 = time.perf_counter()
+                for a in actions:
+                    envs.step(a)
+                return time.perf_counter() - t0
+            return once
+
+        def gym_env(p=p) -> ReplayVectorEnv:
+            envs = ReplayVectorEnv(scene=scene, feature_set="risk", params=p, cols=cols)
+            envs.reset(seed=0)
+            return envs
+
+        def sb3_env(p=p) -> object:
+            venv = SlotsVecEnv(gym_env(p).slots)
+            venv.reset()
+            return venv
+
+        variants = {f"step_decision+risk k={k}": raw, f"gym+risk k={k}": timed(gym_env)}
+        if SlotsVecEnv is not None:
+            variants[f"sb3_vecenv+risk k={k}"] = timed(sb3_env)
+        best = {name: np.inf for name in variants}
+        for _ in range(3):
+            for name, fn in variants.items():
+                best[name] = min(best[name], fn())
+        out.update({name: actions.size / t for name, t in best.items()})
+        out[f"gym/raw k={k}"] = out[f"gym+risk k={k}"] / out[f"step_decision+risk k={k}"]
+    if SlotsVecEnv is not None:
+        out.update(bench_sb3_ppo(scene, params))
+    return out
+
+
+def bench_sb3_ppo(scene: Scene, params: Params) -> dict:
+    """Seconds per PPO update (rl.n_steps decisions × every pedestrian, then PPO's epochs) at the params' budget."""
+    import torch
+
+    from socialnav.rl.a2c import handcrafted_reward
+    from socialnav.rl.networks import PolicyNet
+    from socialnav.rl.sb3_ppo import SB3PPO
+
+    env = EnvParams.from_config(params.env, fps=scene.fps)
+    fs = make_feature_set("risk", params.features, env)
+    policy = PolicyNet(fs.dim, params.rl.hidden, generator=torch.Generator().manual_seed(0))
+    ppo = SB3PPO(scene, np.arange(scene.n_peds), env, fs, policy, params.rl, handcrafted_reward(params.rl),
+                 np.random.default_rng(0))
+    ppo.train(1)  # warm-up
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        ppo.train(1)
+        times.append(time.perf_counter() - t0)
+    update_s = float(np.median(times))
+    return {"sb3_ppo_update_s": update_s, "sb3_ppo_agent_steps_per_s": params.rl.n_steps * ppo.batch / update_s}
 
 
 def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
@@ -210,7 +306,7 @@ def _print_table(result: dict) -> None:
     print(f"socialnav bench — scene {result['scene']}, B = {result['batch']} lock-step episodes, "
           f"{result['steps']} steps, torch threads {result['torch_threads']}")
     rows = [(k, f"{v:>12,.0f} agent-steps/s") for k, v in result.get("agent_steps_per_s", {}).items()]
-    for group in ("svf", "training", "evaluation"):
+    for group in ("svf", "training", "evaluation", "gym"):
         rows += [(k, f"{v:>12,.0f}" if v >= 1000 else f"{v:>12.3f}") for k, v in result.get(group, {}).items()
                  if isinstance(v, float)]
     width = max((len(k) for k, _ in rows), default=10)

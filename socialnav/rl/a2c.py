@@ -21,14 +21,16 @@ t = H_p pays nothing: the SVF counts steps 0 … H_p − 1 only.
 
 Episodes that end restart at once from the next pedestrian of a deterministic queue that
 cycles over the training columns in order; the restart is a reset of those slots only,
-spliced into the batch state (:func:`restart_slots`), with no Python loop over episodes.
+spliced into the batch state, with no Python loop over episodes. That environment half (the
+slots, the queue, the rewards with their absorbing tail) is :class:`socialnav.rl.slots.EpisodeSlots`,
+shared with the Gymnasium adapter and the SB3 PPO solver, so the three solve one MDP.
 """
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Callable
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -36,32 +38,10 @@ from torch.nn import functional as F
 
 from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import (
-    EnvParams,
-    EnvState,
-    Observation,
-    Reason,
-    decision_horizons,
-    decisions_taken,
-    reset,
-    step_decision,
-    take,
-)
+from socialnav.env.replay import EnvParams, EnvState, Observation, Reason
 from socialnav.features.core import FeatureSet
 from socialnav.rl.networks import PolicyNet, RewardNet
-
-
-@dataclass(frozen=True)
-class Transition:
-    """One lock-step transition of all B episodes: what a reward function may look at besides the state vectors."""
-
-    prev: EnvState    # before the step
-    state: EnvState   # after the step (the reached state)
-    obs: Observation  # observation of ``state``
-
-
-RewardFn = Callable[[np.ndarray, Transition], np.ndarray]
-"""``reward_fn(state_vectors uint8 [B, F + 2], transition) -> float32 [B]``: reward of the reached states."""
+from socialnav.rl.slots import EpisodeSlots, RewardFn, Transition
 
 
 def learned_reward(net: RewardNet, device: str | torch.device = "cpu") -> RewardFn:
@@ -108,38 +88,6 @@ def handcrafted_state_reward(cfg: RlConfig) -> Callable[[np.ndarray], np.ndarray
     return reward
 
 
-def transition_weight(state: EnvState, gamma: float, control_every: int = 1) -> np.ndarray:
-    """``[B]`` multiplier of each reached state's reward: the absorbing tail in closed form.
-
-    In decisions (k = ``control_every`` frames each): m = D_p − d counted decisions remain
-    from the reached decision d = ceil(t / k), D_p = ceil(H_p / k) (the SVF weight of a
-    terminal state). Terminal: Σ_{j<m} γ^j = (1 − γ^m)/(1 − γ) (m when γ = 1). Otherwise 1
-    while d < D_p and 0 for the state reached at d = D_p (not counted by the SVF).
-    """
-    m = np.maximum(decision_horizons(state.horizon, control_every) - decisions_taken(state.t, control_every),
-                   0).astype(np.float64)
-    terminal = state.at_goal | state.collided
-    tail = m if gamma == 1.0 else (1.0 - gamma ** m) / (1.0 - gamma)
-    return np.where(terminal, tail, (m > 0).astype(np.float64))
-
-
-def restart_slots(scene: Scene, state: EnvState, slots: np.ndarray, cols: np.ndarray,
-                  params: EnvParams) -> tuple[EnvState, Observation]:
-    """Reset episodes ``slots`` of ``state`` to fresh episodes of pedestrian columns ``cols`` (same length).
-
-    Returns the spliced ``[B]`` state and the observation of the fresh episodes only
-    (``[len(slots)]``, rows in the order of ``slots``). One reset of the restarted slots; the
-    splice is one fancy-index assignment per state field.
-    """
-    fresh, fresh_obs = reset(scene, cols, params)
-    merged = {}
-    for f in fields(EnvState):
-        arr = getattr(state, f.name).copy()
-        arr[slots] = getattr(fresh, f.name)
-        merged[f.name] = arr
-    return EnvState(**merged), fresh_obs
-
-
 def sample_actions(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """One action per row of ``probs [B, A]`` by inverse-CDF sampling with one uniform per row (``[B]`` int64)."""
     cdf = np.cumsum(probs, axis=1)
@@ -181,17 +129,13 @@ class A2C:
                  cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator, *, batch: int | None = None,
                  device: str | torch.device = "cpu") -> None:
         self.scene, self.params, self.features, self.policy = scene, params, features, policy
-        self.cols = np.asarray(cols, np.int64)
         self.cfg, self.reward_fn, self.rng, self.device = cfg, reward_fn, rng, torch.device(device)
-        self.batch = self.cols.size if batch is None else int(batch)
-        if self.cols.size == 0 or self.batch < 1:
-            raise ValueError("A2C needs at least one training column and one episode")
-        self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
         self.gamma = cfg.discount(params.dt * params.control_every)
-        # Queue position: the episodes started so far; item q is pedestrian cols[q % n].
-        self.queue = self.batch
-        self.state, obs = reset(scene, self._queue_cols(0, self.batch), params)
-        self._phi = features(obs)
+        # The environment half: B lock-step episodes restarted from the cyclic pedestrian queue.
+        self.slots = EpisodeSlots(scene, cols, params, features, reward_fn, self.gamma, batch=batch)
+        self.slots.restart()
+        self.batch = self.slots.batch
+        self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
         n, B, Fd = cfg.n_steps, self.batch, features.dim
         self.obs = torch.zeros((n, B, Fd), dtype=torch.float32)
         self.actions = torch.zeros((n, B), dtype=torch.int64)
@@ -199,40 +143,37 @@ class A2C:
         self.dones = torch.zeros((n, B), dtype=torch.float32)
         self.values = torch.zeros((n, B), dtype=torch.float32)
 
-    def _queue_cols(self, start: int, k: int) -> np.ndarray:
-        return self.cols[(start + np.arange(k)) % self.cols.size]
+    @property
+    def state(self) -> EnvState:
+        """The in-flight episodes ``[B]``."""
+        return self.slots.state
+
+    @property
+    def queue(self) -> int:
+        """Episodes started so far: queue item q is the pedestrian ``cols[q % n]``."""
+        return self.slots.queue
 
     # ------------------------------------------------------------------ rollout + update
     @torch.no_grad()
     def _rollout(self) -> tuple[torch.Tensor, np.ndarray]:
         """Fill the rollout storage; return the bootstrap values ``[B]`` and the ended episodes per Reason ``[4]``."""
         outcomes = np.zeros(4, np.int64)
-        gamma, k = self.gamma, self.params.control_every
         for i in range(self.cfg.n_steps):
-            phi_t = torch.from_numpy(self._phi).to(torch.float32)
+            phi_t = torch.from_numpy(self.slots.phi).to(torch.float32)
             self.obs[i] = phi_t
             logits, value = self.policy(phi_t.to(self.device))
             self.values[i] = value.cpu()
             probs = torch.softmax(logits.double(), dim=-1).cpu().numpy()
             actions = sample_actions(probs, self.rng)
-            prev = self.state
-            self.state, obs = step_decision(self.scene, prev, actions, self.params)
-            phi = self.features(obs)
-            r = self.reward_fn(self.features.states(phi, obs), Transition(prev, self.state, obs))
-            r = r * transition_weight(self.state, gamma, k)
-            done = self.state.done
+            step = self.slots.step(actions)
             self.actions[i] = torch.from_numpy(actions)
-            self.rewards[i] = torch.from_numpy(np.asarray(r, np.float32))
-            self.dones[i] = torch.from_numpy(done.astype(np.float32))
-            if done.any():
-                slots = np.flatnonzero(done)
-                outcomes += np.bincount(self.state.reason[slots], minlength=4)
-                new_cols = self._queue_cols(self.queue, slots.size)
-                self.queue += slots.size
-                self.state, fresh_obs = restart_slots(self.scene, self.state, slots, new_cols, self.params)
-                phi[slots] = self.features(fresh_obs)
-            self._phi = phi
-        _, next_value = self.policy(torch.from_numpy(self._phi).to(torch.float32).to(self.device))
+            self.rewards[i] = torch.from_numpy(step.reward)
+            self.dones[i] = torch.from_numpy(step.ended.astype(np.float32))
+            if step.ended.any():          # restart at once: no slot waits absorbed between decisions
+                slots = np.flatnonzero(step.ended)
+                outcomes += np.bincount(step.reason[slots], minlength=4)
+                self.slots.restart_slots(slots)
+        _, next_value = self.policy(torch.from_numpy(self.slots.phi).to(torch.float32).to(self.device))
         return next_value.cpu(), outcomes
 
     def returns(self, next_value: torch.Tensor) -> torch.Tensor:
@@ -294,22 +235,15 @@ class A2C:
 
     # ------------------------------------------------------------------ checkpoint
     def state_dict(self) -> dict:
-        """Optimiser, queue position and the in-flight episodes (tensors and ints only: loadable with weights_only)."""
+        """Optimiser, queue and the in-flight episodes (tensors and ints only: loadable with weights_only)."""
         return {
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),   # a snapshot: Adam updates its state in place
-            "queue": int(self.queue),
-            "env_state": {f.name: torch.from_numpy(np.array(getattr(self.state, f.name))) for f in fields(EnvState)},
+            **self.slots.state_dict(),
         }
 
     def load_state_dict(self, sd: dict) -> None:
         self.optimizer.load_state_dict(sd["optimizer"])
-        self.queue = int(sd["queue"])
-        self.state = EnvState(**{f.name: sd["env_state"][f.name].numpy().copy() for f in fields(EnvState)})
-        if self.state.batch != self.batch:
-            raise ValueError(f"A2C state has {self.state.batch} episodes, expected {self.batch}")
-        # The policy input of the in-flight episodes is a pure function of their state.
-        _, obs = take(self.scene, self.state, np.arange(self.batch))
-        self._phi = self.features(obs)
+        self.slots.load_state_dict(sd)
 
 
 def greedy_actor(policy: PolicyNet,
