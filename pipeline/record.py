@@ -1,9 +1,12 @@
-"""Command `record`: one Rerun recording (.rrd) of one evaluated episode, on demand.
+"""Command `record`: the scene layers of a dataset (stage `record_scenes`), or one episode's recording on demand.
 
-Runs the same deterministic evaluation rollout as `evaluate` (``socialnav.eval.evaluate``) for
-one pedestrian of one dataset and writes ``<out>/<method>__<dataset>__seed<k>__<scene>__ped<id>.rrd``.
-A learned method loads the iteration that ``<models>/<method>/selected.json`` names for the
-seed, from ``<models>/<method>/seeds/seed_<k>/`` (``socialnav.artifacts.MethodModels``).
+- ``--scene-layer``: ``<out>/<scene>.rrd`` for every scene of the dataset: the replayed crowd,
+  written once per scene (``socialnav.viz.scene_layer``); every episode file of the scene
+  (the evaluate stages) pools with it in the viewer.
+- otherwise: runs the same deterministic evaluation rollout as `evaluate` (``socialnav.eval.evaluate``)
+  for one pedestrian of one dataset and writes ``<out>/<method>__<dataset>__seed<k>__<scene>__ped<id>.rrd``.
+  A learned method loads the iteration that ``<models>/<method>/selected.json`` names for the
+  seed, from ``<models>/<method>/seeds/seed_<k>/`` (``socialnav.artifacts.MethodModels``).
 """
 
 from __future__ import annotations
@@ -40,6 +43,19 @@ def checkpoint(method: str, seed: int, models: Path) -> Path | None:
         return None
     trained = MethodModels(Path(models), method)
     return Selection.read(trained.selection, method).checkpoints(trained.runs, [seed])[seed]
+
+
+def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[str, int]:
+    """Write the scene layer of every scene of ``dataset`` into ``out`` (replaced as a whole); ``{file: bytes}``."""
+    from socialnav.viz.scene_layer import write_scene_layers
+
+    if dataset not in params.eval.datasets:
+        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    folder = ScenesFolder(Path(scenes))
+    sizes = write_scene_layers(Path(out), [folder.load(n) for n in params.eval.datasets[dataset]], params.env)
+    for name, size in sizes.items():
+        print(f"{Path(out) / name}: {size / 1e6:.1f} MB")
+    return sizes
 
 
 def run(params: Params, method: str, dataset: str, ped: int, seed: int, scene: str | None, scenes: Path,

@@ -7,7 +7,7 @@ through these functions, so an episode is the same episode wherever it is run:
   episodes table (one row per episode: ``socialnav.eval.metrics``) plus the traces;
 - :func:`summarize_episodes`: the ``metrics.json`` contents (bootstrap over episodes, t
   interval over the per-seed means);
-- :func:`select_recorded`: the episodes ``record`` asks to record;
+- :func:`select_recorded`, :func:`records_every_episode`: the episodes ``record`` asks to record;
 - :func:`evaluate_episode`: the one episode in which the agent replaces one pedestrian.
 
 Each function takes the params sections it reads, never the whole ``Params``.
@@ -15,6 +15,7 @@ Each function takes the params sections it reads, never the whole ``Params``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -37,11 +38,16 @@ BOOTSTRAP_SEED = 0   # the bootstrap's Generator seed: intervals are reproducibl
 def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: dict[int, Path | None], *,
                     env: EnvConfig, features: FeaturesConfig, baselines: BaselinesConfig, cfg: EvalConfig,
                     device: str = "cpu", drift_segments: list[int] | None = None,
-                    record_risk: bool = True, progress: bool = True) -> tuple[pd.DataFrame, list[EpisodeTrace]]:
+                    record_risk: bool = True, progress: bool = True,
+                    on_job: Callable[[list[EpisodeTrace], pd.DataFrame], None] | None = None,
+                    ) -> tuple[pd.DataFrame, list[EpisodeTrace]]:
     """Episodes table (with drift) and traces of every (seed, scene, pedestrian), in that order.
 
     ``runs``: ``{seed: checkpoint}`` (a learned method) or ``{0: None}`` (a baseline).
     ``drift_segments`` defaults to ``cfg.drift_segments``; ``[]`` skips drift (``ablate``).
+    ``on_job(traces, table)`` is called after each (seed, scene)'s rollout, before its drift, with
+    its traces and episodes rows without drift (the evaluate stage writes their recordings meanwhile,
+    in another process).
     """
     segments = cfg.drift_segments if drift_segments is None else drift_segments
     tables, traces = [], []
@@ -54,8 +60,11 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
         cols = np.arange(n)
         tr = rollout_scene(scene, cols, controller, env_params, features, method=method, seed=seed,
                            dataset=dataset, record_risk=record_risk)
+        table = episode_metrics(tr, env_params.dt, cfg.intimate, cfg.personal)
+        if on_job is not None:
+            on_job(tr, table)      # before drift: its segments take most of the time, recordings are written meanwhile
         drifts = [drift(scene, cols, controller, env_params, s) for s in segments]
-        tables.append(add_drift(episode_metrics(tr, env_params.dt, cfg.intimate, cfg.personal), drifts))
+        tables.append(add_drift(table, drifts))
         traces.extend(tr)
     return pd.concat(tables, ignore_index=True), traces
 
@@ -69,6 +78,11 @@ def summarize_episodes(method: str, dataset: str, episodes: pd.DataFrame, seeds:
         n_rows=int(len(episodes)), seeds=tuple(int(s) for s in sorted(seeds)),
         metrics=summarize(episodes, columns, cfg.bootstrap, cfg.confidence, BOOTSTRAP_SEED),
     )
+
+
+def records_every_episode(rec: RecordConfig, method: str) -> bool:
+    """Whether ``record`` asks for every episode of ``method`` (``all``, and the method not left out)."""
+    return rec.episodes == "all" and (rec.methods is None or method in rec.methods)
 
 
 def select_recorded(rec: RecordConfig, method: str, episodes: pd.DataFrame, seed: int) -> list[int]:

@@ -85,11 +85,31 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
     return "\n".join(out)
 
 
+DEFAULT_RECORDINGS = Path("data/recordings")
+
+
+def view_command(row: pd.Series) -> str:
+    """The ``socialnav view`` command that opens one recordings-index row (``path``: its file,
+    ``<recordings>/<method>/<dataset>/<file>``)."""
+    cmd = f"socialnav view --dataset {row['dataset']} --ped {int(row['ped_id'])} --method {row['method']}"
+    if "seed" in row and pd.notna(row["seed"]):
+        cmd += f" --seed {int(row['seed'])}"
+    if "scene" in row and pd.notna(row["scene"]) and str(row["scene"]) != str(row["dataset"]):
+        cmd += f" --scene {row['scene']}"
+    root = Path(row["path"]).parents[2]
+    if root.resolve() != DEFAULT_RECORDINGS.resolve():
+        cmd += f" --recordings {root.as_posix()}"
+    return cmd
+
+
 def recordings_section(picks: dict[str, dict[str, tuple[pd.DataFrame, str]]], report_dir: Path, n: int) -> str:
     """``picks[dataset][kind] = (rows, ranking column)``; rows carry ``path`` (the .rrd file)."""
     out = ["## Recordings", "",
            f"The most informative Rerun recordings among those the evaluate stage wrote ({n} per kind and "
-           "dataset). Open one with the command shown (`pip install rerun-sdk` provides `rerun`)."]
+           "dataset; every evaluated episode has one). Open one with the `socialnav view` command shown: the "
+           "viewer (bound to 127.0.0.1) shows the episode in its crowd (the scene layer). Drop `--method` to "
+           "overlay every method on the same pedestrian, or repeat it to choose; `--print` prints the "
+           "`rerun` command instead."]
     if not any(len(rows) for kinds in picks.values() for rows, _ in kinds.values()):
         out += ["", "No recordings index found (data/recordings/<method>/<dataset>/index.parquet): none linked."]
         return "\n".join(out)
@@ -107,7 +127,7 @@ def recordings_section(picks: dict[str, dict[str, tuple[pd.DataFrame, str]]], re
                 rel = link(r["path"], report_dir)
                 table.append([str(r["method"]), str(r.get("seed", "")), str(r.get("scene", "")),
                               str(r.get("ped_id", "")), str(r.get("outcome", "")), f"{col} = {value}",
-                              f"[{Path(r['file']).name}]({rel})", f"`rerun {Path(r['path']).as_posix()}`"])
+                              f"[{Path(r['file']).name}]({rel})", f"`{view_command(r)}`"])
             out.append(markdown_table(["Method", "Seed", "Scene", "Pedestrian", "Outcome", "Ranked by",
                                        "Recording", "Open"], table))
     return "\n".join(out)

@@ -1,47 +1,43 @@
-"""Rerun recordings (.rrd) of evaluated episodes: one file per episode, written without a viewer.
+"""Rerun recordings (.rrd) of evaluated episodes: one small file per episode, written without a viewer.
 
-This module is the only place in the project that imports ``rerun``. One function per stream;
-every per-frame stream goes out as columns (``send_columns``) for the whole episode at once,
-static things (scene bounds, goal, ground truth, risk-sector geometry, styles) once.
+An episode file holds only what is specific to the episode: the agent, its goal, the replaced
+pedestrian's ground-truth path, the risk sectors, the action, the learned reward, running metrics
+and the events. The crowd is the same for every episode of a scene, so it is written once per
+scene in the scene layer (:mod:`socialnav.viz.scene_layer`); both share the scene's recording id
+(:mod:`socialnav.viz.layout`, which also has the entity tree), so Rerun pools them when they are
+opened together, and files of several methods for one pedestrian overlay. An episode file still
+opens on its own: agent, path, goal, ground truth, risk sectors, plots and events, no crowd.
 
-Entity tree (metres, the scene's world frame):
+This package is the only place in the project that imports ``rerun``. One function per stream;
+every per-frame stream goes out as columns (``send_columns``) for the whole episode at once.
+Every call is strict, so bad data raises instead of being dropped with a warning.
 
-- ``world/bounds`` (static box), ``world/goal`` (static disc of the goal radius),
-  ``world/ground_truth`` (static path of the replaced pedestrian),
-  ``world/trail`` (the agent's path: one dot per step, drawn accumulated up to the time
-  cursor by the blueprint).
-- ``world/pedestrians``: everyone on screen per frame, discs (``Points2D``, class id = pedestrian
-  id, labels from a static annotation context) and velocity arrows (``Arrows2D``, 0.5 s ahead).
-- ``world/agent``: per-frame pose as a transform (translation + rotation about z); under it, in
-  the agent's own frame, ``body`` (disc, red while in contact, and heading arrow) and ``risk``
-  (the 16 risk bins of METHOD.md §3 as annular-sector outlines, class id = risk level).
-- ``plots/state``: distance to goal, nearest-pedestrian distance, speed, cumulative contact
-  events (and ``plots/state/reward``, the learned reward); ``plots/action``: action index,
-  heading change, speed change.
-- ``events``: text log of contacts and of the end of the episode.
-
-Timelines: ``frame`` (the scene's local frame) and ``time`` (seconds since the episode start).
-
-Size (students001, ~250 KB per episode): a fixed ~60 KB (blueprint ~26 KB, static chunks; every
-chunk and component carries ~1 KB of schema) plus ~400-550 B per step, mostly pedestrians (~50 on
-screen). So pedestrians are drawn every ``PEDESTRIAN_STRIDE``-th frame, and every frame while one
-is within ``FULL_RATE_CONTACT_FACTOR`` contact distances of the agent; their positions are
-rounded to ``POSITION_QUANTUM`` (display only: metrics come from the exact trace) and sent in
-chunks of ``PEDESTRIAN_CHUNK_FRAMES`` rows: the .rrd encoder compresses each chunk on its own
-(LZ4), and in a chunk that small the arrow origins, equal to the disc positions, cost almost
-nothing. Every call is strict, so bad data raises instead of being dropped with a warning.
+Size and time (rerun 0.41, measured). An entity costs ~2 KB and ~0.3 ms whatever it holds (its
+chunk's schema, its columns in the file's footer, encoding), a row ~10-20 B (row id, frame), so an
+episode is few entities with few rows: one static chunk for the paths; one chunk for the agent
+with its pose, contact and risk colours every :data:`AGENT_STRIDE` frames (and at contact
+changes), the sector geometry on its first row only and the events on theirs (sparse columns,
+null elsewhere); one entity per plot panel sampled every :data:`PLOT_STRIDE` frames, the action
+index where it changes. No style chunks (series are named by their entity path; ``socialnav view``
+names and colours them), no blueprint, no second timeline. The columns are arrow arrays built
+directly, not through the archetype helpers (~0.5 ms a call).
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import rerun as rr
-import rerun.blueprint as rrb
+import rerun.components as rrc
 
 from socialnav.artifacts import RecordingsFolder
 from socialnav.config import EnvConfig, FeaturesConfig
@@ -51,45 +47,41 @@ from socialnav.eval.outcome import outcome
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.features.core import N_RISK_BINS, risk_levels
 from socialnav.io import atomic_dir, atomic_path
+from socialnav.viz.layout import (
+    APPLICATION_ID,
+    CONTACT_COLOUR,
+    GOAL_COLOUR,
+    GROUND_TRUTH_COLOUR,
+    RISK_COLOURS,
+    TIMELINE,
+    agent_label,
+    agent_path,
+    method_colour,
+    plot_path,
+    scene_recording_id,
+)
 
-APPLICATION_ID = "socialnav"
-POSITION_QUANTUM = 1.0 / 32.0     # m: pedestrian positions / arrows are rounded to this for display
-PEDESTRIAN_CHUNK_FRAMES = 50      # pedestrian rows per chunk (see module docstring)
-PEDESTRIAN_STRIDE = 4            # pedestrians are drawn every 4th frame (6.25 Hz) ...
-FULL_RATE_CONTACT_FACTOR = 2.0   # ... and every frame while one is within 2 contact distances
-TRAIL_QUANTUM = 1.0 / 128.0       # m: the agent's trail dots
-ARROW_QUANTUM = 1.0 / 32.0        # m: velocity arrows (display only) are rounded to this
-ARROW_SECONDS = 0.5               # velocity arrows show where a pedestrian is 0.5 s later
+DISTANCE_SERIES = ("to goal", "nearest pedestrian")
+
+WRITER_PROCESSES = 1              # episode files are written by 1 process beside the evaluation (RecordingsWriter)
+WRITER_NICE = 10                  # ... at a lower priority: it has until the end of the stage, the evaluation has not
+AGENT_STRIDE = 2                  # the agent's pose is drawn every 2nd frame (12.5 Hz), and at contact changes
+PLOT_STRIDE = 10                  # plots are sampled every 10th frame (2.5 Hz), and at the last state
+PATH_STRIDE = 5                   # static paths (agent, ground truth) keep every 5th point, and the last
+PATH_QUANTUM = 1.0 / 128.0        # m: static paths are rounded to this (display only)
 HEADING_ARROW = 0.45              # m: length of the agent's heading arrow
+CIRCLE_POINTS = 24                # points of the body and goal outlines
 SECTOR_ARC_POINTS = 7             # points per arc of a risk-sector outline
 SECTOR_INSET = (np.deg2rad(2.0), 0.025)   # (rad, m) gap between neighbouring sector outlines
-
-# Colours (RGBA).
-PEDESTRIAN_COLOUR = (90, 140, 220, 255)
-AGENT_COLOUR = (250, 250, 250, 255)
-CONTACT_COLOUR = (235, 40, 40, 255)
-GOAL_COLOUR = (60, 200, 90, 160)
-GROUND_TRUTH_COLOUR = (170, 170, 170, 200)
-TRAIL_COLOUR = (250, 220, 80, 255)
-BOUNDS_COLOUR = (120, 120, 120, 255)
-RISK_COLOURS = {0: ("high", (235, 40, 40, 255)), 1: ("medium", (245, 150, 30, 255)), 2: ("low", (60, 190, 80, 120))}
+# Metrics of the episodes table quoted in the events log (when the row is given).
+EVENT_METRICS = ("path_length_ratio", "time_to_goal_s", "min_ped_distance", "orientation_change_deg",
+                 "intimate_fraction", "personal_fraction")
 
 KEYS = ("method", "dataset", "seed", "scene", "ped_id")
+INDEX_EXTRA = ("first_frame", "last_frame", "x_min", "y_min", "x_max", "y_max", "has_actions", "has_reward")
 
 
 # ------------------------------------------------------------------ helpers
-class _Index:
-    """The two time columns of an episode, sliced per stream: ``frame`` (scene frame) and ``time`` (s)."""
-
-    def __init__(self, frames: np.ndarray, fps: float) -> None:
-        self.frames = np.asarray(frames, np.int64)
-        self.seconds = (self.frames - self.frames[0]) / fps
-
-    def __call__(self, rows: np.ndarray | slice = slice(None)) -> list[rr.TimeColumn]:
-        return [rr.TimeColumn("frame", sequence=self.frames[rows]),
-                rr.TimeColumn("time", duration=self.seconds[rows])]
-
-
 def _changed_rows(values: np.ndarray) -> np.ndarray:
     """Rows where a per-frame value differs from the previous row (row 0 always): latest-at holds the rest."""
     v = values.reshape(values.shape[0], -1)
@@ -98,8 +90,22 @@ def _changed_rows(values: np.ndarray) -> np.ndarray:
     return np.flatnonzero(keep)
 
 
-def _quantise(x: np.ndarray, quantum: float = POSITION_QUANTUM) -> np.ndarray:
+def _every(n: int, stride: int, extra: np.ndarray | None = None) -> np.ndarray:
+    """Rows ``0, stride, 2·stride, ...``, the last row ``n - 1`` and ``extra`` rows, sorted, unique."""
+    keep = np.zeros(n, bool)
+    keep[::stride] = True
+    keep[-1] = True
+    if extra is not None:
+        keep[extra] = True
+    return np.flatnonzero(keep)
+
+
+def _quantise(x: np.ndarray, quantum: float) -> np.ndarray:
     return (np.round(np.asarray(x, np.float64) / quantum) * quantum).astype(np.float32)
+
+
+def _frames(trace: EpisodeTrace, rows: np.ndarray | slice = slice(None)) -> list[rr.TimeColumn]:
+    return [rr.TimeColumn(TIMELINE, sequence=np.asarray(trace.frames, np.int64)[rows])]
 
 
 def trace_risk_levels(scene: Scene, trace: EpisodeTrace, features: FeaturesConfig) -> np.ndarray:
@@ -145,237 +151,310 @@ def sector_outlines(r1: float, r2: float) -> list[np.ndarray]:
     return out
 
 
+def _decimated_path(points: np.ndarray) -> np.ndarray:
+    return _quantise(points[_every(points.shape[0], PATH_STRIDE)], PATH_QUANTUM)
+
+
+# ------------------------------------------------------------------ arrow
+# The archetype helpers (``rr.Transform3D.columns``, ``rr.LineStrips2D(...)``) cost ~0.5 ms a call in
+# Python, about what all the rest of an episode costs; the arrow arrays built here cost microseconds.
+# Same components, descriptors and arrow types, so the files are what the archetypes would write.
+class _Arrow:
+    """A component batch around a ready arrow array."""
+
+    def __init__(self, descriptor: rr.ComponentDescriptor, array: pa.Array) -> None:
+        self._descriptor = descriptor
+        self._array = array
+
+    def component_descriptor(self) -> rr.ComponentDescriptor:
+        return self._descriptor
+
+    def as_arrow_array(self) -> pa.Array:
+        return self._array
+
+
+_STRIPS_TYPE = rrc.LineStrip2DBatch([np.zeros((2, 2), np.float32)]).as_arrow_array().type
+_VEC3_TYPE = rrc.Translation3DBatch(np.zeros((1, 3), np.float32)).as_arrow_array().type
+_QUAT_TYPE = rrc.RotationQuatBatch(np.zeros((1, 4), np.float32)).as_arrow_array().type
+
+
+def _strips(descriptor: rr.ComponentDescriptor, strips: Sequence[np.ndarray]) -> _Arrow:
+    """``LineStrip2D`` batch of ``strips`` (each ``[m, 2]``)."""
+    lengths = np.array([len(x) for x in strips], np.int64)
+    offsets = pa.array(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32))
+    flat = pa.array(np.concatenate(strips).astype(np.float32).reshape(-1), pa.float32())
+    points = pa.FixedSizeListArray.from_arrays(flat, type=_STRIPS_TYPE.value_type)
+    return _Arrow(descriptor, pa.ListArray.from_arrays(offsets, points, type=_STRIPS_TYPE))
+
+
+def _fixed(values: np.ndarray, typ: pa.DataType) -> pa.Array:
+    """``[n, k]`` float32 values as a fixed-size-list array of ``typ`` (vectors, quaternions)."""
+    return pa.FixedSizeListArray.from_arrays(pa.array(np.ascontiguousarray(values, np.float32).reshape(-1)), type=typ)
+
+
+def _rows(descriptor: rr.ComponentDescriptor, values: pa.Array, lengths: np.ndarray | None = None) -> _Arrow:
+    """A component column: one value per row, or ``lengths[i]`` values on row ``i``."""
+    if lengths is None:
+        offsets = np.arange(len(values) + 1, dtype=np.int32)
+    else:
+        offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32)
+    return _Arrow(descriptor, pa.ListArray.from_arrays(pa.array(offsets), values))
+
+
+def _static(rec: rr.RecordingStream, path: str, *batches: _Arrow) -> None:
+    """One static chunk: every batch is one row's value."""
+    rec.send_columns(path, [], [_rows(b.component_descriptor(), b.as_arrow_array(), [len(b.as_arrow_array())])
+                                for b in batches], strict=True)
+
+
+def _sparse(batch: _Arrow, present: np.ndarray, lengths: np.ndarray | None = None) -> _Arrow:
+    """A column with the batch's values on the rows where ``present`` (all of them on the first such row,
+    unless ``lengths`` splits them) and null elsewhere: "not logged at this row", which latest-at skips."""
+    values = batch.as_arrow_array()
+    if lengths is None:
+        lengths = np.zeros(len(present), np.int64)
+        lengths[np.flatnonzero(present)[0]] = len(values)
+    offsets = np.concatenate([[0], np.cumsum(np.where(present, lengths, 0))]).astype(np.int32)
+    mask = np.concatenate([~np.asarray(present, bool), [False]])
+    return _Arrow(batch.component_descriptor(), pa.ListArray.from_arrays(pa.array(offsets, mask=mask), values))
+
+
 # ------------------------------------------------------------------ streams
-def _on_screen(scene: Scene, trace: EpisodeTrace) -> np.ndarray:
-    """``[n + 1, K]`` scene columns on screen at each state's frame (-1: none), the replaced one removed."""
-    frames = trace.frames
-    in_scene = frames < scene.n_frames
-    slots = np.full((frames.size, scene.peak_concurrency), -1, np.int32)
-    slots[in_scene] = scene.frame_slots[frames[in_scene]]
-    return np.where(slots == trace.col, -1, slots)
+def _rgba(colour: Sequence[int]) -> int:
+    r, g, b, a = colour
+    return (int(r) << 24) | (int(g) << 16) | (int(b) << 8) | int(a)
 
 
-def _shown_columns(scene: Scene, trace: EpisodeTrace) -> np.ndarray:
-    slots = _on_screen(scene, trace)
-    return np.unique(slots[slots >= 0])
+RISK_RGBA = np.array([_rgba(RISK_COLOURS[k][1]) for k in sorted(RISK_COLOURS)], np.uint32)
+_D_STRIPS, _D_STRIP_COLOURS, _D_STRIP_RADII = (rr.LineStrips2D.descriptor_strips(), rr.LineStrips2D.descriptor_colors(),
+                                               rr.LineStrips2D.descriptor_radii())
+_D_TRANSLATION, _D_QUATERNION = rr.Transform3D.descriptor_translation(), rr.Transform3D.descriptor_quaternion()
+_D_SCALARS, _D_NAMES, _D_TEXT = (rr.Scalars.descriptor_scalars(), rr.SeriesLines.descriptor_names(),
+                                 rr.TextLog.descriptor_text())
 
 
-def log_scene(rec: rr.RecordingStream, scene: Scene, trace: EpisodeTrace, env: EnvParams) -> None:
-    """Static: scene bounds, goal, the replaced pedestrian's ground truth, pedestrian labels and style."""
-    xmin, ymin, xmax, ymax = scene.bounds
-    rec.log("world/bounds", rr.Boxes2D(mins=[xmin, ymin], sizes=[xmax - xmin, ymax - ymin],
-                                       colors=[BOUNDS_COLOUR], labels=[scene.name]), static=True, strict=True)
-    rec.log("world/goal", rr.Points2D([trace.goal], radii=[env.goal_radius], colors=[GOAL_COLOUR],
-                                      labels=["goal"]), static=True, strict=True)
+def circle(radius: float, points: int = CIRCLE_POINTS) -> np.ndarray:
+    """A closed circle outline ``[points + 1, 2]`` about the origin."""
+    a = np.linspace(0.0, 2 * np.pi, points + 1)
+    return (radius * np.stack([np.cos(a), np.sin(a)], axis=1)).astype(np.float32)
+
+
+def agent_strips(r1: float, r2: float, agent_radius: float) -> tuple[list[np.ndarray], np.ndarray]:
+    """The agent's line strips in its own frame and their radii: the 16 risk-sector outlines, the body
+    outline, the heading arrow (:data:`AGENT_STRIP_BODY`, :data:`AGENT_STRIP_HEADING`)."""
+    head = np.array([[agent_radius, 0.0], [HEADING_ARROW, 0.0], [HEADING_ARROW - 0.1, 0.06], [HEADING_ARROW, 0.0],
+                     [HEADING_ARROW - 0.1, -0.06]], np.float32)
+    strips = [*sector_outlines(r1, r2), circle(agent_radius - 0.02), head]
+    radii = np.array([0.012] * N_RISK_BINS + [0.04, 0.02], np.float32)
+    return strips, radii
+
+
+AGENT_STRIP_BODY, AGENT_STRIP_HEADING = N_RISK_BINS, N_RISK_BINS + 1
+
+
+def log_paths(rec: rr.RecordingStream, scene: Scene, trace: EpisodeTrace, env: EnvParams) -> None:
+    """Static, one chunk: the agent's whole path, the replaced pedestrian's ground-truth path and the goal
+    circle (world frame). Ground truth and goal are the same in every method's file of a pedestrian, so
+    overlaid files draw them on top of each other."""
     c = trace.col
     gt = scene.positions[scene.first[c]:scene.last[c] + 1, c]
-    rec.log("world/ground_truth", rr.LineStrips2D([gt], radii=[0.02], colors=[GROUND_TRUTH_COLOUR],
-                                                  labels=[f"ground truth (ped {trace.ped_id})"]),
-            static=True, strict=True)
-    # Labels of the pedestrians this episode shows (class id = pedestrian id).
-    ids = [int(i) for i in scene.ped_ids[_shown_columns(scene, trace)]]
-    labels = rr.AnnotationContext(
-        [rr.ClassDescription(info=rr.AnnotationInfo(id=i, label=str(i), color=PEDESTRIAN_COLOUR)) for i in ids])
-    rec.log("world/pedestrians", labels, rr.Points2D.from_fields(radii=[env.ped_radius], show_labels=True),
-            rr.Arrows2D.from_fields(radii=[0.015], colors=[PEDESTRIAN_COLOUR]), static=True, strict=True)
+    goal = circle(env.goal_radius) + np.asarray(trace.goal, np.float32)
+    colour = method_colour(trace.method)
+    _static(rec, agent_path(trace.method, trace.seed, trace.ped_id),
+            _strips(_D_STRIPS, [_decimated_path(trace.pos), _decimated_path(gt), goal]),
+            _Arrow(_D_STRIP_RADII, pa.array(np.array([0.025, 0.02, 0.03], np.float32))),
+            _Arrow(_D_STRIP_COLOURS, pa.array(np.array([_rgba(colour[:3] + (150,)), _rgba(GROUND_TRUTH_COLOUR),
+                                                        _rgba(GOAL_COLOUR)], np.uint32))))
 
 
-def pedestrian_rows(trace: EpisodeTrace, near: float) -> np.ndarray:
-    """States whose frame gets a pedestrian row: every ``PEDESTRIAN_STRIDE``-th, the last, and every state
-    with a pedestrian within ``near`` metres of the agent (interactions play at the full frame rate)."""
-    t = np.arange(trace.frames.size)
-    keep = (t % PEDESTRIAN_STRIDE == 0) | (np.asarray(trace.min_ped_dist) <= near)
-    keep[-1] = True
-    return np.flatnonzero(keep)
+def episode_events(trace: EpisodeTrace, metrics: dict | None = None) -> list[tuple[int, str]]:
+    """``(state row, text)`` of the events log: the start, every contact event, the end with its metrics."""
+    starts = np.flatnonzero(contact_starts(trace.in_contact))
+    end = f"end after {trace.n_steps} steps: {trace_outcome(trace)}"
+    if metrics:
+        shown = [f"{key} {metrics[key]:.3g}" for key in EVENT_METRICS
+                 if key in metrics and metrics[key] is not None and np.isfinite(metrics[key])]
+        end += ("; " + ", ".join(shown)) if shown else ""
+    events = [(0, f"{agent_label(trace.method, trace.seed)} replaces pedestrian {trace.ped_id} of {trace.scene} "
+                  f"(horizon {trace.horizon} steps)")]
+    events += [(int(r), f"contact with a pedestrian (distance {trace.min_ped_dist[r]:.2f} m)") for r in starts]
+    return events + [(trace.frames.size - 1, end)]
 
 
-def log_pedestrians(rec: rr.RecordingStream, scene: Scene, trace: EpisodeTrace, index: _Index,
-                    near: float) -> None:
-    """Everyone on screen except the replaced pedestrian (disc, id, velocity arrow), at the rows of
-    :func:`pedestrian_rows`; latest-at holds them in between."""
-    sel = pedestrian_rows(trace, near)
-    frames = trace.frames[sel]
-    slots = _on_screen(scene, trace)[sel]
-    mask = slots >= 0
-    lengths = mask.sum(axis=1)
-    rows, k = np.nonzero(mask)
-    cols = slots[rows, k]
-    pos = _quantise(scene.positions[frames[rows], cols])
-    arrows = _quantise(scene.velocities[frames[rows], cols] * ARROW_SECONDS, ARROW_QUANTUM)
-    ids = scene.ped_ids[cols].astype(np.uint16)
-    offsets = np.concatenate([[0], np.cumsum(lengths)])
-    for a in range(0, sel.size, PEDESTRIAN_CHUNK_FRAMES):
-        b = min(a + PEDESTRIAN_CHUNK_FRAMES, sel.size)
-        sl = slice(offsets[a], offsets[b])
-        part = lengths[a:b]
-        columns = [*rr.Points2D.columns(positions=pos[sl], class_ids=ids[sl]).partition(part),
-                   *rr.Arrows2D.columns(origins=pos[sl], vectors=arrows[sl]).partition(part)]
-        rec.send_columns("world/pedestrians", index(sel[a:b]), columns, strict=True)
+def log_agent(rec: rr.RecordingStream, trace: EpisodeTrace, levels: np.ndarray, strips: list[_Arrow],
+              metrics: dict | None = None) -> None:
+    """The agent, one chunk: its pose per frame and, in its own frame, the risk sectors coloured by level, the
+    body outline (red while in contact) and the heading arrow; the events log (:func:`episode_events`).
 
-
-def log_agent(rec: rr.RecordingStream, trace: EpisodeTrace, env: EnvParams, index: _Index) -> None:
-    """The agent: pose per frame (transform), static body and heading arrow, contact colour, path and trail."""
-    n1 = trace.frames.size
-    translation = np.zeros((n1, 3), np.float32)
-    translation[:, :2] = trace.pos
-    half = 0.5 * trace.heading
-    quaternion = np.zeros((n1, 4), np.float32)      # xyzw, rotation about +z
+    ``strips`` (the batches of :func:`agent_strips`, the same for every episode) go on the first row only:
+    latest-at holds them, and a chunk of their own would cost more than the geometry. The events are on
+    their rows only. Both are sparse columns (null where absent, not empty).
+    """
+    base = agent_path(trace.method, trace.seed, trace.ped_id)
+    colour = method_colour(trace.method)
+    contact = np.asarray(trace.in_contact, bool)
+    events = episode_events(trace, metrics)
+    rows = _every(trace.frames.size, AGENT_STRIDE, np.concatenate([_changed_rows(contact), [r for r, _ in events]]))
+    n = rows.size
+    translation = np.zeros((n, 3), np.float32)
+    translation[:, :2] = trace.pos[rows]
+    half = 0.5 * trace.heading[rows]
+    quaternion = np.zeros((n, 4), np.float32)      # xyzw, rotation about +z
     quaternion[:, 2] = np.sin(half)
     quaternion[:, 3] = np.cos(half)
-    rec.send_columns("world/agent", index(), rr.Transform3D.columns(translation=translation,
-                                                                    quaternion=quaternion), strict=True)
-    rec.log("world/agent/body", rr.Points2D.from_fields(positions=[[0.0, 0.0]], radii=[env.agent_radius],
-                                                         labels=["agent"]),
-            rr.Arrows2D(vectors=[[HEADING_ARROW, 0.0]], colors=[AGENT_COLOUR], radii=[0.02]), static=True, strict=True)
-    contact = np.asarray(trace.in_contact, bool)
-    rows = _changed_rows(contact)
-    colours = np.where(contact[rows, None], np.array(CONTACT_COLOUR, np.uint8), np.array(AGENT_COLOUR, np.uint8))
-    rec.send_columns("world/agent/body", index(rows), rr.Points2D.columns(colors=colours), strict=True)
-    rec.log("world/trail", rr.Points2D.from_fields(radii=[0.02], colors=[TRAIL_COLOUR]), static=True, strict=True)
-    rec.send_columns("world/trail", index(), rr.Points2D.columns(positions=_quantise(trace.pos, TRAIL_QUANTUM)),
-                     strict=True)
+    lines = np.empty((n, N_RISK_BINS + 2), np.uint32)
+    lines[:, :N_RISK_BINS] = RISK_RGBA[np.asarray(levels, np.int64)[rows]]
+    lines[:, AGENT_STRIP_BODY] = np.where(contact[rows], np.uint32(_rgba(CONTACT_COLOUR)), np.uint32(_rgba(colour)))
+    lines[:, AGENT_STRIP_HEADING] = _rgba(colour)
+    first = np.zeros(n, bool)
+    first[0] = True
+    at = np.searchsorted(rows, [r for r, _ in events])
+    per_row = np.bincount(at, minlength=n)
+    rec.send_columns(base + "/agent", _frames(trace, rows), [
+        _rows(_D_TRANSLATION, _fixed(translation, _VEC3_TYPE)),
+        _rows(_D_QUATERNION, _fixed(quaternion, _QUAT_TYPE)),
+        _rows(_D_STRIP_COLOURS, pa.array(lines.reshape(-1)), np.full(n, lines.shape[1])),
+        *[_sparse(b, first) for b in strips],
+        _sparse(_Arrow(_D_TEXT, pa.array([text for _, text in sorted(events, key=lambda e: e[0])], pa.utf8())),
+                per_row > 0, per_row)], strict=True)
 
 
-def log_risk(rec: rr.RecordingStream, levels: np.ndarray, r1: float, r2: float, index: _Index) -> None:
-    """The 16 risk bins around the agent, rotating with it, coloured by level (only rows that change)."""
-    classes = rr.AnnotationContext([rr.ClassDescription(info=rr.AnnotationInfo(id=k, label=name, color=c))
-                                    for k, (name, c) in RISK_COLOURS.items()])
-    rec.log("world/agent/risk", classes, rr.LineStrips2D(sector_outlines(r1, r2), radii=[0.012]),
-            static=True, strict=True)
-    rows = _changed_rows(levels)
-    rec.send_columns("world/agent/risk", index(rows),
-                     rr.LineStrips2D.columns(class_ids=levels[rows].reshape(-1).astype(np.uint16)).partition(
-                         np.full(rows.size, 16)), strict=True)
-
-
-def _series(rec: rr.RecordingStream, path: str, names: Sequence[str], values: np.ndarray,
-            index_cols: list[rr.TimeColumn], colours: Iterable[tuple[int, int, int, int]] | None = None) -> None:
-    """One plot entity: static series style, then all rows at once (``values [rows, len(names)]``)."""
+def _series(rec: rr.RecordingStream, path: str, values: np.ndarray, index: list[rr.TimeColumn],
+            names: Sequence[str] | None = None) -> None:
+    """One plot entity, one chunk: ``values [rows, k]``. No style chunk (~3 KB each): a series is named by
+    its entity path, several by ``names`` carried on every row (LZ4 makes the repeats nearly free);
+    ``socialnav view``'s blueprint names and colours them per method."""
     values = np.asarray(values, np.float64).reshape(values.shape[0], -1)
-    style = rr.SeriesLines(names=list(names), widths=[1.5] * len(names),
-                           **({} if colours is None else {"colors": list(colours)}))
-    rec.log(path, style, static=True, strict=True)
-    rec.send_columns(path, index_cols, rr.Scalars.columns(scalars=values.reshape(-1)).partition(
-        np.full(values.shape[0], values.shape[1])), strict=True)
+    rows, k = values.shape
+    parts = np.full(rows, k)
+    columns = [_rows(_D_SCALARS, pa.array(values.reshape(-1)), parts)]
+    if names is not None:
+        columns.append(_rows(_D_NAMES, pa.array(list(names) * rows, pa.utf8()), parts))
+    rec.send_columns(path, index, columns, strict=True)
 
 
-def log_metrics(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> None:
-    """Running metrics per state, one plot: distance to goal, nearest pedestrian, speed, cumulative contacts."""
-    to_goal = np.hypot(*(trace.pos - trace.goal[None, :]).T)
-    nearest = np.where(np.isfinite(trace.min_ped_dist), trace.min_ped_dist, np.nan)
-    events = np.cumsum(contact_starts(trace.in_contact))
-    _series(rec, "plots/state", ["distance to goal (m)", "nearest pedestrian (m)", "speed (m/s)", "contact events"],
-            np.stack([to_goal, nearest, trace.speed, events], axis=1), index(),
-            colours=[GOAL_COLOUR[:3] + (255,), PEDESTRIAN_COLOUR, TRAIL_COLOUR, CONTACT_COLOUR])
-
-
-def log_actions(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> None:
-    """The step taken at each state, one plot: action index (NaN if not action-based), heading change (deg),
-    speed change (cm/s, so the three share one scale).
-
-    Heading and speed changes come from the trace itself, so they are right for every controller.
-    """
-    if trace.n_steps == 0:
-        return
-    steps = np.arange(trace.n_steps)
-    dh = np.rad2deg(wrap_angle(trace.heading[1:] - trace.heading[:-1]))
-    dv = 100.0 * (trace.speed[1:] - trace.speed[:-1])
-    idx = np.where(trace.actions >= 0, trace.actions, np.nan)
-    _series(rec, "plots/action", ["action index", "heading change (deg)", "speed change (cm/s)"],
-            np.stack([idx, dh, dv], axis=1), index(steps))
-
-
-def log_reward(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> None:
+def log_plots(rec: rr.RecordingStream, trace: EpisodeTrace, fps: float) -> None:
+    """The panels of :data:`socialnav.viz.layout.PANELS`: distance to goal and to the nearest pedestrian (m),
+    speed (m/s), turn rate (deg/s, heading change between plot samples), action index (where it changes;
+    not for controllers without actions), learned reward (IRL methods)."""
+    m, k, p = trace.method, trace.seed, trace.ped_id
+    rows = _every(trace.frames.size, PLOT_STRIDE)
+    index = _frames(trace, rows)
+    to_goal = np.hypot(*(trace.pos[rows] - trace.goal[None, :]).T)
+    nearest = np.where(np.isfinite(trace.min_ped_dist[rows]), trace.min_ped_dist[rows], np.nan)
+    _series(rec, plot_path("distance", m, k, p), np.stack([to_goal, nearest], axis=1), index,
+            names=DISTANCE_SERIES)
+    _series(rec, plot_path("speed", m, k, p), trace.speed[rows], index)
+    seconds = np.diff(trace.frames[rows]) / fps
+    turn = np.concatenate([[0.0], np.rad2deg(wrap_angle(np.diff(trace.heading[rows]))) / np.maximum(seconds, 1e-9)])
+    _series(rec, plot_path("turn", m, k, p), turn, index)
+    if trace.n_steps and (trace.actions >= 0).all():     # ground_truth has no actions
+        change = _every(trace.n_steps, trace.n_steps, _changed_rows(trace.actions))   # changes and the last step
+        _series(rec, plot_path("action", m, k, p), trace.actions[change], _frames(trace, change))
     if trace.reward is not None:
-        _series(rec, "plots/state/reward", ["learned reward"], np.asarray(trace.reward, np.float64)[:, None], index())
-
-
-def log_events(rec: rr.RecordingStream, trace: EpisodeTrace, index: _Index) -> None:
-    """Text log: start, every contact event, and why the episode ended."""
-    starts = np.flatnonzero(contact_starts(trace.in_contact))
-    rows = np.concatenate([[0], starts, [trace.frames.size - 1]]).astype(np.int64)
-    text = [f"{trace.method} seed {trace.seed}: replaces pedestrian {trace.ped_id} of {trace.scene} "
-            f"(horizon {trace.horizon} steps)"]
-    text += [f"contact with a pedestrian (distance {trace.min_ped_dist[r]:.2f} m)" for r in starts]
-    text += [f"end after {trace.n_steps} steps: {trace_outcome(trace)}"]
-    level = ["INFO"] + ["WARN"] * starts.size + ["INFO" if trace.reason == Reason.GOAL else "WARN"]
-    order = np.argsort(rows, kind="stable")
-    rec.send_columns("events", index(rows[order]),
-                     rr.TextLog.columns(text=[text[i] for i in order], level=[level[i] for i in order]),
-                     strict=True)
-
-
-def blueprint(has_reward: bool) -> rrb.Blueprint:
-    """The layout: the 2-D scene on the left, the plots stacked on the right.
-
-    Kept small on purpose: every view costs a few KB in each file.
-    """
-    trail = rrb.VisibleTimeRanges(timeline="frame", start=rrb.TimeRangeBoundary.infinite(),
-                                  end=rrb.TimeRangeBoundary.cursor_relative())
-    scene_view = rrb.Spatial2DView(origin="world", name="scene", overrides={"world/trail": trail})
-    # One plot for state and action: their series share a range (metres, m/s, counts, action index,
-    # degrees, cm/s); a second view would add ~9 KB to every file.
-    plots = rrb.TimeSeriesView(origin="plots", name="state, action" + (", learned reward" if has_reward else ""))
-    return rrb.Blueprint(rrb.Horizontal(scene_view, plots, column_shares=[3, 2]))
+        _series(rec, plot_path("reward", m, k, p), np.asarray(trace.reward, np.float64)[rows], index)
 
 
 # ------------------------------------------------------------------ files
-def recording_id(trace: EpisodeTrace) -> str:
-    return f"{trace.method}__{trace.dataset}__seed{trace.seed}__{trace.scene}__ped{trace.ped_id}"
-
-
 def recording_name(trace: EpisodeTrace) -> str:
     """``<method>__<dataset>__seed<k>__<scene>__ped<id>.rrd``."""
-    name = recording_id(trace) + ".rrd"
+    name = f"{trace.method}__{trace.dataset}__seed{trace.seed}__{trace.scene}__ped{trace.ped_id}.rrd"
     if not re.fullmatch(r"[A-Za-z0-9_.\-]+", name):
         raise ValueError(f"recording name {name!r} has characters that do not belong in a file name")
     return name
 
 
-def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, env: EnvConfig, features: FeaturesConfig) -> int:
-    """Write one episode as a .rrd file (atomically: temporary file, then rename). Returns its size in bytes.
+class EpisodeWriter:
+    """Writes episode files, reusing one recording stream per scene recording id.
 
-    Args:
-        path: the .rrd file to write.
-        scene: the scene the episode ran in (``scene.name == trace.scene``).
-        trace: the episode.
-        env: the ``env`` params section (agent, pedestrian and goal radii).
-        features: the ``features`` params section (risk rings r1/r2, risk levels of a trace without them).
+    A new ``RecordingStream`` with its own sink costs ~30 ms; one stream that gets a fresh in-memory
+    sink per file costs almost nothing, and each file still holds only its own episode. Use as a
+    context manager (closes the streams).
     """
-    path = Path(path)
-    if scene.name != trace.scene:
-        raise ValueError(f"trace of scene {trace.scene!r} cannot be drawn on scene {scene.name!r}")
-    env_params = EnvParams.from_config(env, fps=scene.fps)
-    levels = trace_risk_levels(scene, trace, features)
-    if levels.shape != (trace.frames.size, N_RISK_BINS):
-        raise ValueError(f"risk levels must be [{trace.frames.size}, {N_RISK_BINS}], got {levels.shape}")
-    index = _Index(trace.frames, scene.fps)
-    with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(trace), send_properties=True)
-        try:
-            rec.save(tmp, default_blueprint=blueprint(trace.reward is not None))
-            rec.send_recording_name(recording_id(trace))
-            log_scene(rec, scene, trace, env_params)
-            log_pedestrians(rec, scene, trace, index,
-                            near=FULL_RATE_CONTACT_FACTOR * (env_params.agent_radius + env_params.ped_radius))
-            log_agent(rec, trace, env_params, index)
-            log_risk(rec, levels, features.r1, features.r2, index)
-            log_metrics(rec, trace, index)
-            log_actions(rec, trace, index)
-            log_reward(rec, trace, index)
-            log_events(rec, trace, index)
-            rec.flush()
-        finally:
-            # The file sink writes on a background thread: disconnect closes it (footer included)
-            # before the rename, and also on failure so the temporary file can be removed.
+
+    def __init__(self, env: EnvConfig, features: FeaturesConfig) -> None:
+        self.env = env
+        self.features = features
+        self._streams: dict[str, rr.RecordingStream] = {}
+        strips, radii = agent_strips(features.r1, features.r2, env.agent_radius)
+        self._strips = [_strips(_D_STRIPS, strips), _Arrow(_D_STRIP_RADII, pa.array(radii.astype(np.float32)))]
+
+    def __enter__(self) -> EpisodeWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        for rec in self._streams.values():
             rec.disconnect()
-        size = tmp.stat().st_size
-    return size
+        self._streams.clear()
+
+    @contextmanager
+    def _stream(self, recording_id: str) -> Iterator[rr.RecordingStream]:
+        rec = self._streams.get(recording_id)
+        if rec is None:
+            rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False,
+                                     batcher_config=rr.ChunkBatcherConfig.NEVER())   # every chunk is sent whole
+            self._streams[recording_id] = rec
+        try:
+            yield rec
+        except BaseException:
+            # A failed episode may leave rows in the stream's batcher: never let them reach the next file.
+            self._streams.pop(recording_id).disconnect()
+            raise
+
+    def write(self, path: Path, scene: Scene, trace: EpisodeTrace, metrics: dict | None = None,
+              atomic: bool = True) -> int:
+        """Write one episode as a .rrd file. Returns its size in bytes.
+
+        Args:
+            path: the .rrd file to write.
+            scene: the scene the episode ran in (``scene.name == trace.scene``).
+            trace: the episode.
+            metrics: the episode's row of the episodes table, if any (a few metrics go into the events log).
+            atomic: write a temporary file and rename it (False: inside a folder that is itself renamed into
+                place, like :func:`write_recordings`'s).
+        """
+        path = Path(path)
+        if scene.name != trace.scene:
+            raise ValueError(f"trace of scene {trace.scene!r} cannot be drawn on scene {scene.name!r}")
+        env_params = EnvParams.from_config(self.env, fps=scene.fps)
+        levels = trace_risk_levels(scene, trace, self.features)
+        if levels.shape != (trace.frames.size, N_RISK_BINS):
+            raise ValueError(f"risk levels must be [{trace.frames.size}, {N_RISK_BINS}], got {levels.shape}")
+        with self._stream(scene_recording_id(scene.name)) as rec:
+            sink = rec.binary_stream()
+            log_paths(rec, scene, trace, env_params)
+            log_agent(rec, trace, levels, self._strips, metrics)
+            log_plots(rec, trace, scene.fps)
+            data = sink.read(flush=True)
+        if not data:
+            raise RuntimeError(f"{path}: the recording stream returned no data")
+        if atomic:
+            with atomic_path(path) as tmp:
+                tmp.write_bytes(data)
+        else:
+            path.write_bytes(data)
+        return len(data)
+
+
+def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, env: EnvConfig, features: FeaturesConfig,
+                    metrics: dict | None = None) -> int:
+    """Write one episode as a .rrd file (atomically); returns its size in bytes. See :meth:`EpisodeWriter.write`.
+
+    ``env``: the ``env`` params section (agent and goal radii); ``features``: the ``features`` section
+    (risk rings r1/r2, risk levels of a trace without them).
+    """
+    with EpisodeWriter(env, features) as writer:
+        return writer.write(path, scene, trace, metrics)
 
 
 def index_row(trace: EpisodeTrace, file: str) -> dict:
     """The recordings-index row of a trace; ``outcome`` in the episodes table's vocabulary (:func:`trace_outcome`)."""
     starts = contact_starts(trace.in_contact)
+    lo = np.minimum(trace.pos.min(axis=0), trace.goal)      # the agent's path and its goal, m
+    hi = np.maximum(trace.pos.max(axis=0), trace.goal)
     return {
         "file": file, "method": trace.method, "dataset": trace.dataset, "seed": int(trace.seed),
         "scene": trace.scene, "ped_id": int(trace.ped_id),
@@ -383,13 +462,19 @@ def index_row(trace: EpisodeTrace, file: str) -> dict:
         "collided": bool(starts.any()),
         "contact_events": int(starts.sum()),
         "n_steps": trace.n_steps,
+        # What `socialnav view` needs to lay several files out: time span, area, which plots have data.
+        "first_frame": int(trace.frames[0]),
+        "last_frame": int(trace.frames[-1]),
+        "x_min": float(lo[0]), "y_min": float(lo[1]), "x_max": float(hi[0]), "y_max": float(hi[1]),
+        "has_actions": bool(trace.n_steps and (trace.actions >= 0).all()),
+        "has_reward": trace.reward is not None,
     }
 
 
 def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame:
     """The recordings index joined with the matching rows of ``episodes``; collisions, then failures first."""
     index = pd.DataFrame(rows, columns=list(rows[0]) if rows else
-                         ["file", *KEYS, "outcome", "collided", "contact_events", "n_steps"])
+                         ["file", *KEYS, "outcome", "collided", "contact_events", "n_steps", *INDEX_EXTRA])
     if episodes is not None and len(episodes) and len(index):
         keys = [k for k in KEYS if k in episodes.columns]
         # The episodes table is authoritative for what it has (its ``outcome`` is the same word).
@@ -411,29 +496,134 @@ def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame
     return index
 
 
+def _metrics_rows(traces: list[EpisodeTrace], episodes: pd.DataFrame | None) -> list[dict | None]:
+    """Each trace's row of ``episodes`` as a dict (None where it has none)."""
+    if episodes is None or not len(episodes) or not set(KEYS) <= set(episodes.columns):
+        return [None] * len(traces)
+    by_key = {tuple(r[k] for k in KEYS): r for r in episodes.to_dict("records")}
+    return [by_key.get((t.method, t.dataset, t.seed, t.scene, t.ped_id)) for t in traces]
+
+
+# The writer process's state (set by _start_writer in the child).
+_CHILD: dict = {}
+
+
+def _start_writer(scenes: dict[str, Scene], env: EnvConfig, features: FeaturesConfig, nice: int = 0) -> None:
+    if nice:
+        os.nice(nice)      # the writer process: the evaluation comes first when the cores are busy
+    _CHILD.update(writer=EpisodeWriter(env, features), scenes=scenes)
+
+
+def _write_batch(folder: Path, items: list[tuple[EpisodeTrace, str, dict | None]]) -> list[dict]:
+    """Write ``(trace, file name, metrics)`` items into ``folder``; their index rows (with ``bytes``)."""
+    writer, scenes = _CHILD["writer"], _CHILD["scenes"]
+    rows = []
+    for trace, name, metrics in items:
+        size = writer.write(folder / name, scenes[trace.scene], trace, metrics, atomic=False)
+        rows.append({**index_row(trace, name), "bytes": size})
+    return rows
+
+
+def _stop_writer() -> None:
+    writer = _CHILD.pop("writer", None)
+    if writer is not None:
+        writer.close()
+
+
+class RecordingsWriter:
+    """Writes the recordings of many episodes into one folder, atomically, in a writer process.
+
+    ``submit`` episodes as they are evaluated: the caller goes on evaluating while they are written,
+    so on a spare core recording costs the evaluation almost nothing (threads would not do: half the
+    work is Python, and they would share the evaluation's GIL). ``finish`` with the episodes table
+    writes ``index.parquet``. The folder is built beside ``out_dir`` and renamed into place when the
+    ``with`` block ends without an error, so a failure leaves ``out_dir`` as it was.
+
+    The writer process is forked when the first batch comes (scenes and the writer's state are
+    inherited, not sent; each batch's traces are pickled to it). ``processes=0`` writes in the
+    calling process instead (the default on a single core).
+
+    Args:
+        out_dir: the recordings folder (``<recordings>/<method>/<dataset>``).
+        scenes: every scene a submitted trace may come from, by name.
+        env, features: the params sections :class:`EpisodeWriter` reads.
+        processes: writer processes (0: none).
+    """
+
+    def __init__(self, out_dir: Path, scenes: dict[str, Scene], env: EnvConfig, features: FeaturesConfig,
+                 processes: int | None = None) -> None:
+        self.out_dir = Path(out_dir)
+        self.scenes = scenes
+        self.env, self.features = env, features
+        self.processes = (WRITER_PROCESSES if (os.cpu_count() or 1) > 1 else 0) if processes is None else processes
+        self._names: set[str] = set()
+        self._batches: list = []
+        self.index: pd.DataFrame | None = None
+
+    def __enter__(self) -> RecordingsWriter:
+        self._stack = ExitStack()
+        self.tmp = self._stack.enter_context(atomic_dir(self.out_dir))
+        if self.processes:
+            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("fork"),
+                                             initializer=_start_writer,
+                                             initargs=(self.scenes, self.env, self.features, WRITER_NICE))
+        else:
+            _start_writer(self.scenes, self.env, self.features)
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        try:
+            self._close(failed=kind is not None)
+            if kind is None and self.index is None:
+                raise RuntimeError("RecordingsWriter: finish() was not called: no index")
+        except BaseException as e:
+            if kind is None:
+                kind, value, tb = type(e), e, e.__traceback__
+            self._stack.__exit__(kind, value, tb)     # removes the temporary folder
+            raise
+        self._stack.__exit__(kind, value, tb)
+
+    def _close(self, failed: bool) -> None:
+        if not self.processes:
+            _stop_writer()
+            return
+        try:
+            if not failed:
+                self._pool.submit(_stop_writer).result()
+        finally:
+            # Waits for a batch in progress, so the temporary folder is not removed under it.
+            self._pool.shutdown(wait=True, cancel_futures=failed)
+
+    def submit(self, traces: list[EpisodeTrace], episodes: pd.DataFrame | None = None) -> None:
+        """Queue ``traces`` (``episodes``: their rows of the episodes table, for the events log)."""
+        names = [recording_name(t) for t in traces]
+        dup = sorted({n for n in names if names.count(n) > 1} | (set(names) & self._names))
+        if dup:
+            raise ValueError(f"two traces map to the same recording: {dup[:3]}")
+        missing = sorted({t.scene for t in traces} - set(self.scenes))
+        if missing:
+            raise ValueError(f"no scene given for {missing}")
+        self._names.update(names)
+        items = list(zip(traces, names, _metrics_rows(traces, episodes)))
+        self._batches.append(self._pool.submit(_write_batch, self.tmp, items) if self.processes
+                             else _write_batch(self.tmp, items))
+
+    def finish(self, episodes: pd.DataFrame | None) -> pd.DataFrame:
+        """Wait for every file, then write and return the index (joined with ``episodes``)."""
+        rows = [row for b in self._batches for row in (b.result() if self.processes else b)]
+        self.index = build_index(rows, episodes)
+        with atomic_path(RecordingsFolder(self.tmp).index_path) as p:
+            self.index.to_parquet(p, index=False)
+        return self.index
+
+
 def write_recordings(out_dir: Path, traces: list[EpisodeTrace], scenes: dict[str, Scene],
                      episodes: pd.DataFrame | None, env: EnvConfig, features: FeaturesConfig) -> pd.DataFrame:
     """One .rrd per trace in ``out_dir`` plus ``out_dir/index.parquet``; returns the index.
 
-    ``env`` and ``features`` are the params sections :func:`write_recording` reads.
-
-    The folder is built beside ``out_dir`` and renamed into place only when every file and the
-    index are written, so a failure leaves ``out_dir`` as it was.
+    ``env`` and ``features`` are the params sections :class:`EpisodeWriter` reads. Atomic: see
+    :class:`RecordingsWriter`.
     """
-    out_dir = Path(out_dir)
-    names = [recording_name(t) for t in traces]
-    if len(set(names)) != len(names):
-        dup = sorted({n for n in names if names.count(n) > 1})
-        raise ValueError(f"two traces map to the same recording: {dup[:3]}")
-    missing = sorted({t.scene for t in traces} - set(scenes))
-    if missing:
-        raise ValueError(f"no scene given for {missing}")
-    with atomic_dir(out_dir) as tmp:
-        rows = []
-        for trace, name in zip(traces, names):
-            size = write_recording(tmp / name, scenes[trace.scene], trace, env, features)
-            rows.append({**index_row(trace, name), "bytes": size})
-        index = build_index(rows, episodes)
-        with atomic_path(RecordingsFolder(tmp).index_path) as p:
-            index.to_parquet(p, index=False)
-    return index
+    with RecordingsWriter(out_dir, scenes, env, features) as writer:
+        writer.submit(traces, episodes)
+        return writer.finish(episodes)

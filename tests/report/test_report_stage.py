@@ -244,7 +244,7 @@ def test_recording_links_resolve_from_the_report(report):
         for t in tables:
             assert 1 <= len(t) <= Params().report.recordings_per_kind
             assert len({r["Method"] for r in t}) == len(t)          # at most one per method
-            assert all(r["Open"].startswith("`rerun ") for r in t)
+            assert all(r["Open"].startswith("`socialnav view --dataset ") for r in t)
 
 
 def test_cli_report_command(fake_tree, tmp_path):

@@ -1,8 +1,10 @@
-"""Rerun recordings: valid files (``rerun rrd verify``), blueprint inside, atomic writes, index, size."""
+"""Episode recordings: valid files (``rerun rrd verify``) that hold only their episode, in the scene's
+recording; deterministic, atomic, small; the index; the scene layer; the `record` command."""
 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,13 +21,31 @@ from socialnav.eval.metrics import OUTCOMES, episode_metrics
 from socialnav.eval.rollout import rollout_scene
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.viz import recording as rec_mod
-from socialnav.viz.recording import recording_name, write_recording, write_recordings
+from socialnav.viz.layout import agent_path, plot_path
+from socialnav.viz.recording import EpisodeWriter, recording_name, write_recording, write_recordings
+from socialnav.viz.scene_layer import write_scene_layer, write_scene_layers
 
 RERUN = Path(sys.executable).parent / "rerun"
 
 
 def rerun_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=60)
+
+
+def chunks(path: Path) -> dict[str, set[str]]:
+    """``{entity path: data columns}`` of a file (``rerun rrd print``)."""
+    out = rerun_cli("rrd", "print", str(path))
+    assert out.returncode == 0, out.stderr
+    found: dict[str, set[str]] = {}
+    for entity, cols in re.findall(r"- (/\S+) - data columns: \[([^\]]*)\]", out.stdout):
+        found.setdefault(entity, set()).update(cols.split())
+    return found
+
+
+def stores(path: Path) -> str:
+    out = rerun_cli("rrd", "stats", str(path))
+    assert out.returncode == 0, out.stderr
+    return " ".join(re.findall(r"StoreId\([^)]*\)", out.stdout))
 
 
 @pytest.fixture(scope="module")
@@ -60,20 +80,50 @@ def hand_trace(n: int = 40, reward: bool = True) -> EpisodeTrace:
         else None)
 
 
-def test_recording_verifies_and_holds_a_blueprint(tmp_path, scene, params):
-    traces = traces_for(scene, params, "keep_course") + traces_for(scene, params, "ground_truth") + [hand_trace()]
-    for tr in traces:
-        path = tmp_path / recording_name(tr)
-        size = write_recording(path, scene, tr, params.env, params.features)
-        assert path.stat().st_size == size > 0
-        res = rerun_cli("rrd", "verify", str(path))
-        assert res.returncode == 0, res.stderr
-    stats = rerun_cli("rrd", "stats", str(path))
-    assert stats.returncode == 0, stats.stderr
-    assert "StoreId(Blueprint" in stats.stdout and "StoreId(Recording" in stats.stdout
-    for entity in ("/world/pedestrians", "/world/agent/risk", "/plots/state", "/plots/state/reward", "/events"):
-        assert entity + ":" in stats.stdout
+def expected_panels(tr: EpisodeTrace) -> set[str]:
+    return {"distance", "speed", "turn"} | ({"action"} if tr.method != "ground_truth" else set()) | (
+        {"reward"} if tr.reward is not None else set())
+
+
+def test_episode_file_holds_only_its_episode_in_the_scenes_recording(tmp_path, scene, params):
+    traces = traces_for(scene, params, "keep_course", cols=(0,)) + traces_for(scene, params, "ground_truth",
+                                                                              cols=(0,)) + [hand_trace()]
+    with EpisodeWriter(params.env, params.features) as writer:
+        paths = []
+        for tr in traces:
+            path = tmp_path / recording_name(tr)
+            assert writer.write(path, scene, tr) == path.stat().st_size > 0
+            paths.append(path)
+    res = rerun_cli("rrd", "verify", *map(str, paths))
+    assert res.returncode == 0, res.stderr
+    for tr, path in zip(traces, paths):
+        # Pooled with the scene layer: same application and recording id; no blueprint of its own.
+        assert stores(path).count('StoreId(Recording, "socialnav", "students001")') >= 1
+        assert "Blueprint" not in stores(path)
+        found = chunks(path)
+        base = "/" + agent_path(tr.method, tr.seed, tr.ped_id)
+        # On its own it shows the agent (pose, body, heading), the risk sectors, the goal and ground truth;
+        # the agent's one chunk also carries the events log.
+        assert {"Transform3D:translation", "Transform3D:quaternion", "LineStrips2D:colors", "LineStrips2D:strips",
+                "TextLog:text"} <= found[base + "/agent"]
+        assert len(found) == 2 + len(expected_panels(tr))          # the path, the agent, one entity per panel
+        assert "LineStrips2D:strips" in found[base]        # its path, the ground truth and the goal circle
+        assert not any(e.startswith("/world/crowd") for e in found)     # the crowd is the scene layer's
+        panels = {e.split("/")[2] for e in found if e.startswith("/plots/")}
+        assert panels == expected_panels(tr), (tr.method, panels)
+        assert "/" + plot_path("speed", tr.method, tr.seed, tr.ped_id) in found
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_same_episode_same_content(tmp_path, scene, params):
+    # Row ids and chunk ids are fresh on every write, so the bytes differ; the data must not.
+    (tr,) = traces_for(scene, params, "keep_course", cols=(1,))
+    write_recording(tmp_path / "a.rrd", scene, tr, params.env, params.features)
+    write_recording(tmp_path / "b.rrd", scene, tr, params.env, params.features)
+    assert rerun_cli("rrd", "compare", str(tmp_path / "a.rrd"), str(tmp_path / "b.rrd")).returncode == 0
+    (other,) = traces_for(scene, params, "keep_course", cols=(2,))
+    write_recording(tmp_path / "c.rrd", scene, other, params.env, params.features)
+    assert rerun_cli("rrd", "compare", str(tmp_path / "a.rrd"), str(tmp_path / "c.rrd")).returncode != 0
 
 
 def test_collision_course_is_recorded(scene, params):
@@ -84,15 +134,22 @@ def test_collision_course_is_recorded(scene, params):
     assert (levels == 0).any()
 
 
-def test_failure_leaves_no_partial_file(tmp_path, scene, params, monkeypatch):
+def test_failure_leaves_no_partial_file_and_nothing_for_the_next(tmp_path, scene, params, monkeypatch):
+    real = rec_mod.log_plots
+
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(rec_mod, "log_risk", boom)
-    path = tmp_path / "x.rrd"
-    with pytest.raises(RuntimeError):
-        write_recording(path, scene, hand_trace(), params.env, params.features)
-    assert list(tmp_path.iterdir()) == []
+    with EpisodeWriter(params.env, params.features) as writer:
+        monkeypatch.setattr(rec_mod, "log_plots", boom)
+        with pytest.raises(RuntimeError):
+            writer.write(tmp_path / "x.rrd", scene, hand_trace())
+        assert list(tmp_path.iterdir()) == []
+        monkeypatch.setattr(rec_mod, "log_plots", real)
+        (tr,) = traces_for(scene, params, "keep_course", cols=(2,))
+        writer.write(tmp_path / "y.rrd", scene, tr)
+    # The failed episode's rows (ped 1, irl_risk) never reach the next file.
+    assert not any("ped1" in e or "irl_risk" in e for e in chunks(tmp_path / "y.rrd"))
 
 
 def test_bad_data_fails_instead_of_warning(tmp_path, scene, params):
@@ -100,18 +157,18 @@ def test_bad_data_fails_instead_of_warning(tmp_path, scene, params):
     with pytest.raises(ValueError, match=r"EpisodeTrace.reward: expected shape \(41,\), got \(3,\)"):
         EpisodeTrace(**{**tr.__dict__, "reward": np.zeros(3, np.float32)})
     object.__setattr__(tr, "reward", np.zeros(3, np.float32))    # wrong length, past the trace's own check
-    with pytest.raises(ValueError, match="same length"):     # strict: rerun raises, never just warns
+    with pytest.raises((ValueError, IndexError)):
         write_recording(tmp_path / "bad.rrd", scene, tr, params.env, params.features)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_size_bound(tmp_path, scene, params):
-    """20 pedestrians on screen, known length: fixed part (blueprint, statics) + a per-step budget."""
+    """Known length: a fixed part (~10 chunks of schema, and their footer entries) + a per-step budget."""
     (tr,) = traces_for(scene, params, "ground_truth", cols=(0,))
     n = tr.n_steps
     assert n > 100                   # it walks to its goal (0.3 m early)
     size = write_recording(tmp_path / "a.rrd", scene, tr, params.env, params.features)
-    assert size < 80_000 + 350 * n, size     # ~124 KB: blueprint and statics ~70 KB, then ~400 B per step
+    assert size < 28_000 + 30 * n, size     # ~26 KB for 142 steps
 
 
 def test_index_outcome_is_the_episodes_tables(tmp_path, scene, params):
@@ -123,6 +180,8 @@ def test_index_outcome_is_the_episodes_tables(tmp_path, scene, params):
     assert rows["outcome"].tolist() == episodes["outcome"].tolist()
     assert rows["contact_events"].tolist() == episodes["collisions"].tolist()
     assert rows["outcome"].tolist() == ["goal_after_collision", "goal_after_collision", "success", "timeout"]
+    assert rows["first_frame"].tolist() == [int(t.frames[0]) for t in traces]
+    assert rows["has_reward"].tolist() == [False, False, False, True]
     index = write_recordings(tmp_path / "rec", traces, {"students001": scene}, None, params.env, params.features)
     assert index["outcome"].iloc[0] == "goal_after_collision"     # collisions first
     assert set(index["outcome"]) <= set(OUTCOMES)
@@ -136,18 +195,14 @@ def test_write_recordings_index(tmp_path, scene, params):
     index = write_recordings(out, traces, {"students001": scene}, episodes, params.env, params.features)
     assert len(index) == len(traces)
     assert sorted(index["file"]) == sorted(p.name for p in out.glob("*.rrd"))
-    assert (out / "index.parquet").exists()
     pd.testing.assert_frame_equal(pd.read_parquet(out / "index.parquet"), index, check_dtype=False)
     for row in index.itertuples():
         assert f"__seed{row.seed}__" in row.file and row.file.endswith(f"__ped{row.ped_id}.rrd")
         assert row.file.startswith(f"{row.method}__{row.dataset}__")
         assert row.path_length == next(i for i, t in enumerate(traces) if recording_name(t) == row.file)
-    # collisions first, then other failures
-    assert index["collided"].iloc[0] and not index["collided"].iloc[-1]
     coll = index["collided"].to_numpy()
-    assert (np.diff(coll.astype(int)) <= 0).all()
-    for f in index["file"]:
-        assert rerun_cli("rrd", "verify", str(out / f)).returncode == 0
+    assert coll[0] and not coll[-1] and (np.diff(coll.astype(int)) <= 0).all()   # collisions first
+    assert rerun_cli("rrd", "verify", *[str(out / f) for f in index["file"]]).returncode == 0
 
 
 def test_write_recordings_is_atomic(tmp_path, scene, params, monkeypatch):
@@ -155,16 +210,14 @@ def test_write_recordings_is_atomic(tmp_path, scene, params, monkeypatch):
     out.mkdir()
     (out / "old.txt").write_text("keep me")
     traces = traces_for(scene, params, "keep_course", cols=(0, 1))
-    calls = []
-    real = rec_mod.write_recording
+    real = EpisodeWriter.write
 
-    def second_fails(path, *a):
-        calls.append(path)
-        if len(calls) == 2:
+    def second_fails(self, path, *a, **k):
+        if path.name == recording_name(traces[1]):
             raise RuntimeError("boom")
-        return real(path, *a)
+        return real(self, path, *a, **k)
 
-    monkeypatch.setattr(rec_mod, "write_recording", second_fails)
+    monkeypatch.setattr(EpisodeWriter, "write", second_fails)
     with pytest.raises(RuntimeError):
         write_recordings(out, traces, {"students001": scene}, None, params.env, params.features)
     assert [p.name for p in tmp_path.iterdir()] == ["rec"]
@@ -177,8 +230,25 @@ def test_duplicate_names_rejected(tmp_path, scene, params):
         write_recordings(tmp_path / "r", [tr, tr], {"students001": scene}, None, params.env, params.features)
 
 
+def test_scene_layer(tmp_path, scene, params):
+    path = tmp_path / "students001.rrd"
+    size = write_scene_layer(path, scene, params.env)
+    assert size == path.stat().st_size
+    assert rerun_cli("rrd", "verify", str(path)).returncode == 0
+    assert 'StoreId(Recording, "socialnav", "students001")' in stores(path) and "Blueprint" not in stores(path)
+    found = chunks(path)
+    assert {f"/world/crowd/{int(p)}" for p in scene.ped_ids} <= set(found)   # every pedestrian, replaced or not
+    assert {"Points2D:positions", "Arrows2D:vectors"} <= found["/world/crowd/1"]
+    assert not any(e.startswith(("/world/episodes", "/plots")) for e in found)
+    (tmp_path / "layers").mkdir()
+    (tmp_path / "layers" / "stale.rrd").write_text("x")
+    assert list(write_scene_layers(tmp_path / "layers", [scene], params.env)) == ["students001.rrd"]
+    assert [p.name for p in (tmp_path / "layers").iterdir()] == ["students001.rrd"]     # replaced whole
+
+
 def test_record_command(tmp_path, scene, params):
     from pipeline import record
+    from socialnav.errors import InputError
 
     scenes = tmp_path / "scenes"
     scenes.mkdir()
@@ -188,8 +258,19 @@ def test_record_command(tmp_path, scene, params):
                       scenes=scenes, models=tmp_path / "models", out=tmp_path / "out")
     assert path.name == "keep_course__students001__seed0__students001__ped2.rrd"
     assert rerun_cli("rrd", "verify", str(path)).returncode == 0
-    from socialnav.errors import InputError
-
     with pytest.raises(InputError, match="no pedestrian with id 99"):
         record.run(params, method="ground_truth", dataset="students001", ped=99, seed=0, scene=None,
                    scenes=scenes, models=tmp_path / "models", out=tmp_path / "out")
+    with pytest.raises(InputError, match="unknown dataset"):
+        record.scene_layers(params, "nowhere", scenes, tmp_path / "layers")
+    # The record_scenes stage's command line.
+    from typer.testing import CliRunner
+
+    from pipeline.cli import app
+
+    res = CliRunner().invoke(app, ["record", "--scene-layer", "--dataset", "students001", "--scenes", str(scenes),
+                                   "--out", str(tmp_path / "layers")])
+    assert res.exit_code == 0, res.output
+    assert [p.name for p in (tmp_path / "layers").iterdir()] == ["students001.rrd"]
+    res = CliRunner().invoke(app, ["record", "--dataset", "students001", "--scenes", str(scenes)])
+    assert res.exit_code == 2 and "give --method and --ped" in res.output

@@ -1,0 +1,139 @@
+"""Command `view`: open one pedestrian's evaluated episodes in the Rerun viewer (not a stage).
+
+Finds in the recordings indexes (``<recordings>/<method>/<dataset>/index.parquet``) the episodes in
+which an agent replaced pedestrian ``ped`` of ``dataset`` — of every evaluated method unless
+``methods`` names some, of every seed unless ``seed`` is given (baselines have seed 0 only) — and
+opens, in one viewer bound to 127.0.0.1: a layout file written for them, the scene layer
+(``<recordings>/scenes/<dataset>/<scene>.rrd``) and the episode files. They share the scene's
+recording id, so the viewer pools them: the methods overlaid on the same episode, in its crowd
+(``socialnav.viz.view`` says how rerun 0.41 does it).
+"""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from socialnav.artifacts import recordings_folder, scene_layer_path
+from socialnav.config import LEARNED_METHODS, METHODS, Params
+from socialnav.errors import InputError
+
+MARGIN = 2.0      # m around the episodes' paths in the first view of the scene
+
+
+def default_layout_dir() -> Path:
+    return Path(tempfile.gettempdir()) / "socialnav-view"
+
+
+def find_episodes(recordings: Path, dataset: str, ped: int, methods: list[str] | None = None,
+                  seed: int | None = None, scene: str | None = None) -> pd.DataFrame:
+    """The index rows (with ``path``) of the recorded episodes of pedestrian ``ped`` of ``dataset``.
+
+    Raises InputError when there are none, naming what was looked for, or when the pedestrian id is
+    in several scenes of the dataset and ``scene`` does not say which.
+    """
+    unknown = sorted(set(methods or []) - set(METHODS))
+    if unknown:
+        raise InputError(f"unknown method(s) {unknown}; expected some of {list(METHODS)}")
+    frames = []
+    for method in methods or METHODS:
+        idx = recordings_folder(recordings, method, dataset).read_index()
+        if idx is not None and len(idx):
+            frames.append(idx.assign(method=method, dataset=dataset))
+    if not frames:
+        raise InputError(f"no recordings index under {Path(recordings)}/<method>/{dataset}/index.parquet for "
+                         f"{methods or 'any method'} (run the evaluate stages with record.episodes: all)")
+    rows = pd.concat(frames, ignore_index=True)
+    rows = rows[rows["ped_id"] == ped]
+    if scene is not None:
+        rows = rows[rows["scene"] == scene]
+    if seed is not None:     # learned methods: that seed; a baseline has seed 0 only and always shows
+        rows = rows[(rows["seed"] == seed) | ~rows["method"].isin(_learned(rows))]
+    if rows.empty:
+        what = f"pedestrian {ped}" + (f" of scene {scene}" if scene else "") + (f", seed {seed}" if seed is not None
+                                                                                 else "")
+        raise InputError(f"no recorded episode of {what} in dataset {dataset!r} ({methods or 'any method'})")
+    scenes = sorted(rows["scene"].unique())
+    if len(scenes) > 1:
+        raise InputError(f"pedestrian {ped} is in several scenes of {dataset!r} ({scenes}): choose one with --scene")
+    order = {m: i for i, m in enumerate(METHODS)}
+    return rows.sort_values(["method", "seed"], key=lambda c: c.map(order) if c.name == "method" else c,
+                            kind="stable").reset_index(drop=True)
+
+
+def _learned(rows: pd.DataFrame) -> list[str]:
+    return [m for m in rows["method"].unique() if m in LEARNED_METHODS]
+
+
+def _span(rows: pd.DataFrame) -> tuple[int, int] | None:
+    if not {"first_frame", "last_frame"} <= set(rows.columns):
+        return None
+    return int(rows["first_frame"].min()), int(rows["last_frame"].max())
+
+
+def _bounds(rows: pd.DataFrame) -> tuple[float, float, float, float] | None:
+    if not {"x_min", "y_min", "x_max", "y_max"} <= set(rows.columns):
+        return None
+    return (float(rows["x_min"].min()) - MARGIN, float(rows["y_min"].min()) - MARGIN,
+            float(rows["x_max"].max()) + MARGIN, float(rows["y_max"].max()) + MARGIN)
+
+
+def _panels(rows: pd.DataFrame) -> list[str]:
+    from socialnav.viz.layout import PANELS
+
+    drop = {p for p, col in (("action", "has_actions"), ("reward", "has_reward"))
+            if col in rows.columns and not rows[col].astype(bool).any()}
+    return [p for p in PANELS if p not in drop]
+
+
+def prepare(recordings: Path, dataset: str, ped: int, methods: list[str] | None = None, seed: int | None = None,
+            scene: str | None = None, layout_dir: Path | None = None) -> tuple[list[Path], pd.DataFrame]:
+    """The files to open, in order (layout file, scene layer if present, episodes), and the episodes' rows."""
+    from socialnav.viz.view import write_layout
+
+    rows = find_episodes(Path(recordings), dataset, ped, methods, seed, scene)
+    scene_name = str(rows["scene"].iloc[0])
+    missing = [str(p) for p in rows["path"] if not Path(p).is_file()]
+    if missing:
+        raise InputError(f"recordings listed in the index are missing: {missing[:3]}")
+    agents = [(str(r.method), int(r.seed), int(r.ped_id)) for r in rows.itertuples()]
+    layout = write_layout((layout_dir or default_layout_dir()) / f"{dataset}__{scene_name}__ped{ped}.rrd",
+                          scene_name, agents, _span(rows), _bounds(rows), _panels(rows))
+    files = [layout]
+    layer = scene_layer_path(recordings, dataset, scene_name)
+    if layer.is_file():
+        files.append(layer)
+    else:
+        print(f"note: no scene layer {layer} (run `socialnav record --scene-layer`): the episodes without their "
+              "crowd", file=sys.stderr)
+    return files + [Path(p) for p in rows["path"]], rows
+
+
+def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed: int | None, scene: str | None,
+        recordings: Path, print_only: bool = False, screenshot: Path | None = None, frame: int | None = None,
+        layout_dir: Path | None = None) -> int:
+    """Open the viewer (or, ``print_only``, print its command; ``screenshot``, save a headless PNG); its exit code."""
+    from socialnav.viz.view import screenshot as take_screenshot
+    from socialnav.viz.view import viewer_command
+
+    if dataset not in params.eval.datasets:
+        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    files, rows = prepare(recordings, dataset, ped, methods, seed, scene, layout_dir)
+    cmd = viewer_command(files)
+    shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
+    if screenshot is not None:
+        span = _span(rows)
+        at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
+        take_screenshot(files, Path(screenshot), at)
+        print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
+        return 0
+    print(shlex.join(cmd))
+    if print_only:
+        return 0
+    print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
+    return subprocess.call(cmd)
