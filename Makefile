@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
 
-.PHONY: setup repro test test-ray lint bench clean
+.PHONY: setup repro test test-ray lint bench screenshot clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -43,6 +43,12 @@ lint: setup
 
 bench: setup
 	$(BIN)/socialnav bench
+
+# README's figure: orca and social_force overlaid on students001 pedestrian 12 (after `make repro`;
+# a headless viewer: needs a Vulkan driver, on Debian `apt-get install mesa-vulkan-drivers`).
+screenshot: setup
+	$(BIN)/socialnav view --dataset students001 --ped 12 --method orca --method social_force \
+		--screenshot docs/overlay_students001_ped12.png --frame 95
 
 clean:
 	rm -rf $(VENV)
