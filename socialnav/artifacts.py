@@ -286,7 +286,7 @@ class TrainTimings:
         return {"iterations_s": {}, "processes": []}
 
     def add(self, iterations_s: dict[int, float], **process: object) -> dict:
-        obj = self.read() if Path(self.path).is_file() else {"iterations_s": {}, "processes": []}
+        obj = self.read()
         merged = {int(k): float(v) for k, v in obj["iterations_s"].items()} | iterations_s
         obj = {"iterations_s": {str(k): v for k, v in sorted(merged.items())},
                "processes": [*obj["processes"], process]}

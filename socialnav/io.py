@@ -127,7 +127,7 @@ def read_verified_zip(path: str | Path, what: str, remedy: str) -> bytes:
 
     path = Path(path)
     if not path.exists():
-        raise InputError(f"{path}: {what} not found ({remedy})")
+        raise InputError(f"{path}: {what} not found")
     try:
         data = path.read_bytes()
     except OSError as e:

@@ -48,6 +48,8 @@ def verify_checkpoint(path: str | Path) -> bytes:
 def load_checkpoint(path: str | Path) -> dict:
     """Read a checkpoint written by :func:`save_checkpoint`: CRC-checked, weights only (no code is unpickled)."""
     path = Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: checkpoint not found (run `socialnav train`)")
     data = verify_checkpoint(path)
     try:
         ck = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)

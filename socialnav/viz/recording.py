@@ -28,6 +28,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import re
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import ExitStack, contextmanager
@@ -597,7 +598,7 @@ class RecordingsWriter:
     def submit(self, traces: list[EpisodeTrace], episodes: pd.DataFrame | None = None) -> None:
         """Queue ``traces`` (``episodes``: their rows of the episodes table, for the events log)."""
         names = [recording_name(t) for t in traces]
-        dup = sorted({n for n in names if names.count(n) > 1} | (set(names) & self._names))
+        dup = sorted({n for n, k in Counter(names).items() if k > 1} | (set(names) & self._names))
         if dup:
             raise ValueError(f"two traces map to the same recording: {dup[:3]}")
         missing = sorted({t.scene for t in traces} - set(self.scenes))
