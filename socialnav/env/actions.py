@@ -43,5 +43,4 @@ class ActionTable:
     @property
     def keep(self) -> int:
         """The action that changes neither heading nor speed."""
-        hits = np.flatnonzero((self.dh == 0) & (self.dv == 0))
-        return int(hits[0])
+        return int(np.argmax((self.dh == 0) & (self.dv == 0)))

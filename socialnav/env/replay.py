@@ -27,7 +27,6 @@ decision instants; an episode of H_p frames has ``ceil(H_p / k)`` decisions
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
@@ -228,15 +227,16 @@ def contact_starts(contact: np.ndarray, before: np.ndarray | None = None) -> np.
 
 
 def ground_truth_motion(scene: Scene, cols: np.ndarray, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The replaced pedestrian's position ``[B, 2]``, heading and speed ``[B]`` at each frame (clamped to its span).
+    """The replaced pedestrian's position ``[..., B, 2]``, heading and speed ``[..., B]`` at each frame (clamped
+    to its span); ``frame`` ``[B]`` or ``[k, B]`` (k frames of each episode).
 
     Heading is the direction of motion; the caller holds it where the speed is ~0.
     """
     f = np.clip(frame, scene.first[cols], scene.last[cols])
     pos = scene.positions[f, cols].astype(np.float64)
     vel = scene.velocities[f, cols].astype(np.float64)
-    speed = np.hypot(vel[:, 0], vel[:, 1])
-    heading = np.arctan2(vel[:, 1], vel[:, 0])
+    speed = np.hypot(vel[..., 0], vel[..., 1])
+    heading = np.arctan2(vel[..., 1], vel[..., 0])
     return pos, heading, speed
 
 
@@ -288,34 +288,137 @@ def reset(
     return s, replace(obs, done=s.done)
 
 
-def _advance(scene: Scene, s: EnvState, pos: np.ndarray, heading: np.ndarray, speed: np.ndarray,
-             params: EnvParams, terminate_on_collision: bool) -> tuple[EnvState, Observation]:
-    """Shared second half of a step: absorb finished episodes, move, detect contacts/goal/timeout."""
+@dataclass(frozen=True)
+class _Frames:
+    """Where each episode would be at frames f + 1 … f + k of a step if nothing ended it."""
+
+    pos: np.ndarray       # float64 [k, B, 2], inside the scene bounds
+    heading: np.ndarray   # float64 [k, B]
+    speed: np.ndarray     # float64 [k, B]
+    stride: np.ndarray    # float64 [B]: no frame moves an agent farther than this, m
+
+    @property
+    def k(self) -> int:
+        return self.heading.shape[0]
+
+
+# The fields of an Observation that come from the scene (the rest are the agent's state).
+_PEDESTRIAN_FIELDS = ("ped_pos", "ped_vel", "ped_mask", "ped_rel", "ped_d2")
+# A held frame's contact test skips a pedestrian only when it is provably out of reach; this absorbs the
+# float32 rounding of positions (~1e-5 m at 100 m from the origin).
+_REACH_MARGIN = 1e-3   # m
+
+
+def _held_contacts(scene: Scene, s: EnvState, frames: _Frames, idx: np.ndarray, after: Observation,
+                   params: EnvParams) -> np.ndarray:
+    """``[k − 1, B]`` bool: the agent of episode ``idx`` overlaps a pedestrian at the held frame f + j, j < k.
+
+    ``frames``: the agents' motion over f + 1 … f + k (f = ``s.frame``); ``after``: the observation at
+    f + k. Exactly the test of :func:`in_contact` (float32 distances, < r_a + r_p), but only for the
+    few pedestrians that can be reached rather than everyone on screen at every frame: a pedestrian
+    at distance d from the agent's position at f + k, on screen then (or at its last frame, if it
+    leaves inside the interval), cannot touch the agent at a held frame when
+    d ≥ r + (k − 1)·(its largest one-frame step + the agent's).
+    """
+    pos = frames.pos
+    k, B = pos.shape[:2]
+    m = k - 1
+    contact = np.zeros((m, B), bool)
+    if idx.size == 0 or m == 0:
+        return contact
+    T = scene.n_frames
+    r = params.agent_radius + params.ped_radius
+    every = idx.size == B
+    f0, col, stride = (s.frame, s.col, frames.stride) if every else (s.frame[idx], s.col[idx], frames.stride[idx])
+    end_pos = pos[-1] if every else pos[-1, idx]                                          # [n, 2]
+    reach = m * stride + r + _REACH_MARGIN                                               # [n] m
+    # Everyone on screen at f + k (a padding slot's step is NaN, a masked one's distance inf) ...
+    fr = np.minimum(f0 + k, T)
+    bound = reach[:, None].astype(np.float32) + np.float32(m) * scene.frame_step_max[fr]
+    row, slot = np.nonzero((after.ped_d2 if every else after.ped_d2[idx]) < bound * bound)
+    pair_row, pair_col = [row], [scene.frame_slots_padded[fr[row], slot].astype(np.int64)]
+    # ... and whoever leaves in f + 1 … f + k − 1: one contiguous run of the columns ordered by last frame.
+    last_sorted = scene.last[scene.by_last]
+    lo = np.searchsorted(last_sorted, f0 + 1, side="left")
+    count = np.searchsorted(last_sorted, f0 + m, side="right") - lo
+    if count.any():
+        row = np.repeat(np.arange(idx.size), count)
+        gone = scene.by_last[np.repeat(lo, count) + np.arange(row.size) - np.repeat(np.cumsum(count) - count, count)]
+        d = scene.positions[scene.last[gone], gone].astype(np.float64) - end_pos[row]
+        keep = (gone != col[row]) & (np.hypot(d[:, 0], d[:, 1]) < reach[row] + m * scene.step_max[gone])
+        pair_row.append(row[keep])
+        pair_col.append(gone[keep])
+    row, c = np.concatenate(pair_row), np.concatenate(pair_col)
+    if row.size == 0:
+        return contact
+    ep = row if every else idx[row]
+    at = f0[row][:, None] + np.arange(1, k)                                             # [M, k − 1]
+    cell = np.minimum(at, T - 1) * scene.n_peds + c[:, None]                             # flat [frame, column]
+    present = scene.present.reshape(-1)[cell] & (at < T)
+    rel = scene.positions.reshape(-1, 2)[cell] - pos[:-1, ep].transpose(1, 0, 2).astype(np.float32)
+    hit = present & (rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1] < r * r)
+    where = (np.arange(m)[None, :] * B + ep[:, None])[hit]
+    return np.bincount(where, minlength=m * B).reshape(m, B) > 0
+
+
+def _advance(scene: Scene, s: EnvState, frames: _Frames, params: EnvParams,
+             terminate_on_collision: bool) -> tuple[EnvState, Observation]:
+    """Move every running episode through frames f + 1 … f + k and absorb it at its first terminal frame.
+
+    ``frames``: where each running episode would be at each frame. Contacts, the goal and the horizon
+    are checked at every frame (the held frames with :func:`_held_contacts`, the last one with the
+    observation that is returned); an episode that ends at frame j stays there. The result is exactly
+    that of k one-frame steps.
+    Finished episodes do not move.
+    """
+    pos, heading, speed, k = frames.pos, frames.heading, frames.speed, frames.k
+    B = s.batch
     alive = ~s.done
-    a2 = alive[:, None]
-    xmin, ymin, xmax, ymax = scene.bounds
-    pos = np.where(a2, np.clip(pos, [xmin, ymin], [xmax, ymax]), s.pos)
-    new = replace(
-        s,
-        pos=pos,
-        heading=np.where(alive, heading, s.heading),
-        prev_heading=s.heading,
-        speed=np.where(alive, speed, s.speed),
-        frame=s.frame + alive,
-        t=s.t + alive,
-    )
-    obs = _observe(scene, new)
+    every = bool(alive.all())
+    g2 = params.goal_radius ** 2
+    cols = np.arange(B)
+
+    def moved(end: np.ndarray) -> EnvState:
+        last = np.maximum(end - 1, 0)
+        p, h, v = pos[last, cols], heading[last, cols], speed[last, cols]
+        if not every:
+            p, h, v = np.where(alive[:, None], p, s.pos), np.where(alive, h, s.heading), np.where(alive, v, s.speed)
+        return replace(s, pos=p, heading=h, prev_heading=s.heading, speed=v, frame=s.frame + end, t=s.t + end)
+
+    end = np.where(alive, k, 0)                   # frames each episode moves
+    new = moved(end)
+    obs = _observe(scene, new)                    # at f + k: the result of every episode that does not stop earlier
+    early = np.zeros((k - 1, B), bool)            # contact at the held frames f + 1 … f + k − 1
+    if k > 1:
+        early = _held_contacts(scene, s, frames, cols if every else np.flatnonzero(alive), obs, params)
+        dg = pos[:-1] - s.goal
+        ends = (np.einsum("jbc,jbc->jb", dg, dg) <= g2) | (s.t + np.arange(1, k)[:, None] >= s.horizon)
+        if terminate_on_collision:
+            ends |= early
+        ends &= alive
+        stopped = ends.any(axis=0)
+        if stopped.any():
+            end = np.where(stopped, ends.argmax(axis=0) + 1, end)
+            new = moved(end)
+            # Their observation at the frame they stopped (the pedestrian arrays are this call's own).
+            rows = np.flatnonzero(stopped)
+            _, there = take(scene, new, rows)
+            for name in _PEDESTRIAN_FIELDS:
+                getattr(obs, name)[rows] = getattr(there, name)
+            obs = replace(obs, pos=new.pos, heading=new.heading, speed=new.speed)
     contact = in_contact(obs, params) & alive
-    event = contact_starts(contact, s.in_contact)
     dg = new.pos - new.goal
-    reached = (np.einsum("bc,bc->b", dg, dg) <= params.goal_radius ** 2) & alive
+    reached = (np.einsum("bc,bc->b", dg, dg) <= g2) & alive
     collided = contact & terminate_on_collision
     at_goal = reached & ~collided
     truncated = alive & ~collided & ~at_goal & (new.t >= new.horizon)
-    reason = s.reason.copy()
-    reason[at_goal] = Reason.GOAL
-    reason[collided] = Reason.COLLISION
-    reason[truncated] = Reason.TIMEOUT
+    # Contact events (rising edges) over the frames an episode moved: the held ones, then its last one.
+    before = np.concatenate([s.in_contact[None], early])                               # [k, B]: frames 0 … k − 1
+    held = np.arange(1, k)[:, None] < end                                              # [k − 1, B]
+    events = (contact_starts(early, before[:-1]) & held).sum(axis=0)
+    events += contact_starts(contact, before[np.maximum(end - 1, 0), cols])
+    reason = np.where(at_goal, Reason.GOAL, np.where(collided, Reason.COLLISION,
+                      np.where(truncated, Reason.TIMEOUT, s.reason))).astype(np.int8)
     new = replace(
         new,
         done=s.done | collided | at_goal | truncated,
@@ -323,11 +426,10 @@ def _advance(scene: Scene, s: EnvState, pos: np.ndarray, heading: np.ndarray, sp
         at_goal=s.at_goal | at_goal,
         collided=s.collided | collided,
         in_contact=np.where(alive, contact, s.in_contact),
-        contacts=s.contacts + event,
-        ever_collided=s.ever_collided | contact,
+        contacts=s.contacts + events,
+        ever_collided=s.ever_collided | contact | (early & held).any(axis=0),
     )
-    obs = replace(obs, heading=new.heading, prev_heading=new.prev_heading, speed=new.speed, pos=new.pos,
-                  at_goal=new.at_goal, collided=new.collided, done=new.done)
+    obs = replace(obs, at_goal=new.at_goal, collided=new.collided, done=new.done)
     return new, obs
 
 
@@ -349,16 +451,62 @@ def check_actions(actions: np.ndarray, batch: int) -> np.ndarray:
     return a
 
 
+def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams, frames: int) -> _Frames:
+    """``actions`` at the first frame, then the keep action, for ``frames`` frames.
+
+    h ← wrap(h + Δh), v ← clip(v + Δv, 0, v_max), p ← clip(p + v·dt·(cos h, sin h)) to the scene
+    bounds, frame after frame: the float operations of one-frame steps. When the keep action leaves
+    heading and speed exactly as they are (a fixed point, the usual case), the held positions are
+    one cumulative sum of the same displacement: sequential additions, and a bound once crossed
+    stays the clipped value, so the result is the same to the bit.
+    """
+    lo, hi = np.array(scene.bounds[:2]), np.array(scene.bounds[2:])
+    table, keep = params.actions, params.actions.keep
+
+    def one(h, v, p, a):
+        h = wrap_angle(h + table.dh[a])
+        v = np.clip(v + table.dv[a], 0.0, params.v_max)
+        d = (v * params.dt)[:, None] * np.stack([np.cos(h), np.sin(h)], axis=1)
+        return h, v, d, np.clip(p + d, lo, hi)
+
+    h, v, d, p = one(s.heading, s.speed, s.pos, actions)
+    stride = v * params.dt                          # the keep action holds the speed; clipping only shortens a step
+    if frames == 1:
+        return _Frames(p[None], h[None], v[None], stride)
+    h2, v2, d2, _ = one(h, v, p, keep)
+    if np.array_equal(h2, h) and np.array_equal(v2, v):
+        steps = np.broadcast_to(d, (frames, *d.shape)).copy()
+        steps[0] = p
+        return _Frames(np.clip(np.cumsum(steps, axis=0), lo, hi), np.broadcast_to(h, (frames, h.size)),
+                       np.broadcast_to(v, (frames, v.size)), stride)
+    pos, heading, speed = [p], [h], [v]
+    for _ in range(frames - 1):
+        h, v, _, p = one(h, v, p, keep)
+        pos.append(p)
+        heading.append(h)
+        speed.append(v)
+    return _Frames(np.stack(pos), np.stack(heading), np.stack(speed), stride)
+
+
 def step(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
          terminate_on_collision: bool | None = None) -> tuple[EnvState, Observation]:
     """Apply one action per episode: h ← wrap(h + Δh), v ← clip(v + Δv, 0, v_max), p ← p + v·dt·(cos h, sin h)."""
     a = check_actions(actions, s.batch)
     toc = params.terminate_on_collision if terminate_on_collision is None else terminate_on_collision
-    heading = wrap_angle(s.heading + params.actions.dh[a])
-    speed = np.clip(s.speed + params.actions.dv[a], 0.0, params.v_max)
-    c, si = np.cos(heading), np.sin(heading)
-    pos = s.pos + (speed * params.dt)[:, None] * np.stack([c, si], axis=1)
-    return _advance(scene, s, pos, heading, speed, params, toc)
+    return _advance(scene, s, _held_motion(scene, s, a, params, 1), params, toc)
+
+
+def _ground_truth_frames(scene: Scene, s: EnvState, frames: int) -> _Frames:
+    """The replaced pedestrians' own motion at frames f + 1 … f + k: positions (clipped to the bounds),
+    heading (direction of motion, held while it stands still) and speed."""
+    xmin, ymin, xmax, ymax = scene.bounds
+    at = s.frame[None] + np.arange(1, frames + 1)[:, None]
+    pos, heading, speed = ground_truth_motion(scene, s.col, at)
+    moving = speed > SPEED_EPS
+    # Heading held while standing: the last frame (or the state before the step) with a motion.
+    last = np.maximum.accumulate(np.where(moving, np.arange(frames)[:, None], -1), axis=0)
+    heading = np.where(last >= 0, np.take_along_axis(heading, np.maximum(last, 0), axis=0), s.heading[None])
+    return _Frames(np.clip(pos, [xmin, ymin], [xmax, ymax]), heading, speed, scene.step_max[s.col])
 
 
 def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
@@ -367,38 +515,27 @@ def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[Env
     Heading is the pedestrian's direction of motion, held while it stands still. Contacts
     are counted but never terminate a demonstration: the data is what it is.
     """
-    pos, heading, speed = ground_truth_motion(scene, s.col, s.frame + 1)
-    heading = np.where(speed > SPEED_EPS, heading, s.heading)
-    return _advance(scene, s, pos, heading, speed, params, terminate_on_collision=False)
-
-
-def _hold(s: EnvState, obs: Observation, before: EnvState, params: EnvParams,
-          move: Callable[[EnvState], tuple[EnvState, Observation]]) -> tuple[EnvState, Observation]:
-    """Run ``move`` for the remaining k − 1 frames of a decision; ``prev_heading`` = heading at the decision."""
-    for _ in range(params.control_every - 1):
-        if s.done.all():
-            break
-        s, obs = move(s)
-    s = replace(s, prev_heading=before.heading)
-    return s, replace(obs, prev_heading=s.prev_heading)
+    return _advance(scene, s, _ground_truth_frames(scene, s, 1), params, terminate_on_collision=False)
 
 
 def step_decision(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
                   terminate_on_collision: bool | None = None) -> tuple[EnvState, Observation]:
     """One policy decision: ``actions`` at the first frame, then course and speed kept for k − 1 frames.
 
-    Contacts and the goal are checked every frame; an episode that ends inside the interval is
-    absorbed where it ended. With ``control_every`` = 1 this is :func:`step`.
+    All k frames in one call: the held motion in closed form, contacts and the goal checked every
+    frame, an episode that ends inside the interval absorbed where it ended; bit-identical to k
+    one-frame :func:`step` calls. ``prev_heading`` is the heading at the decision. With
+    ``control_every`` = 1 this is :func:`step`.
     """
-    new, obs = step(scene, s, actions, params, terminate_on_collision)
-    keep = np.full(s.batch, params.actions.keep, np.int64)
-    return _hold(new, obs, s, params, lambda st: step(scene, st, keep, params, terminate_on_collision))
+    a = check_actions(actions, s.batch)
+    toc = params.terminate_on_collision if terminate_on_collision is None else terminate_on_collision
+    return _advance(scene, s, _held_motion(scene, s, a, params, params.control_every), params, toc)
 
 
 def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
     """k frames of the replaced pedestrian's own motion: the demonstration seen at decision instants."""
-    new, obs = step_ground_truth(scene, s, params)
-    return _hold(new, obs, s, params, lambda st: step_ground_truth(scene, st, params))
+    return _advance(scene, s, _ground_truth_frames(scene, s, params.control_every), params,
+                    terminate_on_collision=False)
 
 
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:

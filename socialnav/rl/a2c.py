@@ -40,7 +40,7 @@ from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation, Reason
 from socialnav.features.core import FeatureSet
-from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.rl.networks import PolicyNet, RewardNet, replayed_hidden
 from socialnav.rl.slots import EpisodeSlots, RewardFn, Transition
 
 
@@ -142,6 +142,9 @@ class A2C:
         self.rewards = torch.zeros((n, B), dtype=torch.float32)
         self.dones = torch.zeros((n, B), dtype=torch.float32)
         self.values = torch.zeros((n, B), dtype=torch.float32)
+        # The shared layer's pre- and post-activation of every rollout state: the update's backward reuses them.
+        self.z = torch.zeros((n, B, policy.hidden), dtype=torch.float32)
+        self.h = torch.zeros((n, B, policy.hidden), dtype=torch.float32)
 
     @property
     def state(self) -> EnvState:
@@ -161,7 +164,9 @@ class A2C:
         for i in range(self.cfg.n_steps):
             phi_t = torch.from_numpy(self.slots.phi).to(torch.float32)
             self.obs[i] = phi_t
-            logits, value = self.policy(phi_t.to(self.device))
+            z, h = self.policy.hidden_layer(phi_t.to(self.device))
+            logits, value = self.policy.heads(h)
+            self.z[i], self.h[i] = z.cpu(), h.cpu()
             self.values[i] = value.cpu()
             probs = torch.softmax(logits.double(), dim=-1).cpu().numpy()
             actions = sample_actions(probs, self.rng)
@@ -206,7 +211,10 @@ class A2C:
         b_obs = self.obs.reshape(-1, self.features.dim).to(self.device)
         b_actions = self.actions.reshape(-1).to(self.device)
         b_returns = returns.reshape(-1).to(self.device)
-        logits, b_values = self.policy(b_obs)
+        hidden = self.policy.hidden
+        b_hidden = replayed_hidden(self.policy, self.z.reshape(-1, hidden).to(self.device),
+                                   self.h.reshape(-1, hidden).to(self.device), b_obs)
+        logits, b_values = self.policy.heads(b_hidden)
         logp = F.log_softmax(logits, dim=-1)
         entropy = -(logp.exp() * logp).sum(-1).mean()
         chosen = logp.gather(1, b_actions[:, None]).squeeze(1)

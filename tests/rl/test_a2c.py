@@ -132,3 +132,27 @@ def test_a2c_learns_to_walk_to_a_goal_ahead(walkers):
     assert np.mean(before.reason == Reason.GOAL) < 0.5
     assert np.mean(after.reason == Reason.GOAL) >= 0.9
     assert stats.episodes > 0 and np.isfinite(stats.policy_loss)
+
+
+def test_the_update_reuses_the_rollouts_hidden_layer_with_the_same_gradients():
+    # replayed_hidden stands in for policy.shared(x) from the (z, h) the rollout computed batch by batch:
+    # the loss's gradients must equal those of recomputing the layer on the whole batch, bit for bit.
+    from socialnav.rl.networks import replayed_hidden
+
+    gen = torch.Generator().manual_seed(3)
+    policy = PolicyNet(66, 64, generator=gen)
+    x = (torch.rand(640, 66, generator=gen) < 0.3).float()
+    target = torch.randn(640, generator=gen)
+
+    def loss(logits, value):
+        return (torch.log_softmax(logits, -1)[:, 5] * target).mean() + ((value - target) ** 2).mean()
+
+    loss(*policy(x)).backward()
+    expected = [p.grad.clone() for p in policy.parameters()]
+    policy.zero_grad()
+    with torch.no_grad():
+        parts = [policy.hidden_layer(x[i:i + 64]) for i in range(0, 640, 64)]
+    z, h = (torch.cat([part[j] for part in parts]) for j in (0, 1))
+    loss(*policy.heads(replayed_hidden(policy, z, h, x))).backward()
+    for want, p in zip(expected, policy.parameters()):
+        assert torch.equal(want, p.grad)
