@@ -20,12 +20,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# Up to the features with dvc, the train matrix on every core (socialnav train-all commits each
-# finished run to dvc.lock), then the rest with dvc: a second `make repro` does nothing.
+# Every stale stage of dvc.yaml in dependency order on every core; each is recorded in dvc.lock as it
+# finishes (socialnav repro: DVC's stages and rules, run in parallel). A second `make repro` does nothing.
 repro: setup
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro features
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav train-all
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/dvc repro
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro
 
 # Two workers (the CI machine has 2 cores), each test file on one of them: module fixtures are built once.
 TEST_WORKERS ?= 2

@@ -151,3 +151,8 @@ record:
 report:
   confidence: 0.95           # confidence level of report intervals
   recordings_per_kind: 3     # recordings linked per kind (worst collisions, longest drift, successes)
+
+runner:                      # how `socialnav repro` (make repro) runs the stale stages of dvc.yaml; no stage reads it
+  executor: local            # local (worker processes on this machine) | ray (one task per stage on a Ray cluster)
+  workers: null              # local worker processes (null: every core)
+  ray_address: null          # Ray cluster address for executor ray (null: $RAY_ADDRESS)

@@ -1,4 +1,4 @@
-"""The `socialnav` command: one sub-command per DVC stage, plus `record`, `view` and `bench`.
+"""The `socialnav` command: one sub-command per DVC stage, plus `repro`, `record`, `view`, `bench` and `ablate`.
 
 Each command loads params.yaml, calls one stage function in `pipeline.<stage>` and
 returns. Heavy imports happen inside the commands so `--help` stays instant.
@@ -155,16 +155,20 @@ def train(
          timings=timings)
 
 
-@app.command("train-all")
-def train_all(
-    workers: Optional[int] = typer.Option(None, min=1, help="worker processes (default: train.workers, else every "
+@app.command()
+def repro(
+    targets: Optional[list[str]] = typer.Argument(None, help="stages to bring up to date, with what they depend on: "
+                                                  "names (train, evaluate_learned), addresses (train@irl_risk-0) or "
+                                                  "patterns ('train@*'); default: every stage"),
+    workers: Optional[int] = typer.Option(None, min=1, help="worker processes (default: runner.workers, else every "
                                           "core)"),
+    dry: bool = typer.Option(False, "--dry", help="only list the stages and whether DVC finds them stale"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Run every stale train@<method>-<seed> stage of dvc.yaml in parallel and commit them to dvc.lock."""
-    from pipeline import train_all as stage
+    """Run the stale stages of dvc.yaml in dependency order on every core, each recorded in dvc.lock as it ends."""
+    from pipeline import repro as stage
 
-    _run(stage.run, _params(params), repo_dir=Path("."), workers=workers)
+    _run(stage.run, _params(params), repo_dir=Path("."), targets=targets or None, workers=workers, dry=dry)
 
 
 @app.command()

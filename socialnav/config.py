@@ -298,6 +298,15 @@ class RlConfig(Section):
 class TrainConfig(Section):
     """The train stage: which methods and seeds, where, on what hardware."""
 
+    @model_validator(mode="before")
+    @classmethod
+    def _moved(cls, data: object) -> object:
+        moved = sorted(k for k in ("executor", "workers", "ray_address") if isinstance(data, dict) and k in data)
+        if moved:
+            raise ValueError(f"train.{moved[0]} is now runner.{moved[0]} (socialnav repro runs every stale stage, "
+                             "not only training)")
+        return data
+
     scenes: Annotated[list[str], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003"], min_length=1,
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
@@ -310,14 +319,18 @@ class TrainConfig(Section):
     max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, description="torch threads per process")
-    executor: Literal["local", "ray"] = Field("local", description="how `socialnav train-all` runs the stale "
-                                              "train stages: local = worker processes on this machine; ray = "
-                                              "tasks on an existing Ray cluster")
-    workers: int | None = Field(None, ge=1, description="local train-all worker processes (null: every core)")
-    ray_address: str | None = Field(None, description="Ray cluster address for executor ray (null: $RAY_ADDRESS)")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed: smallest SVF difference (paper Sec. V-B) or highest "
         "training goal rate of the greedy SVF rollout (ties: smaller SVF difference)")
+
+
+class RunnerConfig(Section):
+    """How ``socialnav repro`` runs the stale stages of dvc.yaml (``make repro``); no stage reads it."""
+
+    executor: Literal["local", "ray"] = Field("local", description="local: worker processes on this machine; "
+                                              "ray: one task per stage on an existing Ray cluster")
+    workers: int | None = Field(None, ge=1, le=1024, description="local worker processes (null: every core)")
+    ray_address: str | None = Field(None, description="Ray cluster address for executor ray (null: $RAY_ADDRESS)")
 
 
 class PotentialFieldConfig(Section):
@@ -411,6 +424,7 @@ class Params(Section):
     eval: EvalConfig = Field(default_factory=EvalConfig)
     record: RecordConfig = Field(default_factory=RecordConfig)
     report: ReportConfig = Field(default_factory=ReportConfig)
+    runner: RunnerConfig = Field(default_factory=RunnerConfig)
 
     @model_validator(mode="after")
     def _registered(self) -> Params:

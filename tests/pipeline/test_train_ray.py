@@ -1,4 +1,4 @@
-"""`train-all` on a real 2-node Ray cluster (executor ray), checkpoints equal to a sequential run.
+"""`socialnav repro` on a real 2-node Ray cluster (runner.executor ray), checkpoints equal to a sequential run.
 
 Ray binds to the machine's interface unless it runs in a network namespace that has only the
 loopback interface, so this test runs only there: ``make test-ray`` installs the ray extra and
@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from tests.pipeline.test_dvc_e2e import BIN, _run, _tiny_params, tiny_repo  # noqa: F401 - fixture
-from tests.pipeline.test_train_all import TRAIN, _same_run
+from tests.pipeline.test_repro import TRAIN, _same_run
 
 ray = pytest.importorskip("ray", reason="the ray extra is not installed (make test-ray)")
 PORT = 6391
@@ -54,12 +54,13 @@ def test_the_matrix_on_a_two_node_cluster_equals_a_sequential_run(cluster, tiny_
     finally:
         ray.shutdown()
     raw = _tiny_params()
-    raw["train"].update({**TRAIN, "executor": "ray", "ray_address": cluster})
+    raw["train"].update(TRAIN)
+    raw["runner"].update({"executor": "ray", "ray_address": cluster})
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
-    _run(["dvc", "repro", "features"], root)
-    out = _run(["socialnav", "train-all"], root)
-    assert "4 of 4 train stage(s) stale; a Ray cluster" in out and out.count(": done in") == 4, out
-    assert "0 of 4" in _run(["socialnav", "train-all"], root)
+    out = _run(["socialnav", "repro", "train"], root)
+    assert "a Ray cluster" in out and sum(f"train@{m}-{s}: done in" in out for m in TRAIN["methods"]
+                                          for s in TRAIN["seeds"]) == 4, out
+    assert "0 of" in _run(["socialnav", "repro", "train"], root)
     for method, seed in (("irl_risk", 1), ("rl_risk", 0)):
         seq = root / f"sequential_{method}_{seed}"
         _run(["socialnav", "train", "--method", method, "--seed", str(seed), "--scenes", "data/scenes",
@@ -67,4 +68,4 @@ def test_the_matrix_on_a_two_node_cluster_equals_a_sequential_run(cluster, tiny_
         _same_run(root / f"data/models/{method}/seeds/seed_{seed}", seq)
     lock = yaml.safe_load((root / "dvc.lock").read_text())["stages"]
     assert {f"train@{m}-{s}" for m in TRAIN["methods"] for s in TRAIN["seeds"]} <= set(lock)
-    assert (root / ".train-all" / "train_irl_risk-0.log").is_file()     # each worker's output kept
+    assert (root / ".socialnav-repro" / "train_irl_risk-0.log").is_file()     # each worker's output kept

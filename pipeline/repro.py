@@ -1,0 +1,282 @@
+"""Command `repro`: every stale stage of dvc.yaml, in dependency order, on every core (or a Ray cluster).
+
+``dvc repro`` runs one stage after another, so on a machine with N cores N − 1 idle while the
+train matrix and the evaluations run. This command computes the same thing with DVC as the
+record: it reads the stage graph and the stale stages from DVC, and runs each stage's ``cmd``
+(exactly dvc.yaml's) once every stage it depends on has finished, up to ``runner.workers`` at a
+time (default: every core; each training process uses ``train.num_threads`` torch threads). A
+stage goes through DVC's own steps: its non-persistent outputs are removed first, and once its
+command has succeeded ``dvc commit`` records it in dvc.lock at once (its outputs go to the cache),
+so a killed run keeps everything that finished. A stage downstream of one that ran is checked
+again before it runs (DVC's rule: outputs that came back byte-identical leave it up to date).
+
+A stage whose command fails (killed, out of memory) is run once more: training resumes from its
+last checkpoint, so the retry ends where an uninterrupted run would. A stage that fails twice
+stops only the stages that depend on it; everything else still runs, and the command ends with
+an error naming both lists.
+
+``runner.executor: ray`` sends the commands, one Ray task of one CPU each, to an existing Ray
+cluster (``runner.ray_address``, else ``$RAY_ADDRESS``); the nodes must see this repository at
+the same path (one machine, or a shared file system); dvc.lock is still written here. Ray is an
+optional extra (``pip install -e '.[ray]'``) and, on these machines, runs inside a network
+namespace (``make test-ray``). Nothing here listens on a network port: local workers are child
+processes of this command.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from dataclasses import dataclass, field
+from fnmatch import fnmatchcase
+from pathlib import Path
+
+from tqdm import tqdm
+
+from socialnav.config import Params
+from socialnav.errors import InputError
+
+RETRIES = 1
+LOG_DIR = ".socialnav-repro"   # one log per stage (git-ignored)
+
+
+@dataclass(frozen=True)
+class Job:
+    stage: str          # DVC's address of the stage, e.g. train@irl_risk-0
+    cmd: str            # dvc.yaml's command for it
+
+
+@dataclass
+class Plan:
+    """The stages to consider, in dependency order, with what each waits for and whether DVC calls it stale."""
+
+    order: list[str]
+    cmd: dict[str, str]
+    upstream: dict[str, set[str]]
+    stale: set[str]
+    skipped_frozen: set[str] = field(default_factory=set)
+
+    def downstream_of(self, stage: str) -> set[str]:
+        """Every planned stage that depends on ``stage``, directly or not."""
+        found: set[str] = set()
+        frontier = {stage}
+        while frontier:
+            nxt = {s for s in self.order if self.upstream[s] & frontier} - found
+            found |= nxt
+            frontier = nxt
+        return found
+
+
+def plan(repo_dir: Path, targets: list[str] | None = None) -> Plan:
+    """The stages of ``targets`` (DVC addresses or shell-style patterns such as ``train@*``; default every stage)
+    and all they depend on, in an order where every stage comes after its dependencies."""
+    import networkx as nx
+    from dvc.repo import Repo
+
+    with Repo(str(repo_dir)) as repo:
+        graph = repo.index.graph               # edges run from a stage to the stages it depends on
+        stages = {s.addressing: s for s in graph.nodes if s.cmd}
+        if targets:
+            chosen = {a for a in stages if any(fnmatchcase(a, t) or a.split("@")[0] == t for t in targets)}
+            unknown = [t for t in targets if not any(fnmatchcase(a, t) or a.split("@")[0] == t for a in stages)]
+            if unknown:
+                raise InputError(f"repro: no stage of dvc.yaml matches {unknown}; stages: "
+                                 f"{sorted({a.split('@')[0] for a in stages})}")
+            for a in list(chosen):
+                chosen |= {s.addressing for s in nx.descendants(graph, stages[a]) if s.cmd}
+        else:
+            chosen = set(stages)
+        order = [s.addressing for s in reversed(list(nx.topological_sort(graph))) if s.addressing in chosen]
+        upstream = {a: {u.addressing for u in graph.successors(stages[a]) if u.addressing in chosen} for a in order}
+        frozen = {a for a in order if stages[a].frozen}
+        status = repo.status(targets=[a for a in order if a not in frozen]) if order else {}
+    return Plan(order=[a for a in order if a not in frozen], cmd={a: stages[a].cmd for a in order},
+                upstream={a: upstream[a] - frozen for a in order if a not in frozen},
+                stale={a for a in order if a in status}, skipped_frozen=frozen)
+
+
+def _log(log_dir: Path, job: Job) -> Path:
+    return log_dir / f"{job.stage.replace('@', '_')}.log"
+
+
+def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int, float]:
+    """Run one stage's command; returns its exit code and seconds. Output goes to ``<log_dir>/<stage>.log``."""
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
+    t0 = time.perf_counter()
+    with open(_log(log_dir, job), "ab") as out:
+        code = subprocess.run(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out,
+                              stderr=subprocess.STDOUT).returncode
+    return code, time.perf_counter() - t0
+
+
+class _Local:
+    """Worker processes on this machine; threads of this process only wait on them."""
+
+    def __init__(self, workers: int) -> None:
+        self.pool = ThreadPoolExecutor(max_workers=workers)
+
+    def submit(self, job: Job, repo_dir: Path, threads: int, log_dir: Path) -> Future:
+        return self.pool.submit(_run_job, job, repo_dir, threads, log_dir)
+
+    def wait(self, handles: list) -> list:
+        return list(wait(handles, return_when=FIRST_COMPLETED)[0])
+
+    def result(self, handle: Future) -> tuple[int, float]:
+        return handle.result()
+
+    def close(self) -> None:
+        self.pool.shutdown()
+
+
+class _Ray:
+    """One Ray task (one CPU) per stage command, on an existing cluster."""
+
+    def __init__(self, address: str | None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise InputError("runner.executor: ray needs the ray extra (pip install -e '.[ray]')") from None
+        address = address or os.environ.get("RAY_ADDRESS")
+        if not address:
+            raise InputError("runner.executor: ray needs a cluster: set runner.ray_address or $RAY_ADDRESS")
+        self.ray = ray
+        ray.init(address=address, log_to_driver=False)
+        self.task = ray.remote(num_cpus=1)(_run_job)
+
+    def submit(self, job: Job, repo_dir: Path, threads: int, log_dir: Path):
+        return self.task.remote(job, repo_dir, threads, log_dir)
+
+    def wait(self, handles: list) -> list:
+        return self.ray.wait(handles, num_returns=1)[0]
+
+    def result(self, handle) -> tuple[int, float]:
+        try:
+            return self.ray.get(handle)
+        except self.ray.exceptions.RayError:      # the task's worker died: a failed run, retried once
+            return -1, 0.0
+
+    def close(self) -> None:
+        self.ray.shutdown()
+
+
+class _Dvc:
+    """DVC's side of running a stage by hand: remove its outputs first, commit it after, re-check staleness."""
+
+    def __init__(self, repo_dir: Path) -> None:
+        from dvc.repo import Repo
+
+        self.repo = Repo(str(repo_dir))
+
+    def _stage(self, address: str):
+        (stage,) = self.repo.stage.collect(address)
+        return stage
+
+    def is_stale(self, address: str) -> bool:
+        return address in self.repo.status(targets=[address])
+
+    def prepare(self, address: str) -> None:
+        """As ``dvc repro`` does before a command: remove the outputs that are not ``persist``."""
+        with self.repo.lock:
+            self._stage(address).remove_outs(ignore_remove=False, force=False)
+
+    def commit(self, address: str) -> None:
+        """Record the stage in dvc.lock and its outputs in the cache, as ``dvc repro`` does after a command."""
+        self.repo.commit(address, force=True)
+
+    def close(self) -> None:
+        self.repo.close()
+
+
+def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = None, workers: int | None = None,
+        dry: bool = False) -> dict[str, float]:
+    """Run every stale stage of ``targets`` (default: the whole DAG); ``{stage: seconds}`` of those that ran."""
+    cfg = params.runner
+    repo_dir = Path(repo_dir).resolve()
+    todo = plan(repo_dir, targets)
+    n_workers = workers or cfg.workers or os.cpu_count() or 1
+    where = f"{n_workers} worker(s)" if cfg.executor == "local" else "a Ray cluster"
+    print(f"repro: {len(todo.stale)} of {len(todo.order)} stage(s) stale (more may follow from those that run); "
+          f"{where}, {params.train.num_threads} torch thread(s) per training process")
+    if dry:
+        for address in todo.order:
+            print(f"  {'stale' if address in todo.stale else 'up to date':>10}  {address}")
+        return {}
+    log_dir = repo_dir / LOG_DIR
+    log_dir.mkdir(exist_ok=True)
+    done: dict[str, float] = {}
+    settled: set[str] = set()           # finished or found up to date
+    ran: set[str] = set()
+    failed: list[str] = []
+    blocked: set[str] = set()
+    tries = {a: 0 for a in todo.order}
+    dvc = _Dvc(repo_dir)
+    executor = None
+    bar = tqdm(total=len(todo.order), desc="repro", unit="stage")
+    running: dict = {}
+    try:
+        executor = _Local(n_workers) if cfg.executor == "local" else _Ray(cfg.ray_address)
+
+        def start(address: str) -> None:
+            job = Job(address, todo.cmd[address])
+            running[executor.submit(job, repo_dir, params.train.num_threads, log_dir)] = job
+
+        def schedule() -> None:
+            """Start every stage whose dependencies are settled (or settle it when DVC finds it up to date)."""
+            progress = True
+            while progress:
+                progress = False
+                busy = {j.stage for j in running.values()}
+                for address in todo.order:
+                    if address in settled or address in blocked or address in busy or address in failed:
+                        continue
+                    if not todo.upstream[address] <= settled:
+                        continue
+                    # DVC's rule: a stage whose dependencies were just rebuilt is checked again (identical outputs
+                    # leave it up to date); the others keep the status found at the start.
+                    stale = dvc.is_stale(address) if todo.upstream[address] & ran else address in todo.stale
+                    if stale:
+                        if cfg.executor == "local" and len(running) >= n_workers:
+                            return
+                        dvc.prepare(address)
+                        start(address)
+                        busy.add(address)
+                    else:
+                        settled.add(address)
+                        bar.update(1)
+                        progress = True
+
+        schedule()
+        while running:
+            for handle in executor.wait(list(running)):
+                job = running.pop(handle)
+                code, seconds = executor.result(handle)
+                tries[job.stage] += 1
+                if code == 0:
+                    dvc.commit(job.stage)
+                    done[job.stage] = seconds
+                    settled.add(job.stage)
+                    ran.add(job.stage)
+                    bar.update(1)
+                    tqdm.write(f"{job.stage}: done in {seconds:.0f} s, recorded in dvc.lock")
+                elif tries[job.stage] <= RETRIES:
+                    tqdm.write(f"{job.stage}: exit code {code}; retrying (training resumes from its last checkpoint)")
+                    start(job.stage)
+                else:
+                    failed.append(job.stage)
+                    stopped = todo.downstream_of(job.stage) - settled
+                    blocked |= stopped
+                    bar.update(1 + len(stopped))
+                    tqdm.write(f"{job.stage}: failed twice (exit code {code}; see {_log(log_dir, job)}); "
+                               f"{len(stopped)} stage(s) that depend on it will not run")
+            schedule()
+    finally:
+        bar.close()
+        if executor is not None:
+            executor.close()
+        dvc.close()
+    if failed:
+        raise InputError(f"repro: {len(failed)} stage(s) failed: {failed} (logs in {log_dir}); not run because they "
+                         f"depend on them: {sorted(blocked)}; the {len(done)} finished one(s) are recorded in dvc.lock")
+    return done

@@ -1,0 +1,164 @@
+"""`socialnav repro`: every stale stage of dvc.yaml in dependency order on several workers, each recorded in
+dvc.lock as it finishes, a failed stage retried once and stopping only its dependants, a killed worker resumed.
+
+The runner's rules on a hand-made DVC project of shell stages (seconds), then the real pipeline on a tiny
+copy of the repository (tests/pipeline/test_dvc_e2e.py's fixture shape): 2 methods × 2 seeds.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.pipeline.test_dvc_e2e import BIN, _ran, _run, _tiny_params, tiny_repo  # noqa: F401 - fixture
+from tests.support import same_run_bytes
+
+TRAIN = {"methods": ["irl_risk", "rl_risk"], "seeds": [0, 1], "max_peds": 6}
+
+
+# A DVC project of shell stages: b checks that a is already in dvc.lock when it starts (recorded as it
+# finished, not after the run), k kills itself the first time it runs, x always fails and y depends on it,
+# z depends on nothing.
+SHELL_STAGES = {
+    "a": {"cmd": "mkdir -p out && echo a > out/a.txt", "outs": ["out/a.txt"]},
+    "b": {"cmd": "grep -q '^  a:' dvc.lock && cat out/a.txt > out/b.txt", "deps": ["out/a.txt"],
+          "outs": ["out/b.txt"]},
+    "c": {"cmd": "mkdir -p out/c && cat out/b.txt > out/c/c.txt", "deps": ["out/b.txt"], "outs": ["out/c"]},
+    "k": {"cmd": "mkdir -p out && if [ ! -e killed-once ]; then touch killed-once; kill -9 $$; fi; echo k > out/k.txt",
+          "outs": ["out/k.txt"]},
+    "x": {"cmd": "exit 3", "outs": ["out/x.txt"]},
+    "y": {"cmd": "cat out/x.txt > out/y.txt", "deps": ["out/x.txt"], "outs": ["out/y.txt"]},
+    "z": {"cmd": "mkdir -p out && echo z > out/z.txt", "outs": ["out/z.txt"]},
+}
+
+
+def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
+    return subprocess.run(["socialnav", *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+def test_the_runner_follows_dvc_and_stops_only_what_depends_on_a_failure(tmp_path):
+    root = tmp_path / "shell"
+    root.mkdir()
+    _run(["git", "init", "-q"], root)
+    _run(["dvc", "init", "-q"], root)
+    _run(["dvc", "config", "core.analytics", "false"], root)
+    (root / "dvc.yaml").write_text(yaml.safe_dump({"stages": SHELL_STAGES}))
+    (root / "params.yaml").write_text("{}\n")
+    (root / "out" / "c").mkdir(parents=True)
+    (root / "out" / "c" / "stale.txt").write_text("from an earlier run")   # DVC removes an output before its stage
+    result = _cli(["repro", "--workers", "2"], root)
+    assert result.returncode == 2, result.stdout + result.stderr
+    error = [ln for ln in result.stderr.splitlines() if ln.startswith("error:")]
+    assert len(error) == 1 and "['x']" in error[0] and "['y']" in error[0], result.stderr
+    assert "k: exit code -9; retrying" in result.stdout and "k: done in" in result.stdout
+    lock = yaml.safe_load((root / "dvc.lock").read_text())["stages"]
+    assert set(lock) == {"a", "b", "c", "k", "z"}                             # b saw a in dvc.lock: it passed
+    assert sorted(p.name for p in (root / "out" / "c").iterdir()) == ["c.txt"]
+    # Mended, only the failed stage and its dependant run; then nothing is stale.
+    SHELL_STAGES["x"]["cmd"] = "mkdir -p out && echo x > out/x.txt"
+    (root / "dvc.yaml").write_text(yaml.safe_dump({"stages": SHELL_STAGES}))
+    result = _cli(["repro"], root)
+    assert result.returncode == 0, result.stderr
+    assert "2 of 7 stage(s) stale" in result.stdout
+    assert {ln.split(":")[0] for ln in result.stdout.splitlines() if "done in" in ln} == {"x", "y"}
+    assert "0 of 7 stage(s) stale" in _cli(["repro"], root).stdout
+    assert "Data and pipelines are up to date" in _run(["dvc", "status"], root)
+
+
+def test_a_target_brings_only_its_own_upstream(tmp_path):
+    root = tmp_path / "shell"
+    root.mkdir()
+    _run(["git", "init", "-q"], root)
+    _run(["dvc", "init", "-q"], root)
+    stages = {k: v for k, v in SHELL_STAGES.items() if k in "abcz"}
+    (root / "dvc.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    (root / "params.yaml").write_text("{}\n")
+    result = _cli(["repro", "b"], root)
+    assert result.returncode == 0, result.stderr
+    assert set(yaml.safe_load((root / "dvc.lock").read_text())["stages"]) == {"a", "b"}
+    bad = _cli(["repro", "nosuchstage"], root)
+    assert bad.returncode == 2 and "no stage of dvc.yaml matches ['nosuchstage']" in bad.stderr
+
+
+@pytest.fixture(scope="module")
+def matrix_repo(tiny_repo):  # noqa: F811 - the fixture imported above
+    raw = _tiny_params()
+    raw["train"].update(TRAIN)
+    raw["irl"].update({"iterations": 3})
+    (tiny_repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    _run(["git", "-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qam", "matrix"], tiny_repo)
+    return tiny_repo
+
+
+def _same_run(a: Path, b: Path) -> None:
+    """Byte-identical run folders: every checkpoint, history.tsv and run.json (no timings in any of them)."""
+    same_run_bytes(a, b, files=("history.tsv", "run.json"))
+
+
+@pytest.mark.slow
+def test_repro_runs_the_whole_pipeline_in_parallel_and_dvc_records_it(matrix_repo):
+    root = matrix_repo
+    out = _run(["socialnav", "repro", "--workers", "2"], root)
+    stages = set(yaml.safe_load((root / "dvc.lock").read_text())["stages"])
+    for stage in ("validate", "features@risk", "train@irl_risk-0", "train@rl_risk-1", "select@irl_risk",
+                  "evaluate_learned@rl_risk-students001", "evaluate_baseline@ground_truth-students001", "report"):
+        assert f"{stage}: done in" in out and stage in stages
+    assert "0 of" in _run(["socialnav", "repro"], root)
+    assert not _ran(_run(["dvc", "repro"], root))          # plain DVC agrees: nothing to do
+    # Determinism across executors: the same run as `socialnav train` alone, sequentially.
+    cmd = ["socialnav", "train", "--method", "irl_risk", "--seed", "1", "--scenes", "data/scenes",
+           "--features", "data/features", "--out", str(root / "sequential")]
+    _run(cmd, root)
+    _same_run(root / "data/models/irl_risk/seeds/seed_1", root / "sequential")
+
+
+@pytest.mark.slow
+def test_a_killed_worker_is_retried_and_ends_as_an_uninterrupted_run(matrix_repo):
+    root = matrix_repo
+    raw = yaml.safe_load((root / "params.yaml").read_text())
+    raw["irl"]["iterations"] = 6                      # stale again: every run extends from its checkpoint
+    (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
+    proc = subprocess.Popen(["socialnav", "repro", "train", "--workers", "2"], cwd=root, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    target = root / "data/models/irl_risk/seeds/seed_0/checkpoints/iter_4.pt"
+    deadline = time.time() + 300
+    while not target.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert target.exists(), "the run never reached iteration 4"
+    ps = subprocess.run(["pgrep", "-f", "socialnav train --method irl_risk --seed 0"], capture_output=True, text=True)
+    pids = [int(p) for p in ps.stdout.split() if int(p) != os.getpid()]
+    assert pids, "no worker process to kill"
+    for pid in pids:
+        os.kill(pid, signal.SIGKILL)
+    out, _ = proc.communicate(timeout=600)
+    assert proc.returncode == 0, out
+    assert "train@irl_risk-0: exit code" in out and "retrying" in out and "train@irl_risk-0: done in" in out
+    _run(["socialnav", "train", "--method", "irl_risk", "--seed", "0", "--scenes", "data/scenes", "--features",
+          "data/features", "--out", str(root / "uninterrupted")], root)
+    _same_run(root / "data/models/irl_risk/seeds/seed_0", root / "uninterrupted")
+
+
+@pytest.mark.slow
+def test_models_pushed_to_the_default_remote_come_back_and_nothing_reruns(matrix_repo):
+    root = matrix_repo
+    _run(["dvc", "repro"], root)
+    remote = (root / ".dvc" / "../../socialnav-dvc-remote").resolve()       # .dvc/config's default remote
+    assert "remote" in _run(["dvc", "remote", "list"], root)
+    _run(["dvc", "push"], root)
+    assert remote.is_dir() and any(remote.rglob("*"))
+    shutil.rmtree(root / "data" / "models")
+    shutil.rmtree(root / ".dvc" / "cache")
+    _run(["dvc", "pull"], root)
+    assert (root / "data/models/irl_risk/selected.json").is_file()
+    assert (root / "data/models/rl_risk/seeds/seed_1/history.tsv").is_file()
+    ran = _ran(_run(["dvc", "repro"], root))
+    assert not ran, f"after dvc pull, dvc repro reran {ran}"
