@@ -1,20 +1,28 @@
 """`socialnav bench`: throughput of the hot paths, printed as a table and as JSON.
 
-Figures, all single process on the CPU:
-- ``env``: agent-steps/s of ``step`` alone and of ``step`` + each feature set, B = every
-  pedestrian of the scene in lock-step (430 for students003), random actions, collisions
-  not terminating (so the batch stays full);
-- ``svf``: seconds for the expert SVF (ground-truth rollouts + counting) and for one agent
-  SVF pass of a greedy (untrained) policy over every pedestrian;
-- ``a2c``: seconds per A2C update at B = all pedestrians; ``irl``: one IRL iteration at the
-  params' budget;
-- ``eval``: seconds to evaluate potential_field and ground_truth on students001 (410 episodes,
-  drift included), and to write a Rerun recording of every ground-truth episode, with sizes;
-- ``gym`` (the gym / sb3 extras; skipped without them): agent-steps/s of the raw lock-step
-  ``step_decision`` + risk features (as ``env``: collisions not terminating) against the Gymnasium
-  adapter (``socialnav.gym``: training episodes, handcrafted reward, autoreset) and SB3's VecEnv over
-  the same slots, at 1 frame per decision and at ``env.control_every``, B = every pedestrian; the
-  ratio adapter / raw; and seconds per PPO update (``rl.solver: sb3_ppo``) at the params' budget.
+``socialnav bench --json bench.json`` writes these keys, stable from one version to the next (a
+key is null when its group was not run; ``socialnav bench --against old.json`` prints the ratio of
+each to an earlier file, measured on the same machine):
+
+- ``decision_step_per_s`` (group ``env``): decisions per second of ``step_decision`` + the risk
+  features at ``env.control_every`` frames per decision, every pedestrian of the scene in
+  lock-step (B = 430 for students003), random actions, collisions not terminating;
+- ``a2c_decisions_per_s`` (``a2c``): ``rl.n_steps`` × B decisions / the seconds of one A2C update
+  (rollout with policy inference and the learned reward, then the gradient step) of irl_risk;
+- ``ppo_decisions_per_s`` (``gym``, with the sb3 extra): the same for one SB3 PPO update;
+- ``svf_pass_s`` (``svf``): one agent-SVF pass: a greedy lock-step rollout of an untrained policy
+  from every pedestrian of the scene, counted;
+- ``irl_iteration_s`` (``irl``): one MEDIRL iteration at the params' budget
+  (``irl.rl_updates_per_iter`` A2C updates, the SVF pass, the reward update);
+- ``evaluate_episodes_per_s`` (``eval``): episodes per second of evaluating potential_field on
+  students001 with drift at every ``eval.drift_segments``, no recordings;
+- ``record`` (``record``): the evaluate stage on students001 (potential_field, 410 episodes) with
+  ``record.episodes: all`` against ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off),
+  ``files``, ``mean_kb``.
+
+Every other figure (each feature set, the expert SVF, the Gymnasium adapter, …) is under ``details``.
+Each figure is the best (or, for updates, the median) of a few repeats, single process, one torch
+thread (``train.num_threads``).
 """
 
 from __future__ import annotations
@@ -33,10 +41,12 @@ from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, reset, step
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.io import write_json
+from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
 
-GROUPS = ("env", "svf", "a2c", "irl", "eval", "gym")
+GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym")
+STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_s", "svf_pass_s", "irl_iteration_s",
+               "evaluate_episodes_per_s", "record")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
@@ -76,7 +86,28 @@ def bench_env(scene: Scene, params: Params, steps: int) -> dict:
             return time.perf_counter() - t0
 
         out["step" if name is None else f"step+{name}"] = steps * cols.size / _best_of(once)
+    out["step_decision+risk"] = bench_decisions(scene, params, steps)
     return out
+
+
+def bench_decisions(scene: Scene, params: Params, steps: int) -> float:
+    """Decisions/s of ``step_decision`` + risk features at ``env.control_every``, all pedestrians in lock-step."""
+    from socialnav.env.replay import step_decision
+
+    env = EnvParams.from_config(params.env, fps=scene.fps)
+    fs = make_feature_set("risk", params.features, env)
+    cols = np.arange(scene.n_peds)
+    actions = np.random.default_rng(0).integers(0, 35, (max(steps // env.control_every, 10), cols.size))
+
+    def once() -> float:
+        s, _ = reset(scene, cols, env)
+        t0 = time.perf_counter()
+        for a in actions:
+            s, obs = step_decision(scene, s, a, env, terminate_on_collision=False)
+            fs(obs)
+        return time.perf_counter() - t0
+
+    return actions.size / _best_of(once, 5)
 
 
 def bench_svf(scene: Scene, params: Params) -> dict:
@@ -115,28 +146,55 @@ def bench_svf(scene: Scene, params: Params) -> dict:
 
 
 def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | None,
-        json_out: Path | None) -> dict:
+        json_out: Path | None, against: Path | None = None) -> dict:
     groups = list(what or GROUPS)
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         raise InputError(f"unknown bench group(s) {unknown}; expected some of {list(GROUPS)}")
+    old = _read_against(against) if against is not None else None
+    if json_out is not None:
+        ensure_writable_dir(Path(json_out).parent, "the benchmark figures")
+    import platform
+
     import torch
 
     torch.set_num_threads(params.train.num_threads)
     sc = _scene(params, scenes, scene)
-    result: dict = {"scene": scene, "batch": int(sc.n_peds), "steps": steps, "cpu_count": os.cpu_count(),
-                    "torch_threads": torch.get_num_threads()}
+    details: dict = {}
     if "env" in groups:
-        result["agent_steps_per_s"] = bench_env(sc, params, steps)
+        details["agent_steps_per_s"] = bench_env(sc, params, steps)
     if "svf" in groups:
-        result["svf"] = bench_svf(sc, params)
-    extra = _optional_benches(sc, params, groups, scenes, steps)
-    result.update(extra)
-    _print_table(result)
-    print(json.dumps(result, indent=2))
+        details["svf"] = bench_svf(sc, params)
+    details.update(_optional_benches(sc, params, groups, scenes, steps))
+    training, evaluation, gym = details.get("training", {}), details.get("evaluation", {}), details.get("gym", {})
+    result: dict = {
+        "date": time.strftime("%Y-%m-%d"), "scene": scene, "batch": int(sc.n_peds),
+        "control_every": params.env.control_every, "cpu_count": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(), "machine": platform.processor() or platform.machine(),
+        "decision_step_per_s": details.get("agent_steps_per_s", {}).get("step_decision+risk"),
+        "a2c_decisions_per_s": training.get("a2c_agent_steps_per_s"),
+        "ppo_decisions_per_s": gym.get("sb3_ppo_agent_steps_per_s"),
+        "svf_pass_s": details.get("svf", {}).get("agent_svf_s"),
+        "irl_iteration_s": training.get("irl_iteration_s"),
+        "evaluate_episodes_per_s": evaluation.get("evaluate_episodes_per_s"),
+        "record": details.pop("record", None),
+        "details": details,
+    }
+    _print_table(result, old)
     if json_out is not None:
         write_json(json_out, result)
     return result
+
+
+def _read_against(path: Path) -> dict:
+    """An earlier ``--json`` file (its stable keys), InputError naming it otherwise."""
+    try:
+        old = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path}: cannot read an earlier bench --json file ({e})") from None
+    if not isinstance(old, dict) or not any(k in old for k in STABLE_KEYS):
+        raise InputError(f"{path}: expected a `socialnav bench --json` file with keys {list(STABLE_KEYS)}")
+    return old
 
 
 def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: Path, steps: int = 200) -> dict:
@@ -145,6 +203,8 @@ def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: P
         out["training"] = bench_training(scene, params, a2c="a2c" in groups, irl="irl" in groups)
     if "eval" in groups:
         out["evaluation"] = bench_evaluation(_scene(params, scenes, "students001"), params)
+    if "record" in groups:
+        out["record"] = bench_record(_scene(params, scenes, "students001"), params)
     if "gym" in groups:
         out["gym"] = bench_gym(scene, params, steps)
     return out
@@ -289,6 +349,7 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
                                            features=params.features, baselines=params.baselines, cfg=params.eval,
                                            progress=False)
         out[f"evaluate_{method}_s"] = time.perf_counter() - t0
+    out["evaluate_episodes_per_s"] = scene.n_peds / out["evaluate_potential_field_s"]
     from socialnav.viz.recording import write_recordings
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -302,13 +363,61 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
     return out
 
 
-def _print_table(result: dict) -> None:
-    print(f"socialnav bench — scene {result['scene']}, B = {result['batch']} lock-step episodes, "
-          f"{result['steps']} steps, torch threads {result['torch_threads']}")
-    rows = [(k, f"{v:>12,.0f} agent-steps/s") for k, v in result.get("agent_steps_per_s", {}).items()]
+def bench_record(scene: Scene, params: Params, method: str = "potential_field") -> dict:
+    """The evaluate stage (``pipeline.evaluate.run``) on one scene with every episode recorded against none."""
+    import tempfile
+
+    from pipeline import evaluate
+
+    out: dict = {"dataset": scene.name, "method": method,
+                 "episodes": min(scene.n_peds, params.eval.max_peds or scene.n_peds)}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "scenes").mkdir()
+        scene.to_table().to_parquet(root / "scenes" / f"{scene.name}.parquet")
+        (root / "scenes" / f"{scene.name}.json").write_text(json.dumps(scene.metadata()))
+        p = params.model_copy(update={"eval": params.eval.model_copy(update={"datasets": {scene.name: [scene.name]}})})
+        times: dict[str, list[float]] = {"none": [], "all": []}
+        for rnd in range(2):                       # alternated, so a change in the machine's load hits both
+            for mode in ("none", "all"):
+                q = p.model_copy(update={"record": p.record.model_copy(update={"episodes": mode})})
+                rec = root / f"rec_{mode}_{rnd}"
+                t0 = time.perf_counter()
+                evaluate.run(q, method, scene.name, root / "scenes", root / f"eval_{mode}_{rnd}",
+                             recordings=rec if mode == "all" else None, progress=False)
+                times[mode].append(time.perf_counter() - t0)
+        files = sorted((root / "rec_all_0").glob("*.rrd"))
+        out.update(off_s=min(times["none"]), on_s=min(times["all"]), files=len(files),
+                   mean_kb=float(np.mean([f.stat().st_size for f in files]) / 1024) if files else 0.0)
+    out["ratio"] = out["on_s"] / out["off_s"]
+    return out
+
+
+def _print_table(result: dict, old: dict | None = None) -> None:
+    print(f"socialnav bench {result['date']} — scene {result['scene']}, B = {result['batch']} lock-step episodes, "
+          f"{result['control_every']} frames per decision, torch threads {result['torch_threads']}")
+    for key in STABLE_KEYS:
+        value = result.get(key)
+        if key == "record" and value:
+            line = (f"{value['off_s']:.1f} s off, {value['on_s']:.1f} s on ({value['ratio']:.2f}x, "
+                    f"{value['files']} files, {value['mean_kb']:.1f} KB each)")
+            ratio = ""
+            if old and isinstance(old.get("record"), dict):
+                ratio = f"   (was {old['record'].get('ratio', float('nan')):.2f}x)"
+            print(f"  {key:<24} {line}{ratio}")
+            continue
+        if value is None:
+            continue
+        text = f"{value:>12,.0f}" if value >= 1000 else f"{value:>12.3f}"
+        ratio = ""
+        if old and isinstance(old.get(key), (int, float)) and old[key]:
+            faster = value / old[key] if key.endswith("_per_s") else old[key] / value
+            ratio = f"   {faster:5.2f}x as fast as {old[key]:,.3g}"
+        print(f"  {key:<24} {text}{ratio}")
+    print("  details:")
+    rows = [(k, v) for k, v in result["details"].get("agent_steps_per_s", {}).items()]
     for group in ("svf", "training", "evaluation", "gym"):
-        rows += [(k, f"{v:>12,.0f}" if v >= 1000 else f"{v:>12.3f}") for k, v in result.get(group, {}).items()
-                 if isinstance(v, float)]
+        rows += [(k, v) for k, v in result["details"].get(group, {}).items() if isinstance(v, float)]
     width = max((len(k) for k, _ in rows), default=10)
     for k, v in rows:
-        print(f"  {k:<{width}}  {v}")
+        print(f"    {k:<{width}}  {v:>12,.0f}" if v >= 1000 else f"    {k:<{width}}  {v:>12.3f}")

@@ -282,14 +282,17 @@ def bench(
                                 "if missing)"),
     scene: str = typer.Option("students003", help="scene to benchmark on"),
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
-    what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval, gym"),
-    json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file"),
+    what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval, record, gym"),
+    json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file "
+                                            "(stable keys: pipeline/bench.py)"),
+    against: Optional[Path] = typer.Option(None, help="an earlier --json file: print each figure's ratio to it"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Print agent-steps/s of step and step+features, SVF, A2C and evaluation timings (JSON + table)."""
+    """Throughput of the hot paths: decisions/s, A2C and PPO updates, SVF pass, IRL iteration, evaluation, recording."""
     from pipeline import bench as stage
 
-    _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out)
+    _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out,
+         against=against)
 
 
 @app.command()

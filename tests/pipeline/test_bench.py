@@ -7,6 +7,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from pipeline.bench import STABLE_KEYS
 from pipeline.cli import app
 
 
@@ -17,11 +18,37 @@ def test_bench_env_prints_table_and_json(tmp_path, mirror, monkeypatch):
                                       "--json", str(out)])
     assert result.exit_code == 0, result.output
     figures = json.loads(out.read_text())
-    assert figures["batch"] == 430
-    names = set(figures["agent_steps_per_s"])
-    assert names == {"step", "step+risk", "step+risk_ext", "step+sam_gc", "step+vasquez_f1_gc", "step+vasquez_f3_gc"}
-    assert all(v > 0 for v in figures["agent_steps_per_s"].values())
-    assert "step+risk" in result.output and "agent-steps/s" in result.output
+    assert figures["batch"] == 430 and figures["control_every"] == 10
+    # The stable keys are always there; those of groups that did not run are null.
+    assert set(STABLE_KEYS) <= set(figures)
+    assert figures["decision_step_per_s"] > 0
+    assert all(figures[k] is None for k in STABLE_KEYS if k != "decision_step_per_s")
+    names = set(figures["details"]["agent_steps_per_s"])
+    assert names == {"step", "step+risk", "step+risk_ext", "step+sam_gc", "step+vasquez_f1_gc", "step+vasquez_f3_gc",
+                     "step_decision+risk"}
+    assert all(v > 0 for v in figures["details"]["agent_steps_per_s"].values())
+    assert "decision_step_per_s" in result.output and "step+risk" in result.output
+    # --against an earlier file prints the ratio of each figure to it.
+    old = {**figures, "decision_step_per_s": figures["decision_step_per_s"] / 2}
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    again = CliRunner().invoke(app, ["bench", "--scenes", str(tmp_path / "none"), "--steps", "3", "--what", "env",
+                                     "--against", str(tmp_path / "old.json")])
+    assert again.exit_code == 0 and "x as fast as" in again.output, again.output
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    bad = CliRunner().invoke(app, ["bench", "--what", "env", "--against", str(tmp_path / "bad.json")])
+    assert bad.exit_code == 2 and "expected a `socialnav bench --json` file" in bad.output
+
+
+def test_bench_record_group_times_evaluation_with_and_without_recordings(tmp_path, mirror, monkeypatch):
+    from pipeline.bench import bench_record
+    from socialnav.config import Params
+    from socialnav.data.vsp import load_vsp_scene
+
+    params = Params.model_validate({"eval": {"max_peds": 3, "drift_segments": [10], "bootstrap": 10}})
+    scene = load_vsp_scene(mirror / "students001.vsp", "students001", params.data).scene
+    figures = bench_record(scene, params)
+    assert figures["files"] == 3 and figures["mean_kb"] > 1
+    assert figures["on_s"] > 0 and figures["off_s"] > 0 and figures["ratio"] == figures["on_s"] / figures["off_s"]
 
 
 def test_bench_unknown_group():
