@@ -12,6 +12,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
     params:
       - params.yaml:
     outs:
@@ -25,6 +26,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data/fetch.py
     params:
       - data.scenes
@@ -41,6 +43,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data
     params:
       - data
@@ -58,6 +61,7 @@ stages:
         - socialnav/config.py
         - socialnav/errors.py
         - socialnav/io.py
+        - socialnav/methods.py
         - socialnav/data/scene.py
       params:
         - eval.datasets.${key}
@@ -75,6 +79,7 @@ stages:
         - socialnav/config.py
         - socialnav/errors.py
         - socialnav/io.py
+        - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
@@ -101,6 +106,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
@@ -148,6 +154,7 @@ stages:
         - socialnav/config.py
         - socialnav/errors.py
         - socialnav/io.py
+        - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/irl/selection.py
       params:
@@ -173,6 +180,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
@@ -224,6 +232,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
@@ -273,6 +282,7 @@ stages:
         - socialnav/config.py
         - socialnav/errors.py
         - socialnav/io.py
+        - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
@@ -301,6 +311,7 @@ stages:
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
+      - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/report
     params:   # every section: the report prints the params hash of the whole file

@@ -58,6 +58,7 @@ env:
   init_motion: pedestrian    # pedestrian (its initial heading and speed) | rest (speed 0)
   terminate_on_collision: true  # end *training* episodes at a collision (evaluation never does)
   control_every: 10          # frames per decision of a learned policy, held in between (10 = 2.5 Hz; 1 = the paper's 25 Hz)
+  decide_on: interval        # also decide at once when the risk changes: interval (never) | new_high (a risk bin becomes high) | any_change (a bin changes level); training, SVFs, evaluation and the _k<N> baselines
 
 features:
   sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc]  # feature sets to precompute
@@ -135,7 +136,8 @@ eval:
     students001: [students001]
     zara: [crowds_zara01, crowds_zara02, crowds_zara03]
     students003: [students003]
-  baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth]  # baselines to evaluate (learned methods: train.methods)
+  baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth,  # deciding every frame
+              potential_field_k10, social_force_k10, orca_k10, straight_to_goal_k10]  # deciding every 10 frames, as the learned policies (<controller>_k<N>)
   drift_segments: [10, 25, 50, 100, 200]  # drift segment lengths S_T, frames
   intimate: 0.45             # intimate-space radius, m
   personal: 1.2              # personal-space radius, m

@@ -70,6 +70,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     from socialnav.irl.medirl import Medirl, train
     from socialnav.irl.selection import best_row
     from socialnav.irl.svf import collect_states
+    from socialnav.methods import method_spec
 
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
@@ -87,7 +88,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
                                   trajectories=tr, svf=tr.svf()).first(params.train.max_peds))
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
     t0 = time.perf_counter()
-    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method != "rl_risk",
+    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method_spec(method).learns_reward,
                      rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
     run_dir = MethodModels(Path(work) / variant, method).run(seed)
     rows, _ = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,

@@ -16,9 +16,9 @@ each to an earlier file, measured on the same machine):
   (``irl.rl_updates_per_iter`` A2C updates, the SVF pass, the reward update);
 - ``evaluate_episodes_per_s`` (``eval``): episodes per second of evaluating potential_field on
   students001 with drift at every ``eval.drift_segments``, no recordings;
-- ``record`` (``record``): the evaluate stage on students001 (potential_field, 410 episodes) with
-  ``record.episodes: all`` against ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off),
-  ``files``, ``mean_kb``.
+- ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
+  included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
+  ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``.
 
 Every other figure (each feature set, the expert SVF, the Gymnasium adapter, …) is under ``details``.
 Each figure is the best (or, for updates, the median) of a few repeats, single process, one torch
@@ -364,28 +364,36 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
 
 
 def bench_record(scene: Scene, params: Params, method: str = "potential_field") -> dict:
-    """The evaluate stage (``pipeline.evaluate.run``) on one scene with every episode recorded against none."""
+    """The evaluate stage (``socialnav evaluate``, a process each) on one scene with every episode recorded
+    against none, alternated, best of two each."""
+    import subprocess
+    import sys
     import tempfile
 
-    from pipeline import evaluate
+    import yaml
 
-    out: dict = {"dataset": scene.name, "method": method,
-                 "episodes": min(scene.n_peds, params.eval.max_peds or scene.n_peds)}
+    n = min(scene.n_peds, params.eval.max_peds or scene.n_peds)
+    out: dict = {"dataset": scene.name, "method": method, "episodes": n}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         (root / "scenes").mkdir()
         scene.to_table().to_parquet(root / "scenes" / f"{scene.name}.parquet")
         (root / "scenes" / f"{scene.name}.json").write_text(json.dumps(scene.metadata()))
-        p = params.model_copy(update={"eval": params.eval.model_copy(update={"datasets": {scene.name: [scene.name]}})})
         times: dict[str, list[float]] = {"none": [], "all": []}
         for rnd in range(2):                       # alternated, so a change in the machine's load hits both
             for mode in ("none", "all"):
-                q = p.model_copy(update={"record": p.record.model_copy(update={"episodes": mode})})
-                rec = root / f"rec_{mode}_{rnd}"
+                raw = params.model_dump(mode="json", by_alias=True)
+                raw["eval"]["datasets"] = {scene.name: [scene.name]}
+                raw["record"]["episodes"] = mode
+                (root / "params.yaml").write_text(yaml.safe_dump(raw))
+                cmd = [sys.executable, "-m", "pipeline.cli", "evaluate", "--method", method, "--dataset", scene.name,
+                       "--scenes", str(root / "scenes"), "--out", str(root / f"eval_{mode}_{rnd}"),
+                       "--recordings", str(root / f"rec_{mode}_{rnd}"), "-p", str(root / "params.yaml")]
                 t0 = time.perf_counter()
-                evaluate.run(q, method, scene.name, root / "scenes", root / f"eval_{mode}_{rnd}",
-                             recordings=rec if mode == "all" else None, progress=False)
+                done = subprocess.run(cmd, capture_output=True, text=True)
                 times[mode].append(time.perf_counter() - t0)
+                if done.returncode != 0:
+                    raise InputError(f"bench record: socialnav evaluate failed: {done.stderr.strip()[-500:]}")
         files = sorted((root / "rec_all_0").glob("*.rrd"))
         out.update(off_s=min(times["none"]), on_s=min(times["all"]), files=len(files),
                    mean_kb=float(np.mean([f.stat().st_size for f in files]) / 1024) if files else 0.0)

@@ -343,3 +343,7 @@ def ablate(
 
 def main() -> None:  # pragma: no cover
     sys.exit(app())
+
+
+if __name__ == "__main__":  # pragma: no cover - `python -m pipeline.cli` (socialnav bench runs stages so)
+    main()

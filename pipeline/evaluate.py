@@ -25,16 +25,17 @@ from contextlib import ExitStack
 from pathlib import Path
 
 from socialnav.artifacts import EvalFolder, ScenesFolder, Selection
-from socialnav.config import LEARNED_METHODS, METHODS, Params
+from socialnav.config import METHODS, Params
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
 from socialnav.io import ensure_writable_dir
+from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
 def checkpoints(params: Params, method: str, selection: Path | None,
                 runs: Path | None) -> tuple[dict[int, Path | None], int]:
     """``({seed: checkpoint}, recorded seed)``: train.seeds of the selection, or ``{0: None}`` for a baseline."""
-    if method not in LEARNED_METHODS:
+    if not is_learned(method):
         if selection is not None or runs is not None:
             raise InputError(f"{method} is a baseline: it takes no --selection and no --runs")
         return {0: None}, 0
@@ -49,8 +50,8 @@ def checkpoints(params: Params, method: str, selection: Path | None,
 def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, selection: Path | None = None,
         runs: Path | None = None, recordings: Path | None = None, progress: bool = True) -> dict:
     """Evaluate ``method`` on ``dataset``: write episodes.parquet and metrics.json into ``out``; return the metrics."""
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)}")
+    if not is_method(method):
+        raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
     if dataset not in params.eval.datasets:
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
     ck, recorded_seed = checkpoints(params, method, selection, runs)

@@ -16,10 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from socialnav.artifacts import MethodModels, ScenesFolder, Selection
-from socialnav.config import LEARNED_METHODS, METHODS, EvalConfig, Params
+from socialnav.config import METHODS, EvalConfig, Params
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_episode
+from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
 def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path) -> Scene:
@@ -39,7 +40,7 @@ def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scene
 
 def checkpoint(method: str, seed: int, models: Path) -> Path | None:
     """The selected checkpoint of ``seed`` (None for a baseline)."""
-    if method not in LEARNED_METHODS:
+    if not is_learned(method):
         return None
     trained = MethodModels(Path(models), method)
     return Selection.read(trained.selection, method).checkpoints(trained.runs, [seed])[seed]
@@ -63,8 +64,8 @@ def run(params: Params, method: str, dataset: str, ped: int, seed: int, scene: s
     """Write the recording of one episode into ``out``; return its path."""
     from socialnav.viz.recording import recording_name, write_recording
 
-    if method not in METHODS:
-        raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)}")
+    if not is_method(method):
+        raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
     sc = find_scene(params.eval, dataset, ped, scene, Path(scenes))
     trace = evaluate_episode(method, dataset, sc, ped, seed, checkpoint(method, seed, Path(models)),
                              env=params.env, features=params.features, baselines=params.baselines,

@@ -18,6 +18,7 @@ from importlib import metadata
 from pathlib import Path
 
 from socialnav.config import Params, params_hash
+from socialnav.methods import is_learned
 from socialnav.report.build import ReportInputs, build_report
 from socialnav.report.results import discover_methods, load_eval, load_recordings, load_scenes, load_training
 
@@ -52,7 +53,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
     datasets = dict(params.eval.datasets)
     methods = discover_methods(eval_dir, known)
     results = load_eval(eval_dir, methods, list(datasets))
-    learned = [m for m in methods if m in params.train.methods or m.startswith(("irl_", "rl_"))]
+    learned = [m for m in methods if is_learned(m)]
     scene_names = list(dict.fromkeys(list(params.train.scenes) + [s for v in datasets.values() for s in v]))
     return ReportInputs(
         methods=methods,

@@ -27,6 +27,7 @@ from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir
 from socialnav.irl.expert import load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
+from socialnav.methods import method_spec
 
 
 def fingerprint(params: Params, method: str, seed: int) -> str:
@@ -87,7 +88,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     rng = np.random.default_rng(seed)
     generator = torch.Generator().manual_seed(seed)
     trainer = Medirl(scene, expert, env_params, feature_set, params.irl, params.rl,
-                     learn_reward=method != "rl_risk", rng=rng, generator=generator, device=cfg.device)
+                     learn_reward=method_spec(method).learns_reward, rng=rng, generator=generator, device=cfg.device)
 
     run_dir = RunFolder(Path(out))
     bar = tqdm(total=params.irl.iterations + 1, desc=f"{method} seed {seed}", unit="iter")

@@ -20,8 +20,9 @@ from pathlib import Path
 import pandas as pd
 
 from socialnav.artifacts import recordings_folder, scene_layer_path
-from socialnav.config import LEARNED_METHODS, METHODS, Params
+from socialnav.config import METHODS, Params
 from socialnav.errors import InputError
+from socialnav.methods import SCHEDULED_FORM, is_learned, is_method, method_order
 
 MARGIN = 2.0      # m around the episodes' paths in the first view of the scene
 
@@ -37,11 +38,11 @@ def find_episodes(recordings: Path, dataset: str, ped: int, methods: list[str] |
     Raises InputError when there are none, naming what was looked for, or when the pedestrian id is
     in several scenes of the dataset and ``scene`` does not say which.
     """
-    unknown = sorted(set(methods or []) - set(METHODS))
+    unknown = sorted(m for m in methods or [] if not is_method(m))
     if unknown:
-        raise InputError(f"unknown method(s) {unknown}; expected some of {list(METHODS)}")
+        raise InputError(f"unknown method(s) {unknown}; expected some of {list(METHODS)} or {SCHEDULED_FORM}")
     frames = []
-    for method in methods or METHODS:
+    for method in methods or _indexed_methods(recordings, dataset):
         idx = recordings_folder(recordings, method, dataset).read_index()
         if idx is not None and len(idx):
             frames.append(idx.assign(method=method, dataset=dataset))
@@ -61,13 +62,19 @@ def find_episodes(recordings: Path, dataset: str, ped: int, methods: list[str] |
     scenes = sorted(rows["scene"].unique())
     if len(scenes) > 1:
         raise InputError(f"pedestrian {ped} is in several scenes of {dataset!r} ({scenes}): choose one with --scene")
-    order = {m: i for i, m in enumerate(METHODS)}
-    return rows.sort_values(["method", "seed"], key=lambda c: c.map(order) if c.name == "method" else c,
+    return rows.sort_values(["method", "seed"], key=lambda c: c.map(method_order) if c.name == "method" else c,
                             kind="stable").reset_index(drop=True)
 
 
+def _indexed_methods(recordings: Path, dataset: str) -> list[str]:
+    """Every method with a recordings folder for ``dataset`` (the scheduled baselines included)."""
+    root = Path(recordings)
+    names = [p.name for p in root.iterdir() if (p / dataset).is_dir() and is_method(p.name)] if root.is_dir() else []
+    return sorted(names, key=method_order)
+
+
 def _learned(rows: pd.DataFrame) -> list[str]:
-    return [m for m in rows["method"].unique() if m in LEARNED_METHODS]
+    return [m for m in rows["method"].unique() if is_learned(m)]
 
 
 def _span(rows: pd.DataFrame) -> tuple[int, int] | None:

@@ -18,6 +18,8 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from socialnav.methods import BASELINES, FEATURE_SETS, KNOWN, LEARNED, SCHEDULED_FORM, is_learned, method_spec
+
 # The six UCY scenes of the default scene registry (METHOD.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
 UCY_PINS = {
     "students001": ("students01", "9336fb77b6962caf5fa10eaece13c302c6012033558e41f7e07e33213b8c7b0d"),
@@ -31,17 +33,38 @@ UCY_SCENES = tuple(UCY_PINS)
 MAX_SEED = 2**32 - 1   # numpy's SeedSequence and torch.Generator both take it
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
-FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
-LEARNED_METHODS = ("irl_risk", "irl_risk_ext", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk")
-BASELINE_METHODS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
-METHODS = LEARNED_METHODS + BASELINE_METHODS
+LEARNED_METHODS = tuple(LEARNED)
+BASELINE_METHODS = tuple(BASELINES)
+METHODS = KNOWN   # the registry's named methods (scheduled baselines <controller>_k<N> come on top)
 
 
 def feature_set_of(method: str) -> str:
-    """The feature set a learned method reads: ``irl_<fs>`` → fs, ``rl_risk`` → risk; ValueError otherwise."""
-    if method not in LEARNED_METHODS:
+    """The feature set a learned method reads (``socialnav.methods``); ValueError otherwise."""
+    if not is_learned(method):
         raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
-    return "risk" if method == "rl_risk" else method.removeprefix("irl_")
+    return method_spec(method).feature_set
+
+
+def _methods(what: str, *, learned: bool | None) -> AfterValidator:
+    """Validator of a list of method names (``socialnav.methods``): known, of the right kind, none twice."""
+
+    def check(values: list[str]) -> list[str]:
+        bad = []
+        for v in values:
+            try:
+                spec = method_spec(v)
+            except ValueError:
+                known = list(LEARNED) if learned else list(BASELINES) if learned is False else list(KNOWN)
+                bad.append(f"unknown {what} {v!r}; expected one of {known}"
+                           + ("" if learned else f" or {SCHEDULED_FORM}"))
+                continue
+            if learned is not None and spec.learned != learned:
+                bad.append(f"{v!r} is {'a learned method' if spec.learned else 'a baseline'}, not a {what}")
+        if bad:
+            raise ValueError("; ".join(bad))
+        return _unique(what)(values)
+
+    return AfterValidator(check)
 
 
 def _known(names: tuple[str, ...], what: str) -> AfterValidator:
@@ -66,8 +89,8 @@ def _unique(what: str):
 
 
 FeatureSetNames = Annotated[list[str], _known(FEATURE_SETS, "feature set")]
-LearnedNames = Annotated[list[str], _known(LEARNED_METHODS, "learned method")]
-BaselineNames = Annotated[list[str], _known(BASELINE_METHODS, "baseline")]
+LearnedNames = Annotated[list[str], _methods("learned method", learned=True)]
+BaselineNames = Annotated[list[str], _methods("baseline", learned=False)]
 
 
 class Section(BaseModel):
@@ -185,6 +208,11 @@ class EnvConfig(Section):
     terminate_on_collision: bool = Field(True, description="end training episodes at a collision")
     control_every: int = Field(10, ge=1, le=250, description="frames per decision of a learned policy: the action "
                                "is held for this many frames (10 = 2.5 Hz; 1 = the paper's 25 Hz)")
+    decide_on: Literal["interval", "new_high", "any_change"] = Field(
+        "interval", description="when a policy also decides before control_every frames have passed: interval "
+        "(never), new_high (at once when a risk bin becomes high compared with the last decision), any_change (when "
+        "any risk bin changes level); training, both SVFs and evaluation use it, and so do the <controller>_k<N> "
+        "baselines (socialnav.features.events)")
 
     @field_validator("heading_deltas_deg")
     @classmethod
@@ -374,7 +402,9 @@ class EvalConfig(Section):
         description="evaluation dataset -> scenes pooled in it",
     )
     baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
-                                                          "straight_to_goal", "keep_course", "ground_truth"],
+                                                          "straight_to_goal", "keep_course", "ground_truth",
+                                                          "potential_field_k10", "social_force_k10", "orca_k10",
+                                                          "straight_to_goal_k10"],
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
     drift_segments: Annotated[list[Annotated[int, Field(ge=1)]], AfterValidator(_unique("drift segment"))] = Field(
         default_factory=lambda: [10, 25, 50, 100, 200], min_length=1,
@@ -402,7 +432,7 @@ class RecordConfig(Section):
         "scene layer per scene, so each file holds only its episode); sample: the first per_dataset episodes "
         "of the dataset plus up to per_dataset collided episodes from anywhere in it (best seed); none")
     per_dataset: int = Field(20, ge=0, description="episodes recorded per method and dataset with 'sample'")
-    methods: Annotated[list[str], _known(METHODS, "method")] | None = Field(
+    methods: Annotated[list[str], _methods("method", learned=None)] | None = Field(
         None, description="record only these methods (null: all evaluated)")
 
 

@@ -64,6 +64,44 @@ class Controller:
         raise ValueError(f"{self.name}: no learned reward")
 
 
+class DecisionSchedule:
+    """When each episode of a batch decides: every ``every`` frames since its last decision, and at once on a
+    risk event (``events``: ``socialnav.features.events.RiskEvents``, the rule of ``env.decide_on``).
+
+    The frame-by-frame twin of :func:`socialnav.env.replay.step_decision`'s hold, for evaluation:
+    ``decide(obs, state)`` is called at every frame of every running episode and says which decide
+    now (every episode at its first frame). Learned policies and the ``<controller>_k<N>`` baselines
+    use it, so both decide on the same schedule as training.
+    """
+
+    def __init__(self, every: int, events=None, feature_set: FeatureSet | None = None) -> None:
+        self.every, self.events, self.feature_set = int(every), events, feature_set
+        self._last: np.ndarray | None = None      # [B] frame (state.t) of each episode's last decision
+        self._levels: np.ndarray | None = None    # [B, 16] risk levels at it
+
+    def reset(self, state: EnvState) -> None:
+        self._last = None
+        self._levels = None
+
+    def take(self, idx: np.ndarray) -> None:
+        if self._last is not None:
+            self._last = self._last[idx]
+        if self._levels is not None:
+            self._levels = self._levels[idx]
+
+    def decide(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
+        """``[B]`` bool: which episodes decide at this frame (and remember it)."""
+        first = self._last is None
+        due = np.ones(state.batch, bool) if first else state.t - self._last >= self.every
+        if self.events is not None:
+            now = self.events.levels(obs, features, self.feature_set)
+            if not first:
+                due |= self.events.fires(now, self._levels)
+            self._levels = now if first else np.where(due[:, None], now, self._levels)
+        self._last = np.where(due, state.t, 0 if first else self._last)
+        return due
+
+
 class VelocityController(Controller):
     """A controller that wants a heading (rad) and a speed (m/s) per episode; the action follows."""
 

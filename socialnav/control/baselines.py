@@ -10,9 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from socialnav.config import OrcaConfig, PotentialFieldConfig, SocialForceConfig
-from socialnav.control.base import Controller, VelocityController, goal_direction, heading_speed
+from socialnav.control.base import Controller, DecisionSchedule, VelocityController, goal_direction, heading_speed
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation
+from socialnav.features.core import FeatureSet
+from socialnav.methods import scheduled_name
 
 # RVO2 arguments that do not change ORCA's behaviour here, so they are constants, not params.
 # Obstacle time horizon (s, RVO2's timeHorizonObst): the scenes have no static obstacles.
@@ -22,6 +24,38 @@ ORCA_OBSTACLE_HORIZON = 1.0
 ORCA_PEDESTRIAN_MAX_SPEED = 10.0
 # Margin (m) added to twice the neighbour distance between the grid cells of two episodes (class Orca).
 ORCA_CELL_MARGIN = 10.0
+
+
+class Scheduled(Controller):
+    """A velocity controller deciding on the learned policies' schedule (``<controller>_k<N>``).
+
+    It decides every N frames since its last decision, and at once at the risk events of
+    ``env.decide_on`` (:class:`~socialnav.control.base.DecisionSchedule`, the learned policies'
+    own), and keeps course and speed in between: the comparison at equal decision rates
+    (docs/method.md §2 "Control interval"). The inner controller still sees every frame (the social-force
+    walker integrates its velocity every dt); only its action is held.
+    """
+
+    def __init__(self, inner: Controller, every: int, events=None, risk_features: FeatureSet | None = None) -> None:
+        super().__init__(inner.env)
+        self.inner = inner
+        self.name = scheduled_name(inner.name, every)
+        self.feature_set = risk_features if events is not None else None   # the rollout passes them every frame
+        self.schedule = DecisionSchedule(every, events, self.feature_set)
+
+    def reset(self, scene: Scene, state: EnvState) -> None:
+        super().reset(scene, state)
+        self.inner.reset(scene, state)
+        self.schedule.reset(state)
+
+    def take(self, idx: np.ndarray) -> None:
+        self.inner.take(idx)
+        self.schedule.take(idx)
+
+    def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
+        actions = self.inner.act(obs, state)
+        decide = self.schedule.decide(obs, state, features)
+        return np.where(decide, actions, self.env.actions.keep).astype(np.int64)
 
 
 class KeepCourse(Controller):

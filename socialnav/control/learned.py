@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from socialnav.control.base import Controller
+from socialnav.control.base import Controller, DecisionSchedule
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation
 from socialnav.features.core import FeatureSet
@@ -15,15 +15,16 @@ from socialnav.rl.networks import PolicyNet, RewardNet
 
 
 class LearnedPolicy(Controller):
-    """Deterministic evaluation of a trained policy (METHOD.md §6: "the argmax action").
+    """Deterministic evaluation of a trained policy (docs/method.md §6: "the argmax action").
 
     ``reward_net`` (IRL methods) is carried along so the rollout can record the learned
     reward of every visited state.
 
-    With ``env.control_every`` = k > 1 the policy decides at steps t = 0, k, 2k, … of each
-    episode and keeps course and speed in between, exactly as it was trained
-    (:func:`socialnav.env.replay.step_decision`); the orientation-change feature at a decision
-    compares the heading with the one at the previous decision, as in training.
+    The policy decides on its training schedule (:class:`~socialnav.control.base.DecisionSchedule`):
+    every ``env.control_every`` frames and at the events of ``env.decide_on``, keeping course and
+    speed in between exactly as in training (:func:`socialnav.env.replay.step_decision`); the
+    orientation-change feature at a decision compares the heading with the one at the previous
+    decision, as in training.
     """
 
     def __init__(self, env: EnvParams, name: str, policy: PolicyNet, feature_set: FeatureSet,
@@ -38,13 +39,16 @@ class LearnedPolicy(Controller):
         self.feature_set = feature_set
         self.reward_net = None if reward_net is None else reward_net.to(self.device).eval()
         self.control_every = env.control_every
+        self.schedule = DecisionSchedule(env.control_every, feature_set.events, feature_set)
         self._decision_heading: np.ndarray | None = None   # [B] heading at each episode's last decision
 
     def reset(self, scene: Scene, state: EnvState) -> None:
         super().reset(scene, state)
+        self.schedule.reset(state)
         self._decision_heading = state.prev_heading.copy()
 
     def take(self, idx: np.ndarray) -> None:
+        self.schedule.take(idx)
         if self._decision_heading is not None:
             self._decision_heading = self._decision_heading[idx]
 
@@ -53,9 +57,9 @@ class LearnedPolicy(Controller):
         return self.policy.greedy(x).cpu().numpy().astype(np.int64)
 
     def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
-        if self.control_every == 1:
+        if self.control_every == 1 and self.feature_set.events is None:
             return self._greedy(self.feature_set(obs) if features is None else features)
-        decide = state.t % self.control_every == 0
+        decide = self.schedule.decide(obs, state, features)
         actions = np.full(state.batch, self.env.actions.keep, np.int64)
         if decide.any():
             prev = self._decision_heading if self._decision_heading is not None else obs.prev_heading

@@ -1,14 +1,23 @@
-"""``make_controller``: any evaluated method's controller by name (``socialnav.config.METHODS``)."""
+"""``make_controller``: any evaluated method's controller by name (the registry: ``socialnav.methods``)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from socialnav.config import BASELINE_METHODS, LEARNED_METHODS, METHODS, BaselinesConfig, FeaturesConfig
+from socialnav.config import BaselinesConfig, FeaturesConfig
 from socialnav.control.base import Controller
-from socialnav.control.baselines import GroundTruth, KeepCourse, Orca, PotentialField, SocialForce, StraightToGoal
+from socialnav.control.baselines import (
+    GroundTruth,
+    KeepCourse,
+    Orca,
+    PotentialField,
+    Scheduled,
+    SocialForce,
+    StraightToGoal,
+)
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
+from socialnav.methods import method_spec
 
 
 def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, features: FeaturesConfig,
@@ -16,10 +25,10 @@ def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, fea
     """The controller of ``method``.
 
     Args:
-        method: a name of ``socialnav.config.METHODS``.
+        method: a method of the registry (``socialnav.methods.method_spec``).
         env: the environment constants of the scene it will run in.
         baselines: the ``baselines`` params section (potential field, social force, ORCA).
-        features: the ``features`` params section (the feature set of a learned method).
+        features: the ``features`` params section (the feature set of a learned method, the risk events).
         checkpoint: learned methods load their policy (and reward net) from it
             (:func:`socialnav.rl.checkpoint.load_policy`).
         device: torch device of a learned policy.
@@ -27,7 +36,11 @@ def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, fea
     Raises InputError for an unknown method (naming the known ones) or a learned method without
     a checkpoint. Only learned methods import torch.
     """
-    if method in BASELINE_METHODS:
+    try:
+        spec = method_spec(method)
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    if not spec.learned:
         table = {
             "potential_field": lambda: PotentialField(env, baselines.potential_field),
             "social_force": lambda: SocialForce(env, baselines.social_force),
@@ -36,15 +49,19 @@ def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, fea
             "keep_course": lambda: KeepCourse(env),
             "ground_truth": lambda: GroundTruth(env),
         }
-        return table[method]()
-    if method in LEARNED_METHODS:
-        if checkpoint is None:
-            raise InputError(f"{method}: a learned method needs a checkpoint")
-        from socialnav.control.learned import LearnedPolicy
+        controller = table[spec.controller]()
+        if spec.decide_every is None:
+            return controller
         from socialnav.features.core import make_feature_set
-        from socialnav.rl.checkpoint import load_policy
 
-        policy, reward_net, meta = load_policy(Path(checkpoint))
-        fs = make_feature_set(meta["feature_set"], features, env)
-        return LearnedPolicy(env, method, policy, fs, reward_net, device=device)
-    raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)}")
+        risk = make_feature_set("risk", features, env)
+        return Scheduled(controller, spec.decide_every, risk.events, risk)
+    if checkpoint is None:
+        raise InputError(f"{method}: a learned method needs a checkpoint")
+    from socialnav.control.learned import LearnedPolicy
+    from socialnav.features.core import make_feature_set
+    from socialnav.rl.checkpoint import load_policy
+
+    policy, reward_net, meta = load_policy(Path(checkpoint))
+    fs = make_feature_set(meta["feature_set"], features, env)
+    return LearnedPolicy(env, method, policy, fs, reward_net, device=device)

@@ -49,7 +49,7 @@ class Scene:
         bounds: ``(xmin, ymin, xmax, ymax)`` metres over all positions.
         step_max: ``[P]`` float64 largest distance a pedestrian moves from one frame to the next, m.
         frame_step_max: ``[T + 1, K]`` float32 the same per slot of ``frame_slots_padded`` (NaN: no one).
-        by_last: ``[P]`` int64 columns in order of last frame (stable).
+        by_first, by_last: ``[P]`` int64 columns in order of first / last frame (stable).
     """
 
     name: str
@@ -67,6 +67,7 @@ class Scene:
     frame_slots_padded: np.ndarray = field(init=False, repr=False)
     step_max: np.ndarray = field(init=False, repr=False)
     frame_step_max: np.ndarray = field(init=False, repr=False)
+    by_first: np.ndarray = field(init=False, repr=False)
     by_last: np.ndarray = field(init=False, repr=False)
     bounds: tuple[float, float, float, float] = field(init=False)
 
@@ -110,13 +111,15 @@ class Scene:
         object.__setattr__(self, "frame_slots_padded", np.concatenate([slots, np.full((1, K), -1, np.int32)]))
         # What the environment's held frames need to skip pedestrians that cannot be touched in a decision
         # interval (socialnav.env.replay): each pedestrian's largest one-frame displacement (m, float64) and the
-        # columns ordered by last frame (those leaving inside an interval are one contiguous run of it).
+        # columns ordered by first and by last frame (those entering, or leaving, inside an interval are one
+        # contiguous run of them).
         step = np.diff(self.positions, axis=0)
         moved = np.where(self.present[1:] & self.present[:-1], np.hypot(step[..., 0], step[..., 1]), np.float32(0))
         step_max = moved.max(axis=0, initial=np.float32(0))
         object.__setattr__(self, "step_max", step_max.astype(np.float64))
         object.__setattr__(self, "frame_step_max", np.where(self.frame_slots_padded >= 0,
                                                             step_max[self.frame_slots_padded], np.float32(np.nan)))
+        object.__setattr__(self, "by_first", np.argsort(first, kind="stable"))
         object.__setattr__(self, "by_last", np.argsort(last, kind="stable"))
         object.__setattr__(self, "bounds", bounds)
 

@@ -27,6 +27,7 @@ decision instants; an episode of H_p frames has ``ceil(H_p / k)`` decisions
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum
 
@@ -37,6 +38,7 @@ from socialnav.data.scene import Scene
 from socialnav.env.actions import N_ACTIONS, ActionTable
 
 SPEED_EPS = 1e-6  # m/s: below this a pedestrian stands still (heading is held)
+DECIDE_ON = ("interval", "new_high", "any_change")   # env.decide_on: see socialnav.features.events
 
 
 class Reason(IntEnum):
@@ -62,6 +64,7 @@ class EnvParams:
     terminate_on_collision: bool
     actions: ActionTable
     control_every: int = 1    # frames per policy decision (the action is held in between)
+    decide_on: str = "interval"   # also decide at once on a risk event: interval (never) | new_high | any_change
 
     @classmethod
     def from_config(cls, cfg: EnvConfig, fps: float, **overrides: object) -> EnvParams:
@@ -71,7 +74,7 @@ class EnvParams:
             goal_radius=cfg.goal_radius, horizon_factor=cfg.horizon_factor, init_motion=cfg.init_motion,
             terminate_on_collision=cfg.terminate_on_collision,
             actions=ActionTable.from_deltas(cfg.heading_deltas_deg, cfg.speed_deltas),
-            control_every=cfg.control_every,
+            control_every=cfg.control_every, decide_on=cfg.decide_on,
         )
         values.update(overrides)
         return cls(**values)
@@ -289,8 +292,8 @@ def reset(
 
 
 @dataclass(frozen=True)
-class _Frames:
-    """Where each episode would be at frames f + 1 … f + k of a step if nothing ended it."""
+class HeldMotion:
+    """Where each episode would be at frames f + 1 … f + k of a step if nothing ended it (f = the state's frame)."""
 
     pos: np.ndarray       # float64 [k, B, 2], inside the scene bounds
     heading: np.ndarray   # float64 [k, B]
@@ -302,6 +305,11 @@ class _Frames:
         return self.heading.shape[0]
 
 
+HeldEvents = Callable[[Scene, EnvState, HeldMotion], np.ndarray]
+"""``events(scene, state, motion) -> bool [k − 1, B]``: the held frames f + 1 … f + k − 1 at which each episode's
+decision ends early, so that the policy decides again there (``env.decide_on``; ``socialnav.features.events``)."""
+
+
 # The fields of an Observation that come from the scene (the rest are the agent's state).
 _PEDESTRIAN_FIELDS = ("ped_pos", "ped_vel", "ped_mask", "ped_rel", "ped_d2")
 # A held frame's contact test skips a pedestrian only when it is provably out of reach; this absorbs the
@@ -309,7 +317,7 @@ _PEDESTRIAN_FIELDS = ("ped_pos", "ped_vel", "ped_mask", "ped_rel", "ped_d2")
 _REACH_MARGIN = 1e-3   # m
 
 
-def _held_contacts(scene: Scene, s: EnvState, frames: _Frames, idx: np.ndarray, after: Observation,
+def _held_contacts(scene: Scene, s: EnvState, frames: HeldMotion, idx: np.ndarray, after: Observation,
                    params: EnvParams) -> np.ndarray:
     """``[k − 1, B]`` bool: the agent of episode ``idx`` overlaps a pedestrian at the held frame f + j, j < k.
 
@@ -361,15 +369,16 @@ def _held_contacts(scene: Scene, s: EnvState, frames: _Frames, idx: np.ndarray, 
     return np.bincount(where, minlength=m * B).reshape(m, B) > 0
 
 
-def _advance(scene: Scene, s: EnvState, frames: _Frames, params: EnvParams,
-             terminate_on_collision: bool) -> tuple[EnvState, Observation]:
+def _advance(scene: Scene, s: EnvState, frames: HeldMotion, params: EnvParams,
+             terminate_on_collision: bool, events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
     """Move every running episode through frames f + 1 … f + k and absorb it at its first terminal frame.
 
     ``frames``: where each running episode would be at each frame. Contacts, the goal and the horizon
     are checked at every frame (the held frames with :func:`_held_contacts`, the last one with the
     observation that is returned); an episode that ends at frame j stays there. The result is exactly
-    that of k one-frame steps.
-    Finished episodes do not move.
+    that of k one-frame steps. ``events`` (when given) end a decision early, at a held frame where
+    the policy must decide again: the step stops there, the episode goes on. Finished episodes do
+    not move.
     """
     pos, heading, speed, k = frames.pos, frames.heading, frames.speed, frames.k
     B = s.batch
@@ -395,6 +404,8 @@ def _advance(scene: Scene, s: EnvState, frames: _Frames, params: EnvParams,
         ends = (np.einsum("jbc,jbc->jb", dg, dg) <= g2) | (s.t + np.arange(1, k)[:, None] >= s.horizon)
         if terminate_on_collision:
             ends |= early
+        if events is not None:
+            ends |= events(scene, s, frames)
         ends &= alive
         stopped = ends.any(axis=0)
         if stopped.any():
@@ -451,7 +462,7 @@ def check_actions(actions: np.ndarray, batch: int) -> np.ndarray:
     return a
 
 
-def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams, frames: int) -> _Frames:
+def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams, frames: int) -> HeldMotion:
     """``actions`` at the first frame, then the keep action, for ``frames`` frames.
 
     h ← wrap(h + Δh), v ← clip(v + Δv, 0, v_max), p ← clip(p + v·dt·(cos h, sin h)) to the scene
@@ -472,12 +483,12 @@ def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvPara
     h, v, d, p = one(s.heading, s.speed, s.pos, actions)
     stride = v * params.dt                          # the keep action holds the speed; clipping only shortens a step
     if frames == 1:
-        return _Frames(p[None], h[None], v[None], stride)
+        return HeldMotion(p[None], h[None], v[None], stride)
     h2, v2, d2, _ = one(h, v, p, keep)
     if np.array_equal(h2, h) and np.array_equal(v2, v):
         steps = np.broadcast_to(d, (frames, *d.shape)).copy()
         steps[0] = p
-        return _Frames(np.clip(np.cumsum(steps, axis=0), lo, hi), np.broadcast_to(h, (frames, h.size)),
+        return HeldMotion(np.clip(np.cumsum(steps, axis=0), lo, hi), np.broadcast_to(h, (frames, h.size)),
                        np.broadcast_to(v, (frames, v.size)), stride)
     pos, heading, speed = [p], [h], [v]
     for _ in range(frames - 1):
@@ -485,7 +496,7 @@ def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvPara
         pos.append(p)
         heading.append(h)
         speed.append(v)
-    return _Frames(np.stack(pos), np.stack(heading), np.stack(speed), stride)
+    return HeldMotion(np.stack(pos), np.stack(heading), np.stack(speed), stride)
 
 
 def step(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
@@ -496,7 +507,7 @@ def step(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
     return _advance(scene, s, _held_motion(scene, s, a, params, 1), params, toc)
 
 
-def _ground_truth_frames(scene: Scene, s: EnvState, frames: int) -> _Frames:
+def _ground_truth_frames(scene: Scene, s: EnvState, frames: int) -> HeldMotion:
     """The replaced pedestrians' own motion at frames f + 1 … f + k: positions (clipped to the bounds),
     heading (direction of motion, held while it stands still) and speed."""
     xmin, ymin, xmax, ymax = scene.bounds
@@ -506,7 +517,7 @@ def _ground_truth_frames(scene: Scene, s: EnvState, frames: int) -> _Frames:
     # Heading held while standing: the last frame (or the state before the step) with a motion.
     last = np.maximum.accumulate(np.where(moving, np.arange(frames)[:, None], -1), axis=0)
     heading = np.where(last >= 0, np.take_along_axis(heading, np.maximum(last, 0), axis=0), s.heading[None])
-    return _Frames(np.clip(pos, [xmin, ymin], [xmax, ymax]), heading, speed, scene.step_max[s.col])
+    return HeldMotion(np.clip(pos, [xmin, ymin], [xmax, ymax]), heading, speed, scene.step_max[s.col])
 
 
 def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
@@ -519,23 +530,27 @@ def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[Env
 
 
 def step_decision(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
-                  terminate_on_collision: bool | None = None) -> tuple[EnvState, Observation]:
+                  terminate_on_collision: bool | None = None,
+                  events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
     """One policy decision: ``actions`` at the first frame, then course and speed kept for k − 1 frames.
 
     All k frames in one call: the held motion in closed form, contacts and the goal checked every
     frame, an episode that ends inside the interval absorbed where it ended; bit-identical to k
-    one-frame :func:`step` calls. ``prev_heading`` is the heading at the decision. With
-    ``control_every`` = 1 this is :func:`step`.
+    one-frame :func:`step` calls. ``prev_heading`` is the heading at the decision. ``events`` (the
+    feature set's, for ``env.decide_on`` other than interval) end the decision at the first held
+    frame where the policy must decide again. With ``control_every`` = 1 this is :func:`step`.
     """
     a = check_actions(actions, s.batch)
     toc = params.terminate_on_collision if terminate_on_collision is None else terminate_on_collision
-    return _advance(scene, s, _held_motion(scene, s, a, params, params.control_every), params, toc)
+    return _advance(scene, s, _held_motion(scene, s, a, params, params.control_every), params, toc, events)
 
 
-def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
-    """k frames of the replaced pedestrian's own motion: the demonstration seen at decision instants."""
+def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams,
+                               events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
+    """k frames of the replaced pedestrian's own motion: the demonstration seen at decision instants (and at the
+    ``events``, as the agent's)."""
     return _advance(scene, s, _ground_truth_frames(scene, s, params.control_every), params,
-                    terminate_on_collision=False)
+                    terminate_on_collision=False, events=events)
 
 
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:
@@ -559,5 +574,5 @@ __all__ = [
     "EnvParams", "EnvState", "Observation", "Reason", "reset", "step", "step_ground_truth", "neighbours",
     "horizons", "make_observation", "take", "wrap_angle", "in_contact", "contact_starts", "check_actions",
     "action_for_motion", "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons",
-    "decisions_taken",
+    "decisions_taken", "HeldMotion", "HeldEvents", "DECIDE_ON",
 ]

@@ -23,7 +23,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from socialnav.artifacts import EvalMetrics
-from socialnav.config import LEARNED_METHODS, BaselinesConfig, EnvConfig, EvalConfig, FeaturesConfig, RecordConfig
+from socialnav.config import BaselinesConfig, EnvConfig, EvalConfig, FeaturesConfig, RecordConfig
 from socialnav.control.registry import make_controller
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
@@ -31,6 +31,7 @@ from socialnav.eval.metrics import METRIC_COLUMNS, add_drift, drift_columns, epi
 from socialnav.eval.rollout import drift, rollout_scene
 from socialnav.eval.stats import summarize
 from socialnav.eval.trace import EpisodeTrace
+from socialnav.methods import is_learned
 
 BOOTSTRAP_SEED = 0   # the bootstrap's Generator seed: intervals are reproducible
 
@@ -112,5 +113,5 @@ def evaluate_episode(method: str, dataset: str, scene: Scene, ped: int, seed: in
     controller = make_controller(method, env_params, baselines, features, checkpoint, device=device)
     col = np.array([scene.column(ped)])
     (trace,) = rollout_scene(scene, col, controller, env_params, features, method=method,
-                             seed=seed if method in LEARNED_METHODS else 0, dataset=dataset)
+                             seed=seed if is_learned(method) else 0, dataset=dataset)
     return trace

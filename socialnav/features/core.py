@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialnav.config import FEATURE_SETS, FeaturesConfig
-from socialnav.env.replay import EnvParams, Observation, wrap_angle
+from socialnav.env.replay import EnvParams, HeldEvents, Observation, wrap_angle
 from socialnav.errors import InputError
 
 TWO_PI = 2.0 * np.pi
@@ -84,14 +84,22 @@ class Pairs:
     @classmethod
     def of(cls, obs: Observation, radius: float) -> Pairs:
         b, k = np.nonzero(obs.ped_d2 <= np.float32(radius * radius))
-        c = np.cos(obs.heading).astype(np.float32)[b]
-        s = np.sin(obs.heading).astype(np.float32)[b]
-        dx, dy = obs.ped_rel[b, k, 0], obs.ped_rel[b, k, 1]
-        wx, wy = obs.ped_vel[b, k, 0], obs.ped_vel[b, k, 1]
+        return cls.build(obs.batch, b, obs.ped_rel[b, k], obs.ped_vel[b, k], obs.ped_d2[b, k], obs.heading, obs.speed)
+
+    @classmethod
+    def build(cls, B: int, b: np.ndarray, rel: np.ndarray, vel: np.ndarray, d2: np.ndarray, heading: np.ndarray,
+              speed: np.ndarray) -> Pairs:
+        """Pairs from the pedestrians' offsets ``rel`` and velocities ``vel`` ``[M, 2]`` and squared distances
+        ``d2 [M]`` (float32, as in an Observation) of the episodes ``b [M]`` whose heading and speed are
+        ``heading``, ``speed [B]`` (float64)."""
+        c = np.cos(heading).astype(np.float32)[b]
+        s = np.sin(heading).astype(np.float32)[b]
+        dx, dy = rel[:, 0], rel[:, 1]
+        wx, wy = vel[:, 0], vel[:, 1]
         lx = dx * c + dy * s
         ly = dy * c - dx * s
-        return cls(B=obs.batch, b=b, lx=lx, ly=ly, dist=np.sqrt(obs.ped_d2[b, k]), theta=np.arctan2(ly, lx),
-                   vx=wx * c + wy * s, vy=wy * c - wx * s, speed=obs.speed.astype(np.float32))
+        return cls(B=B, b=b, lx=lx, ly=ly, dist=np.sqrt(d2), theta=np.arctan2(ly, lx), vx=wx * c + wy * s,
+                   vy=wy * c - wx * s, speed=np.asarray(speed).astype(np.float32))
 
 
 def binned_count(pairs: Pairs, bins: np.ndarray, select: np.ndarray, n_bins: int,
@@ -231,6 +239,7 @@ class FeatureSet:
     blocks: tuple[tuple[str, int], ...]
     fn: Callable[[Observation], np.ndarray]
     terminal: str = "last"    # features of a terminal state: "last" (kept) or "zero" (canonical)
+    events: HeldEvents | None = None   # env.decide_on other than interval: socialnav.features.events.RiskEvents
 
     def __call__(self, obs: Observation) -> np.ndarray:
         out = self.fn(obs)
@@ -290,7 +299,13 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
         "vasquez_f3_gc": (vasquez_f3_gc, (("force_counts", 3),) + GOAL_BLOCKS),
     }
     fn, blocks = table[name]
-    return FeatureSet(name=name, dim=sum(n for _, n in blocks), blocks=blocks, fn=fn, terminal=cfg.terminal_features)
+    events = None
+    if params.decide_on != "interval":
+        from socialnav.features.events import RiskEvents
+
+        events = RiskEvents(params.decide_on, cfg)
+    return FeatureSet(name=name, dim=sum(n for _, n in blocks), blocks=blocks, fn=fn, terminal=cfg.terminal_features,
+                      events=events)
 
 
 def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | None = None,

@@ -23,6 +23,7 @@ from socialnav.env.replay import (
     Observation,
     Reason,
     decision_horizons,
+    decisions_taken,
     reset,
     step_decision,
     step_ground_truth_decision,
@@ -136,8 +137,9 @@ class StateTrajectories:
             raise ValueError("StateTrajectories.episode: expected episode b on rows offsets[b]:offsets[b + 1]")
 
     def svf(self) -> SVF:
-        """The SVF of these trajectories, normalised by Σ D_p."""
-        return SVF.from_counts(self.states, self.weights, float(self.horizon.sum()))
+        """The SVF of these trajectories, normalised by their total weight: Σ D_p when decisions are the
+        instants of a fixed schedule, more when ``env.decide_on`` adds event decisions."""
+        return SVF.from_counts(self.states, self.weights, float(self.weights.sum()))
 
 
 ActFn = Callable[[Observation, np.ndarray], np.ndarray]
@@ -149,42 +151,53 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
     """Roll out one episode per column in lock-step and record every counted state.
 
     ``act`` None replays the ground truth (demonstrations); otherwise it is called once per
-    decision with the observation and its features. Decisions d = 0 .. D_p − 1 are counted
-    (one every ``params.control_every`` frames, D_p = ceil(H_p / k)); the first terminal
-    state carries the weight of the remaining decisions (absorbing padding).
+    decision with the observation and its features. The state at every decision is counted while
+    decisions are counted: decision instants d = 0 … D_p − 1 of k = ``params.control_every``
+    frames (D_p = ceil(H_p / k)), i.e. a decision at frame t counts while ceil(t / k) < D_p (with
+    ``env.decide_on`` events a decision can fall between those instants, and counts the same way).
+    The first terminal state carries the weight of the decision instants left, D_p − ceil(t / k)
+    (absorbing padding). Counted per decision instant, so without events each episode's weights
+    sum to D_p.
     """
+    k = params.control_every
     state, obs = reset(scene, cols, params)
     B = state.batch
-    H = decision_horizons(state.horizon, params.control_every)
+    H = decision_horizons(state.horizon, k)
     frames_h = state.horizon
+    last_counted = (H - 1) * k             # frame of the last counted decision instant
     alive = np.arange(B)                   # original episode index of each row of the (compacted) batch
     final_reason = np.zeros(B, np.int8)
     final_steps = np.zeros(B, np.int64)
     chunks_s, chunks_w, chunks_e, chunks_t = [], [], [], []
-    for t in range(int(H.max())):
+    d = 0
+    while True:
         phi = features(obs)
         vec = features.states(phi, obs)
         h = H[alive]
         terminal = obs.done & (obs.at_goal | obs.collided)
-        chunks_s.append(vec)
-        chunks_w.append(np.where(terminal, h - t, 1))
-        chunks_e.append(alive)
-        chunks_t.append(np.full(alive.size, t))
-        # An episode leaves the batch once its terminal state is counted or its horizon is reached.
-        finished = obs.done | (t + 1 >= h)
+        taken = decisions_taken(state.t, k)
+        # A terminal state reached after the last counted instant weighs 0: it is not a counted state.
+        counted = (taken < h) | terminal
+        chunks_s.append(vec[counted])
+        chunks_w.append(np.where(terminal, np.maximum(h - taken, 0), 1)[counted])
+        chunks_e.append(alive[counted])
+        chunks_t.append(np.full(int(counted.sum()), d))
+        # An episode leaves the batch once its terminal state is counted or no later decision can be counted.
+        finished = obs.done | (state.t >= last_counted[alive])
         if finished.any():
-            # Not done but at the horizon: the next step would truncate it.
-            final_reason[alive[finished]] = np.where(obs.done, state.reason, Reason.TIMEOUT)[finished]
-            final_steps[alive[finished]] = np.where(obs.done, state.t, frames_h[alive])[finished]
+            ended = obs.done & (taken < h)           # ended where it still counts; else: at the horizon
+            final_reason[alive[finished]] = np.where(ended, state.reason, Reason.TIMEOUT)[finished]
+            final_steps[alive[finished]] = np.where(ended, state.t, frames_h[alive])[finished]
             keep = np.flatnonzero(~finished)
             if keep.size == 0:
                 break
             state, obs = take(scene, state, keep)
             alive, phi = alive[keep], phi[keep]
         if act is None:
-            state, obs = step_ground_truth_decision(scene, state, params)
+            state, obs = step_ground_truth_decision(scene, state, params, features.events)
         else:
-            state, obs = step_decision(scene, state, act(obs, phi), params, terminate_on_collision)
+            state, obs = step_decision(scene, state, act(obs, phi), params, terminate_on_collision, features.events)
+        d += 1
     states = np.concatenate(chunks_s)
     weights = np.concatenate(chunks_w).astype(np.float64)
     episode = np.concatenate(chunks_e)

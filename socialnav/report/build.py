@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from socialnav.methods import scheduled_name
 from socialnav.report import figures
-from socialnav.report.claims import paper_claims
+from socialnav.report.claims import POTENTIAL_FIELD, paper_claims
 from socialnav.report.markdown import (
     claims_section,
     recordings_section,
@@ -185,7 +186,8 @@ def build_report(inp: ReportInputs, out: Path, report_dir: Path) -> Path:
     for dataset in inp.datasets:
         idx = inp.recordings[inp.recordings["dataset"] == dataset] if not inp.recordings.empty else inp.recordings
         picks[dataset] = {kind: pick(idx, kind, inp.recordings_per_kind) for kind in KINDS}
-    claims = paper_claims(inp.mean, inp.segments)
+    same_rate = scheduled_name(POTENTIAL_FIELD, inp.control_every)
+    claims = paper_claims(inp.mean, inp.segments, same_rate=same_rate if same_rate in inp.methods else None)
     not_run = [f"{m} on {d}" for d in inp.datasets for m in inp.methods if inp.result(m, d) is None]
     parts = [
         "# socialnav report",

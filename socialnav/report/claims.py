@@ -75,8 +75,14 @@ def _better_than_comparators(cid: str, dataset: str, paper: str, metric_label: s
     return Claim(cid, dataset, paper, text, all(better.values()))
 
 
-def dataset_claims(get: Getter, dataset: str, segments: list[int], prefix: tuple[str, str, str]) -> list[Claim]:
-    """Claims (a)–(c) on one dataset; ``prefix`` names them (("a", "b", "c") on students001)."""
+def dataset_claims(get: Getter, dataset: str, segments: list[int], prefix: tuple[str, str, str],
+                   same_rate: str | None = None) -> list[Claim]:
+    """Claims (a)–(c) on one dataset; ``prefix`` names them (("a", "b", "c") on students001).
+
+    Claim (c) is judged twice when ``same_rate`` (the potential field deciding on irl_risk's schedule,
+    ``potential_field_k<N>``) is given: against the every-frame potential field (c.1–c.3) and against it
+    (c.1k–c.3k), because a controller that decides every k frames reacts k times more slowly.
+    """
     a, b, c = prefix
     claims = [
         _better_than_comparators(
@@ -92,35 +98,51 @@ def dataset_claims(get: Getter, dataset: str, segments: list[int], prefix: tuple
         f"{b}.2", dataset, "slightly lower drift than SAM-gc, F1-gc, F3-gc",
         f"drift averaged over S_T ∈ {{{', '.join(map(str, segments))}}} (m)", drifts, lower_is_better=True))
 
-    pf = _values(get, (RISK, POTENTIAL_FIELD), dataset, "success")
-    if len(pf) == 2:
-        gap = 100 * (pf[POTENTIAL_FIELD] - pf[RISK])
-        lo, hi = PF_GAP_POINTS - PF_GAP_TOLERANCE, PF_GAP_POINTS + PF_GAP_TOLERANCE
-        claims.append(Claim(f"{c}.1", dataset, f"vs potential field: reaches the goal about {PF_GAP_POINTS:g} "
-                            "points less often",
-                            f"goal-reaching rate {RISK} {fmt(pf[RISK])} vs {POTENTIAL_FIELD} "
-                            f"{fmt(pf[POTENTIAL_FIELD])}: {gap:+.1f} points for the potential field "
-                            f"(accepted: {lo:g} to {hi:g})", lo <= gap <= hi))
-    else:
-        claims.append(Claim(f"{c}.1", dataset, "vs potential field: reaches the goal about 9 points less often",
-                            "needs both" + _missing((RISK, POTENTIAL_FIELD), pf), None))
-    for cid, paper, metric, label, digits in (
-        (f"{c}.2", "vs potential field: collides slightly less", "collided", "collision rate", 3),
-        (f"{c}.3", "vs potential field: smoother", "orientation_change_deg", "orientation change (deg/step)", 2),
-    ):
-        v = _values(get, (RISK, POTENTIAL_FIELD), dataset, metric)
-        if len(v) == 2:
-            claims.append(Claim(cid, dataset, paper, f"{label}: {RISK} {fmt(v[RISK], digits)} vs {POTENTIAL_FIELD} "
-                                f"{fmt(v[POTENTIAL_FIELD], digits)}", v[RISK] < v[POTENTIAL_FIELD]))
-        else:
-            claims.append(Claim(cid, dataset, paper, "needs both" + _missing((RISK, POTENTIAL_FIELD), v), None))
+    for pf_name, suffix, who in _potential_fields(same_rate):
+        claims += _potential_field_claims(get, dataset, c, pf_name, suffix, who)
     return claims
 
 
-def paper_claims(get: Getter, segments: list[int], main: str = "students001", second: str = "zara") -> list[Claim]:
-    """Claims (a)–(e) of METHOD.md §7 in order."""
-    claims = dataset_claims(get, main, segments, ("a", "b", "c"))
-    zara = dataset_claims(get, second, segments, ("d.a", "d.b", "d.c"))
+def _potential_fields(same_rate: str | None) -> list[tuple[str, str, str]]:
+    """``(method, id suffix, label)`` of the potential fields claim c is judged against: every frame, and
+    deciding on irl_risk's own schedule when that baseline is configured."""
+    out = [(POTENTIAL_FIELD, "", "potential field (decides every frame)")]
+    if same_rate:
+        out.append((same_rate, "k", f"potential field deciding on {RISK}'s schedule ({same_rate})"))
+    return out
+
+
+def _potential_field_claims(get: Getter, dataset: str, c: str, pf_name: str, suffix: str, who: str) -> list[Claim]:
+    claims = []
+    pf = _values(get, (RISK, pf_name), dataset, "success")
+    lo, hi = PF_GAP_POINTS - PF_GAP_TOLERANCE, PF_GAP_POINTS + PF_GAP_TOLERANCE
+    paper = f"vs {who}: reaches the goal about {PF_GAP_POINTS:g} points less often"
+    if len(pf) == 2:
+        gap = 100 * (pf[pf_name] - pf[RISK])
+        claims.append(Claim(f"{c}.1{suffix}", dataset, paper,
+                            f"goal-reaching rate {RISK} {fmt(pf[RISK])} vs {pf_name} {fmt(pf[pf_name])}: "
+                            f"{gap:+.1f} points for the potential field (accepted: {lo:g} to {hi:g})",
+                            lo <= gap <= hi))
+    else:
+        claims.append(Claim(f"{c}.1{suffix}", dataset, paper, "needs both" + _missing((RISK, pf_name), pf), None))
+    for cid, text, metric, label, digits in (
+        (f"{c}.2{suffix}", f"vs {who}: collides slightly less", "collided", "collision rate", 3),
+        (f"{c}.3{suffix}", f"vs {who}: smoother", "orientation_change_deg", "orientation change (deg/step)", 2),
+    ):
+        v = _values(get, (RISK, pf_name), dataset, metric)
+        if len(v) == 2:
+            claims.append(Claim(cid, dataset, text, f"{label}: {RISK} {fmt(v[RISK], digits)} vs {pf_name} "
+                                f"{fmt(v[pf_name], digits)}", v[RISK] < v[pf_name]))
+        else:
+            claims.append(Claim(cid, dataset, text, "needs both" + _missing((RISK, pf_name), v), None))
+    return claims
+
+
+def paper_claims(get: Getter, segments: list[int], main: str = "students001", second: str = "zara",
+                 same_rate: str | None = None) -> list[Claim]:
+    """Claims (a)–(e) of docs/method.md §7 in order (claim c also against ``same_rate``: see :func:`dataset_claims`)."""
+    claims = dataset_claims(get, main, segments, ("a", "b", "c"), same_rate)
+    zara = dataset_claims(get, second, segments, ("d.a", "d.b", "d.c"), same_rate)
     claims += [Claim(z.id, z.dataset, "same trend on Zara: " + z.paper, z.measured, z.holds) for z in zara]
 
     d_main, d_second = mean_drift(get, RISK, main, segments), mean_drift(get, RISK, second, segments)

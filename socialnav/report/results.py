@@ -23,8 +23,8 @@ from socialnav.artifacts import (
     eval_folder,
     recordings_folder,
 )
-from socialnav.config import LEARNED_METHODS
 from socialnav.errors import InputError
+from socialnav.methods import is_learned
 
 SEED_INTERVAL = "seeds"
 BOOTSTRAP_INTERVAL = "bootstrap"
@@ -64,7 +64,7 @@ class EvalResult:
 
     @property
     def learned(self) -> bool:
-        return self.method in LEARNED_METHODS
+        return is_learned(self.method)
 
     def uses_seed_interval(self, name: str) -> bool:
         """Learned methods with several seeds show the t interval across seeds (METHOD.md §6)."""

@@ -172,7 +172,7 @@ class EpisodeSlots:
             raise RuntimeError("EpisodeSlots.step before restart()")
         actions = check_actions(actions, self.batch)
         prev = self.state
-        self.state, obs = step_decision(self.scene, prev, actions, self.params)
+        self.state, obs = step_decision(self.scene, prev, actions, self.params, events=self.features.events)
         phi = self.features(obs)
         ended = self.state.done & ~prev.done
         if self.reward_fn is None:

@@ -26,6 +26,7 @@ import rerun.blueprint as rrb
 from rerun.blueprint.components import AbsoluteTimeRange
 
 from socialnav.config import METHODS
+from socialnav.methods import is_method, method_spec
 
 APPLICATION_ID = "socialnav"
 TIMELINE = "frame"
@@ -83,7 +84,11 @@ def agent_label(method: str, seed: int) -> str:
 
 
 def method_colour(method: str) -> tuple[int, int, int, int]:
-    return METHOD_COLOURS.get(method, (250, 250, 250, 255))
+    """A method's colour; a scheduled baseline (``<controller>_k<N>``) has a darker shade of its controller's."""
+    if method in METHOD_COLOURS or not is_method(method):
+        return METHOD_COLOURS.get(method, (250, 250, 250, 255))
+    base = METHOD_COLOURS.get(method_spec(method).controller, (250, 250, 250, 255))
+    return tuple(int(0.6 * v) for v in base[:3]) + (255,)
 
 
 def _series_style(panel: str, method: str, seed: int) -> rr.SeriesLines:

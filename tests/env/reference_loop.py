@@ -87,3 +87,23 @@ def step_decision(scene, s, actions, params, terminate_on_collision=None):
 def step_ground_truth_decision(scene, s, params):
     new, obs = step_ground_truth(scene, s, params)
     return _hold(new, obs, s, params, lambda st: step_ground_truth(scene, st, params))
+
+
+def step_decision_with_events(scene, s, actions, params, toc, events):
+    """One decision per episode, each on its own (B = 1): the action, then held frames until k or the first
+    frame at which ``events.fires`` on the risk levels of that frame's observation against the decision's."""
+    from socialnav.env.replay import take
+
+    news = []
+    keep = np.array([params.actions.keep])
+    for b in range(s.batch):
+        one, obs0 = take(scene, s, np.array([b]))
+        then = events.levels(obs0)
+        new, obs = step(scene, one, np.asarray(actions)[[b]], params, toc)
+        for _ in range(params.control_every - 1):
+            if new.done[0] or events.fires(events.levels(obs), then)[0]:
+                break
+            new, obs = step(scene, new, keep, params, toc)
+        news.append(replace(new, prev_heading=one.heading))
+    state = EnvState(**{f: np.concatenate([getattr(n, f) for n in news]) for f in EnvState.__dataclass_fields__})
+    return state, _observe(scene, state)

@@ -129,3 +129,42 @@ def test_episodes_that_ended_before_the_step_do_not_move(students003):
     s, _ = replay.step_decision(students003, s, rng.integers(0, 35, 40), params)
     assert s.done[::2].all() and (s.t[::2] == 3).all()
     run_both(students003, params, decisions=5, cols=cols, reset_kw={"horizon": np.where(cols % 2 == 0, 3, 500)})
+
+
+@pytest.mark.parametrize("rule", ["new_high", "any_change"])
+def test_event_triggered_decisions_end_where_the_risk_changes(students003, rule):
+    # env.decide_on: the vectorised step ends a decision at the first held frame whose risk levels fire the
+    # rule (risk_block on that frame's observation), exactly as frame-by-frame steps do.
+    from socialnav.config import FeaturesConfig
+    from socialnav.features.events import RiskEvents
+
+    params = EnvParams.from_config(EnvConfig(control_every=10, decide_on=rule), fps=students003.fps)
+    events = RiskEvents(rule, FeaturesConfig())
+    rng = np.random.default_rng(11)
+    cols = np.arange(0, students003.n_peds, 5)                     # 86 episodes, each checked on its own
+    s, _ = reset(students003, cols, params)
+    short = 0
+    for d in range(12):
+        a = rng.integers(0, 35, s.batch)
+        new = replay.step_decision(students003, s, a, params, True, events)
+        old = reference_loop.step_decision_with_events(students003, s, a, params, True, events)
+        assert_same(new, old, f"decision {d}")
+        short += int(((new[0].t - s.t < 10) & ~new[0].done).sum())     # ended early by an event, not terminal
+        if new[0].done.all():
+            break
+        s, _ = replay.take(students003, new[0], np.flatnonzero(~new[0].done))
+    assert short > 0
+
+
+def test_events_in_ground_truth_decisions(students003):
+    from socialnav.config import FeaturesConfig
+    from socialnav.features.events import RiskEvents
+
+    params = EnvParams.from_config(EnvConfig(control_every=10, decide_on="any_change"), fps=students003.fps)
+    events = RiskEvents("any_change", FeaturesConfig())
+    s, _ = reset(students003, np.arange(students003.n_peds), params)
+    plain = replay.step_ground_truth_decision(students003, s, params)[0]
+    early = replay.step_ground_truth_decision(students003, s, params, events)[0]
+    assert (early.t <= plain.t).all() and (early.t < plain.t).any()
+    ended = early.t < plain.t
+    np.testing.assert_array_equal(early.pos[~ended], plain.pos[~ended])

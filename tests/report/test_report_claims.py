@@ -89,3 +89,22 @@ def test_recording_picks_from_the_bare_index():
     assert col == "success" and list(rows["ped_id"]) == [2, 1]
     rows, col = pick(index, "successes", 3)
     assert col == "n_steps" and list(rows["ped_id"]) == [0]
+
+
+def test_claim_c_is_also_judged_against_the_same_rate_potential_field():
+    # potential_field_k10 decides every 10 frames: it reaches 0.55 (below irl_risk's 0.60) and collides more.
+    table = {"potential_field_k10": (0.55, 0.30, 1.5, 1.4)}
+    means = {(m, ds): metric_means(m, ds, table) for m in LEARNED + BASELINES + ["potential_field_k10"]
+             for ds in ("students001", "zara")}
+
+    def get(method, dataset, metric):
+        return means.get((method, dataset), {}).get(metric)
+
+    claims = {c.id: c for c in paper_claims(get, SEGMENTS, same_rate="potential_field_k10")}
+    assert len(claims) == 20 and claims["c.1"].holds and claims["c.2"].holds and claims["c.3"].holds
+    assert "decides every frame" in claims["c.1"].paper
+    assert claims["c.1k"].holds is False and "-5.0 points" in claims["c.1k"].measured    # 9 ± 5 points expected
+    assert claims["c.2k"].holds is True and claims["c.3k"].holds is False
+    assert "potential_field_k10" in claims["d.c.2k"].paper and claims["d.c.2k"].dataset == "zara"
+    # Without the same-rate baseline configured, only the every-frame rows.
+    assert "c.1k" not in {c.id for c in paper_claims(get, SEGMENTS)}
