@@ -8,7 +8,7 @@
   success | goal_after_collision | collision | timeout (see ``socialnav.eval.metrics``).
 - ``<out>/metrics.json``: ``{"method", "dataset", "n_episodes" (per seed), "n_rows", "seeds",
   "metrics": {name: {"mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds"}}}``; bootstrap
-  over all rows, t interval over the per-seed means (null with one seed).
+  over all rows; across seeds, the hierarchical bootstrap over seeds and their episodes (null with one seed).
 - ``<recordings>/``: when a folder is given, one Rerun recording per episode chosen by params.record
   (``all``, the default: every episode of every seed, written by a writer process while the
   evaluation goes on) and ``index.parquet`` (``socialnav.viz.recording``); the crowd is in the scene layer,

@@ -343,7 +343,7 @@ class TrainConfig(Section):
                                min_length=1, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1,
-        description="seeds to train, distinct, 0 .. 2**32 - 1 (>= 3 for t intervals across seeds; the paper: 21)")
+        description="seeds to train, distinct, 0 .. 2**32 - 1 (>= 3 for intervals across seeds; the paper: 21)")
     max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, description="torch threads per process")

@@ -1,4 +1,10 @@
-"""Confidence intervals (METHOD.md §6 "Statistics"): bootstrap over episodes, t interval over seeds."""
+"""Confidence intervals (docs/method.md §6 "Statistics"): bootstrap over episodes, and over seeds and episodes.
+
+Both are percentile intervals of resampled means, so an interval always lies inside the range of
+the data: a rate's interval inside [0, 1]. Across seeds the bootstrap is hierarchical (resample the
+seeds, then each drawn seed's episodes): with 3 seeds a t interval of the three seed means could
+run past 0 or 1 (e.g. [−0.151, 0.649] for a rate), the hierarchical bootstrap cannot.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +12,6 @@ import warnings
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 
 def _nanmean(x: np.ndarray, axis: int | None = None) -> np.ndarray:
@@ -32,15 +37,32 @@ def bootstrap_ci(values: np.ndarray, n_resamples: int, confidence: float,
     return float(lo), float(hi)
 
 
-def t_interval(seed_means: np.ndarray, confidence: float) -> tuple[float | None, float | None]:
-    """Student-t interval of the mean across seeds: m ± t_{(1+c)/2, n−1}·s/√n; (None, None) for < 2 seeds."""
-    x = np.asarray(seed_means, np.float64)
-    x = x[np.isfinite(x)]
-    if x.size < 2:
+def hierarchical_bootstrap_ci(groups: list[np.ndarray], n_resamples: int, confidence: float,
+                              rng: np.random.Generator) -> tuple[float | None, float | None]:
+    """Percentile interval of the pooled mean, resampling the groups (seeds) and then each group's values
+    (episodes), both with replacement; NaN values are left out.
+
+    Each resample draws as many groups as there are, and for each drawn group as many of its values as
+    it has; its statistic is the mean over every value drawn (the pooled mean, as the reported mean).
+    ``(None, None)`` with fewer than 2 groups that have a finite value.
+    """
+    groups = [g[np.isfinite(g)] for g in (np.asarray(x, np.float64) for x in groups)]
+    groups = [g for g in groups if g.size]
+    S = len(groups)
+    if S < 2:
         return None, None
-    m = x.mean()
-    half = stats.t.ppf((1.0 + confidence) / 2.0, df=x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
-    return float(m - half), float(m + half)
+    sizes = np.array([g.size for g in groups])
+    chosen = rng.integers(0, S, size=(n_resamples, S))                 # [R, S] the groups drawn
+    totals = np.zeros(n_resamples)
+    for s, g in enumerate(groups):   # one vectorised draw per group for every slot that drew it (S small)
+        r, _ = np.nonzero(chosen == s)
+        if r.size:
+            sums = g[rng.integers(0, g.size, size=(r.size, g.size))].sum(axis=1)
+            np.add.at(totals, r, sums)
+    means = totals / sizes[chosen].sum(axis=1)
+    alpha = (1.0 - confidence) / 2.0
+    lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
+    return float(lo), float(hi)
 
 
 def summarize(episodes: pd.DataFrame, columns: list[str], n_resamples: int, confidence: float,
@@ -48,18 +70,20 @@ def summarize(episodes: pd.DataFrame, columns: list[str], n_resamples: int, conf
     """``{metric: {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds}}`` over the rows of ``episodes``.
 
     ``mean`` pools every episode of every seed (NaN left out, e.g. time to goal of episodes that
-    never arrive); the bootstrap resamples those rows; the seed interval is a t interval of the
-    per-seed means (null with one seed). One Generator seeded with ``seed`` serves every metric,
-    in column order, so the result is deterministic.
+    never arrive); the bootstrap resamples those rows; the seed interval is the hierarchical
+    bootstrap over seeds and their episodes (:func:`hierarchical_bootstrap_ci`; null with one seed).
+    One Generator seeded with ``seed`` serves every metric, in column order, so the result is
+    deterministic.
     """
     rng = np.random.default_rng(seed)
     seeds = sorted(episodes["seed"].unique().tolist()) if len(episodes) else []
+    seed_of = episodes["seed"].to_numpy() if len(episodes) else np.zeros(0)
+    by_seed = [np.flatnonzero(seed_of == s) for s in seeds]
     out: dict[str, dict] = {}
     for col in columns:
         x = episodes[col].to_numpy(np.float64)
         lo, hi = bootstrap_ci(x, n_resamples, confidence, rng)
-        per_seed = episodes.groupby("seed")[col].agg(lambda s: _nanmean(s.to_numpy(np.float64))).to_numpy()
-        s_lo, s_hi = t_interval(per_seed, confidence)
+        s_lo, s_hi = hierarchical_bootstrap_ci([x[idx] for idx in by_seed], n_resamples, confidence, rng)
         mean = _nanmean(x) if x.size else float("nan")
         out[col] = {"mean": _json_float(mean), "boot_lo": _json_float(lo), "boot_hi": _json_float(hi),
                     "seed_lo": s_lo, "seed_hi": s_hi, "n_seeds": len(seeds)}

@@ -103,8 +103,9 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
     conf = f"{round(100 * inp.confidence)}%"
     out = ["## Results", "",
            f"Mean and {conf} confidence interval as `mean [lo, hi]`. For a learned method evaluated with several "
-           "seeds the interval is the t interval across seeds (column CI: `t, k seeds`); otherwise it is the "
-           "bootstrap interval across episodes (`bootstrap`). One deterministic episode per pedestrian, "
+           "seeds the interval is the hierarchical bootstrap over seeds and their episodes (column CI: `seeds × "
+           "episodes, k seeds`), so a rate's interval stays inside [0, 1]; otherwise it is the bootstrap interval "
+           "across episodes (`bootstrap`). One deterministic episode per pedestrian, "
            "collisions counted but not terminating (METHOD.md §6). `ground_truth` replays the demonstrations "
            "and is the reference row. Methods without results read *not run*."]
     drift_cols = drift_metrics(inp.segments)

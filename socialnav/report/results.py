@@ -41,7 +41,7 @@ def _number(x: object) -> float:
 class Stat:
     """One metric of one method on one dataset: mean and a confidence interval ``[lo, hi]``.
 
-    ``interval`` says where the interval comes from: ``"seeds"`` (t interval across seeds) or
+    ``interval`` says where the interval comes from: ``"seeds"`` (hierarchical bootstrap over seeds and episodes) or
     ``"bootstrap"`` (bootstrap across episodes); lo/hi are NaN when the input had none.
     """
 
@@ -67,7 +67,7 @@ class EvalResult:
         return is_learned(self.method)
 
     def uses_seed_interval(self, name: str) -> bool:
-        """Learned methods with several seeds show the t interval across seeds (METHOD.md §6)."""
+        """Learned methods with several seeds show the interval across seeds and episodes (METHOD.md §6)."""
         m = self.metrics.get(name, {})
         n_seeds = m.get("n_seeds") or len(self.seeds)
         return (self.learned and n_seeds > 1 and math.isfinite(_number(m.get("seed_lo")))

@@ -72,7 +72,7 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
 def interval_kind(result: EvalResult, metrics: tuple[Metric, ...]) -> str:
     """Which interval the row shows: across seeds if any of its metrics uses one, else bootstrap."""
     if any(result.uses_seed_interval(m.key) for m in metrics):
-        return f"t, {len(result.seeds)} seeds"
+        return f"seeds × episodes, {len(result.seeds)} seeds"
     return "bootstrap"
 
 

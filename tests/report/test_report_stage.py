@@ -125,7 +125,7 @@ def test_numbers_equal_the_eval_metrics(report):
                 parsed = tuple(float(g) for g in cell.groups())
                 assert parsed == pytest.approx((m["mean"], lo, hi), abs=5.001e-4)   # printed to 3 decimals
                 assert rows[method][header] == f"{m['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
-            assert rows[method]["CI"] == ("t, 2 seeds" if learned else "bootstrap")
+            assert rows[method]["CI"] == ("seeds × episodes, 2 seeds" if learned else "bootstrap")
     drift = pd.read_csv(report.out / "plots" / "drift.csv")
     row = drift[(drift.method == "irl_risk") & (drift.dataset == "zara") & (drift.segment_frames == 50)].iloc[0]
     src = json.loads((report.eval / "irl_risk" / "zara" / "metrics.json").read_text())["metrics"]["drift_50"]
@@ -272,5 +272,5 @@ def test_extra_method_folders_are_reported(fake_tree):
     md = (tree.out / "report.md").read_text()
     rows = dataset_rows(md.split("## The paper's claims")[0], "students001")
     assert rows["irl_risk_ext"]["Goal-reaching rate"].startswith("0.650 [")
-    assert rows["irl_risk_ext"]["CI"] == "t, 2 seeds"
+    assert rows["irl_risk_ext"]["CI"] == "seeds × episodes, 2 seeds"
     assert json.loads((tree.out / "metrics.json").read_text())["students001"]["irl_risk_ext"]["success"] == 0.65
