@@ -327,6 +327,7 @@ stages:
       - report
     outs:
       - reports/report.md
+      - reports/summary.md   # README's results table (socialnav readme copies it between README's markers)
       - reports/figures
       - reports/plots
     metrics:

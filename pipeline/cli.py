@@ -277,6 +277,21 @@ def report(
 
 
 @app.command()
+def readme(
+    summary: Path = typer.Option(Path("reports/summary.md"), help="the results table written by `socialnav report`"),
+    readme_path: Path = typer.Option(Path("README.md"), "--readme", help="the README whose results block is replaced"),
+    check: bool = typer.Option(False, "--check", help="change nothing: exit 1 if README's results differ from the "
+                               "summary"),
+) -> None:
+    """Copy the report's results table into README (between its results markers); `make repro` runs it."""
+    from pipeline import readme as stage
+
+    code = _run(stage.run, summary=summary, readme=readme_path, check=check)
+    if code:
+        raise typer.Exit(code=code)
+
+
+@app.command()
 def bench(
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes (parsed from the mirror "
                                 "if missing)"),

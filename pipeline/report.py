@@ -22,7 +22,7 @@ from socialnav.methods import is_learned
 from socialnav.report.build import ReportInputs, build_report
 from socialnav.report.results import discover_methods, load_eval, load_recordings, load_scenes, load_training
 
-OUTPUTS = ("report.md", "figures", "plots", "metrics.json")
+OUTPUTS = ("report.md", "figures", "plots", "metrics.json", "summary.md")
 PACKAGES = ("numpy", "torch", "pandas", "dvc", "rerun-sdk", "matplotlib")
 
 

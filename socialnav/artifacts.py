@@ -51,7 +51,7 @@ SELECTION_FILE = "selected.json"
 EPISODES_FILE = "episodes.parquet"
 METRICS_FILE = "metrics.json"
 RECORDINGS_INDEX = "index.parquet"
-METRIC_STATS = ("mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds")
+METRIC_STATS = ("mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds", "per_seed")
 
 
 def read_json(path: str | Path) -> dict:
@@ -420,7 +420,7 @@ class EvalMetrics:
     n_episodes: int                  # per seed
     n_rows: int                      # all seeds
     seeds: tuple[int, ...]
-    metrics: dict[str, dict]         # name -> {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds}
+    metrics: dict[str, dict]         # name -> {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds, per_seed}
 
     def to_json(self) -> dict:
         return {"method": self.method, "dataset": self.dataset, "n_episodes": self.n_episodes,

@@ -67,13 +67,13 @@ def hierarchical_bootstrap_ci(groups: list[np.ndarray], n_resamples: int, confid
 
 def summarize(episodes: pd.DataFrame, columns: list[str], n_resamples: int, confidence: float,
               seed: int = 0) -> dict[str, dict]:
-    """``{metric: {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds}}`` over the rows of ``episodes``.
+    """``{metric: {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds, per_seed}}`` over the rows of ``episodes``.
 
     ``mean`` pools every episode of every seed (NaN left out, e.g. time to goal of episodes that
     never arrive); the bootstrap resamples those rows; the seed interval is the hierarchical
-    bootstrap over seeds and their episodes (:func:`hierarchical_bootstrap_ci`; null with one seed).
-    One Generator seeded with ``seed`` serves every metric, in column order, so the result is
-    deterministic.
+    bootstrap over seeds and their episodes (:func:`hierarchical_bootstrap_ci`; null with one seed);
+    ``per_seed`` is ``{seed: mean}`` (JSON object keys are strings). One Generator seeded with ``seed``
+    serves every metric, in column order, so the result is deterministic.
     """
     rng = np.random.default_rng(seed)
     seeds = sorted(episodes["seed"].unique().tolist()) if len(episodes) else []
@@ -85,8 +85,9 @@ def summarize(episodes: pd.DataFrame, columns: list[str], n_resamples: int, conf
         lo, hi = bootstrap_ci(x, n_resamples, confidence, rng)
         s_lo, s_hi = hierarchical_bootstrap_ci([x[idx] for idx in by_seed], n_resamples, confidence, rng)
         mean = _nanmean(x) if x.size else float("nan")
+        per_seed = {str(s): _json_float(_nanmean(x[idx]) if idx.size else np.nan) for s, idx in zip(seeds, by_seed)}
         out[col] = {"mean": _json_float(mean), "boot_lo": _json_float(lo), "boot_hi": _json_float(hi),
-                    "seed_lo": s_lo, "seed_hi": s_hi, "n_seeds": len(seeds)}
+                    "seed_lo": s_lo, "seed_hi": s_hi, "n_seeds": len(seeds), "per_seed": per_seed}
     return out
 
 

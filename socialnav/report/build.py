@@ -25,6 +25,7 @@ from socialnav.report.markdown import (
 )
 from socialnav.report.recordings import KINDS, pick
 from socialnav.report.results import EvalResult, Stat, Training
+from socialnav.report.summary import summary_markdown
 from socialnav.report.tables import MOTION_METRICS, OUTCOME_METRICS, Metric, drift_metrics, result_table
 
 
@@ -182,6 +183,9 @@ def build_report(inp: ReportInputs, out: Path, report_dir: Path) -> Path:
     drift_table(inp).to_csv(out / "plots" / "drift.csv", index=False)
     training_table(inp.training).to_csv(out / "plots" / "training.csv", index=False)
     (out / "metrics.json").write_text(json.dumps(metrics_json(inp), indent=2) + "\n")
+    held_out = [d for d in inp.datasets if not set(inp.datasets[d]) <= set(inp.train_scenes)]
+    run = inp.datasets_run()
+    (out / "summary.md").write_text(summary_markdown(inp, [d for d in held_out if d in run]))
 
     picks = {}
     for dataset in inp.datasets:

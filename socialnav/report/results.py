@@ -86,6 +86,11 @@ class EvalResult:
         s = self.stat(name)
         return None if s is None else s.mean
 
+    def per_seed(self, name: str) -> dict[int, float]:
+        """``{seed: mean}`` of the metric (empty when metrics.json has none, e.g. from an older run)."""
+        values = (self.metrics.get(name) or {}).get("per_seed") or {}
+        return {int(k): _number(v) for k, v in values.items() if str(k).lstrip("-").isdigit()}
+
 
 def eval_result(metrics: EvalMetrics, path: Path) -> EvalResult:
     return EvalResult(method=metrics.method, dataset=metrics.dataset, n_episodes=metrics.n_episodes,

@@ -87,9 +87,12 @@ class Tree:
 def _metrics_entry(mean: float, learned: bool, n_seeds: int) -> dict:
     w = 0.02 + 0.01 * abs(mean)
     seeded = learned and n_seeds > 1
-    return {"mean": mean, "boot_lo": mean - w, "boot_hi": mean + w,
-            "seed_lo": mean - 2 * w if seeded else None, "seed_hi": mean + 2 * w if seeded else None,
-            "n_seeds": n_seeds}
+    out = {"mean": mean, "boot_lo": mean - w, "boot_hi": mean + w,
+           "seed_lo": mean - 2 * w if seeded else None, "seed_hi": mean + 2 * w if seeded else None,
+           "n_seeds": n_seeds}
+    if seeded:      # two seeds, half a width either side of the mean
+        out["per_seed"] = {str(s): mean + (s - (n_seeds - 1) / 2) * w for s in range(n_seeds)}
+    return out
 
 
 def write_tree(root: Path, table: dict | None = None, methods: list[str] | None = None,

@@ -274,3 +274,37 @@ def test_extra_method_folders_are_reported(fake_tree):
     assert rows["irl_risk_ext"]["Goal-reaching rate"].startswith("0.650 [")
     assert rows["irl_risk_ext"]["CI"] == "seeds × episodes, 2 seeds"
     assert json.loads((tree.out / "metrics.json").read_text())["students001"]["irl_risk_ext"]["success"] == 0.65
+
+
+def test_the_summary_table_is_what_readme_shows(report, tmp_path):
+    # reports/summary.md: success / collided / deg per step on the held-out datasets (not students003, the
+    # training scene), learned methods with their interval and each seed's success, baselines their mean.
+    summary = (report.out / "summary.md").read_text()
+    (table,) = tables_under("# s\n" + summary, "# s")
+    rows = {r["method"].strip("`"): r for r in table}
+    assert list(rows) == LEARNED + BASELINES
+    assert set(table[0]) == {"method"} | {f"{d} {c}" for d in ("students001", "zara")
+                                          for c in ("success", "collided", "deg/step")}
+    metrics = json.loads((report.eval / "irl_risk" / "students001" / "metrics.json").read_text())["metrics"]
+    s = metrics["success"]
+    assert rows["irl_risk"]["students001 success"] == (f"{s['mean']:.3f} [{s['seed_lo']:.3f}, {s['seed_hi']:.3f}] "
+                                                       f"({s['per_seed']['0']:.3f} / {s['per_seed']['1']:.3f})")
+    pf = json.loads((report.eval / "potential_field" / "zara" / "metrics.json").read_text())["metrics"]
+    assert rows["potential_field"]["zara collided"] == f"{pf['collided']['mean']:.3f}"
+    # socialnav readme puts it between README's markers, and --check says whether they agree.
+    from typer.testing import CliRunner
+
+    from pipeline.cli import app
+
+    readme = tmp_path / "README.md"
+    readme.write_text("# x\n\nintro\n\n<!-- results:begin -->\nold numbers\n<!-- results:end -->\n\nmore\n")
+    args = ["readme", "--summary", str(report.out / "summary.md"), "--readme", str(readme)]
+    assert CliRunner().invoke(app, args + ["--check"]).exit_code == 1
+    assert CliRunner().invoke(app, args).exit_code == 0
+    text = readme.read_text()
+    assert text.startswith("# x\n\nintro\n\n<!-- results:begin -->\n" + summary) and text.endswith(
+        "<!-- results:end -->\n\nmore\n") and "old numbers" not in text
+    assert CliRunner().invoke(app, args + ["--check"]).exit_code == 0
+    readme.write_text("# no markers\n")
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2 and "expected the markers" in result.output

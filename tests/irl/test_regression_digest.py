@@ -1,0 +1,46 @@
+"""Regression guard: a tiny fixed training run whose outputs are pinned by digest.
+
+Training is deterministic (same params and seed → the same bytes), so any change that moves a random
+draw, a rollout order or a float operation of training shows up here. Such a change is a decision:
+update the digest in the same commit and say why in its message (and rerun what it moves).
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import pytest
+
+from pipeline import train as stage
+from socialnav.artifacts import RunFolder
+from socialnav.config import Params
+from tests.support import write_stage_inputs
+
+PARAMS = {
+    "train": {"max_peds": 24, "seeds": [0]},
+    "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32},
+    "rl": {"hidden": 32, "n_steps": 4},
+}
+# sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run.
+DIGESTS = {
+    "irl_risk": "a24a8a1b61329f00c798a58270c78ad725cae58718e02c28724aa300601b09ae",
+    "rl_risk": "6372005e534f2dcbf1fa94570ae3fb5d7d05cc420f68809a8873f8773ac15b11",
+}
+
+
+def run_digest(run: RunFolder) -> str:
+    h = hashlib.sha256(run.history_path.read_bytes())
+    for path in run.checkpoints().values():
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("method", sorted(DIGESTS))
+def test_a_tiny_training_run_is_bit_for_bit_what_it_was(tmp_path, mirror, method):
+    from socialnav.data.vsp import load_vsp_scene
+
+    params = Params.model_validate(PARAMS)
+    write_stage_inputs(tmp_path, load_vsp_scene(mirror / "students003.vsp", "students003", params.data).scene,
+                       params, 24)
+    stage.run(params, method, 0, tmp_path / "scenes", tmp_path / "features", tmp_path / "run")
+    assert run_digest(RunFolder(tmp_path / "run")) == DIGESTS[method]
