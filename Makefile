@@ -5,7 +5,7 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
-# The UCY files: $SOCIALNAV_DATA_MIRROR if set, else ../shared/data/ucy when it exists (the CI layout),
+# The UCY files: $SOCIALNAV_DATA_MIRROR if set, else the folder shared/data/ucy beside the clone when it exists (the CI layout),
 # else `socialnav fetch` downloads the pinned public copies.
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
@@ -42,7 +42,7 @@ lint: setup
 bench: setup
 	$(BIN)/socialnav bench
 
-# README's figure: orca and social_force overlaid on students001 pedestrian 12 (after `make repro`;
+# The figure of docs/recordings.md: orca and social_force overlaid on students001 pedestrian 12 (after `make repro`;
 # a headless viewer: needs a Vulkan driver, on Debian `apt-get install mesa-vulkan-drivers`).
 screenshot: setup
 	$(BIN)/socialnav view --dataset students001 --ped 12 --method orca --method social_force \

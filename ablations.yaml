@@ -1,5 +1,5 @@
-# `socialnav ablate --variants ablations.yaml`: the levers of README "Ablations" (issue 9).
-# Each variant is params.yaml plus these overrides. README's table: irl_risk (and rl_risk where the
+# `socialnav ablate --variants ablations.yaml`: the levers of docs/results.md "Ablations" (issue 9).
+# Each variant is params.yaml plus these overrides. Its table: irl_risk (and rl_risk where the
 # lever can matter to it) x seeds 0-2, trained on students003, evaluated on students001 and zara.
 # `terminal_features=zero` is the encoding before issue 9 (every terminal state all-zero + one bit).
 # `rl.gamma=0.95` pins the discount per decision these runs used (the default is now rl.horizon_s: 8 s).

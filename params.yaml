@@ -73,14 +73,14 @@ features:
   sf_b: 0.3                  # vasquez_f3 repulsion range B, m
   sf_lambda: 0.35            # vasquez_f3 anisotropy lambda, dimensionless
   sf_threshold: 0.5          # vasquez_f3: pedestrians with magnitude above this are counted
-  terminal_features: last    # absorbing terminal state = last features + its bit (zero: all-zero canonical state; see README)
+  terminal_features: last    # absorbing terminal state = last features + its bit (zero: all-zero canonical state; see docs/results.md)
 
 irl:
   iterations: 10             # IRL iterations (one reward update each)
   rl_updates_per_iter: 60    # A2C updates per IRL iteration
-  reward_lr: 0.05            # SGD learning rate of the reward net (paper 5e-4 over 72 h; see README)
+  reward_lr: 0.05            # SGD learning rate of the reward net (paper 5e-4 over 72 h; see docs/results.md)
   reward_hidden: 256         # reward net hidden units
-  reward_output: tanh        # tanh (bounded, METHOD.md) | linear (scale held by reward_l2)
+  reward_output: tanh        # tanh (bounded, docs/method.md §4) | linear (scale held by reward_l2)
   reward_optimizer: sgd      # sgd | adam
   reward_steps: 1            # reward-net gradient steps per IRL iteration (on the same two SVFs)
   reward_l2: 0.0             # L2 penalty on the reward net's weights, added to Eq. 3's loss
@@ -101,7 +101,7 @@ rl:
   max_grad_norm: 0.5         # gradient-norm clip
   goal_reward: 1.0           # rl_risk baseline: reward at the goal
   collision_reward: -1.0     # rl_risk baseline: reward at a collision
-  progress_reward: 1.0       # rl_risk baseline: reward per metre of decrease of distance to the goal (METHOD.md 0.001: too weak)
+  progress_reward: 1.0       # rl_risk baseline: reward per metre of decrease of distance to the goal (docs/method.md §4: 0.001, too weak)
 
 train:
   scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)

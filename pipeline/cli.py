@@ -314,7 +314,7 @@ def ablate(
                                "over seeds), variants in the order of --variants"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Train + evaluate params variants x methods x seeds (not a stage): the numbers behind README's ablations."""
+    """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
     import yaml
 
     from pipeline import ablate as stage

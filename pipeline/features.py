@@ -2,7 +2,7 @@
 
 For one feature set and every scene in ``features.scenes``: each pedestrian's ground-truth
 episode (the environment's ``ground_truth`` mode, heading = direction of motion) run through
-the feature extractor, counted with absorbing terminal padding to H_p (METHOD.md §4), saved
+the feature extractor, counted with absorbing terminal padding to H_p (docs/method.md §4), saved
 as ``<out>/<scene>.npz`` (format: socialnav/irl/expert.py). Each file is written atomically.
 """
 

@@ -1,6 +1,6 @@
 """Typed configuration: one pydantic model per params.yaml section.
 
-This module is the single source of truth for every default (METHOD.md values).
+This module is the single source of truth for every default (their meaning: docs/method.md).
 Every model forbids unknown keys, so a misspelt key in params.yaml fails with its
 name, and every numeric field carries its unit and its admissible range.
 Angles are degrees here (as in params.yaml) and radians everywhere in the code.
@@ -20,7 +20,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationErr
 
 from socialnav.methods import BASELINES, FEATURE_SETS, KNOWN, LEARNED, SCHEDULED_FORM, is_learned, method_spec
 
-# The six UCY scenes of the default scene registry (METHOD.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
+# The six UCY scenes of the default scene registry (docs/method.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
 UCY_PINS = {
     "students001": ("students01", "9336fb77b6962caf5fa10eaece13c302c6012033558e41f7e07e33213b8c7b0d"),
     "students003": ("students03", "4bdb5ce1bbeccc66c74aa35e2fbd0e1ecc0bdc650d7f5382e704cc07cbb47838"),
@@ -168,7 +168,7 @@ def _scene_names(names: dict) -> dict:
 
 
 class DataConfig(Section):
-    """The scene registry and how raw files become scenes at ``fps`` (METHOD.md §1)."""
+    """The scene registry and how raw files become scenes at ``fps`` (docs/method.md §1)."""
 
     scenes: Annotated[dict[str, SceneSource], AfterValidator(_scene_names)] = Field(
         default_factory=ucy_registry, min_length=1, description="scene registry: name -> source (fetch + parse all)")
@@ -193,7 +193,7 @@ class DataConfig(Section):
 
 
 class EnvConfig(Section):
-    """The deterministic replay environment (METHOD.md §2)."""
+    """The deterministic replay environment (docs/method.md §2)."""
 
     heading_deltas_deg: list[float] = Field(default_factory=lambda: [-30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0],
                                             description="heading changes per step, degrees (7)")
@@ -230,7 +230,7 @@ class EnvConfig(Section):
 
 
 class FeaturesConfig(Section):
-    """Feature extraction (METHOD.md §3). Radii in metres, speeds in m/s."""
+    """Feature extraction (docs/method.md §3). Radii in metres, speeds in m/s."""
 
     sets: FeatureSetNames = Field(default_factory=lambda: list(FEATURE_SETS), min_length=1,
                             description="feature sets to precompute")
@@ -259,7 +259,7 @@ class FeaturesConfig(Section):
 
 
 class IrlConfig(Section):
-    """Deterministic MEDIRL (METHOD.md §4)."""
+    """Deterministic MEDIRL (docs/method.md §4)."""
 
     iterations: int = Field(10, ge=1, description="IRL iterations (reward updates)")
     rl_updates_per_iter: int = Field(60, ge=0, description="A2C updates before each SVF rollout")
@@ -267,20 +267,20 @@ class IrlConfig(Section):
                              "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
     reward_hidden: int = Field(256, ge=1, description="reward net hidden units")
     reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "
-                                                     "METHOD.md) or linear (scale held by reward_l2)")
+                                                     "docs/method.md §4) or linear (scale held by reward_l2)")
     reward_optimizer: Literal["sgd", "adam"] = Field("sgd", description="optimiser of the reward net")
     reward_steps: int = Field(1, ge=1, description="reward-net gradient steps per IRL iteration (same SVFs)")
     reward_l2: float = Field(0.0, ge=0, description="L2 penalty on the reward net's weights (added to Eq. 3's loss)")
 
 
 class RlConfig(Section):
-    """Batched A2C policy solver (METHOD.md §4)."""
+    """Batched A2C policy solver (docs/method.md §4)."""
 
     lr: float = Field(1e-3, gt=0, description="Adam learning rate (paper: 1e-4, for a 72 h budget)")
     hidden: int = Field(256, ge=1, description="shared hidden units")
     gamma: float | None = Field(None, gt=0, le=1, description="discount per decision; null: from horizon_s "
                                 "(0.99 per 1/25 s step lets the absorbing tail weight terminal rewards 100x and "
-                                "A2C does not learn; see README)")
+                                "A2C does not learn; see docs/results.md)")
     horizon_s: float | None = Field(8.0, gt=0, description="discount as a time horizon, s: gamma = 1 - decision "
                                     "interval / horizon_s (0.95 at 2.5 Hz), so it keeps its meaning when "
                                     "env.control_every changes; null: use gamma")
@@ -291,8 +291,8 @@ class RlConfig(Section):
     max_grad_norm: float = Field(0.5, gt=0, description="gradient-norm clip")
     goal_reward: float = Field(1.0, description="rl baseline: reward at the goal")
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
-    progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease "
-                                   "of the distance to the goal (METHOD.md: 0.001; too weak to learn, see README)")
+    progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease of the distance "
+                                   "to the goal (docs/method.md §4: 0.001; too weak to learn, see docs/results.md)")
     solver: Literal["a2c", "sb3_ppo"] = Field(
         "a2c", description="policy solver of the RL baseline and of MEDIRL's inner loop: a2c (ours) or sb3_ppo "
         "(Stable-Baselines3 PPO on the same slots, rewards and PolicyNet; the sb3 extra). One update of either "
@@ -391,7 +391,7 @@ class BaselinesConfig(Section):
 
 
 class EvalConfig(Section):
-    """Evaluation (METHOD.md §6)."""
+    """Evaluation (docs/method.md §6)."""
 
     datasets: dict[str, list[str]] = Field(
         default_factory=lambda: {

@@ -1,4 +1,4 @@
-"""Controllers with one batched interface (METHOD.md §5): learned policy, potential field, social force,
+"""Controllers with one batched interface (docs/method.md §5): learned policy, potential field, social force,
 ORCA, straight to goal, keep course, ground truth.
 
 - :mod:`socialnav.control.base`: the :class:`~socialnav.control.base.Controller` interface;

@@ -1,4 +1,4 @@
-"""The controller interface shared by every evaluated method (DESIGN.md "Interfaces worth keeping stable").
+"""The controller interface shared by every evaluated method (docs/pipeline.md, "Interfaces kept stable").
 
 A controller acts for all B episodes of a lock-step batch at once::
 

@@ -1,4 +1,4 @@
-"""Hand-designed controllers (METHOD.md §5): potential field, social force, ORCA, straight to goal,
+"""Hand-designed controllers (docs/method.md §5): potential field, social force, ORCA, straight to goal,
 keep course and the ground-truth replay.
 
 All of them are batched over the B episodes of a lock-step batch and deterministic.

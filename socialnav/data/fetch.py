@@ -1,6 +1,6 @@
 """Get every registered scene's raw file (``data.scenes``), verified by its full sha256 when it is pinned.
 
-Sources, first that has the file with the right hash wins (DESIGN.md "Data sources"):
+Sources, first that has the file with the right hash wins (docs/scenes.md):
 
 1. already in the output folder (as ``<scene>.vsp`` / ``<scene>.txt``);
 2. the registry entry's ``file``: an absolute path, a path relative to the working directory,
@@ -183,7 +183,7 @@ def fetch_scenes(
             lines += [f"    tried {t}" for t in tried]
         lines += [
             "Provide them in one of these ways:",
-            f"  - set {MIRROR_ENV}=/path/to/folder containing the registered files (e.g. ../shared/data/ucy),",
+            f"  - set {MIRROR_ENV}=/path/to/folder containing the registered files,",
             "  - or set data.mirror in params.yaml (or pass --mirror), or fix data.scenes.<scene>.file,",
             f"  - or copy the files into {out}/ yourself,",
             "  - or allow the download (data.download: true) on a machine with internet access.",

@@ -2,7 +2,7 @@
 
 Shared by the .vsp parser (spline control points at 25 fps video frames) and the text
 parsers (Social-GAN ``frame ped x y``, ETH ``obsmat.txt``). Both give, per pedestrian,
-positions in metres at increasing video frame indices; METHOD.md §1 asks for positions at
+positions in metres at increasing video frame indices; docs/method.md §1 asks for positions at
 every frame of the environment's rate with an interpolant that cannot overshoot:
 
 - ``linear``: ``np.interp`` (reproduces the Social-GAN metre files);
@@ -10,7 +10,7 @@ every frame of the environment's rate with an interpolant that cannot overshoot:
   samples, so each coordinate stays inside the range of the two samples around it.
 
 An interpolating cubic spline is deliberately not offered (it overshoots by metres where
-control points are far apart in time, shared/data/README.md §2a).
+control points are far apart in time, docs/data.md §2a).
 """
 
 from __future__ import annotations
@@ -106,7 +106,7 @@ def resample_tracks(
     would exceed :data:`~socialnav.data.scene.MAX_DENSE_CELLS`, or no pedestrian is left.
 
     Returns:
-        The Scene (positions m, velocities m/s by finite differences, METHOD.md §1) and the
+        The Scene (positions m, velocities m/s by finite differences, docs/method.md §1) and the
         list of tracks left out because no target frame falls inside their span
         (``{"ped_id", "reason"}``; impossible when ``fps >= video_fps``).
     """

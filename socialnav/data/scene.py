@@ -309,7 +309,7 @@ def _one_line(exc: BaseException) -> str:
 def finite_difference_velocity(pos: np.ndarray, present: np.ndarray, fps: float) -> np.ndarray:
     """Velocities ``[T, P, 2]`` m/s: backward difference, forward difference at each first frame.
 
-    METHOD.md §1: "finite difference of positions; at the first frame use the forward difference".
+    docs/method.md §1: "finite difference of positions; at the first frame use the forward difference".
     A pedestrian present for a single frame gets zero velocity.
     """
     vel = np.zeros_like(pos)

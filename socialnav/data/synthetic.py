@@ -26,7 +26,7 @@ def scene_from_tracks(
         tracks: one ``[n_i, 2]`` array of positions (m) per pedestrian, one row per frame.
         starts: first frame of each track (default 0 for all).
         ped_ids: ids (default 1..P).
-    Velocities are finite differences (METHOD.md §1).
+    Velocities are finite differences (docs/method.md §1).
     """
     starts = [0] * len(tracks) if starts is None else list(starts)
     if len(starts) != len(tracks):

@@ -1,6 +1,6 @@
 """Parsers for frame-indexed metre trajectories: Social-GAN ``.txt`` and ETH ``obsmat.txt``.
 
-- Social-GAN (shared/data/README.md §2b): whitespace-separated ``frame ped_id x y``, metres,
+- Social-GAN (docs/data.md §2b): whitespace-separated ``frame ped_id x y``, metres,
   one row every 10 video frames (2.5 fps for UCY).
 - ETH ``obsmat.txt`` (§2c): ``frame ped_id pos_x pos_z pos_y v_x v_z v_y``; positions are
   columns 2 (x) and 4 (y), metres; ``pos_z``/``v_z`` are unused.
@@ -10,7 +10,7 @@ frame spacing divided by the stated video fps (``data.scenes.<scene>.video_fps``
 ``frame_step`` makes every row off that step an error naming its line. Every pedestrian is
 resampled over its own span to the environment's rate (``params.data.fps``) with
 ``data.interpolation`` (linear or PCHIP), producing a Scene whose velocities are finite
-differences (METHOD.md §1). The obsmat velocities are not used, so both formats give the
+differences (docs/method.md §1). The obsmat velocities are not used, so both formats give the
 same kind of Scene as the .vsp parser.
 """
 

@@ -1,4 +1,4 @@
-"""Parser for the original UCY ``.vsp`` spline annotations (shared/data/README.md §2a).
+"""Parser for the original UCY ``.vsp`` spline annotations (docs/data.md §2a).
 
 Format (plain text, CRLF; a comment starts at ``" - "`` and runs to the end of the line;
 numbers may start with ``-``)::
@@ -29,7 +29,7 @@ from socialnav.data.interpolate import Track, resample_tracks
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
 
-# The .vsp frame indices are video frames of the 25 fps UCY videos (METHOD.md §1).
+# The .vsp frame indices are video frames of the 25 fps UCY videos (docs/method.md §1).
 VSP_VIDEO_FPS = 25.0
 _COMMENT = " - "
 # Range checks of a control point (generous: the images are 720 x 576 px around their centre and the
@@ -190,7 +190,7 @@ def read_vsp(path: str | Path) -> tuple[list[Spline], str]:
 def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
                      pixel_to_metre: PixelToMetre | None = None,
                      source: Path | None = None) -> tuple[Scene, list[dict]]:
-    """Drop short splines, convert to metres and interpolate to ``config.fps`` (METHOD.md §1).
+    """Drop short splines, convert to metres and interpolate to ``config.fps`` (docs/method.md §1).
 
     Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``);
     ``source`` (the file) names the errors.

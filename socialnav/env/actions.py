@@ -1,4 +1,4 @@
-"""The 35-action table (METHOD.md §2).
+"""The 35-action table (docs/method.md §2).
 
 Action a = 7·i_v + i_h: ``a % 7`` is the heading-change index, ``a // 7`` the speed-change
 index. The action that keeps course and speed is :attr:`ActionTable.keep` (17 with the default

@@ -1,4 +1,4 @@
-"""Batched, deterministic replay environment (METHOD.md §2).
+"""Batched, deterministic replay environment (docs/method.md §2).
 
 B episodes advance in lock-step. Episode b replaces pedestrian column ``col[b]`` of a
 :class:`~socialnav.data.scene.Scene` by the agent at that pedestrian's first frame; the
@@ -13,7 +13,7 @@ Every function works on all B episodes at once; nothing loops over episodes or p
 
 Terminal states are absorbing: a finished episode no longer moves, its step counter stops,
 and its state carries the ``at_goal`` / ``collided`` bits that the features and the SVF
-count (METHOD.md §4). ``reason`` says why each episode ended (:class:`Reason`).
+count (docs/method.md §4). ``reason`` says why each episode ended (:class:`Reason`).
 
 Control interval. A policy decides every ``control_every`` = k frames: :func:`step_decision`
 applies the action at the decision and keeps course and speed for the next k − 1 frames,
@@ -255,7 +255,7 @@ def reset(
     goal: np.ndarray | None = None,
     horizon: np.ndarray | None = None,
 ) -> tuple[EnvState, Observation]:
-    """Start one episode per column (METHOD.md §2 "Reset").
+    """Start one episode per column (docs/method.md §2 "Reset").
 
     By default the agent takes pedestrian ``cols[b]``'s first frame and position, its goal is
     the pedestrian's final position, its heading and speed the pedestrian's initial motion
@@ -521,7 +521,7 @@ def _ground_truth_frames(scene: Scene, s: EnvState, frames: int) -> HeldMotion:
 
 
 def step_ground_truth(scene: Scene, s: EnvState, params: EnvParams) -> tuple[EnvState, Observation]:
-    """Move every agent exactly as its replaced pedestrian moved (demonstrations; METHOD.md §4).
+    """Move every agent exactly as its replaced pedestrian moved (demonstrations; docs/method.md §4).
 
     Heading is the pedestrian's direction of motion, held while it stands still. Contacts
     are counted but never terminate a demonstration: the data is what it is.

@@ -1,4 +1,4 @@
-"""Evaluation rollouts, metrics, drift and confidence intervals (METHOD.md §6).
+"""Evaluation rollouts, metrics, drift and confidence intervals (docs/method.md §6).
 
 - :mod:`socialnav.eval.trace`: :class:`~socialnav.eval.trace.EpisodeTrace`, one evaluated episode;
 - :mod:`socialnav.eval.outcome`: the outcome vocabulary (success, goal_after_collision, collision, timeout);

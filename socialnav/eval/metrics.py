@@ -1,4 +1,4 @@
-"""Per-episode evaluation metrics (METHOD.md §6), vectorised over the episodes of a list of traces.
+"""Per-episode evaluation metrics (docs/method.md §6), vectorised over the episodes of a list of traces.
 
 The traces are concatenated into flat per-state arrays with an episode index, so every metric
 is one ``bincount`` / ``reduceat`` over all episodes, not a loop.

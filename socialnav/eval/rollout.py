@@ -1,4 +1,4 @@
-"""Evaluation rollouts (METHOD.md §6): one deterministic episode per evaluation pedestrian, and drift.
+"""Evaluation rollouts (docs/method.md §6): one deterministic episode per evaluation pedestrian, and drift.
 
 All episodes of a scene run in lock-step; an episode leaves the batch as soon as it ends
 (``env.replay.take``, as ``socialnav.irl.svf.collect_states`` does). Collisions are counted
@@ -142,7 +142,7 @@ def segment_starts(scene: Scene, cols: np.ndarray, segment: int) -> tuple[np.nda
 
 
 def drift(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams, segment: int) -> Drift:
-    """Drift(S_T) of every episode (METHOD.md §6, Eq. 7), all segments of all episodes in one lock-step batch.
+    """Drift(S_T) of every episode (docs/method.md §6, Eq. 7), all segments of all episodes in one lock-step batch.
 
     At each segment start the agent is reset to the ground-truth position, heading and speed
     (speed capped at v_max), the segment's end is the goal and the horizon is S_T. The

@@ -1,4 +1,4 @@
-"""Confidence intervals (METHOD.md §6 "Statistics"): bootstrap over episodes, t interval over seeds."""
+"""Confidence intervals (docs/method.md §6 "Statistics"): bootstrap over episodes, t interval over seeds."""
 
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
-"""Feature sets behind one registry (METHOD.md §3, paper Sec. IV-B).
+"""Feature sets behind one registry (docs/method.md §3, paper Sec. IV-B).
 
 A feature set is a batched, pure function of an :class:`~socialnav.env.replay.Observation`
 returning a discrete ``uint8`` array ``[B, dim]`` (one-hot blocks and small capped counts),
-so every state can be counted exactly for the SVF (METHOD.md §4).
+so every state can be counted exactly for the SVF (docs/method.md §4).
 
 All geometry is relative to the agent's heading, angles counter-clockwise positive;
 "sector k of n" is the k-th of n equal sectors with sector 0 centred straight ahead
@@ -112,7 +112,7 @@ def binned_count(pairs: Pairs, bins: np.ndarray, select: np.ndarray, n_bins: int
 
 # --------------------------------------------------------------------- blocks
 def goal_block(obs: Observation) -> np.ndarray:
-    """φ_GV (8) + φ_GA (4) + φ_O (6): ``[B, 18]`` uint8 (METHOD.md §3, Tables II–IV)."""
+    """φ_GV (8) + φ_GA (4) + φ_O (6): ``[B, 18]`` uint8 (docs/method.md §3, Tables II–IV)."""
     g = obs.goal - obs.pos
     psi = wrap_angle(np.arctan2(g[:, 1], g[:, 0]) - obs.heading)           # signed angle heading -> goal
     gv = sector(psi, 8)
@@ -123,7 +123,7 @@ def goal_block(obs: Observation) -> np.ndarray:
 
 
 def risk_block(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
-    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, METHOD.md §3 worked cases).
+    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, docs/method.md §3 worked cases).
 
     p_ap = p_a − p_p, o_ap = û(v_p) − û(v_a), α = ∠(p_ap, o_ap). With dot = p_ap·o_ap and
     cross = p_ap × o_ap: α < 90° ⟺ dot > 0, and tan(α)·‖p_ap‖ < τ ⟺ |cross|·‖p_ap‖ < τ·dot,
@@ -331,7 +331,7 @@ def with_terminal_bits(phi: np.ndarray, obs: Observation, keep_features: bool = 
     A terminal state is absorbing. With ``keep_features`` (``features.terminal_features: last``)
     it is the features of the state where the episode ended plus its bit; otherwise it is
     canonical: all features zero, one bit set, so the goal state and the collision state are
-    each one state in the SVF. Why ``last`` is the default (README "Ablations"): with zeroed
+    each one state in the SVF. Why ``last`` is the default (docs/results.md, "Ablations"): with zeroed
     terminal features every non-terminal state shares ~19 always-on input bits that no
     terminal state has, so those bits act as an "alive" indicator whose reward MEDIRL raises
     ~19x faster than the goal bit's whenever the agent collides more than the expert.

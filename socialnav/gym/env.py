@@ -10,7 +10,7 @@ learner sees exactly the MDP our solver trains on:
   (:func:`~socialnav.env.replay.step_decision`), contacts and the goal checked every frame;
 - observation: the feature vector of a registered feature set (``MultiBinary(F)`` for the one-hot
   sets risk, risk_ext, vasquez_f1_gc; ``Box(0, count_cap, (F,), uint8)`` for the sets with
-  capped counts, sam_gc and vasquez_f3_gc); action: ``Discrete(35)`` (METHOD.md §2's table);
+  capped counts, sam_gc and vasquez_f3_gc); action: ``Discrete(35)`` (docs/method.md §2's table);
 - reward (``reward=``): ``"handcrafted"`` (the RL baseline's: ``rl.goal_reward``,
   ``rl.collision_reward``, ``rl.progress_reward`` per metre of progress), ``"learned"`` (a trained
   MEDIRL reward net R_θ(φ(s)), from ``reward_from``: a run folder, whose best-SVF checkpoint is

@@ -1,4 +1,4 @@
-"""Deterministic MEDIRL (METHOD.md §4, paper Sec. III–IV-A, Algorithm 1).
+"""Deterministic MEDIRL (docs/method.md §4, paper Sec. III–IV-A, Algorithm 1).
 
 The maths is in two pure functions (:func:`reward_loss`, :func:`return_per_episode`); a small
 class, :class:`Medirl`, owns the reward net and its SGD optimiser, the policy, and the A2C

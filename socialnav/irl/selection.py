@@ -2,7 +2,7 @@
 
 ``by = "svf_diff"`` (the default): the smallest SVF difference. ``"goal_rate"``: the highest
 goal rate of the greedy SVF rollout on the *training* pedestrians (collisions end those
-episodes), ties to the smaller SVF difference — README "What this run finds" measures why: the
+episodes), ties to the smaller SVF difference — docs/results.md ("What the default run finds") measures why: the
 SVF difference is nearly flat between standing and walking policies. Ties go to the earliest
 iteration; the best seed is the best of the seeds' choices, ties to the smallest seed.
 """

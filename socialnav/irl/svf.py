@@ -1,4 +1,4 @@
-"""State visitation frequencies over exact discrete feature vectors (METHOD.md §4, Eq. 5).
+"""State visitation frequencies over exact discrete feature vectors (docs/method.md §4, Eq. 5).
 
 A state is its feature vector with two terminal bits appended (``at_goal``, ``collided``):
 ``[F + 2]`` uint8. For pedestrian p a trajectory is counted for exactly H_p steps; one that

@@ -1,4 +1,4 @@
-"""The generated report: markdown, PNG figures, DVC metrics and plot data (METHOD.md §6–7).
+"""The generated report: markdown, PNG figures, DVC metrics and plot data (docs/method.md §6–7).
 
 - :mod:`socialnav.report.results`: read metrics.json, training histories, recordings indexes, scene metadata;
 - :mod:`socialnav.report.tables`: the metric catalogue and the markdown result tables;

@@ -105,7 +105,7 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
            f"Mean and {conf} confidence interval as `mean [lo, hi]`. For a learned method evaluated with several "
            "seeds the interval is the t interval across seeds (column CI: `t, k seeds`); otherwise it is the "
            "bootstrap interval across episodes (`bootstrap`). One deterministic episode per pedestrian, "
-           "collisions counted but not terminating (METHOD.md §6). `ground_truth` replays the demonstrations "
+           "collisions counted but not terminating (docs/method.md §6). `ground_truth` replays the demonstrations "
            "and is the reference row. Methods without results read *not run*."]
     drift_cols = drift_metrics(inp.segments)
     drift_acc_cols = tuple(Metric(f"drift_acc_{s}", f"S_T={s}", "m") for s in inp.segments)

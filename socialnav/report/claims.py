@@ -1,4 +1,4 @@
-"""The paper's claims (METHOD.md §7), each checked against this run's measured means.
+"""The paper's claims (docs/method.md §7), each checked against this run's measured means.
 
 A claim evaluates to ``True`` (holds), ``False`` (does not) or ``None`` (not measurable: a method
 or metric it needs was not run). Every check is on the means that the result tables print, so a

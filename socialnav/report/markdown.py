@@ -15,14 +15,14 @@ from socialnav.report.tables import fmt, markdown_table
 SECTIONS = ("Setup", "Results", "The paper's claims", "Training", "Recordings")
 
 FEATURE_NOTE = (
-    "**Expert features (METHOD.md §3).** Measured against the authors' published expert feature files for "
+    "**Expert features (docs/method.md §3).** Measured against the authors' published expert feature files for "
     "students003, those files are reproduced exactly only if the expert's heading is held at 0: the "
     "demonstrations' risk sectors were fixed to the screen while the agent's turned with its heading, a "
     "mismatch inside the paper's own training data. This project computes expert and agent features with "
     "the same function of the same quantities (the expert's heading is its direction of motion), so its "
     "numbers are not expected to match the paper's figures exactly.")
 PF_NOTE = (
-    "**Potential field (METHOD.md §5).** The authors' potential field encoded 6 headings for a 7-heading "
+    "**Potential field (docs/method.md §5).** The authors' potential field encoded 6 headings for a 7-heading "
     "action table and so never drove straight; its poor smoothness in the paper is an artefact. This "
     "project's potential field drives straight in an empty scene, so claims (c.3) and (d.c.3) compare "
     "against a fair baseline.")
@@ -79,7 +79,7 @@ def setup_section(*, params_hash: str, git_commit: str | None, versions: dict[st
                      str(conc.get("peak", "—")), f"`{str(meta.get('sha256', ''))[:12]}`"])
     out.append(markdown_table(["Scene", "Role", "Source", "Pedestrians", "Length (frames present)",
                                "Length (paper convention, last−first−1)", "Peak on screen", "sha256"], rows))
-    out += ["", "Scenes at 25 fps in metres (METHOD.md §1). The paper's students001 lengths are about 1.54× "
+    out += ["", "Scenes at 25 fps in metres (docs/method.md §1). The paper's students001 lengths are about 1.54× "
             "what the annotation file gives; the table shows this project's.", "", "### Software", ""]
     out.append(markdown_table(["Package", "Version"], [[k, v] for k, v in versions.items()]))
     return "\n".join(out)
@@ -168,7 +168,7 @@ def training_section(training: Training, figure: str | None, methods: list[str],
 
 def claims_section(claims: list[Claim]) -> str:
     out = ["## The paper's claims", "",
-           "Each claim of the paper (METHOD.md §7) next to this run's measured means (the numbers in the tables "
+           "Each claim of the paper (docs/method.md §7) next to this run's measured means (the numbers in the tables "
            "above). Goal-reaching rate = reached the goal with no collision.", ""]
     out.append(markdown_table(["#", "Paper", "Dataset", "This run", "Verdict"],
                               [[c.id, c.paper, c.dataset, c.measured, c.verdict] for c in claims]))

@@ -67,7 +67,7 @@ class EvalResult:
         return is_learned(self.method)
 
     def uses_seed_interval(self, name: str) -> bool:
-        """Learned methods with several seeds show the t interval across seeds (METHOD.md §6)."""
+        """Learned methods with several seeds show the t interval across seeds (docs/method.md §6)."""
         m = self.metrics.get(name, {})
         n_seeds = m.get("n_seeds") or len(self.seeds)
         return (self.learned and n_seeds > 1 and math.isfinite(_number(m.get("seed_lo")))

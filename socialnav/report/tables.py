@@ -1,4 +1,4 @@
-"""Metric catalogue and markdown tables of the evaluation results (METHOD.md §6)."""
+"""Metric catalogue and markdown tables of the evaluation results (docs/method.md §6)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Batched synchronous advantage actor-critic (METHOD.md §4 "Policy solver", paper Sec. V-B).
+"""Batched synchronous advantage actor-critic (docs/method.md §4 "Policy solver", paper Sec. V-B).
 
 B episodes run in lock-step in the replay environment (B = all training pedestrians: 430
 for students003). One :meth:`A2C.update` rolls every episode ``n_steps`` steps forward,
@@ -56,7 +56,7 @@ def learned_reward(net: RewardNet, device: str | torch.device = "cpu") -> Reward
 
 
 def handcrafted_reward(cfg: RlConfig) -> RewardFn:
-    """The RL baseline's reward (METHOD.md §4, paper Sec. V-D).
+    """The RL baseline's reward (docs/method.md §4, paper Sec. V-D).
 
     ``goal_reward`` at the goal, ``collision_reward`` on a collision, otherwise
     ``progress_reward`` × the step's decrease of the Euclidean distance to the goal (m;

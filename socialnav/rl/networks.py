@@ -1,8 +1,8 @@
-"""Reward and policy networks (METHOD.md §4, paper Sec. V-B).
+"""Reward and policy networks (docs/method.md §4, paper Sec. V-B).
 
 Both constructors take an optional ``torch.Generator``: with it, the weights are drawn from
 that generator (PyTorch's default Linear initialisation), so a seed passed down from the
-entry point fixes them without touching the global RNG (STYLE.md principle 6).
+entry point fixes them without touching the global RNG (randomness is explicit: one seed, passed down, no global state).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def init_linear_(module: nn.Module, generator: torch.Generator) -> None:
 class RewardNet(nn.Module):
     """R_θ(s): state vector (F features + 2 terminal bits) → 256 ELU → 1.
 
-    ``output="tanh"`` (METHOD.md) bounds R to (−1, 1); ``"linear"`` leaves it unbounded (its
+    ``output="tanh"`` (docs/method.md §4) bounds R to (−1, 1); ``"linear"`` leaves it unbounded (its
     scale is then held by ``irl.reward_l2``).
     """
 

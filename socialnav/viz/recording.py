@@ -132,7 +132,7 @@ def trace_outcome(trace: EpisodeTrace) -> str:
 def sector_outlines(r1: float, r2: float) -> list[np.ndarray]:
     """16 closed outlines ``[m, 2]`` in the agent frame: inner ring sectors 0..7, then outer 0..7.
 
-    Sector k spans bearings (k ± 1/2)·45° (sector 0 centred on the heading, CCW), METHOD.md §3.
+    Sector k spans bearings (k ± 1/2)·45° (sector 0 centred on the heading, CCW), docs/method.md §3.
     Outlines are inset a little so neighbouring sectors do not draw over each other.
     """
     d_ang, d_rad = SECTOR_INSET

@@ -36,7 +36,7 @@ def test_social_gan_students003(mirror):
 
 
 def test_social_gan_agrees_with_vsp(mirror, real_vsp):
-    """Both routes give the same pedestrians at the txt rows inside the spline spans (README §2b)."""
+    """Both routes give the same pedestrians at the txt rows inside the spline spans (docs/data.md §2b)."""
     txt = load_social_gan(mirror / "students003.txt", "students003", video_fps=25.0).scene
     vsp = real_vsp("students003").scene
     frames = np.arange(0, 5401, 10)

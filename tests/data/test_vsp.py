@@ -12,7 +12,7 @@ from socialnav.errors import InputError
 
 VSP_SHA256 = {name: sha for name, (_, sha) in UCY_PINS.items()}
 
-SX, OX, SY, OY = 0.02104651, 360.0, 0.02386598, 288.0  # METHOD.md §1 pixel -> metre map
+SX, OX, SY, OY = 0.02104651, 360.0, 0.02386598, 288.0  # docs/method.md §1 pixel -> metre map
 
 
 def metres(x_px: float, y_px: float) -> tuple[float, float]:
@@ -200,7 +200,7 @@ def test_real_counts_and_ids(name, mirror, all_real):
 
 
 def _paper(scenes) -> np.ndarray:
-    """Lengths in the paper's convention (last - first - 1, shared/data/README.md §3b), pooled."""
+    """Lengths in the paper's convention (last - first - 1, docs/data.md §3b), pooled."""
     return np.concatenate([s.scene.last - s.scene.first - 1 for s in scenes])
 
 
@@ -218,7 +218,7 @@ def test_paper_numbers_zara_and_students001(all_real):
     assert zara.size == 487 and (zara.min(), zara.max()) == (52, 5827)
     assert zara.mean() == pytest.approx(396.8, abs=0.05)
     s001 = _paper([all_real["students001"]])
-    assert s001.size == 410 and (s001.min(), s001.max()) == (39, 3506)  # paper: ~1.54x longer (README §3b)
+    assert s001.size == 410 and (s001.min(), s001.max()) == (39, 3506)  # paper: ~1.54x longer (docs/data.md §3b)
     assert s001.mean() == pytest.approx(520.5, abs=0.05)
 
 

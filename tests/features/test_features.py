@@ -1,4 +1,4 @@
-"""Known-answer, invariance and determinism tests of the feature sets (METHOD.md §3)."""
+"""Known-answer, invariance and determinism tests of the feature sets (docs/method.md §3)."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ Sixteen pedestrians, one at a time (nobody else on screen), each walk 3.6 m in a
 (``init_motion: rest``) and decides every 10 frames; it must learn, from the demonstrations
 alone, to accelerate to walking speed and hold its course. ``risk_ext`` carries the agent's
 own speed; the paper's 66-dim ``risk`` set does not, so for it standing still facing the goal
-has exactly the features of walking there (README "Ablations": with ``risk`` this test fails).
+has exactly the features of walking there (docs/results.md, "Ablations": with ``risk`` this test fails).
 """
 
 from __future__ import annotations

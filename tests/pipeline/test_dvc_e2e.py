@@ -165,7 +165,7 @@ def test_full_dag_tiny(tiny_repo: Path):
     assert meta["format"] == "social_gan" and meta["pinned"] is False and meta["annotation_hz"] == 2.5
     assert "s1_sgan" in (root / "reports/report.md").read_text()
 
-    # Failure and recovery (README): a params file that does not validate stops `dvc repro` before
+    # docs/failure-and-recovery.md: a params file that does not validate stops `dvc repro` before
     # any stage runs; a stage that fails loses its outputs (DVC deletes them before the command), and
     # `dvc checkout` brings back the last good ones from the cache, byte for byte.
     good = (root / "params.yaml").read_text()

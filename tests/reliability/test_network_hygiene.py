@@ -1,6 +1,6 @@
-"""Every viewer command the README shows, the report prints or the project launches binds to 127.0.0.1 (issue 13).
+"""Every viewer command that README and docs/ show, the report prints or the project launches binds to localhost.
 
-The ``rerun`` CLI listens on 0.0.0.0 unless told otherwise (TOOLCHAIN.md).
+Issue 13: the ``rerun`` CLI listens on 0.0.0.0 unless given ``--bind 127.0.0.1``.
 """
 
 from __future__ import annotations
@@ -30,9 +30,10 @@ def _rerun_commands(text: str) -> list[str]:
     return [c for c in _code(text) if re.search(r"(?:^|[\s;&|(])(?:\S*/)?rerun\s+(?!rrd\b)\S", c)]
 
 
-def test_the_readme_binds_every_viewer_command_to_localhost():
-    commands = _rerun_commands((ROOT / "README.md").read_text())
-    assert commands, "the README shows no viewer command (this test would check nothing)"
+def test_the_docs_bind_every_viewer_command_to_localhost():
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    commands = [c for page in pages for c in _rerun_commands(page.read_text())]
+    assert commands, "README and docs/ show no viewer command (this test would check nothing)"
     unbound = [c for c in commands if BIND not in c and "socialnav view" not in c]
     assert not unbound, unbound
 

@@ -2,7 +2,7 @@
 
 ``write_tree(root, table=...)`` writes data/eval, data/models, data/recordings and data/scenes under
 ``root`` (plus an empty reports/ with a .gitkeep) and returns the folders. Means default to a
-run in which every claim of METHOD.md §7 holds; ``FAILING`` overrides make them fail.
+run in which every claim of docs/method.md §7 holds; ``FAILING`` overrides make them fail.
 """
 
 from __future__ import annotations

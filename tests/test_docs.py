@@ -1,0 +1,163 @@
+"""Every reference in the documentation resolves, and nothing points outside the repository.
+
+- every relative link and image in README.md and docs/*.md names an existing file, and its
+  ``#anchor`` a heading of that file (GitHub's anchor rules);
+- every repository path that README and docs/ mention (``socialnav/…``, ``tests/…``, ``docs/…``
+  with a file extension) exists;
+- every ``docs/…`` path in the code, its comments and docstrings (socialnav/, pipeline/, tests/,
+  the yaml files, the Makefile) exists, and every "docs/<page>.md §N" names a section of that page;
+- no file cites the specification or data notes that once lived outside the repository.
+"""
+
+from __future__ import annotations
+
+import re
+import unicodedata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+CODE = [p for d in ("socialnav", "pipeline", "tests") for p in sorted((ROOT / d).rglob("*.py"))]
+CODE += [ROOT / n for n in ("params.yaml", "ablations.yaml", "dvc.yaml", "Makefile", "pyproject.toml")]
+# Documents that live outside a clone of this repository; nothing may cite them. Spelt in pieces so
+# this file does not cite them either.
+OUTSIDE = ["METHOD" + ".md", "DESIGN" + ".md", "STYLE" + ".md", "TOOLCHAIN" + ".md", "shared/" + "docs",
+           "shared/data/" + "README"]
+PARENT_SHARED = "../" + "shared"      # the folder beside the clone: only the CI wiring may use it
+
+LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+REPO_PATH = re.compile(r"(?<![\w./-])((?:socialnav|pipeline|tests|docs)/[\w./-]*\.(?:py|md|png|ya?ml|txt|toml))\b")
+DOCS_PATH = re.compile(r"(?<![\w./-])(docs/[\w./-]*\w)")
+SECTION = re.compile(r"(?<![\w./-])docs/([\w-]+\.md) §(\d+[a-z]?)(?:[–-](\d+[a-z]?))?")
+
+
+def _prose(text: str) -> str:
+    """A Markdown text without its fenced code blocks and inline code spans (links there are not links)."""
+    out, fenced = [], False
+    for line in text.splitlines():
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+            continue
+        if not fenced:
+            out.append(re.sub(r"`[^`]*`", "", line))
+    return "\n".join(out)
+
+
+def slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, markup and punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"[`*_]|\[([^\]]*)\]\([^)]*\)", lambda m: m.group(1) or "", heading).strip().lower()
+    kept = "".join(c for c in text if c in " -_" or unicodedata.category(c)[0] in "LN")
+    return kept.replace(" ", "-")
+
+
+def headings(page: Path) -> list[str]:
+    """The headings of a Markdown file (not the ``#`` lines of its code blocks)."""
+    out, fenced = [], False
+    for line in page.read_text().splitlines() if page.exists() else []:
+        if line.lstrip().startswith("```"):
+            fenced = not fenced
+        elif not fenced and (m := re.match(r"#{1,6}\s+(.*?)\s*#*\s*$", line)):
+            out.append(m.group(1))
+    return out
+
+
+def anchors(page: Path) -> set[str]:
+    """Every heading anchor of a Markdown file (repeated headings get -1, -2, … as on GitHub)."""
+    seen: dict[str, int] = {}
+    out = set()
+    for heading in headings(page):
+        s = slug(heading)
+        out.add(s if s not in seen else f"{s}-{seen[s]}")
+        seen[s] = seen.get(s, 0) + 1
+    return out
+
+
+def broken_links(page: Path, root: Path = ROOT) -> list[str]:
+    """``page: target`` for every relative link of ``page`` whose file or anchor does not exist."""
+    bad = []
+    for target in LINK.findall(_prose(page.read_text())):
+        if re.match(r"[a-z][a-z0-9+.-]*:", target):          # https:, mailto:, …
+            continue
+        path, _, anchor = target.partition("#")
+        dest = (page.parent / path).resolve() if path else page
+        if not dest.exists() or root.resolve() not in (dest, *dest.parents):
+            bad.append(f"{page.name}: {target} (no such file in the repository)")
+        elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
+            bad.append(f"{page.name}: {target} (no heading #{anchor} in {dest.name})")
+    return bad
+
+
+def missing_paths(text: str, pattern: re.Pattern, root: Path = ROOT) -> list[str]:
+    return sorted({p for p in pattern.findall(text) if not (root / p.rstrip("/.")).exists()})
+
+
+def missing_sections(text: str, root: Path = ROOT) -> list[str]:
+    """"docs/<page>.md §N" citations whose page has no heading numbered N."""
+    bad = []
+    for page, first, last in SECTION.findall(text):
+        numbers = {m.group(1) for h in headings(root / "docs" / page) if (m := re.match(r"(\d+[a-z]?)\.\s", h))}
+        bad += [f"docs/{page} §{n}" for n in (first, last) if n and n not in numbers]
+    return bad
+
+
+def _rel(p: Path) -> str:
+    return str(p.relative_to(ROOT))
+
+
+@pytest.mark.parametrize("page", PAGES, ids=_rel)
+def test_every_relative_link_resolves(page):
+    assert not broken_links(page)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=_rel)
+def test_every_repository_path_the_docs_mention_exists(page):
+    text = page.read_text()
+    assert not missing_paths(text, REPO_PATH), "mentioned in the page but not in the repository"
+    assert not missing_sections(text)
+
+
+def test_every_docs_reference_in_the_code_exists():
+    me = Path(__file__).resolve()    # its own examples below are meant to be missing
+    bad = {_rel(p): m for p in CODE if p.resolve() != me
+           and (m := missing_paths(p.read_text(), DOCS_PATH) + missing_sections(p.read_text()))}
+    assert not bad
+
+
+def test_nothing_cites_a_file_outside_the_repository():
+    me = Path(__file__).resolve()
+    bad = {}
+    for p in PAGES + CODE:
+        if p.resolve() == me:
+            continue
+        text = p.read_text()
+        hits = [s for s in OUTSIDE if s in text]
+        if p.name != "Makefile" and PARENT_SHARED in text:     # the Makefile's data-mirror fallback (CI layout)
+            hits.append(PARENT_SHARED)
+        if hits:
+            bad[_rel(p)] = hits
+    assert not bad
+
+
+def test_the_docs_are_reachable_from_the_readme():
+    linked = {(ROOT / t.partition("#")[0]).resolve() for t in LINK.findall(_prose((ROOT / "README.md").read_text()))}
+    assert not [_rel(p) for p in PAGES[1:] if p.resolve() not in linked]
+
+
+def test_the_checks_catch_what_they_are_for(tmp_path):
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "method.md").write_text("# M\n\n## 1. Data\n\n```\n## 2. Not a heading\n```\n")
+    page = tmp_path / "README.md"
+    page.write_text("[ok](docs/method.md#1-data) [gone](docs/nothere.md) [anchor](docs/method.md#2-not-a-heading)\n"
+                    "`[in code](docs/nothere.md)` ![img](docs/missing.png) [web](https://example.org/x)\n")
+    assert broken_links(page, tmp_path) == [
+        "README.md: docs/nothere.md (no such file in the repository)",
+        "README.md: docs/method.md#2-not-a-heading (no heading #2-not-a-heading in method.md)",
+        "README.md: docs/missing.png (no such file in the repository)"]
+    code = "# see docs/method.md §1 and docs/method.md §2, docs/gone.md, https://x.org/docs/y.md, tests/docs/z.py"
+    assert missing_paths(code, DOCS_PATH, tmp_path) == ["docs/gone.md"]
+    assert missing_sections(code, tmp_path) == ["docs/method.md §2"]
+    assert missing_paths("see `tests/nothere.py` and socialnav/Replay-v0", REPO_PATH, tmp_path) == ["tests/nothere.py"]
+    assert slug("2b. Social-GAN .txt: 2.5 fps, `metres`") == "2b-social-gan-txt-25-fps-metres"
+    assert slug("Ablations: why the paper's method stood still") == "ablations-why-the-papers-method-stood-still"
