@@ -5,20 +5,37 @@ PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+EXTRAS := .[dev,gym,sb3]
+# The lock: the exact version of every package `make setup` installs (docs/pipeline.md, "Installs").
+LOCK := constraints.txt
 # The UCY files: $SOCIALNAV_DATA_MIRROR if set, else the folder shared/data/ucy beside the clone when it exists (the CI layout),
 # else `socialnav fetch` downloads the pinned public copies.
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
 
-.PHONY: setup repro test test-ray lint bench screenshot clean
+.PHONY: setup lock repro test test-ray lint bench screenshot clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev,gym,sb3]'
+	$(BIN)/python -m pip install -q -c $(LOCK) -e '$(EXTRAS)'
 	touch $(STAMP)
 
 setup: $(STAMP)
+
+# Re-resolve the lock: install into a throwaway venv without it (the newest versions pyproject.toml
+# allows), then record what got installed. torch loses its local label (2.13.0+cpu -> 2.13.0), so
+# the pin matches the CPU wheel and the plain PyPI build alike. `make setup` then follows the new lock.
+LOCK_VENV := .venv-lock
+lock:
+	rm -rf $(LOCK_VENV)
+	$(PY) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install -q --upgrade pip
+	$(LOCK_VENV)/bin/python -m pip install -q -e '$(EXTRAS)'
+	{ echo "# Written by make lock: every package that make setup installs (pip install -e '$(EXTRAS)'), pinned."; \
+	  $(LOCK_VENV)/bin/python -m pip freeze --exclude-editable | sed -E 's/^([Tt]orch==[^+]+)\+.*/\1/'; } > $(LOCK).tmp
+	mv $(LOCK).tmp $(LOCK)
+	rm -rf $(LOCK_VENV)
 
 # Every stale stage of dvc.yaml in dependency order on every core; each is recorded in dvc.lock as it
 # finishes (socialnav repro: DVC's stages and rules, run in parallel). A second `make repro` does nothing.
@@ -33,7 +50,7 @@ test: setup
 # The multi-node test: a 2-node Ray cluster on 127.0.0.1, inside a network namespace (Ray binds to
 # the machine's interface otherwise). Installs the ray extra first (needs the package index).
 test-ray: setup
-	$(BIN)/python -m pip install -q -e '.[dev,gym,sb3,ray]'
+	$(BIN)/python -m pip install -q -c $(LOCK) -e '.[dev,gym,sb3,ray]'
 	unshare -n sh -c 'ip link set lo up && PATH=$(CURDIR)/$(BIN):$$PATH RAY_AUTH_MODE=disabled $(BIN)/python -m pytest -q tests/pipeline/test_train_ray.py'
 
 lint: setup
@@ -49,4 +66,4 @@ screenshot: setup
 		--screenshot docs/overlay_students001_ped12.png --frame 95
 
 clean:
-	rm -rf $(VENV)
+	rm -rf $(VENV) $(LOCK_VENV)
