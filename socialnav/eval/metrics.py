@@ -26,7 +26,7 @@ ID_COLUMNS = ("method", "seed", "dataset", "scene", "ped_id", "outcome", "steps"
 METRIC_COLUMNS = (
     "success", "goal_reached", "collided", "collisions", "timeout", "orientation_change_deg",
     "orientation_total_deg", "path_length", "path_length_ratio", "time_to_goal_s", "min_ped_distance",
-    "intimate_fraction", "personal_fraction",
+    "intimate_fraction", "personal_fraction", "reward_high_risk", "reward_low_risk",
 )
 
 
@@ -64,6 +64,11 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, pers
     reason = np.array([tr.reason for tr in traces])
     goal = np.stack([tr.goal for tr in traces])
     start = np.stack([tr.pos[0] for tr in traces])
+    # The learned reward of the states with a high-risk bin and of those without (NaN: no learned reward).
+    reward = np.concatenate([tr.reward.astype(np.float64) if tr.reward is not None else np.full(tr.n_steps + 1, np.nan)
+                             for tr in traces])
+    high = np.concatenate([(tr.risk_levels == 0).any(axis=1) if tr.risk_levels is not None
+                           else np.zeros(tr.n_steps + 1, bool) for tr in traces])
 
     def per_episode(values: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
         w = values if mask is None else np.where(mask, values, 0)
@@ -105,7 +110,16 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, pers
         "min_ped_distance": np.minimum.reduceat(min_d, starts),
         "intimate_fraction": per_episode(min_d < intimate) / length,
         "personal_fraction": per_episode(min_d < personal) / length,
+        "reward_high_risk": _masked_mean(per_episode, reward, high),
+        "reward_low_risk": _masked_mean(per_episode, reward, ~high),
     })
+
+
+def _masked_mean(per_episode, values: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Per episode, the mean of ``values`` over its states where ``mask`` (NaN where none, or no values)."""
+    ok = mask & np.isfinite(values)
+    n = per_episode(ok.astype(np.float64))
+    return np.where(n > 0, per_episode(np.where(ok, values, 0.0)) / np.maximum(n, 1), np.nan)
 
 
 def add_drift(episodes: pd.DataFrame, drifts: list[Drift]) -> pd.DataFrame:

@@ -26,7 +26,14 @@ from socialnav.report.markdown import (
 from socialnav.report.recordings import KINDS, pick
 from socialnav.report.results import EvalResult, Stat, Training
 from socialnav.report.summary import summary_markdown
-from socialnav.report.tables import MOTION_METRICS, OUTCOME_METRICS, Metric, drift_metrics, result_table
+from socialnav.report.tables import (
+    MOTION_METRICS,
+    OUTCOME_METRICS,
+    REWARD_METRICS,
+    Metric,
+    drift_metrics,
+    result_table,
+)
 
 
 @dataclass(frozen=True)
@@ -126,6 +133,12 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
                 "", "**Drift** (Eq. 7: mean over segments of the mean agent–ground-truth distance)", "",
                 result_table(rows, drift_cols),
                 "", "**Accumulated drift** (sum over segments of Eq. 7)", "", result_table(rows, drift_acc_cols)]
+        rewarded = {m: r for m, r in rows.items() if r is not None and r.stat("reward_high_risk") is not None}
+        if rewarded:
+            out += ["", "**What the learned reward says about risk**: the mean learned reward R(s) of the states "
+                    "the agent visited with at least one high-risk bin against those without (risk features, "
+                    "docs/method.md §3). A reward that teaches avoidance is lower at high risk.", "",
+                    result_table(rewarded, REWARD_METRICS)]
         f = figs.get(dataset, {})
         if "outcome" in f:
             out += ["", f"![{dataset}: goal reaching and collisions]({f['outcome']})", "",

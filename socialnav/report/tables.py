@@ -38,6 +38,12 @@ MOTION_METRICS = (
 )
 
 
+REWARD_METRICS = (
+    Metric("reward_high_risk", "Reward, high-risk states"),
+    Metric("reward_low_risk", "Reward, no high-risk bin"),
+)
+
+
 def drift_metrics(segments: list[int]) -> tuple[Metric, ...]:
     return tuple(Metric(f"drift_{s}", f"Drift S_T={s}", "m") for s in segments)
 

@@ -151,3 +151,19 @@ def test_episode_trace_validates_every_field(field, value, message):
     EpisodeTrace(**{**good.__dict__, "risk_levels": np.zeros((6, 16), np.int8), "reward": np.zeros(6, np.float32)})
     with pytest.raises(ValueError, match=f"EpisodeTrace.{message}"):
         EpisodeTrace(**{**good.__dict__, field: value})
+
+
+def test_learned_reward_at_high_and_low_risk_states():
+    # States 1 and 2 have a high-risk bin (level 0); the reward is 0, 1, 2, 5: high 1.5, low (0 + 5) / 2.
+    from dataclasses import replace
+
+    levels = np.full((4, 16), 2, np.int8)
+    levels[1, 3] = 0
+    levels[2, 15] = 0
+    levels[3, 0] = 1                      # medium is not high
+    with_reward = replace(trace(np.zeros(4)), risk_levels=levels, reward=np.array([0, 1, 2, 5], np.float32))
+    quiet = replace(with_reward, risk_levels=np.full((4, 16), 2, np.int8))
+    m = episode_metrics([with_reward, quiet, trace(np.zeros(4))], ENV.dt, *RADII)
+    assert m["reward_high_risk"].iloc[0] == pytest.approx(1.5) and m["reward_low_risk"].iloc[0] == pytest.approx(2.5)
+    assert np.isnan(m["reward_high_risk"].iloc[1]) and m["reward_low_risk"].iloc[1] == pytest.approx(2.0)
+    assert m[["reward_high_risk", "reward_low_risk"]].iloc[2].isna().all()      # no learned reward

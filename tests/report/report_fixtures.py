@@ -60,6 +60,8 @@ def metric_means(method: str, dataset: str, table: dict) -> dict[str, float]:
         "intimate_fraction": 0.05 * collided,
         "personal_fraction": 0.2 + collided,
     }
+    if method in LEARNED and method != "rl_risk":     # a learned reward: lower at high risk the better it avoids
+        means["reward_high_risk"], means["reward_low_risk"] = -collided, 0.2
     for s in SEGMENTS:
         means[f"drift_{s}"] = drift * 0.01 * s * (1.5 if zara else 1.0)
         means[f"drift_acc_{s}"] = means[f"drift_{s}"] * 40

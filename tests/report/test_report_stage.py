@@ -206,7 +206,8 @@ def test_a_failure_midway_leaves_the_previous_report_untouched(built, monkeypatc
     with pytest.raises(RuntimeError, match="disk full"):
         built.run()
     assert snapshot(built.out) == before
-    assert sorted(os.listdir(built.out)) == sorted([".gitkeep", "figures", "metrics.json", "plots", "report.md"])
+    assert sorted(os.listdir(built.out)) == sorted([".gitkeep", "figures", "metrics.json", "plots", "report.md",
+                                                    "summary.md"])
 
 
 def test_install_rolls_back_when_a_move_fails(built, monkeypatch, tmp_path):
@@ -308,3 +309,13 @@ def test_the_summary_table_is_what_readme_shows(report, tmp_path):
     readme.write_text("# no markers\n")
     result = CliRunner().invoke(app, args)
     assert result.exit_code == 2 and "expected the markers" in result.output
+
+
+def test_the_learned_rewards_at_high_and_low_risk_are_tabled(report):
+    md = (report.out / "report.md").read_text()
+    tables = [t for t in tables_under(md, "### students001") if t and "Reward, high-risk states" in t[0]]
+    assert len(tables) == 1
+    rows = {r["Method"]: r for r in tables[0]}
+    assert set(rows) == {"irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc"}   # learned rewards only
+    metrics = json.loads((report.eval / "irl_risk" / "students001" / "metrics.json").read_text())["metrics"]
+    assert rows["irl_risk"]["Reward, high-risk states"].startswith(f"{metrics['reward_high_risk']['mean']:.3f} [")
