@@ -40,7 +40,9 @@ lock:
 # Every stale stage of dvc.yaml in dependency order on every core; each is recorded in dvc.lock as it
 # finishes (socialnav repro: DVC's stages and rules, run in parallel), then README's results table from the
 # report (socialnav readme). A second `make repro` does nothing.
+# `make repro PROFILE=profiles/paper.yaml` first writes the profile's values into params.yaml (socialnav profile).
 repro: setup
+	$(if $(PROFILE),PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav profile $(PROFILE))
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav readme
 

@@ -106,7 +106,7 @@ rl:
 train:
   scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)
   methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext]  # learned methods
-  seeds: [0, 1, 2]           # seeds to train: learned-method intervals are t intervals across them (paper: 21)
+  seeds: [0, 1, 2]           # seeds to train: learned-method intervals are across seeds and episodes (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
@@ -149,6 +149,7 @@ record:
   episodes: all              # all (every episode of every method, dataset and seed) | sample (first per_dataset episodes + up to per_dataset collisions, best seed) | none
   per_dataset: 20            # episodes recorded per method and dataset with `sample`
   methods: null              # record only these methods (null: every evaluated one)
+  seeds: null                # with all: record only these seeds of the learned methods (null: every seed)
 
 report:
   confidence: 0.95           # confidence level of report intervals

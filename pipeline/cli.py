@@ -277,6 +277,17 @@ def report(
 
 
 @app.command()
+def profile(
+    path: Path = typer.Argument(..., help="a params profile, e.g. profiles/paper.yaml"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Write a profile's values into params.yaml (comments kept, validated); `make repro PROFILE=...` runs it."""
+    from pipeline import profile as stage
+
+    _run(stage.run, profile=path, params_path=params)
+
+
+@app.command()
 def readme(
     summary: Path = typer.Option(Path("reports/summary.md"), help="the results table written by `socialnav report`"),
     readme_path: Path = typer.Option(Path("README.md"), "--readme", help="the README whose results block is replaced"),

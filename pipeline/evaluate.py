@@ -67,9 +67,17 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         writer = None
         if recordings is not None and records_every_episode(params.record, method):
             writer = stack.enter_context(_recordings_writer(Path(recordings), scene_map, params))
+        on_job = None
+        if writer is not None:
+            kept = params.record.seeds if is_learned(method) else None
+
+            def on_job(traces, table):
+                if kept is None or traces[0].seed in kept:       # one (seed, scene) per job
+                    writer.submit(traces, table)
+
         episodes, traces = evaluate_method(method, dataset, scene_map, ck, env=params.env, features=params.features,
                                            baselines=params.baselines, cfg=params.eval, device=params.train.device,
-                                           progress=progress, on_job=writer.submit if writer else None)
+                                           progress=progress, on_job=on_job)
         metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
         EvalFolder(Path(out)).write(episodes, metrics)
         if writer is not None:

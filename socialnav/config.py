@@ -434,6 +434,10 @@ class RecordConfig(Section):
     per_dataset: int = Field(20, ge=0, description="episodes recorded per method and dataset with 'sample'")
     methods: Annotated[list[str], _methods("method", learned=None)] | None = Field(
         None, description="record only these methods (null: all evaluated)")
+    seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] | None = Field(
+        None, description="with all: record the episodes of only these seeds of the learned methods (null: every "
+        "seed; baselines have seed 0 and are always recorded). For many seeds: every pedestrian's episode is still "
+        "recorded for these, the others' are in episodes.parquet")
 
 
 class ReportConfig(Section):

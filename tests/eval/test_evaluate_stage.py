@@ -126,3 +126,23 @@ def test_selection_errors_name_the_seed_and_the_checkpoint(scenes_dir, tmp_path)
         evaluate.run(Params(**TINY), "rl_risk", "students001", scenes_dir, tmp_path / "o", selection=selection,
                      runs=runs, progress=False)
     assert not (tmp_path / "o").exists()
+
+
+def test_record_seeds_keeps_the_recordings_of_those_seeds_only(scenes_dir, tmp_path, monkeypatch):
+    # record.episodes all + record.seeds [1]: every episode of seed 1 has a recording, seed 0 none; both are
+    # in episodes.parquet and metrics.json.
+    import socialnav.rl.checkpoint as ck
+
+    def fake_load(path):
+        torch.manual_seed(int(path.parent.parent.name.removeprefix("seed_")))
+        return PolicyNet(66, 16), RewardNet(68, 8), {"feature_set": "risk"}
+
+    monkeypatch.setattr(ck, "load_policy", fake_load)
+    selection, runs = _selection(tmp_path, iterations=(3, 5))
+    params = Params(**{**TINY, "eval": {**TINY["eval"], "max_peds": 4, "drift_segments": [10]},
+                       "record": {"episodes": "all", "seeds": [1]}})
+    m = evaluate.run(params, "irl_risk", "students001", scenes_dir, tmp_path / "out", selection=selection,
+                     runs=runs, recordings=tmp_path / "rec", progress=False)
+    assert m["n_rows"] == 8
+    index = pd.read_parquet(tmp_path / "rec" / "index.parquet")
+    assert len(index) == 4 and set(index["seed"]) == {1} and len(list((tmp_path / "rec").glob("*.rrd"))) == 4

@@ -1,0 +1,54 @@
+"""`socialnav profile`: a profile's values written into params.yaml, everything else (comments too) kept."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from pipeline.cli import app
+from socialnav.config import load_params
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _apply(tmp_path, profile_text: str | None = None, profile: Path | None = None):
+    params = tmp_path / "params.yaml"
+    params.write_text((REPO / "params.yaml").read_text())
+    if profile is None:
+        profile = tmp_path / "profile.yaml"
+        profile.write_text(profile_text)
+    return CliRunner().invoke(app, ["profile", str(profile), "-p", str(params)]), params
+
+
+def test_the_paper_profile(tmp_path):
+    result, params = _apply(tmp_path, profile=REPO / "profiles" / "paper.yaml")
+    assert result.exit_code == 0, result.output
+    p = load_params(params)
+    assert p.train.seeds == list(range(21)) and len(p.train.methods) == 5 and "irl_risk_ext" not in p.train.methods
+    assert p.record.episodes == "all" and p.record.seeds == [0, 1, 2]
+    assert p.eval.baselines == load_params(REPO / "params.yaml").eval.baselines     # every baseline, unchanged
+    before, after = (REPO / "params.yaml").read_text().splitlines(), params.read_text().splitlines()
+    assert len(before) == len(after)
+    changed = [(a, b) for a, b in zip(before, after) if a != b]
+    assert len(changed) == 4 and all(a.split("#")[1:] == b.split("#")[1:] for a, b in changed)   # comments kept
+    # (record.episodes is already all)
+    again, _ = _apply(tmp_path, profile=REPO / "profiles" / "paper.yaml")        # the same, applied once more
+    assert again.exit_code == 0
+
+
+def test_a_multi_line_value_and_a_nested_key(tmp_path):
+    result, params = _apply(tmp_path, "eval:\n  baselines: [orca]\nbaselines:\n  orca:\n    time_horizon: 3.0\n")
+    assert result.exit_code == 0, result.output
+    p = load_params(params)
+    assert p.eval.baselines == ["orca"] and p.baselines.orca.time_horizon == 3.0
+    assert p.baselines.potential_field == load_params(REPO / "params.yaml").baselines.potential_field
+
+
+def test_bad_profiles_change_nothing(tmp_path):
+    for text, message in (("train:\n  seedz: [1]\n", "params.yaml has no key train.seedz"),
+                          ("train:\n  seeds: [1, 1]\n", "does not validate"),
+                          ("[1, 2]\n", "expected a mapping")):
+        result, params = _apply(tmp_path, text)
+        assert result.exit_code == 2 and message in result.output, result.output
+        assert params.read_text() == (REPO / "params.yaml").read_text()
