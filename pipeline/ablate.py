@@ -17,7 +17,6 @@ Rows are appended to a TSV as jobs finish, so an interrupted sweep keeps what it
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import time
@@ -28,11 +27,12 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from socialnav.config import ConfigError, Params, load_params
+from socialnav.config import ConfigError, Params, load_params, run_fingerprint
 from socialnav.errors import InputError
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
-           "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s")
+           "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
+           "reward_low_risk")
 
 
 def apply_overrides(params: Params, overrides: list[str]) -> Params:
@@ -57,12 +57,19 @@ def apply_overrides(params: Params, overrides: list[str]) -> Params:
         raise InputError(f"overrides {overrides}: {e}") from None
 
 
+def _jobs(variants: list[tuple[str, str]], method: str, seed: int, scenes: str, work: str, datasets: list[str],
+          max_eval_peds: int | None) -> list[dict]:
+    """The variants ``[(params json, name)]`` of one shared run, in order (see :func:`run`)."""
+    return [row for params_json, variant in variants
+            for row in _job(params_json, variant, method, seed, scenes, work, datasets, max_eval_peds)]
+
+
 def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, work: str,
          datasets: list[str], max_eval_peds: int | None) -> list[dict]:
     import torch
 
-    from socialnav.artifacts import MethodModels, ScenesFolder
-    from socialnav.config import feature_set_of
+    from socialnav.artifacts import MethodModels, ScenesFolder, TrainTimings
+    from socialnav.config import feature_set_of, run_fingerprint
     from socialnav.env.replay import EnvParams
     from socialnav.eval.evaluate import evaluate_method
     from socialnav.features.core import make_feature_set
@@ -88,12 +95,21 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
                                   trajectories=tr, svf=tr.svf()).first(params.train.max_peds))
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
     t0 = time.perf_counter()
-    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=method_spec(method).learns_reward,
+    spec = method_spec(method)
+    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=spec.learns_reward,
                      rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
-    run_dir = MethodModels(Path(work) / variant, method).run(seed)
-    rows, _ = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
-                    fingerprint="ablate:" + hashlib.sha256(params_json.encode()).hexdigest()[:16])
-    train_s = time.perf_counter() - t0
+    # Runs are kept by what determines them, not by variant: variants that differ only in how a checkpoint is
+    # selected or evaluated share their training (and a longer irl.iterations extends a run).
+    fp = run_fingerprint(params, method, seed)
+    run_dir = MethodModels(Path(work) / fp, method).run(seed)
+    wall: dict[int, float] = {}
+    rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed, fingerprint=fp,
+                               timings=wall)
+    # The run's training time over its iterations 0 … irl.iterations, whichever process ran them.
+    timing = TrainTimings(run_dir.path.parent / f"{run_dir.path.name}.timings.json").add(
+        wall, resumed_from=resumed_from, process_s=time.perf_counter() - t0, num_threads=1)["iterations_s"]
+    train_s = sum(v for k, v in timing.items() if int(k) <= params.irl.iterations)
+    rows = [r for r in rows if r["iteration"] <= params.irl.iterations]   # a shared run may be longer already
     best = best_row(rows, params.train.select_by)
     cfg = params.eval.model_copy(update={"max_peds": max_eval_peds})
     result = []
@@ -101,9 +117,9 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
         episodes, _ = evaluate_method(method, dataset, folder.load_all(params.eval.datasets[dataset]),
                                       {seed: run_dir.checkpoint(best["iteration"])}, env=params.env,
                                       features=params.features, baselines=params.baselines, cfg=cfg,
-                                      drift_segments=[], record_risk=False, progress=False)
+                                      drift_segments=[], record_risk=spec.learns_reward, progress=False)
         result.append({"variant": variant, "method": method, "seed": seed, "dataset": dataset,
-                       **{c: float(episodes[c].mean()) for c in COLUMNS[4:9]},
+                       **{c: float(episodes[c].mean()) for c in (*COLUMNS[4:9], *COLUMNS[13:])},
                        "best_iteration": best["iteration"], "svf_diff": best["svf_diff"],
                        "train_goal_rate": best["goal_rate"], "train_s": train_s})
     return result
@@ -121,15 +137,24 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
         unknown = [d for d in datasets if d not in p.eval.datasets]
         if unknown:
             raise InputError(f"variant {name}: unknown dataset(s) {unknown}; eval.datasets has {list(p.eval.datasets)}")
-    jobs = [(name, m, s) for name in resolved for m in methods for s in seeds]
+    # Variants whose training is the same (they differ in irl.iterations, selection or evaluation only) share one
+    # run folder: one worker takes them in order of irl.iterations, extending the run as it goes.
+    groups: dict[tuple, list[str]] = {}
+    for name, p in resolved.items():
+        for m in methods:
+            for s in seeds:
+                groups.setdefault((run_fingerprint(p, m, s), m, s), []).append(name)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not out.exists():
         out.write_text("\t".join(COLUMNS) + "\n")
     collected = []
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_job, resolved[v].model_dump_json(by_alias=True), v, m, s, str(scenes), str(work),
-                               datasets, max_eval_peds): (v, m, s) for v, m, s in jobs}
+        futures = {}
+        for (_, m, s), names in groups.items():
+            names = sorted(names, key=lambda n: resolved[n].irl.iterations)
+            futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
+                                str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
         for fut in as_completed(futures):
             v, m, s = futures[fut]
             rows = fut.result()
@@ -140,7 +165,7 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
                 f.flush()
                 os.fsync(f.fileno())
             for r in rows:
-                print(f"{v:>16} {m:>18} seed {s} {r['dataset']:>12}: success {r['success']:.3f} collided "
+                print(f"{r['variant']:>16} {m:>18} seed {s} {r['dataset']:>12}: success {r['success']:.3f} collided "
                       f"{r['collided']:.3f} orient {r['orientation_change_deg']:.2f} (train {r['train_s']:.0f} s, "
                       f"best iter {r['best_iteration']})", flush=True)
     return pd.DataFrame(collected, columns=list(COLUMNS))

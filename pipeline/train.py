@@ -10,8 +10,6 @@ folder with checkpoints is resumed from its last one; it is locked while this ru
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 from pathlib import Path
 
@@ -20,7 +18,7 @@ import torch
 from tqdm import tqdm
 
 from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder, TrainTimings
-from socialnav.config import Params, feature_set_of
+from socialnav.config import Params, feature_set_of, run_fingerprint
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
@@ -28,17 +26,6 @@ from socialnav.io import ensure_writable_dir
 from socialnav.irl.expert import load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
 from socialnav.methods import method_spec
-
-
-def fingerprint(params: Params, method: str, seed: int) -> str:
-    """Hash of everything that determines a run's results, except irl.iterations (so a run can be extended)."""
-    used = {
-        "method": method, "seed": seed,
-        "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-        "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
-        "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
-    }
-    return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path,
@@ -101,7 +88,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     try:
         with run_dir.lock():   # one writer per run folder: a second run fails at once
             rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
-                                       fingerprint=fingerprint(params, method, seed), progress=progress,
+                                       fingerprint=run_fingerprint(params, method, seed), progress=progress,
                                        timings=wall)
             best = min(rows, key=lambda r: (r["svf_diff"], r["iteration"]))
             # Only what the run computed: identical runs (and a resumed one) write identical bytes.
@@ -116,7 +103,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
                     "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
                     "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
                 },
-                "fingerprint": fingerprint(params, method, seed),
+                "fingerprint": run_fingerprint(params, method, seed),
             }
             run_dir.write_summary(summary)
     finally:

@@ -549,6 +549,18 @@ def load_params(path: str | Path = "params.yaml") -> Params:
         raise ConfigError(_format_errors(path, e)) from None
 
 
+def run_fingerprint(params: Params, method: str, seed: int) -> str:
+    """Hash of everything that determines a training run's results, except irl.iterations (so a run can be
+    extended): the method, the seed and the env, features, irl, rl sections and the training scenes."""
+    used = {
+        "method": method, "seed": seed,
+        "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
+        "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
+        "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+    }
+    return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
+
+
 def params_hash(params: Params) -> str:
     """A short stable hash of the resolved parameters (for reports)."""
     blob = json.dumps(params.model_dump(mode="json", by_alias=True), sort_keys=True).encode()

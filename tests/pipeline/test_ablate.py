@@ -38,7 +38,8 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
     params.write_text(yaml.safe_dump({"train": {"max_peds": 4}, "irl": {"iterations": 1, "rl_updates_per_iter": 1,
                                                                       "reward_hidden": 8}, "rl": {"hidden": 8}}))
     variants = tmp_path / "v.yaml"
-    variants.write_text(yaml.safe_dump({"k5": ["env.control_every=5"], "k10": []}))
+    variants.write_text(yaml.safe_dump({"k5": ["env.control_every=5"], "k10": [], "k10_longer": ["irl.iterations=2"],
+                                        "k10_goal": ["train.select_by=goal_rate"]}))
     out = tmp_path / "a.tsv"
     args = ["ablate", "--variants", variants, "--method", "irl_risk", "--seed", 0, "--seed", 1, "--dataset",
             "students001", "--scenes", scenes, "--work", tmp_path / "runs", "--out", out, "--workers", 1,
@@ -46,8 +47,16 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
     r = CliRunner().invoke(app, [str(a) for a in args])
     assert r.exit_code == 0, r.output
     rows = pd.read_csv(out, sep="\t")
-    assert list(rows.columns) == list(COLUMNS) and len(rows) == 4       # 2 variants x 2 seeds x 1 dataset
-    assert set(rows["variant"]) == {"k5", "k10"} and rows["success"].between(0, 1).all()
+    assert list(rows.columns) == list(COLUMNS) and len(rows) == 8       # 4 variants x 2 seeds x 1 dataset
+    assert set(rows["variant"]) == {"k5", "k10", "k10_longer", "k10_goal"} and rows["success"].between(0, 1).all()
+    # k10, k10_goal and k10_longer train the same way: one run per seed, extended to 2 iterations by k10_longer,
+    # while k10 still selects among its own 0 ... 1.
+    runs = sorted(p.parent.parent.parent.name for p in (tmp_path / "runs").glob("*/irl_risk/seeds/seed_0"))
+    assert len(runs) == 2
+    by = rows.set_index(["variant", "seed"])
+    assert (by.loc["k10", "best_iteration"] <= 1).all() and (by.loc["k10_longer", "best_iteration"] <= 2).all()
+    assert by.loc["k10_longer", "train_s"].min() > by.loc["k10", "train_s"].max() > 0
+    assert rows["reward_high_risk"].notna().any() or rows["reward_low_risk"].notna().all()
     table = markdown(rows, ["k10", "k5"])
     assert table.splitlines()[2].startswith("| k10 | irl_risk | 2 |")
     r = CliRunner().invoke(app, [str(a) for a in ["ablate", "--variants", variants, "--out", out, "--table",
