@@ -81,3 +81,29 @@ k10_last_ent003:       # more exploration: entropy bonus 0.03
   - env.control_every=10
   - features.terminal_features=last
   - rl.entropy_coef=0.03
+
+# Issue 21 ("a MEDIRL that learns to avoid, and is stable"): one lever at a time against the defaults
+# (a decision every 10 frames, terminal_features last, 10 IRL iterations x 60 A2C updates). Runs are shared by
+# training params, so defaults / select_goal_rate / budget_3x / budget_10x are one run per seed, extended.
+defaults: []
+select_goal_rate:      # the checkpoint with the highest training goal rate, not the smallest SVF difference
+  - train.select_by=goal_rate
+decide_new_high:       # also decide at once when a risk bin becomes high
+  - env.decide_on=new_high
+decide_any_change:     # also decide at once when any risk bin changes level
+  - env.decide_on=any_change
+steps_100x6:           # the same A2C budget in 100 IRL iterations of 6 updates (10x the reward updates)
+  - irl.iterations=100
+  - irl.rl_updates_per_iter=6
+steps_100x6_lr005:     # ... with a 10x smaller reward step (the same total reward movement)
+  - irl.iterations=100
+  - irl.rl_updates_per_iter=6
+  - irl.reward_lr=0.005
+solver_ppo:            # SB3 PPO as MEDIRL's inner solver
+  - rl.solver=sb3_ppo
+budget_3x:             # 3x the training budget (30 IRL iterations x 60 updates)
+  - irl.iterations=30
+budget_10x:            # 10x (100 x 60)
+  - irl.iterations=100
+tau_018:               # half the apparent-safety threshold of "high" risk (fewer high-risk states)
+  - features.tau=0.18
