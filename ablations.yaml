@@ -105,5 +105,7 @@ budget_3x:             # 3x the training budget (30 IRL iterations x 60 updates)
   - irl.iterations=30
 budget_10x:            # 10x (100 x 60)
   - irl.iterations=100
-tau_018:               # half the apparent-safety threshold of "high" risk (fewer high-risk states)
+tau_018:               # half the apparent-safety threshold of "high" risk: 15.6% of the expert states high, not 25.7%
   - features.tau=0.18
+tau_012:               # a third of it: 10.3% high, near the authors' own expert files (11.7%)
+  - features.tau=0.12

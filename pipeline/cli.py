@@ -327,6 +327,8 @@ def ablate(
                                             "overrides (default: one variant, 'base', from --set)"),
     set_: Optional[list[str]] = typer.Option(None, "--set", "-S", help="override of the 'base' variant, "
                                              "section.key=value (repeatable)"),
+    only: Optional[list[str]] = typer.Option(None, help="run (or table) only these variants of --variants "
+                                             "(repeatable)"),
     method: list[str] = typer.Option(["irl_risk", "rl_risk"], help="learned methods (repeatable)"),
     seed: list[int] = typer.Option([0, 1, 2], help="seeds (repeatable)"),
     dataset: list[str] = typer.Option(["students001", "zara"], help="evaluation datasets (repeatable)"),
@@ -353,6 +355,10 @@ def ablate(
         if not isinstance(spec, dict) or not all(isinstance(v, list) for v in spec.values()):
             _fail(f"{variants}: expected a mapping variant -> list of 'section.key=value' overrides")
         spec = {str(k): [str(x) for x in v] for k, v in spec.items()}
+        unknown = sorted(set(only or []) - set(spec))
+        if unknown:
+            _fail(f"--only {unknown}: not variants of {variants} (it has {list(spec)})")
+        spec = {k: v for k, v in spec.items() if not only or k in only}
     else:
         spec = {"base": list(set_ or [])}
     if table:
