@@ -39,6 +39,13 @@ class Controller:
     name: str = "controller"
     replays_ground_truth: bool = False
     feature_set: FeatureSet | None = None
+    stateless: bool = True      # act() keeps nothing from one frame to the next (social force integrates a walker)
+
+    @property
+    def hold_frames(self) -> int | None:
+        """Frames between this controller's decisions when nothing but the schedule makes it decide (and its
+        action is held in between): then an evaluation may skip the frames in between; None: every frame."""
+        return None
 
     def __init__(self, env: EnvParams) -> None:
         self.env = env

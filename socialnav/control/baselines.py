@@ -52,6 +52,10 @@ class Scheduled(Controller):
         self.inner.take(idx)
         self.schedule.take(idx)
 
+    @property
+    def hold_frames(self) -> int | None:
+        return self.schedule.every if self.schedule.events is None and self.inner.stateless else None
+
     def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
         actions = self.inner.act(obs, state)
         decide = self.schedule.decide(obs, state, features)
@@ -150,6 +154,7 @@ class SocialForce(VelocityController):
     """
 
     name = "social_force"
+    stateless = False
 
     def __init__(self, env: EnvParams, cfg: SocialForceConfig) -> None:
         super().__init__(env)

@@ -56,6 +56,10 @@ class LearnedPolicy(Controller):
         x = torch.as_tensor(phi, dtype=torch.float32, device=self.device)
         return self.policy.greedy(x).cpu().numpy().astype(np.int64)
 
+    @property
+    def hold_frames(self) -> int | None:
+        return self.control_every if self.feature_set.events is None else None
+
     def act(self, obs: Observation, state: EnvState, features: np.ndarray | None = None) -> np.ndarray:
         if self.control_every == 1 and self.feature_set.events is None:
             return self._greedy(self.feature_set(obs) if features is None else features)

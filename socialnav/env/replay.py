@@ -499,6 +499,12 @@ def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvPara
     return HeldMotion(np.stack(pos), np.stack(heading), np.stack(speed), stride)
 
 
+def held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams, frames: int) -> HeldMotion:
+    """Where every episode would be at frames f + 1 … f + ``frames`` with ``actions`` applied, then held (nothing
+    ending it): the positions :func:`step_decision` moves through, bit for bit."""
+    return _held_motion(scene, s, check_actions(actions, s.batch), params, int(frames))
+
+
 def step(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams,
          terminate_on_collision: bool | None = None) -> tuple[EnvState, Observation]:
     """Apply one action per episode: h ← wrap(h + Δh), v ← clip(v + Δv, 0, v_max), p ← p + v·dt·(cos h, sin h)."""
@@ -574,5 +580,5 @@ __all__ = [
     "EnvParams", "EnvState", "Observation", "Reason", "reset", "step", "step_ground_truth", "neighbours",
     "horizons", "make_observation", "take", "wrap_angle", "in_contact", "contact_starts", "check_actions",
     "action_for_motion", "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons",
-    "decisions_taken", "HeldMotion", "HeldEvents", "DECIDE_ON",
+    "decisions_taken", "HeldMotion", "HeldEvents", "DECIDE_ON", "held_motion",
 ]

@@ -22,9 +22,11 @@ from socialnav.env.replay import (
     EnvState,
     Observation,
     ground_truth_motion,
+    held_motion,
     horizons,
     reset,
     step,
+    step_decision,
     step_ground_truth,
     take,
 )
@@ -164,10 +166,24 @@ def drift(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams
                        horizon=np.full(seg_cols.size, segment, np.int64))
     controller.reset(scene, state)
     total = np.zeros(seg_cols.size)
-    for t in range(1, segment + 1):
-        state, obs, _ = _advance(scene, controller, state, obs, denv, None)
-        gt, _, _ = ground_truth_motion(scene, seg_cols, start + t)
-        total += np.hypot(*(state.pos - gt).T)
+    every = controller.hold_frames
+    t = 0
+    while t < segment:
+        if every is None or controller.replays_ground_truth:
+            state, obs, _ = _advance(scene, controller, state, obs, denv, None)
+            moved = state.pos[None]
+        else:
+            # A controller that decides every k frames and holds in between: the held frames' positions in
+            # closed form and one observation at the next decision (the same numbers as frame by frame).
+            n = min(every, segment - t)
+            actions = controller.act(obs, state)
+            moved = held_motion(scene, state, actions, denv, n).pos
+            state, obs = step_decision(scene, state, actions, replace(denv, control_every=n),
+                                       terminate_on_collision=False)
+        for j, pos in enumerate(moved, start=1):
+            gt, _, _ = ground_truth_motion(scene, seg_cols, start + t + j)
+            total += np.hypot(*(pos - gt).T)
+        t += len(moved)
     per_segment = total / segment
     n = np.bincount(episode, minlength=B)
     acc = np.bincount(episode, weights=per_segment, minlength=B)

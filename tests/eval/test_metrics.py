@@ -167,3 +167,34 @@ def test_learned_reward_at_high_and_low_risk_states():
     assert m["reward_high_risk"].iloc[0] == pytest.approx(1.5) and m["reward_low_risk"].iloc[0] == pytest.approx(2.5)
     assert np.isnan(m["reward_high_risk"].iloc[1]) and m["reward_low_risk"].iloc[1] == pytest.approx(2.0)
     assert m[["reward_high_risk", "reward_low_risk"]].iloc[2].isna().all()      # no learned reward
+
+
+@pytest.mark.parametrize("method", ["irl_risk", "potential_field_k10"])
+def test_drift_skips_the_held_frames_of_a_scheduled_controller_with_the_same_numbers(real_scene_factory, method):
+    # Drift steps a controller that decides every k frames decision by decision (held positions in closed
+    # form, one observation per decision); frame by frame gives bit-identical drift.
+    import torch
+
+    from socialnav.control.learned import LearnedPolicy
+    from socialnav.features.core import make_feature_set
+    from socialnav.rl.networks import PolicyNet
+
+    scene = real_scene_factory("crowds_zara02")
+    env = EnvParams.from_config(PARAMS.env, fps=scene.fps)
+    cols = np.arange(0, scene.n_peds, 3)
+
+    def controller(per_frame: bool):
+        if method == "irl_risk":
+            fs = make_feature_set("risk", PARAMS.features, env)
+            c = LearnedPolicy(env, method, PolicyNet(fs.dim, 32, generator=torch.Generator().manual_seed(1)), fs)
+        else:
+            c = make_controller(method, env, PARAMS.baselines, PARAMS.features)
+        assert c.hold_frames == 10
+        if per_frame:
+            c.__class__ = type("PerFrame", (type(c),), {"hold_frames": property(lambda self: None)})
+        return c
+
+    for segment in (10, 25, 50):
+        fast, slow = (drift(scene, cols, controller(per_frame), env, segment) for per_frame in (False, True))
+        assert np.array_equal(fast.mean, slow.mean, equal_nan=True)
+        assert np.array_equal(fast.accumulated, slow.accumulated, equal_nan=True) and np.isfinite(fast.mean).any()
