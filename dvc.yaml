@@ -114,6 +114,7 @@ stages:
       - socialnav/irl/medirl.py
       - socialnav/irl/svf.py
       - socialnav/rl
+      - socialnav/runs.py
     params:   # features.* but sets and scenes (they choose what is computed, not how)
       - env
       - features.r1

@@ -69,20 +69,21 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     import torch
 
     from socialnav.artifacts import MethodModels, ScenesFolder, TrainTimings
-    from socialnav.config import feature_set_of, run_fingerprint
     from socialnav.env.replay import EnvParams
     from socialnav.eval.evaluate import evaluate_method
     from socialnav.features.core import make_feature_set
     from socialnav.irl.expert import ExpertData, training_set
-    from socialnav.irl.medirl import Medirl, train
     from socialnav.irl.selection import best_row
     from socialnav.irl.svf import collect_states
     from socialnav.methods import method_spec
+    from socialnav.runs import build_trainer, feature_set_name, train_run
 
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
-    fs_name = feature_set_of(method)
+    fs_name = feature_set_name(method)
     folder = ScenesFolder(Path(scenes))
+    # The demonstrations are computed here, not read from the features stage: a variant may change what
+    # they depend on (env.control_every, env.decide_on, features.tau, ...).
     parts, experts = [], []
     for name in params.train.scenes:
         part = folder.load(name)
@@ -95,16 +96,13 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
                                   trajectories=tr, svf=tr.svf()).first(params.train.max_peds))
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
     t0 = time.perf_counter()
-    spec = method_spec(method)
-    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=spec.learns_reward,
-                     rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
+    trainer = build_trainer(params, method, scene, expert, seed)
     # Runs are kept by what determines them, not by variant: variants that differ only in how a checkpoint is
     # selected or evaluated share their training (and a longer irl.iterations extends a run).
-    fp = run_fingerprint(params, method, seed)
-    run_dir = MethodModels(Path(work) / fp, method).run(seed)
+    run_dir = MethodModels(Path(work) / run_fingerprint(params, method, seed), method).run(seed)
     wall: dict[int, float] = {}
-    rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed, fingerprint=fp,
-                               timings=wall)
+    with run_dir.lock():
+        rows, resumed_from, _ = train_run(params, method, seed, trainer, run_dir, timings=wall)
     # The run's training time over its iterations 0 … irl.iterations, whichever process ran them.
     timing = TrainTimings(run_dir.path.parent / f"{run_dir.path.name}.timings.json").add(
         wall, resumed_from=resumed_from, process_s=time.perf_counter() - t0, num_threads=1)["iterations_s"]
@@ -117,7 +115,8 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
         episodes, _ = evaluate_method(method, dataset, folder.load_all(params.eval.datasets[dataset]),
                                       {seed: run_dir.checkpoint(best["iteration"])}, env=params.env,
                                       features=params.features, baselines=params.baselines, cfg=cfg,
-                                      drift_segments=[], record_risk=spec.learns_reward, progress=False)
+                                      drift_segments=[], record_risk=method_spec(method).learns_reward,
+                                      progress=False)
         result.append({"variant": variant, "method": method, "seed": seed, "dataset": dataset,
                        **{c: float(episodes[c].mean()) for c in (*COLUMNS[4:9], *COLUMNS[13:])},
                        "best_iteration": best["iteration"], "svf_diff": best["svf_diff"],

@@ -280,8 +280,8 @@ def bench_sb3_ppo(scene: Scene, params: Params) -> dict:
     """Seconds per PPO update (rl.n_steps decisions × every pedestrian, then PPO's epochs) at the params' budget."""
     import torch
 
-    from socialnav.rl.a2c import handcrafted_reward
     from socialnav.rl.networks import PolicyNet
+    from socialnav.rl.rewards import handcrafted_reward
     from socialnav.rl.sb3_ppo import SB3PPO
 
     env = EnvParams.from_config(params.env, fps=scene.fps)
@@ -300,30 +300,29 @@ def bench_sb3_ppo(scene: Scene, params: Params) -> dict:
 
 
 def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
-    """One A2C update and one IRL iteration of irl_risk at the params' budget, all pedestrians of the scene."""
-    import torch
-
+    """One A2C update and one IRL iteration of irl_risk at the params' budget, all pedestrians of the scene
+    (A2C whatever ``rl.solver`` says: PPO has its own figure, ``bench_sb3_ppo``)."""
     from socialnav.irl.expert import ExpertData
-    from socialnav.irl.medirl import Medirl
+    from socialnav.runs import build_trainer
 
+    params = params.model_copy(update={"rl": params.rl.model_copy(update={"solver": "a2c"})})
     env = EnvParams.from_config(params.env, fps=scene.fps)
     fs = make_feature_set("risk", params.features, env)
     cols = np.arange(scene.n_peds)
     tr = collect_states(scene, cols, env, fs)
     expert = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
                         trajectories=tr, svf=tr.svf())
-    trainer = Medirl(scene, expert, env, fs, params.irl, params.rl, learn_reward=True,
-                     rng=np.random.default_rng(0), generator=torch.Generator().manual_seed(0))
+    trainer = build_trainer(params, "irl_risk", scene, expert, seed=0)
     out: dict = {}
     if a2c:
-        trainer.a2c.update()  # warm-up
+        trainer.solver.train(1)  # warm-up
         times = []
         for _ in range(5):
             t0 = time.perf_counter()
-            trainer.a2c.update()
+            trainer.solver.train(1)
             times.append(time.perf_counter() - t0)
         out["a2c_update_s"] = float(np.median(times))
-        out["a2c_agent_steps_per_s"] = params.rl.n_steps * trainer.a2c.batch / out["a2c_update_s"]
+        out["a2c_agent_steps_per_s"] = params.rl.n_steps * trainer.solver.batch / out["a2c_update_s"]
     if irl:
         trainer.run_iteration()  # iteration 0: the SVF of the initial policy only
         t0 = time.perf_counter()

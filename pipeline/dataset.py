@@ -18,8 +18,7 @@ from socialnav.io import atomic_dir, ensure_writable_dir
 
 
 def run(params: Params, name: str, scenes: Path, out: Path) -> list[str]:
-    if name not in params.eval.datasets:
-        raise InputError(f"unknown dataset {name!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    params.eval.scenes_of(name)      # an unknown dataset fails here, naming the known ones
     source = ScenesFolder(Path(scenes))
     names = list(params.eval.datasets[name])
     for scene in names:                 # every file there and readable before anything is written

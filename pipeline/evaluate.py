@@ -52,8 +52,7 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
     """Evaluate ``method`` on ``dataset``: write episodes.parquet and metrics.json into ``out``; return the metrics."""
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
-    if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes)).load_all(params.eval.datasets[dataset])
     ensure_writable_dir(Path(out).parent, "the evaluation")       # inputs good: check the outputs before the work

@@ -25,9 +25,7 @@ from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path) -> Scene:
     """The scene of ``dataset`` that holds pedestrian ``ped`` (``scene`` if given, else the first with that id)."""
-    if dataset not in cfg.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(cfg.datasets)}")
-    names = cfg.datasets[dataset]
+    names = cfg.scenes_of(dataset)
     if scene is not None and scene not in names:
         raise InputError(f"scene {scene!r} is not part of dataset {dataset!r} ({names})")
     folder = ScenesFolder(Path(scenes))
@@ -50,8 +48,7 @@ def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[
     """Write the scene layer of every scene of ``dataset`` into ``out`` (replaced as a whole); ``{file: bytes}``."""
     from socialnav.viz.scene_layer import write_scene_layers
 
-    if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
     folder = ScenesFolder(Path(scenes))
     sizes = write_scene_layers(Path(out), [folder.load(n) for n in params.eval.datasets[dataset]], params.env)
     for name, size in sizes.items():

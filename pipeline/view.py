@@ -128,8 +128,7 @@ def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed:
     from socialnav.viz.view import screenshot as take_screenshot
     from socialnav.viz.view import viewer_command
 
-    if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+    params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
     files, rows = prepare(recordings, dataset, ped, methods, seed, scene, layout_dir)
     cmd = viewer_command(files)
     shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())

@@ -39,8 +39,10 @@ if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
 
 SELECT_BY = ("svf_diff", "goal_rate")
+# The columns every trainer writes (the policy solver's losses under neutral names: A2C's or PPO's); a trainer may
+# add its own after them (the same in every row). No timings: same run, same bytes.
 HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",
-                   "a2c_policy_loss", "a2c_value_loss", "a2c_entropy")   # no timings: same run, same bytes
+                   "solver_policy_loss", "solver_value_loss", "solver_entropy")
 CHECKPOINT_DIR = "checkpoints"
 CHECKPOINT_REMEDY = ("delete it (and the later ones) and rerun `socialnav train`: it resumes from the last good "
                      "checkpoint")
@@ -200,9 +202,11 @@ class RunFolder:
         return path
 
     def write_history(self, rows: list[dict]) -> None:
-        """``history.tsv`` atomically, floats in full precision (``repr``)."""
-        lines = ["\t".join(HISTORY_COLUMNS)]
-        lines += ["\t".join(_fmt(row[c]) for c in HISTORY_COLUMNS) for row in rows]
+        """``history.tsv`` atomically, floats in full precision (``repr``): :data:`HISTORY_COLUMNS`, then the
+        trainer's own columns (those of the first row, in its order)."""
+        columns = [*HISTORY_COLUMNS, *(c for c in (rows[0] if rows else {}) if c not in HISTORY_COLUMNS)]
+        lines = ["\t".join(columns)]
+        lines += ["\t".join(_fmt(row[c]) for c in columns) for row in rows]
         with atomic_path(self.history_path) as tmp:
             tmp.write_text("\n".join(lines) + "\n")
 

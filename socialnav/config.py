@@ -393,6 +393,14 @@ class BaselinesConfig(Section):
 class EvalConfig(Section):
     """Evaluation (docs/method.md §6)."""
 
+    def scenes_of(self, dataset: str) -> list[str]:
+        """The scenes pooled in ``dataset``; InputError naming the datasets of eval.datasets otherwise."""
+        if dataset not in self.datasets:
+            from socialnav.errors import InputError
+
+            raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(self.datasets)}")
+        return list(self.datasets[dataset])
+
     datasets: dict[str, list[str]] = Field(
         default_factory=lambda: {
             "students001": ["students001"],
@@ -549,11 +557,16 @@ def load_params(path: str | Path = "params.yaml") -> Params:
         raise ConfigError(_format_errors(path, e)) from None
 
 
+# The version of what a run folder holds (checkpoint keys, history columns): part of the fingerprint, so a run of
+# an older layout is started afresh rather than resumed (2: the solver's losses are solver_*, not a2c_*).
+RUN_LAYOUT = 2
+
+
 def run_fingerprint(params: Params, method: str, seed: int) -> str:
     """Hash of everything that determines a training run's results, except irl.iterations (so a run can be
     extended): the method, the seed and the env, features, irl, rl sections and the training scenes."""
     used = {
-        "method": method, "seed": seed,
+        "method": method, "seed": seed, "layout": RUN_LAYOUT,
         "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
         "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
         "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),

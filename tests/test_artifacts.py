@@ -30,7 +30,7 @@ from socialnav.errors import InputError
 def _row(k: int) -> dict:
     row = {c: 0.1 * k + i / 7 for i, c in enumerate(HISTORY_COLUMNS)}
     row["iteration"] = k
-    row["a2c_entropy"] = float("nan")
+    row["solver_entropy"] = float("nan")
     return row
 
 
@@ -54,7 +54,7 @@ def test_history_round_trip_is_exact(tmp_path):
     assert [r["iteration"] for r in back] == [0, 1, 2]
     for a, b in zip(rows, back):
         for c in HISTORY_COLUMNS:
-            assert (math.isnan(a[c]) and math.isnan(b[c])) if c == "a2c_entropy" else a[c] == b[c]
+            assert (math.isnan(a[c]) and math.isnan(b[c])) if c == "solver_entropy" else a[c] == b[c]
 
 
 def test_bad_history_names_the_file_and_line(tmp_path):

@@ -15,7 +15,7 @@ learner sees exactly the MDP our solver trains on:
   ``rl.collision_reward``, ``rl.progress_reward`` per metre of progress), ``"learned"`` (a trained
   MEDIRL reward net R_θ(φ(s)), from ``reward_from``: a run folder, whose best-SVF checkpoint is
   used, or a checkpoint file), ``"none"`` (0: for imitation libraries that bring their own), or a
-  :data:`~socialnav.rl.a2c.RewardFn`. As in A2C the reward of a terminal state includes its
+  :data:`~socialnav.rl.slots.RewardFn`. As in A2C the reward of a terminal state includes its
   absorbing tail up to H_p in closed form, discounted by ``gamma`` (default ``rl.discount`` of
   the decision interval; ``gamma=0`` gives the plain per-step reward);
 - ``terminated``: goal reached or collision (when ``env.terminate_on_collision``); ``truncated``:
@@ -51,9 +51,9 @@ from socialnav.env.actions import N_ACTIONS
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet, make_feature_set
-from socialnav.rl.a2c import RewardFn, handcrafted_reward, learned_reward
 from socialnav.rl.networks import RewardNet
-from socialnav.rl.slots import EpisodeSlots
+from socialnav.rl.rewards import handcrafted_reward, learned_reward
+from socialnav.rl.slots import EpisodeSlots, RewardFn
 
 REWARDS = ("handcrafted", "learned", "none")
 COUNT_BLOCKS = frozenset({"sam_sectors", "sam_total", "force_counts"})   # blocks holding counts up to count_cap
@@ -66,13 +66,14 @@ def observation_space(features: FeatureSet, count_cap: int) -> spaces.Space:
     return spaces.MultiBinary(features.dim)
 
 
-def load_reward_net(path: str | Path, feature_set: str) -> RewardNet:
-    """The reward net of a run folder's best-SVF checkpoint (or of a checkpoint file), for ``feature_set``."""
+def load_reward_net(path: str | Path, feature_set: str, select_by: str = "svf_diff") -> RewardNet:
+    """The reward net of a run folder's checkpoint chosen by ``select_by`` (``train.select_by``), or of a checkpoint
+    file, for ``feature_set``."""
     from socialnav.irl.selection import choose
     from socialnav.rl.checkpoint import load_policy
 
     path = Path(path)
-    checkpoint = RunFolder(path).checkpoint(choose(RunFolder(path), "svf_diff").iteration) if path.is_dir() else path
+    checkpoint = RunFolder(path).checkpoint(choose(RunFolder(path), select_by).iteration) if path.is_dir() else path
     _, reward, meta = load_policy(checkpoint)
     if reward is None:
         raise InputError(f"{checkpoint}: an RL-baseline checkpoint has no learned reward (train an irl_* method)")
@@ -125,7 +126,7 @@ def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Param
     elif reward == "learned":
         if reward_from is None:
             raise InputError("reward 'learned' needs reward_from: a run folder or a checkpoint of an irl_* method")
-        reward_fn = learned_reward(load_reward_net(reward_from, feature_set))
+        reward_fn = learned_reward(load_reward_net(reward_from, feature_set, params.train.select_by))
     elif reward == "none":
         reward_fn = None
     else:

@@ -1,9 +1,9 @@
 """Deterministic MEDIRL (docs/method.md §4, paper Sec. III–IV-A, Algorithm 1).
 
 The maths is in two pure functions (:func:`reward_loss`, :func:`return_per_episode`); a small
-class, :class:`Medirl`, owns the reward net and its SGD optimiser, the policy, and the A2C
-solver; :func:`train` runs the iterations with a checkpoint and a history row after each,
-and resumes a run folder from its last checkpoint.
+class, :class:`Medirl`, owns the reward net and its SGD optimiser, the policy, and the policy
+solver (``rl.solver``: A2C or SB3 PPO); :func:`train` runs the iterations with a checkpoint and
+a history row after each, and resumes a run folder from its last checkpoint.
 
 Iteration k ≥ 1:
   1. ``irl.rl_updates_per_iter`` A2C updates on the current reward (policy warm-started; with
@@ -41,9 +41,11 @@ from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
-from socialnav.rl.a2c import A2C, greedy_actor, handcrafted_reward, handcrafted_state_reward, learned_reward
+from socialnav.rl.a2c import greedy_actor
 from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, verify_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
+from socialnav.rl.solver import make_solver
 
 
 def reward_loss(reward_net: RewardNet, states: torch.Tensor, mu_agent: torch.Tensor,
@@ -93,13 +95,9 @@ class Medirl:
         else:
             reward_fn = handcrafted_reward(rl)
             self.state_reward = handcrafted_state_reward(rl)
-        if rl.solver == "sb3_ppo":   # SB3's PPO behind A2C's interface (the sb3 extra): socialnav.rl.sb3_ppo
-            from socialnav.rl.sb3_ppo import SB3PPO
-
-            self.a2c = SB3PPO(scene, self.cols, params, features, self.policy, rl, reward_fn, rng,
-                              device=self.device)
-        else:
-            self.a2c = A2C(scene, self.cols, params, features, self.policy, rl, reward_fn, rng, device=self.device)
+        # The policy solver (rl.solver): A2C or SB3 PPO, one interface (socialnav.rl.solver.PolicySolver).
+        self.solver = make_solver(scene, self.cols, params, features, self.policy, rl, reward_fn, rng,
+                                  device=self.device)
         self.iteration = -1  # the last completed iteration
 
     @property
@@ -144,7 +142,7 @@ class Medirl:
         nan = float("nan")
         losses = (nan, nan, nan)
         if k > 0:
-            stats = self.a2c.train(self.irl.rl_updates_per_iter)
+            stats = self.solver.train(self.irl.rl_updates_per_iter)
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
         tr = self.agent_trajectories()
         states, mu_pi, mu_d = align(tr.svf(), self.expert.svf)      # once per iteration: the row and the update
@@ -155,11 +153,11 @@ class Medirl:
             "goal_rate": float(np.mean(tr.reason == Reason.GOAL)),
             "collision_rate": float(np.mean(tr.reason == Reason.COLLISION)),
             "timeout_rate": float(np.mean(tr.reason == Reason.TIMEOUT)),
-            "a2c_policy_loss": losses[0], "a2c_value_loss": losses[1], "a2c_entropy": losses[2],
+            "solver_policy_loss": losses[0], "solver_value_loss": losses[1], "solver_entropy": losses[2],
         }
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
-            checked |= {"A2C policy loss": losses[0], "A2C value loss": losses[1], "A2C entropy": losses[2]}
+            checked |= {"policy loss": losses[0], "value loss": losses[1], "entropy": losses[2]}
         _finite(k, checked, self.policy, "policy", "rl.lr")
         if k > 0 and self.reward_net is not None:
             self.reward_update(states, mu_pi, mu_d)
@@ -169,14 +167,14 @@ class Medirl:
 
     # ------------------------------------------------------------------ checkpoint
     def state_dict(self) -> dict:
-        a2c = self.a2c.state_dict()
+        solver = self.solver.state_dict()   # stored under "a2c" (the checkpoint format predates PPO)
         return {
             "iteration": self.iteration,
             "policy": self.policy.state_dict(),
             "reward": None if self.reward_net is None else self.reward_net.state_dict(),
-            "policy_optimizer": a2c.pop("optimizer"),
+            "policy_optimizer": solver.pop("optimizer"),
             "reward_optimizer": None if self.reward_optimizer is None else self.reward_optimizer.state_dict(),
-            "a2c": a2c,
+            "a2c": solver,
             "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
         }
 
@@ -187,7 +185,7 @@ class Medirl:
         if self.reward_net is not None:
             self.reward_net.load_state_dict(sd["reward"])
             self.reward_optimizer.load_state_dict(sd["reward_optimizer"])
-        self.a2c.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
+        self.solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
         self.rng.bit_generator.state = sd["rng"]["numpy"]
         self.generator.set_state(sd["rng"]["torch"])
         self.iteration = int(sd["iteration"])

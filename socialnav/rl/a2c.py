@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -40,52 +39,9 @@ from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation, Reason
 from socialnav.features.core import FeatureSet
-from socialnav.rl.networks import PolicyNet, RewardNet, replayed_hidden
-from socialnav.rl.slots import EpisodeSlots, RewardFn, Transition
-
-
-def learned_reward(net: RewardNet, device: str | torch.device = "cpu") -> RewardFn:
-    """R_θ(φ(s)) of the reached state vectors (the reward net is read at call time, so updates apply at once)."""
-
-    def reward(vectors: np.ndarray, transition: Transition | None = None) -> np.ndarray:
-        with torch.no_grad():
-            x = torch.from_numpy(np.ascontiguousarray(vectors)).to(device=device, dtype=torch.float32)
-            return net(x).cpu().numpy().astype(np.float32)
-
-    return reward
-
-
-def handcrafted_reward(cfg: RlConfig) -> RewardFn:
-    """The RL baseline's reward (docs/method.md §4, paper Sec. V-D).
-
-    ``goal_reward`` at the goal, ``collision_reward`` on a collision, otherwise
-    ``progress_reward`` × the step's decrease of the Euclidean distance to the goal (m;
-    negative when moving away).
-    """
-
-    def reward(vectors: np.ndarray, transition: Transition) -> np.ndarray:
-        prev, new = transition.prev, transition.state
-        d_prev = np.hypot(prev.goal[:, 0] - prev.pos[:, 0], prev.goal[:, 1] - prev.pos[:, 1])
-        d_new = np.hypot(new.goal[:, 0] - new.pos[:, 0], new.goal[:, 1] - new.pos[:, 1])
-        r = cfg.progress_reward * (d_prev - d_new)
-        r = np.where(vectors[:, -1] > 0, cfg.collision_reward, r)
-        r = np.where(vectors[:, -2] > 0, cfg.goal_reward, r)
-        return r.astype(np.float32)
-
-    return reward
-
-
-def handcrafted_state_reward(cfg: RlConfig) -> Callable[[np.ndarray], np.ndarray]:
-    """The part of the handcrafted reward that depends on the state vector alone (terminal bits).
-
-    Used to report the RL baseline's return over counted SVF states, which carry no positions.
-    """
-
-    def reward(vectors: np.ndarray) -> np.ndarray:
-        r = np.where(vectors[:, -1] > 0, cfg.collision_reward, 0.0)
-        return np.where(vectors[:, -2] > 0, cfg.goal_reward, r).astype(np.float32)
-
-    return reward
+from socialnav.rl.networks import PolicyNet, replayed_hidden
+from socialnav.rl.slots import EpisodeSlots, RewardFn
+from socialnav.rl.solver import SolverStats
 
 
 def sample_actions(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -93,19 +49,6 @@ def sample_actions(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     cdf = np.cumsum(probs, axis=1)
     u = rng.random(probs.shape[0]) * cdf[:, -1]
     return np.minimum((cdf < u[:, None]).sum(axis=1), probs.shape[1] - 1).astype(np.int64)
-
-
-@dataclass(frozen=True)
-class A2CStats:
-    """Means over the updates of one :meth:`A2C.train` call, and the training episodes that ended in it."""
-
-    policy_loss: float
-    value_loss: float
-    entropy: float
-    episodes: int
-    goals: int
-    collisions: int
-    timeouts: int
 
 
 class A2C:
@@ -228,7 +171,7 @@ class A2C:
         self.optimizer.step()
         return float(policy_loss.detach()), float(value_loss.detach()), float(entropy.detach()), outcomes
 
-    def train(self, n_updates: int) -> A2CStats:
+    def train(self, n_updates: int) -> SolverStats:
         """``n_updates`` updates; mean losses and the ended training episodes (NaN losses when n_updates = 0)."""
         losses = np.full((max(n_updates, 1), 3), np.nan)
         outcomes = np.zeros(4, np.int64)
@@ -237,7 +180,7 @@ class A2C:
             losses[k] = (pl, vl, ent)
             outcomes += out
         mean = losses.mean(axis=0)
-        return A2CStats(policy_loss=float(mean[0]), value_loss=float(mean[1]), entropy=float(mean[2]),
+        return SolverStats(policy_loss=float(mean[0]), value_loss=float(mean[1]), entropy=float(mean[2]),
                         episodes=int(outcomes[1:].sum()), goals=int(outcomes[Reason.GOAL]),
                         collisions=int(outcomes[Reason.COLLISION]), timeouts=int(outcomes[Reason.TIMEOUT]))
 

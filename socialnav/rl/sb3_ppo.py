@@ -1,8 +1,9 @@
 """Stable-Baselines3 PPO as the policy solver (``rl.solver: sb3_ppo``; the ``sb3`` extra).
 
-:class:`SB3PPO` has A2C's interface (``train(n_updates) -> A2CStats``, ``state_dict``,
-``load_state_dict``, ``batch``, ``policy``), so :class:`socialnav.irl.medirl.Medirl` runs it as
-the RL baseline's solver and as MEDIRL's inner solver unchanged. It solves the same MDP as A2C:
+:class:`SB3PPO` is a :class:`~socialnav.rl.solver.PolicySolver` like A2C (``train(n_updates) ->
+SolverStats``, ``state_dict``, ``load_state_dict``, ``batch``, ``policy``), so
+:class:`socialnav.irl.medirl.Medirl` runs it as the RL baseline's solver and as MEDIRL's inner
+solver unchanged. It solves the same MDP as A2C:
 
 - the environment is :class:`~socialnav.rl.slots.EpisodeSlots` (A2C's lock-step slots, queue,
   control interval and rewards, absorbing tail included), behind SB3's own VecEnv API
@@ -23,7 +24,7 @@ environment steps) and one gradient step. One SB3PPO "update" = one PPO iteratio
 rollout of n_steps · B environment steps, then ppo_epochs · ppo_minibatches gradient steps.
 So ``train(n)`` (``irl.rl_updates_per_iter`` = n inside MEDIRL) takes n · n_steps · B
 environment steps with either solver: equal environment steps, more gradient steps for PPO.
-The history's ``a2c_policy_loss`` / ``a2c_value_loss`` / ``a2c_entropy`` columns then hold PPO's
+The history's ``solver_policy_loss`` / ``solver_value_loss`` / ``solver_entropy`` columns then hold PPO's
 clipped surrogate loss, value loss and entropy, means over the call's PPO iterations.
 
 Randomness. SB3 draws actions from torch's global RNG and minibatches from numpy's global RNG,
@@ -59,9 +60,9 @@ from socialnav.data.scene import Scene
 from socialnav.env.actions import N_ACTIONS
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import FeatureSet
-from socialnav.rl.a2c import A2CStats, RewardFn
 from socialnav.rl.networks import PolicyNet
-from socialnav.rl.slots import EpisodeSlots
+from socialnav.rl.slots import EpisodeSlots, RewardFn
+from socialnav.rl.solver import SolverStats
 
 
 class SlotsVecEnv(VecEnv):
@@ -201,7 +202,7 @@ class SB3PPO:
         self.model._last_obs = self.venv.reset()
         self.model._last_episode_starts = np.ones(self.batch, bool)
 
-    def train(self, n_updates: int) -> A2CStats:
+    def train(self, n_updates: int) -> SolverStats:
         """``n_updates`` PPO iterations (n_updates · n_steps · B environment steps); mean losses, ended episodes."""
         self.model.losses = []
         self.venv.outcomes[:] = 0
@@ -210,7 +211,7 @@ class SB3PPO:
                              log_interval=None)
         mean = np.mean(self.model.losses, axis=0) if self.model.losses else np.full(3, np.nan)
         out = self.venv.outcomes
-        return A2CStats(policy_loss=float(mean[0]), value_loss=float(mean[1]), entropy=float(mean[2]),
+        return SolverStats(policy_loss=float(mean[0]), value_loss=float(mean[1]), entropy=float(mean[2]),
                         episodes=int(out[1:].sum()), goals=int(out[1]), collisions=int(out[2]), timeouts=int(out[3]))
 
     # ------------------------------------------------------------------ checkpoint

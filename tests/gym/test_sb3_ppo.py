@@ -40,7 +40,7 @@ def _checkpoint(out, k):
 
 def test_the_sb3_policy_is_the_policy_net_and_ppo_takes_a2c_env_steps(tiny):
     trainer = _trainer(tiny, learn_reward=False)
-    ppo = trainer.a2c
+    ppo = trainer.solver
     assert isinstance(ppo, SB3PPO)
     assert {id(p) for p in ppo.model.policy.parameters()} == {id(p) for p in trainer.policy.parameters()}
     x = torch.rand(5, tiny.features.dim)

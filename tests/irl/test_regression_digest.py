@@ -23,8 +23,8 @@ PARAMS = {
 }
 # sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run.
 DIGESTS = {
-    "irl_risk": "a24a8a1b61329f00c798a58270c78ad725cae58718e02c28724aa300601b09ae",
-    "rl_risk": "6372005e534f2dcbf1fa94570ae3fb5d7d05cc420f68809a8873f8773ac15b11",
+    "irl_risk": "70dc47408481442eb34ea1f06ecd3c4d043b082d5bdef4054ee8e10a39011e0c",
+    "rl_risk": "bd66e8516bcef77fae35eeeceb6a10ac2a86a1c51171b235f684efaecd924dba",
 }
 
 

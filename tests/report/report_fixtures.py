@@ -147,8 +147,8 @@ def write_tree(root: Path, table: dict | None = None, methods: list[str] | None 
                 it = np.arange(8)
                 svf = 1.2 * np.exp(-it / (3 + seed)) + 0.1 + 0.05 * np.sin(it + seed)
                 pd.DataFrame({"iteration": it, "svf_diff": svf, "mean_return": -svf, "goal_rate": 0.1 * it,
-                              "collision_rate": 0.1, "timeout_rate": 0.5, "a2c_policy_loss": 0.1,
-                              "a2c_value_loss": 0.2, "a2c_entropy": 3.5, "wall_s": 1.0 + it}
+                              "collision_rate": 0.1, "timeout_rate": 0.5, "solver_policy_loss": 0.1,
+                              "solver_value_loss": 0.2, "solver_entropy": 3.5, "wall_s": 1.0 + it}
                              ).to_csv(run / "history.tsv", sep="\t", index=False)
                 best = int(np.argmin(svf))
                 sel[seed] = SeedChoice(iteration=best, svf_diff=float(svf[best]), goal_rate=0.1 * best)

@@ -13,8 +13,9 @@ from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.env.replay import EnvParams, EnvState, Reason, reset, step
 from socialnav.features.core import make_feature_set, with_terminal_bits
 from socialnav.irl.svf import collect_states
-from socialnav.rl.a2c import A2C, greedy_actor, handcrafted_reward, sample_actions
+from socialnav.rl.a2c import A2C, greedy_actor, sample_actions
 from socialnav.rl.networks import PolicyNet
+from socialnav.rl.rewards import handcrafted_reward
 from socialnav.rl.slots import Transition, restart_slots, transition_weight
 
 N_WALKERS = 20

@@ -16,8 +16,9 @@ from socialnav.features.core import make_feature_set
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.medirl import Medirl, reward_loss
 from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states
-from socialnav.rl.a2c import A2C, handcrafted_reward
+from socialnav.rl.a2c import A2C
 from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.rl.rewards import handcrafted_reward
 from socialnav.rl.slots import transition_weight
 
 

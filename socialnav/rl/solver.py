@@ -1,0 +1,67 @@
+"""The policy-solver interface: what MEDIRL (and the RL baseline) asks of the solver of its inner RL problem.
+
+Two solvers implement it on the same lock-step slots, rewards and :class:`~socialnav.rl.networks.PolicyNet`:
+:class:`socialnav.rl.a2c.A2C` (ours) and :class:`socialnav.rl.sb3_ppo.SB3PPO` (Stable-Baselines3's PPO);
+``rl.solver`` picks one (:func:`make_solver`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from socialnav.config import RlConfig
+from socialnav.data.scene import Scene
+from socialnav.env.replay import EnvParams
+from socialnav.features.core import FeatureSet
+from socialnav.rl.networks import PolicyNet
+from socialnav.rl.slots import RewardFn
+
+
+@dataclass(frozen=True)
+class SolverStats:
+    """Means over the updates of one :meth:`PolicySolver.train` call, and the training episodes that ended in it.
+
+    The losses are the solver's own (A2C: policy-gradient, value and entropy terms; PPO: clipped
+    surrogate, value loss, entropy); the history writes them as ``solver_policy_loss``,
+    ``solver_value_loss`` and ``solver_entropy``.
+    """
+
+    policy_loss: float
+    value_loss: float
+    entropy: float
+    episodes: int
+    goals: int
+    collisions: int
+    timeouts: int
+
+
+class PolicySolver(Protocol):
+    """A solver that improves ``policy`` in place on B lock-step training episodes (``batch``)."""
+
+    policy: PolicyNet
+    batch: int
+
+    def train(self, n_updates: int) -> SolverStats:
+        """``n_updates`` updates, each ``rl.n_steps`` decisions of every slot then the solver's gradient steps."""
+
+    def state_dict(self) -> dict:
+        """Everything a resumed run needs (optimiser under ``"optimizer"``, slots, RNG states): tensors and numbers."""
+
+    def load_state_dict(self, sd: dict) -> None: ...
+
+
+def make_solver(scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
+                cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator,
+                device: str | torch.device = "cpu") -> PolicySolver:
+    """The solver ``cfg.solver`` names (``sb3_ppo`` needs the sb3 extra)."""
+    if cfg.solver == "sb3_ppo":
+        from socialnav.rl.sb3_ppo import SB3PPO
+
+        return SB3PPO(scene, cols, params, features, policy, cfg, reward_fn, rng, device=device)
+    from socialnav.rl.a2c import A2C
+
+    return A2C(scene, cols, params, features, policy, cfg, reward_fn, rng, device=device)

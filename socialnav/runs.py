@@ -1,0 +1,138 @@
+"""A training run from the params: the one place that turns a method name into a trainer and runs it.
+
+The `train` stage, ``socialnav ablate``, ``socialnav bench`` and the Gymnasium reward loader build runs
+through here, so a method means the same run wherever it is trained:
+
+- :func:`load_training_data`: the training scenes and their demonstrations (the expert features the
+  `features` stage wrote), each checked against its scene, pooled (``train.scenes``);
+- :func:`build_trainer`: the trainer of a method (``socialnav.methods``: its feature set, whether it
+  learns a reward; the policy solver is ``rl.solver``), seeded;
+- :func:`train_run`: iterations with a checkpoint and a history row after each, resumable, into a
+  run folder (``socialnav.artifacts.RunFolder``), then its ``run.json``.
+
+A trainer (:class:`Trainer`) is what :func:`socialnav.irl.medirl.train` drives: MEDIRL and the RL
+baseline are :class:`socialnav.irl.medirl.Medirl`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
+from socialnav.config import Params, run_fingerprint
+from socialnav.data.scene import Scene
+from socialnav.env.replay import EnvParams, decision_horizons, horizons
+from socialnav.errors import InputError
+from socialnav.features.core import FeatureSet, make_feature_set
+from socialnav.irl.expert import ExpertData, load_expert, training_set
+from socialnav.irl.medirl import Medirl, train
+from socialnav.methods import method_spec
+from socialnav.rl.networks import PolicyNet, RewardNet
+
+
+class Trainer(Protocol):
+    """One training run in memory (``socialnav.irl.medirl.train`` checkpoints and resumes it)."""
+
+    features: FeatureSet
+    expert: ExpertData        # the demonstrations (training columns: ``expert.cols``)
+    policy: PolicyNet
+    reward_net: RewardNet | None
+    iteration: int            # the last completed iteration (−1 before the first)
+
+    @property
+    def dims(self) -> dict: ...
+
+    @property
+    def hidden(self) -> dict: ...
+
+    def run_iteration(self) -> dict:
+        """The next iteration; its history row (``socialnav.artifacts.HISTORY_COLUMNS``, then its own)."""
+
+    def state_dict(self) -> dict: ...
+
+    def load_state_dict(self, sd: dict) -> None: ...
+
+
+def feature_set_name(method: str) -> str:
+    """The feature set a learned method reads; InputError naming the learned methods otherwise."""
+    try:
+        spec = method_spec(method)
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    if not spec.learned:
+        raise InputError(f"{method} is a baseline: it is evaluated, not trained")
+    return spec.feature_set
+
+
+def load_training_data(params: Params, method: str, scenes: Path, features: Path) -> tuple[Scene, ExpertData]:
+    """The training scene (``train.scenes`` pooled) and its demonstrations in ``method``'s feature set.
+
+    Each scene's expert file must be of that scene (same parquet, by sha256), of ``env.horizon_factor``
+    and ``env.control_every``: stale features are refused with the command that renews them.
+    """
+    fs_name = feature_set_name(method)
+    cfg = params.train
+    scene_folder, feature_folder = ScenesFolder(Path(scenes)), FeaturesFolder(Path(features))
+    parts, experts = [], []
+    for name in cfg.scenes:
+        scene = scene_folder.load(name)
+        expert_path = feature_folder.expert(fs_name, name)
+        expert = load_expert(expert_path).first(cfg.max_peds)
+        if expert.scene != name:
+            raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {name!r}")
+        if expert.scene_sha256 is not None and expert.scene_sha256 != scene_folder.sha256(name):
+            raise InputError(f"{expert_path}: computed from another {scene_folder.parquet(name)} (sha256 differs; "
+                             "stale features? rerun `socialnav features`)")
+        env = EnvParams.from_config(params.env, scene.fps)
+        if expert.cols.max() >= scene.n_peds or not np.array_equal(
+                expert.trajectories.horizon,
+                decision_horizons(horizons(scene, expert.cols, env.horizon_factor), env.control_every)):
+            raise InputError(f"{expert_path}: does not match {scene_folder.parquet(name)}, env.horizon_factor and "
+                             "env.control_every (stale features? rerun `socialnav features`)")
+        parts.append(scene)
+        experts.append(expert)
+    return training_set(parts, experts, params.env.horizon_factor)
+
+
+def build_trainer(params: Params, method: str, scene: Scene, expert: ExpertData, seed: int) -> Trainer:
+    """The trainer of ``method`` on ``scene`` and ``expert``, its randomness from ``seed`` only."""
+    spec = method_spec(method)
+    fs_name = feature_set_name(method)
+    env = EnvParams.from_config(params.env, scene.fps)
+    features = make_feature_set(fs_name, params.features, env)
+    return Medirl(scene, expert, env, features, params.irl, params.rl, learn_reward=spec.learns_reward,
+                  rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
+                  device=params.train.device)
+
+
+def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: RunFolder, *,
+              progress: Callable[[dict], None] | None = None,
+              timings: dict[int, float] | None = None) -> tuple[list[dict], int | None, dict]:
+    """Train (or resume) ``run`` to ``irl.iterations`` and write its ``run.json``.
+
+    Returns the history rows, the iteration resumed from (None: a fresh run) and the summary
+    (``run.json``: only what the run computed, so identical runs write identical bytes). The
+    caller holds the run folder's lock.
+    """
+    fp = run_fingerprint(params, method, seed)
+    rows, resumed_from = train(trainer, params.irl.iterations, run, method=method, seed=seed, fingerprint=fp,
+                               progress=progress, timings=timings)
+    # Which iteration is kept is the `select` stage's business (train.select_by, selected.json), not the run's.
+    summary = {
+        "method": method, "seed": seed, "feature_set": trainer.features.name, "scenes": list(params.train.scenes),
+        "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(trainer.expert.cols.size),
+        "iterations": len(rows) - 1,
+        "params": {
+            "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
+            "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
+            "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+        },
+        "fingerprint": fp,
+    }
+    run.write_summary(summary)
+    return rows, resumed_from, summary
