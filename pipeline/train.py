@@ -18,7 +18,7 @@ import torch
 from tqdm import tqdm
 
 from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder, TrainTimings
-from socialnav.config import Params, feature_set_of, run_fingerprint
+from socialnav.config import TRAIN_RUN_KEYS, Params, feature_set_of, run_fingerprint
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
@@ -101,7 +101,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
                 "params": {
                     "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
                     "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
-                    "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+                    "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
                 },
                 "fingerprint": run_fingerprint(params, method, seed),
             }

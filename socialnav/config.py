@@ -549,14 +549,19 @@ def load_params(path: str | Path = "params.yaml") -> Params:
         raise ConfigError(_format_errors(path, e)) from None
 
 
+TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
+
+
 def run_fingerprint(params: Params, method: str, seed: int) -> str:
     """Hash of everything that determines a training run's results, except irl.iterations (so a run can be
-    extended): the method, the seed and the env, features, irl, rl sections and the training scenes."""
+    extended): the method, the seed and the env, features, irl, rl sections and the train.* keys of
+    :data:`TRAIN_RUN_KEYS`. ``train.num_threads`` is one: torch sums gradients in another order on another
+    number of threads, so the checkpoints differ (a resume with another value starts afresh, never mixes)."""
     used = {
         "method": method, "seed": seed,
         "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
         "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
-        "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+        "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
     }
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 

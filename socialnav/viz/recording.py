@@ -10,7 +10,10 @@ opens on its own: agent, path, goal, ground truth, risk sectors, plots and event
 
 This package is the only place in the project that imports ``rerun``. One function per stream;
 every per-frame stream goes out as columns (``send_columns``) for the whole episode at once.
-Every call is strict, so bad data raises instead of being dropped with a warning.
+Every call is strict, so bad data raises instead of being dropped with a warning. The same episode
+gives the same bytes: chunk and row ids come from the file name and the footer is written in one
+order (:mod:`socialnav.viz.rrd`), so an evaluation rerun leaves the recordings (and the report) as
+they were.
 
 Size and time (rerun 0.41, measured). An entity costs ~2 KB and ~0.3 ms whatever it holds (its
 chunk's schema, its columns in the file's footer, encoding), a row ~10-20 B (row id, frame), so an
@@ -48,8 +51,8 @@ from socialnav.eval.outcome import outcome
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.features.core import N_RISK_BINS, risk_levels
 from socialnav.io import atomic_dir, atomic_path
+from socialnav.viz import rrd
 from socialnav.viz.layout import (
-    APPLICATION_ID,
     CONTACT_COLOUR,
     GOAL_COLOUR,
     GROUND_TRUTH_COLOUR,
@@ -61,6 +64,7 @@ from socialnav.viz.layout import (
     plot_path,
     scene_recording_id,
 )
+from socialnav.viz.rrd import StableRecording
 
 DISTANCE_SERIES = ("to goal", "nearest pedestrian")
 
@@ -202,7 +206,7 @@ def _rows(descriptor: rr.ComponentDescriptor, values: pa.Array, lengths: np.ndar
     return _Arrow(descriptor, pa.ListArray.from_arrays(pa.array(offsets), values))
 
 
-def _static(rec: rr.RecordingStream, path: str, *batches: _Arrow) -> None:
+def _static(rec: StableRecording, path: str, *batches: _Arrow) -> None:
     """One static chunk: every batch is one row's value."""
     rec.send_columns(path, [], [_rows(b.component_descriptor(), b.as_arrow_array(), [len(b.as_arrow_array())])
                                 for b in batches], strict=True)
@@ -253,7 +257,7 @@ def agent_strips(r1: float, r2: float, agent_radius: float) -> tuple[list[np.nda
 AGENT_STRIP_BODY, AGENT_STRIP_HEADING = N_RISK_BINS, N_RISK_BINS + 1
 
 
-def log_paths(rec: rr.RecordingStream, scene: Scene, trace: EpisodeTrace, env: EnvParams) -> None:
+def log_paths(rec: StableRecording, scene: Scene, trace: EpisodeTrace, env: EnvParams) -> None:
     """Static, one chunk: the agent's whole path, the replaced pedestrian's ground-truth path and the goal
     circle (world frame). Ground truth and goal are the same in every method's file of a pedestrian, so
     overlaid files draw them on top of each other."""
@@ -282,7 +286,7 @@ def episode_events(trace: EpisodeTrace, metrics: dict | None = None) -> list[tup
     return events + [(trace.frames.size - 1, end)]
 
 
-def log_agent(rec: rr.RecordingStream, trace: EpisodeTrace, levels: np.ndarray, strips: list[_Arrow],
+def log_agent(rec: StableRecording, trace: EpisodeTrace, levels: np.ndarray, strips: list[_Arrow],
               metrics: dict | None = None) -> None:
     """The agent, one chunk: its pose per frame and, in its own frame, the risk sectors coloured by level, the
     body outline (red while in contact) and the heading arrow; the events log (:func:`episode_events`).
@@ -320,7 +324,7 @@ def log_agent(rec: rr.RecordingStream, trace: EpisodeTrace, levels: np.ndarray, 
                 per_row > 0, per_row)], strict=True)
 
 
-def _series(rec: rr.RecordingStream, path: str, values: np.ndarray, index: list[rr.TimeColumn],
+def _series(rec: StableRecording, path: str, values: np.ndarray, index: list[rr.TimeColumn],
             names: Sequence[str] | None = None) -> None:
     """One plot entity, one chunk: ``values [rows, k]``. No style chunk (~3 KB each): a series is named by
     its entity path, several by ``names`` carried on every row (LZ4 makes the repeats nearly free);
@@ -334,7 +338,7 @@ def _series(rec: rr.RecordingStream, path: str, values: np.ndarray, index: list[
     rec.send_columns(path, index, columns, strict=True)
 
 
-def log_plots(rec: rr.RecordingStream, trace: EpisodeTrace, fps: float) -> None:
+def log_plots(rec: StableRecording, trace: EpisodeTrace, fps: float) -> None:
     """The panels of :data:`socialnav.viz.layout.PANELS`: distance to goal and to the nearest pedestrian (m),
     speed (m/s), turn rate (deg/s, heading change between plot samples), action index (where it changes;
     not for controllers without actions), learned reward (IRL methods)."""
@@ -395,8 +399,7 @@ class EpisodeWriter:
     def _stream(self, recording_id: str) -> Iterator[rr.RecordingStream]:
         rec = self._streams.get(recording_id)
         if rec is None:
-            rec = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id, send_properties=False,
-                                     batcher_config=rr.ChunkBatcherConfig.NEVER())   # every chunk is sent whole
+            rec = rrd.stream(recording_id)   # no properties, no batcher: every chunk is sent whole, ids kept
             self._streams[recording_id] = rec
         try:
             yield rec
@@ -426,12 +429,14 @@ class EpisodeWriter:
             raise ValueError(f"risk levels must be [{trace.frames.size}, {N_RISK_BINS}], got {levels.shape}")
         with self._stream(scene_recording_id(scene.name)) as rec:
             sink = rec.binary_stream()
-            log_paths(rec, scene, trace, env_params)
-            log_agent(rec, trace, levels, self._strips, metrics)
-            log_plots(rec, trace, scene.fps)
+            out = StableRecording(rec, path.name)     # ids from the file name: same episode, same bytes
+            log_paths(out, scene, trace, env_params)
+            log_agent(out, trace, levels, self._strips, metrics)
+            log_plots(out, trace, scene.fps)
             data = sink.read(flush=True)
         if not data:
             raise RuntimeError(f"{path}: the recording stream returned no data")
+        data = rrd.canonical(data, path.name)
         if atomic:
             with atomic_path(path) as tmp:
                 tmp.write_bytes(data)

@@ -23,8 +23,8 @@ import rerun as rr
 from socialnav.config import EnvConfig
 from socialnav.data.scene import Scene
 from socialnav.io import atomic_dir, atomic_path
+from socialnav.viz import rrd
 from socialnav.viz.layout import (
-    APPLICATION_ID,
     BOUNDS_COLOUR,
     PEDESTRIAN_COLOUR,
     TIMELINE,
@@ -44,20 +44,20 @@ def scene_layer_name(scene: str) -> str:
     return f"{scene}.rrd"
 
 
-def log_bounds(rec: rr.RecordingStream, scene: Scene) -> None:
+def log_bounds(rec: rrd.StableRecording, scene: Scene) -> None:
     xmin, ymin, xmax, ymax = scene.bounds
-    rec.log("world/bounds", rr.Boxes2D(mins=[xmin, ymin], sizes=[xmax - xmin, ymax - ymin],
-                                       colors=[BOUNDS_COLOUR], labels=[scene.name]), static=True, strict=True)
+    rec.log_static("world/bounds", rr.Boxes2D(mins=[xmin, ymin], sizes=[xmax - xmin, ymax - ymin],
+                                              colors=[BOUNDS_COLOUR], labels=[scene.name]))
 
 
-def log_crowd(rec: rr.RecordingStream, scene: Scene, ped_radius: float) -> None:
+def log_crowd(rec: rrd.StableRecording, scene: Scene, ped_radius: float) -> None:
     """Every pedestrian: static style and label, then its disc and velocity arrow on each frame it is present,
     and an empty row on the frame after its last (latest-at would hold it on screen otherwise)."""
     for c, ped in enumerate(scene.ped_ids):
         path = crowd_path(int(ped))
-        rec.log(path, rr.Points2D.from_fields(radii=[ped_radius], colors=[PEDESTRIAN_COLOUR], labels=[str(int(ped))],
-                                              show_labels=True),
-                rr.Arrows2D.from_fields(radii=[0.015], colors=[PEDESTRIAN_COLOUR]), static=True, strict=True)
+        rec.log_static(path, rr.Points2D.from_fields(radii=[ped_radius], colors=[PEDESTRIAN_COLOUR],
+                                                     labels=[str(int(ped))], show_labels=True),
+                       rr.Arrows2D.from_fields(radii=[0.015], colors=[PEDESTRIAN_COLOUR]))
         first, last = int(scene.first[c]), int(scene.last[c])
         pos = _quantise(scene.positions[first:last + 1, c])
         vec = _quantise(scene.velocities[first:last + 1, c] * ARROW_SECONDS)
@@ -71,23 +71,28 @@ def log_crowd(rec: rr.RecordingStream, scene: Scene, ped_radius: float) -> None:
 
 
 def write_scene_layer(path: Path, scene: Scene, env: EnvConfig) -> int:
-    """Write the scene layer of ``scene`` (atomically). Returns its size in bytes.
+    """Write the scene layer of ``scene`` (atomically; the same scene gives the same bytes). Returns its size.
 
     ``env``: the ``env`` params section (the pedestrian radius).
     """
     path = Path(path)
+    key = scene_layer_name(scene.name)       # the ids of its chunks (socialnav.viz.rrd)
+    rec = rrd.stream(scene_recording_id(scene.name))
+    try:
+        sink = rec.binary_stream()
+        out = rrd.StableRecording(rec, key)
+        out.send_recording_name(scene.name)
+        log_bounds(out, scene)
+        log_crowd(out, scene, env.ped_radius)
+        data = sink.read(flush=True)
+    finally:
+        rec.disconnect()
+    if not data:
+        raise RuntimeError(f"{path}: the recording stream returned no data")
+    data = rrd.canonical(data, key)
     with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=scene_recording_id(scene.name), send_properties=True)
-        try:
-            rec.save(tmp)
-            rec.send_recording_name(scene.name)
-            log_bounds(rec, scene)
-            log_crowd(rec, scene, env.ped_radius)
-            rec.flush()
-        finally:
-            rec.disconnect()   # closes the file (footer included) before the rename
-        size = tmp.stat().st_size
-    return size
+        tmp.write_bytes(data)
+    return len(data)
 
 
 def write_scene_layers(out_dir: Path, scenes: list[Scene], env: EnvConfig) -> dict[str, int]:

@@ -29,7 +29,9 @@ RERUN = Path(sys.executable).parent / "rerun"
 
 
 def rerun_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=60)
+    from socialnav.viz.rrd import rerun_env  # Rerun's usage analytics off
+
+    return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=60, env=rerun_env())
 
 
 def chunks(path: Path) -> dict[str, set[str]]:
@@ -116,10 +118,14 @@ def test_episode_file_holds_only_its_episode_in_the_scenes_recording(tmp_path, s
 
 
 def test_same_episode_same_content(tmp_path, scene, params):
-    # Row ids and chunk ids are fresh on every write, so the bytes differ; the data must not.
+    # Row and chunk ids come from the file name (socialnav.viz.rrd): same name, same bytes; another name,
+    # the same data under other ids.
     (tr,) = traces_for(scene, params, "keep_course", cols=(1,))
     write_recording(tmp_path / "a.rrd", scene, tr, params.env, params.features)
     write_recording(tmp_path / "b.rrd", scene, tr, params.env, params.features)
+    (tmp_path / "same").mkdir()
+    write_recording(tmp_path / "same" / "a.rrd", scene, tr, params.env, params.features)
+    assert (tmp_path / "a.rrd").read_bytes() == (tmp_path / "same" / "a.rrd").read_bytes()
     assert rerun_cli("rrd", "compare", str(tmp_path / "a.rrd"), str(tmp_path / "b.rrd")).returncode == 0
     (other,) = traces_for(scene, params, "keep_course", cols=(2,))
     write_recording(tmp_path / "c.rrd", scene, other, params.env, params.features)
