@@ -1,5 +1,7 @@
 # socialnav parameters. Every key is validated (socialnav/config.py): a misspelt key
-# or an out-of-range value fails with the key's name. Units in the comments.
+# or an out-of-range value fails with the key's name. Units in the comments; every value that
+# sizes memory or time has a bound (config.py's Field descriptions). Names (scenes, datasets)
+# become file names and parts of dvc.yaml commands: 1-64 letters, digits, '_', '.', '-'.
 
 data:
   # The scene registry: name -> where its raw file comes from and how to read it. Names are free;
@@ -44,7 +46,10 @@ data:
   mirror: null               # local folder with the raw files ($SOCIALNAV_DATA_MIRROR wins)
   download: true             # fall back to the pinned public URLs (OpenTraj) if not found locally
   interpolation: linear      # linear | pchip (both never overshoot between control points / rows)
-  min_control_points: 4      # vsp splines with fewer control points are dropped (paper's counts)
+  min_control_points: 4      # vsp splines with fewer control points are dropped (paper's counts), 2 .. 1000
+  min_track_rows: 2          # social_gan/obsmat pedestrians with fewer rows are dropped (counted in <scene>.json), 2 .. 1000
+  max_gap_s: 120.0           # s: a track is split where consecutive samples are further apart (a reappearance; UCY max 110.8)
+  max_speed: 5.0             # m/s: faster motion between consecutive samples is reported (warning, <scene>.json; UCY max 3.2)
   fps: 25.0                  # frames/s of the resampled scenes (the environment's dt = 1/fps s)
 
 env:

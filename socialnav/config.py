@@ -9,6 +9,7 @@ Angles are degrees here (as in params.yaml) and radians everywhere in the code.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import re
 import warnings
@@ -31,6 +32,22 @@ UCY_PINS = {
 }
 UCY_SCENES = tuple(UCY_PINS)
 MAX_SEED = 2**32 - 1   # numpy's SeedSequence and torch.Generator both take it
+# Every name that becomes part of a file name or of a dvc.yaml command (scene, evaluation dataset, method,
+# feature set): letters, digits, '_', '.', '-', starting with a letter or a digit, at most 64 characters and
+# no '..'. No shell metacharacter, space, slash or path step can reach `dvc repro` from params.yaml.
+NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
+NAME_RULE = ("1-64 letters, digits, '_', '.', '-', starting with a letter or digit, no '..' (it becomes a file "
+             "name and part of a dvc.yaml command)")
+# Bounds of the values that size memory or time (each Field says which it sizes).
+MAX_SEEDS = 64                 # train.seeds: one training stage per method and seed (DVC plans them all)
+MAX_HIDDEN = 4096              # rl.hidden, irl.reward_hidden: a 4096 x 4096 layer is 64 MB of float32
+MAX_BOOTSTRAP = 100_000        # eval.bootstrap: time grows with resamples x episodes
+MAX_COUNT_CAP = 255            # features.count_cap: counts are stored as uint8
+MAX_SEGMENTS = 32              # eval.drift_segments: one drift rollout of every episode each
+MAX_SEGMENT_FRAMES = 10_000    # a drift segment of 400 s at 25 fps
+MAX_FPS = 1000.0               # data.fps, video_fps: frames per second
+MAX_PEDS = 1_000_000           # train.max_peds, eval.max_peds
+MAX_LIST = 1000                # scenes in a list, registered scenes, evaluation datasets
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
 LEARNED_METHODS = tuple(LEARNED)
@@ -73,24 +90,43 @@ def _known(names: tuple[str, ...], what: str) -> AfterValidator:
     def check(values: list[str]) -> list[str]:
         unknown = [v for v in values if v not in names]
         if unknown:
-            raise ValueError(f"unknown {what}(s) {unknown}; expected some of {list(names)}")
+            raise ValueError(f"unknown {what}(s) {_short(unknown)}; expected some of {list(names)}")
         return _unique(what)(values)
 
     return AfterValidator(check)
 
 
+def _short(value: object, limit: int = 200) -> str:
+    """``repr(value)`` cut to ``limit`` characters (error messages never echo a whole input)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text) - limit} more characters)"
+
+
+def check_name(name: object, what: str) -> str:
+    """``name`` if it matches :data:`NAME_PATTERN` and has no '..'; ValueError naming what it is otherwise."""
+    if not isinstance(name, str) or not re.fullmatch(NAME_PATTERN, name) or ".." in name:
+        raise ValueError(f"{what} name {_short(name, 80)}: expected {NAME_RULE}")
+    return name
+
+
+def _name(what: str) -> AfterValidator:
+    return AfterValidator(lambda v: check_name(v, what))
+
+
 def _unique(what: str):
     def check(values: list[str]) -> list[str]:
         if len(set(values)) != len(values):
-            raise ValueError(f"duplicate {what}(s) in {values}")
+            raise ValueError(f"duplicate {what}(s) in {_short(values)}")
         return values
 
     return check
 
 
-FeatureSetNames = Annotated[list[str], _known(FEATURE_SETS, "feature set")]
-LearnedNames = Annotated[list[str], _methods("learned method", learned=True)]
-BaselineNames = Annotated[list[str], _methods("baseline", learned=False)]
+SceneName = Annotated[str, _name("scene")]
+DatasetName = Annotated[str, _name("dataset")]
+FeatureSetNames = Annotated[list[Annotated[str, _name("feature set")]], _known(FEATURE_SETS, "feature set")]
+LearnedNames = Annotated[list[Annotated[str, _name("method")]], _methods("learned method", learned=True)]
+BaselineNames = Annotated[list[Annotated[str, _name("method")]], _methods("baseline", learned=False)]
 
 
 class Section(BaseModel):
@@ -106,10 +142,11 @@ class Section(BaseModel):
 class PixelToMetre(Section):
     """Fixed affine map from .vsp pixels (origin at image centre, y up) to metres."""
 
-    x_scale: float = Field(0.02104651, gt=0, description="metres per pixel in x")
-    x_offset: float = Field(360.0, description="pixels added to x before scaling")
-    y_scale: float = Field(0.02386598, gt=0, description="metres per pixel in y")
-    y_offset: float = Field(288.0, description="pixels added to y before scaling")
+    x_scale: float = Field(0.02104651, ge=1e-5, le=10.0, description="metres per pixel in x, 1e-5 .. 10 (UCY: "
+                           "0.021; beyond, a scene collapses to a point or leaves the range of float32)")
+    x_offset: float = Field(360.0, ge=-1e5, le=1e5, description="pixels added to x before scaling, |x| <= 1e5")
+    y_scale: float = Field(0.02386598, ge=1e-5, le=10.0, description="metres per pixel in y, 1e-5 .. 10")
+    y_offset: float = Field(288.0, ge=-1e5, le=1e5, description="pixels added to y before scaling, |y| <= 1e5")
 
 
 class SceneSource(Section):
@@ -123,14 +160,17 @@ class SceneSource(Section):
     format: Literal["vsp", "social_gan", "obsmat"] = Field(
         ..., description="vsp: UCY splines in pixels (25 fps); social_gan: 'frame ped x y' in metres; obsmat: ETH "
         "'frame ped x z y vx vz vy' in metres")
-    file: str | None = Field(None, description="local file: absolute, relative to the working directory, or a "
-                             "name in the data mirror")
-    url: str | None = Field(None, description="pinned public URL (used when no local copy has the file)")
+    file: str | None = Field(None, min_length=1, max_length=4096, description="local file: absolute, relative to "
+                             "the working directory, or a name in the data mirror")
+    url: str | None = Field(None, min_length=1, max_length=4096, description="pinned public URL (used when no "
+                            "local copy has the file)")
     sha256: str | None = Field(None, pattern=r"^[0-9a-f]{64}$", description="full sha256 of the file (null: "
                                "accepted unpinned, its sha256 recorded in <scene>.json)")
-    video_fps: float = Field(25.0, gt=0, description="frames per second of the file's frame indices")
-    frame_step: int | None = Field(None, ge=1, description="text formats: video frames between annotated rows; "
-                                   "rows off that step are errors (null: the most common spacing)")
+    video_fps: float = Field(25.0, ge=1.0, le=MAX_FPS, description="frames per second of the file's frame "
+                             "indices, 1 .. 1000")
+    frame_step: int | None = Field(None, ge=1, le=10_000, description="text formats: video frames between "
+                                   "annotated rows, 1 .. 10000; rows off that step are errors (null: any); "
+                                   "<scene>.json records the spacing measured in the file either way")
     pixel_to_metre: PixelToMetre | None = Field(None, description="vsp: pixel -> metre map (null: UCY's)")
 
     @model_validator(mode="after")
@@ -160,24 +200,30 @@ def ucy_registry() -> dict[str, SceneSource]:
             for name, (folder, sha) in UCY_PINS.items()}
 
 
-def _scene_names(names: dict) -> dict:
-    bad = [n for n in names if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", str(n))]
-    if bad:
-        raise ValueError(f"scene names {bad}: expected letters, digits, '_', '.', '-' (they become file names)")
-    return names
-
-
 class DataConfig(Section):
     """The scene registry and how raw files become scenes at ``fps`` (docs/method.md §1)."""
 
-    scenes: Annotated[dict[str, SceneSource], AfterValidator(_scene_names)] = Field(
-        default_factory=ucy_registry, min_length=1, description="scene registry: name -> source (fetch + parse all)")
-    mirror: str | None = Field(None, description="local folder with the raw files; "
+    scenes: dict[SceneName, SceneSource] = Field(
+        default_factory=ucy_registry, min_length=1, max_length=MAX_LIST,
+        description="scene registry: name -> source (fetch + parse all); names: NAME_PATTERN")
+    mirror: str | None = Field(None, min_length=1, max_length=4096, description="local folder with the raw files; "
                                "the SOCIALNAV_DATA_MIRROR environment variable takes precedence")
     download: bool = Field(True, description="fall back to the pinned public URLs")
     interpolation: Literal["linear", "pchip"] = "linear"
-    min_control_points: int = Field(4, ge=2, description="vsp splines with fewer control points are dropped")
-    fps: float = Field(25.0, gt=0, description="frames per second of the resampled scenes")
+    min_control_points: int = Field(4, ge=2, le=1000, description="vsp splines with fewer control points are "
+                                    "dropped, 2 .. 1000 (counted in <scene>.json)")
+    min_track_rows: int = Field(2, ge=2, le=1000, description="text formats (social_gan, obsmat): pedestrians "
+                                "with fewer rows are dropped, 2 .. 1000 (counted in <scene>.json; one row cannot "
+                                "be interpolated)")
+    max_gap_s: float = Field(120.0, gt=0, le=1e5, description="s: a pedestrian's track is split where two "
+                             "consecutive samples (rows, control points) are further apart in time, so someone "
+                             "who reappears is not interpolated as if they had walked (the pieces are new "
+                             "pedestrians, counted in <scene>.json). UCY's longest gap: 110.8 s (crowds_zara02, "
+                             "someone standing still)")
+    max_speed: float = Field(5.0, gt=0, le=1000, description="m/s: faster motion between consecutive samples is "
+                             "reported as implausible (a warning; count and maximum in <scene>.json); UCY's "
+                             "fastest: 3.2 m/s")
+    fps: float = Field(25.0, ge=1.0, le=MAX_FPS, description="frames per second of the resampled scenes, 1 .. 1000")
 
     @model_validator(mode="after")
     def _one_file_once(self) -> DataConfig:
@@ -199,11 +245,12 @@ class EnvConfig(Section):
                                             description="heading changes per step, degrees (7)")
     speed_deltas: list[float] = Field(default_factory=lambda: [-0.225, -0.1125, 0.0, 0.1125, 0.225],
                                       description="speed changes per step, m/s (5)")
-    v_max: float = Field(1.8, gt=0, description="maximum agent speed, m/s")
-    agent_radius: float = Field(0.12, gt=0, description="agent disc radius, m")
-    ped_radius: float = Field(0.12, gt=0, description="pedestrian disc radius, m")
-    goal_radius: float = Field(0.3, gt=0, description="goal reached within this distance, m")
-    horizon_factor: float = Field(1.5, ge=1.0, description="H_p = ceil(factor * T_p) steps")
+    v_max: float = Field(1.8, gt=0, le=100.0, description="maximum agent speed, m/s (<= 100)")
+    agent_radius: float = Field(0.12, gt=0, le=100.0, description="agent disc radius, m (<= 100)")
+    ped_radius: float = Field(0.12, gt=0, le=100.0, description="pedestrian disc radius, m (<= 100)")
+    goal_radius: float = Field(0.3, gt=0, le=100.0, description="goal reached within this distance, m (<= 100)")
+    horizon_factor: float = Field(1.5, ge=1.0, le=10.0, description="H_p = ceil(factor * T_p) steps, 1 .. 10 "
+                                  "(sizes every episode)")
     init_motion: Literal["pedestrian", "rest"] = "pedestrian"
     terminate_on_collision: bool = Field(True, description="end training episodes at a collision")
     control_every: int = Field(10, ge=1, le=250, description="frames per decision of a learned policy: the action "
@@ -234,15 +281,17 @@ class FeaturesConfig(Section):
 
     sets: FeatureSetNames = Field(default_factory=lambda: list(FEATURE_SETS), min_length=1,
                             description="feature sets to precompute")
-    scenes: Annotated[list[str], AfterValidator(_unique("scene"))] = Field(
+    scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03"],
-        min_length=1, description="registered scenes whose expert features are precomputed (must hold train.scenes)")
-    r1: float = Field(0.8, gt=0, description="inner risk ring radius, m")
-    r2: float = Field(1.35, gt=0, description="outer risk ring radius, m")
+        min_length=1, max_length=MAX_LIST,
+        description="registered scenes whose expert features are precomputed (must hold train.scenes)")
+    r1: float = Field(0.8, gt=0, le=100.0, description="inner risk ring radius, m (<= 100)")
+    r2: float = Field(1.35, gt=0, le=100.0, description="outer risk ring radius, m (<= 100)")
     tau: float = Field(0.36, gt=0, description="apparent-safety threshold for high risk, m")
     intimate: float = Field(0.36, gt=0, description="risk_ext intimate-space radius, m")
     speed_eps: float = Field(1e-6, ge=0, description="speeds below this count as zero, m/s")
-    count_cap: int = Field(5, ge=1, description="cap on pedestrian counts in sam_gc / vasquez_f3_gc")
+    count_cap: int = Field(5, ge=1, le=MAX_COUNT_CAP, description="cap on pedestrian counts in sam_gc / "
+                           "vasquez_f3_gc, 1 .. 255 (stored as uint8)")
     sf_a: float = Field(2.0, gt=0, description="vasquez_f3 repulsion strength A")
     sf_b: float = Field(0.3, gt=0, description="vasquez_f3 repulsion range B, m")
     sf_lambda: float = Field(0.35, ge=0, le=1, description="vasquez_f3 anisotropy lambda")
@@ -261,15 +310,18 @@ class FeaturesConfig(Section):
 class IrlConfig(Section):
     """Deterministic MEDIRL (docs/method.md §4)."""
 
-    iterations: int = Field(10, ge=1, description="IRL iterations (reward updates)")
-    rl_updates_per_iter: int = Field(60, ge=0, description="A2C updates before each SVF rollout")
+    iterations: int = Field(10, ge=1, le=10_000, description="IRL iterations (reward updates), 1 .. 10000 "
+                            "(a checkpoint each)")
+    rl_updates_per_iter: int = Field(60, ge=0, le=100_000, description="A2C updates before each SVF rollout, "
+                                     "0 .. 100000")
     reward_lr: float = Field(0.05, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
                              "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
-    reward_hidden: int = Field(256, ge=1, description="reward net hidden units")
+    reward_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="reward net hidden units, 1 .. 4096")
     reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "
                                                      "docs/method.md §4) or linear (scale held by reward_l2)")
     reward_optimizer: Literal["sgd", "adam"] = Field("sgd", description="optimiser of the reward net")
-    reward_steps: int = Field(1, ge=1, description="reward-net gradient steps per IRL iteration (same SVFs)")
+    reward_steps: int = Field(1, ge=1, le=10_000, description="reward-net gradient steps per IRL iteration (same "
+                              "SVFs), 1 .. 10000")
     reward_l2: float = Field(0.0, ge=0, description="L2 penalty on the reward net's weights (added to Eq. 3's loss)")
 
 
@@ -277,15 +329,16 @@ class RlConfig(Section):
     """Batched A2C policy solver (docs/method.md §4)."""
 
     lr: float = Field(1e-3, gt=0, description="Adam learning rate (paper: 1e-4, for a 72 h budget)")
-    hidden: int = Field(256, ge=1, description="shared hidden units")
+    hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="shared hidden units, 1 .. 4096")
     gamma: float | None = Field(None, gt=0, le=1, description="discount per decision; null: from horizon_s "
                                 "(0.99 per 1/25 s step lets the absorbing tail weight terminal rewards 100x and "
                                 "A2C does not learn; see docs/results.md)")
-    horizon_s: float | None = Field(8.0, gt=0, description="discount as a time horizon, s: gamma = 1 - decision "
-                                    "interval / horizon_s (0.95 at 2.5 Hz), so it keeps its meaning when "
-                                    "env.control_every changes; null: use gamma")
+    horizon_s: float | None = Field(8.0, gt=0, le=1e6, description="discount as a time horizon, s (<= 1e6): "
+                                    "gamma = 1 - decision interval / horizon_s (0.95 at 2.5 Hz), so it keeps its "
+                                    "meaning when env.control_every changes; null: use gamma")
     gae_lambda: float = Field(1.0, ge=0, le=1, description="GAE(lambda) of the advantages (1: n-step returns)")
-    n_steps: int = Field(16, ge=1, description="rollout length per update, decisions (n-step returns)")
+    n_steps: int = Field(16, ge=1, le=10_000, description="rollout length per update, decisions (n-step returns), "
+                         "1 .. 10000 (sizes the rollout buffers)")
     entropy_coef: float = Field(0.01, ge=0, description="entropy bonus weight")
     value_coef: float = Field(0.5, ge=0, description="value loss weight")
     max_grad_norm: float = Field(0.5, gt=0, description="gradient-norm clip")
@@ -297,8 +350,9 @@ class RlConfig(Section):
         "a2c", description="policy solver of the RL baseline and of MEDIRL's inner loop: a2c (ours) or sb3_ppo "
         "(Stable-Baselines3 PPO on the same slots, rewards and PolicyNet; the sb3 extra). One update of either "
         "takes n_steps decisions x B slots of environment steps (socialnav.rl.sb3_ppo)")
-    ppo_epochs: int = Field(4, ge=1, description="sb3_ppo: optimisation epochs over each rollout")
-    ppo_minibatches: int = Field(4, ge=1, description="sb3_ppo: minibatches per epoch (size n_steps x B / this)")
+    ppo_epochs: int = Field(4, ge=1, le=1000, description="sb3_ppo: optimisation epochs over each rollout, 1 .. 1000")
+    ppo_minibatches: int = Field(4, ge=1, le=100_000, description="sb3_ppo: minibatches per epoch (size n_steps x B "
+                                 "/ this), 1 .. 100000")
     ppo_clip_range: float = Field(0.2, gt=0, description="sb3_ppo: PPO's clip range of the probability ratio")
 
     @model_validator(mode="before")
@@ -335,18 +389,21 @@ class TrainConfig(Section):
                              "not only training)")
         return data
 
-    scenes: Annotated[list[str], AfterValidator(_unique("scene"))] = Field(
-        default_factory=lambda: ["students003"], min_length=1,
+    scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
+        default_factory=lambda: ["students003"], min_length=1, max_length=MAX_LIST,
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext"],
                                min_length=1, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
-        default_factory=lambda: [0, 1, 2], min_length=1,
-        description="seeds to train, distinct, 0 .. 2**32 - 1 (>= 3 for intervals across seeds; the paper: 21)")
-    max_peds: int | None = Field(None, ge=1, description="use only the first N training pedestrians (tiny runs)")
+        default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
+        description="seeds to train, 1 .. 64 distinct, each 0 .. 2**32 - 1 (>= 3 for intervals across seeds; "
+        "the paper: 21); one training stage per method and seed")
+    max_peds: int | None = Field(None, ge=1, le=MAX_PEDS, description="use only the first N training pedestrians "
+                                 "(tiny runs), 1 .. 1e6")
     device: Literal["cpu", "cuda"] = "cpu"
-    num_threads: int = Field(1, ge=1, description="torch threads per process")
+    num_threads: int = Field(1, ge=1, le=1024, description="torch threads per process, 1 .. 1024 (part of the run "
+                             "fingerprint: another number gives other checkpoint bytes)")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed: smallest SVF difference (paper Sec. V-B) or highest "
         "training goal rate of the greedy SVF rollout (ties: smaller SVF difference)")
@@ -358,7 +415,8 @@ class RunnerConfig(Section):
     executor: Literal["local", "ray"] = Field("local", description="local: worker processes on this machine; "
                                               "ray: one task per stage on an existing Ray cluster")
     workers: int | None = Field(None, ge=1, le=1024, description="local worker processes (null: every core)")
-    ray_address: str | None = Field(None, description="Ray cluster address for executor ray (null: $RAY_ADDRESS)")
+    ray_address: str | None = Field(None, max_length=4096, description="Ray cluster address for executor ray "
+                                    "(null: $RAY_ADDRESS)")
 
 
 class PotentialFieldConfig(Section):
@@ -378,9 +436,9 @@ class SocialForceConfig(Section):
 
 
 class OrcaConfig(Section):
-    neighbor_dist: float = Field(3.0, gt=0, description="m")
-    max_neighbors: int = Field(10, ge=1)
-    time_horizon: float = Field(2.0, gt=0, description="s")
+    neighbor_dist: float = Field(3.0, gt=0, le=1000.0, description="m (<= 1000)")
+    max_neighbors: int = Field(10, ge=1, le=1000, description="count, 1 .. 1000")
+    time_horizon: float = Field(2.0, gt=0, le=1000.0, description="s (<= 1000)")
     preferred_speed: float = Field(1.2, gt=0, description="m/s")
 
 
@@ -393,34 +451,40 @@ class BaselinesConfig(Section):
 class EvalConfig(Section):
     """Evaluation (docs/method.md §6)."""
 
-    datasets: dict[str, list[str]] = Field(
+    datasets: dict[DatasetName, Annotated[list[SceneName], Field(max_length=MAX_LIST)]] = Field(
         default_factory=lambda: {
             "students001": ["students001"],
             "zara": ["crowds_zara01", "crowds_zara02", "crowds_zara03"],
             "students003": ["students003"],
         },
-        description="evaluation dataset -> scenes pooled in it",
+        max_length=MAX_LIST,
+        description="evaluation dataset -> scenes pooled in it; names: NAME_PATTERN (a dataset is a dvc.yaml "
+        "stage and a folder)",
     )
     baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
                                                           "straight_to_goal", "keep_course", "ground_truth",
                                                           "potential_field_k10", "social_force_k10", "orca_k10",
                                                           "straight_to_goal_k10"],
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
-    drift_segments: Annotated[list[Annotated[int, Field(ge=1)]], AfterValidator(_unique("drift segment"))] = Field(
-        default_factory=lambda: [10, 25, 50, 100, 200], min_length=1,
-        description="drift segment lengths S_T, frames (distinct, >= 1)")
-    intimate: float = Field(0.45, gt=0, description="intimate-space radius, m")
-    personal: float = Field(1.2, gt=0, description="personal-space radius, m")
-    bootstrap: int = Field(1000, ge=10, description="bootstrap resamples over episodes")
+    drift_segments: Annotated[list[Annotated[int, Field(ge=1, le=MAX_SEGMENT_FRAMES)]],
+                              AfterValidator(_unique("drift segment"))] = Field(
+        default_factory=lambda: [10, 25, 50, 100, 200], min_length=1, max_length=MAX_SEGMENTS,
+        description="drift segment lengths S_T, frames: 1 .. 32 distinct lengths, each 1 .. 10000 (one drift "
+        "rollout of every episode each)")
+    intimate: float = Field(0.45, gt=0, le=100.0, description="intimate-space radius, m (<= 100)")
+    personal: float = Field(1.2, gt=0, le=100.0, description="personal-space radius, m (<= 100)")
+    bootstrap: int = Field(1000, ge=10, le=MAX_BOOTSTRAP, description="bootstrap resamples over episodes, "
+                           "10 .. 100000 (time grows with resamples x episodes)")
     confidence: float = Field(0.95, gt=0, lt=1)
-    max_peds: int | None = Field(None, ge=1, description="evaluate only the first N pedestrians per scene")
+    max_peds: int | None = Field(None, ge=1, le=MAX_PEDS, description="evaluate only the first N pedestrians per "
+                                 "scene, 1 .. 1e6")
 
     @field_validator("datasets")
     @classmethod
     def _scenes(cls, v: dict[str, list[str]]) -> dict[str, list[str]]:
         for name, scenes in v.items():
             if not scenes or len(set(scenes)) != len(scenes):
-                raise ValueError(f"dataset {name!r}: expected distinct scenes, got {scenes}")
+                raise ValueError(f"dataset {name!r}: expected distinct scenes, got {_short(scenes)}")
         return v
 
 
@@ -431,18 +495,20 @@ class RecordConfig(Section):
         "all", description="all: every evaluated episode (every method, dataset and seed; the crowd is in one "
         "scene layer per scene, so each file holds only its episode); sample: the first per_dataset episodes "
         "of the dataset plus up to per_dataset collided episodes from anywhere in it (best seed); none")
-    per_dataset: int = Field(20, ge=0, description="episodes recorded per method and dataset with 'sample'")
-    methods: Annotated[list[str], _methods("method", learned=None)] | None = Field(
+    per_dataset: int = Field(20, ge=0, le=MAX_PEDS, description="episodes recorded per method and dataset with "
+                             "'sample', 0 .. 1e6")
+    methods: Annotated[list[Annotated[str, _name("method")]], _methods("method", learned=None)] | None = Field(
         None, description="record only these methods (null: all evaluated)")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] | None = Field(
-        None, description="with all: record the episodes of only these seeds of the learned methods (null: every "
+        None, max_length=MAX_SEEDS, description="with all: record the episodes of only these seeds of the learned methods (null: every "
         "seed; baselines have seed 0 and are always recorded). For many seeds: every pedestrian's episode is still "
         "recorded for these, the others' are in episodes.parquet")
 
 
 class ReportConfig(Section):
     confidence: float = Field(0.95, gt=0, lt=1)
-    recordings_per_kind: int = Field(3, ge=0, description="recordings linked per kind (collisions, drift, successes)")
+    recordings_per_kind: int = Field(3, ge=0, le=1000, description="recordings linked per kind (collisions, drift, "
+                                     "successes), 0 .. 1000")
 
 
 class Params(Section):
@@ -469,7 +535,8 @@ class Params(Section):
         for key, names in uses:
             unknown = [n for n in names if n not in self.data.scenes]
             if unknown:
-                raise ValueError(f"{key}: scene(s) {unknown} not registered in data.scenes (registered: {known})")
+                raise ValueError(f"{key}: scene(s) {_short(unknown)} not registered in data.scenes (registered: "
+                                 f"{_short(known)})")
         missing = [n for n in self.train.scenes if n not in self.features.scenes]
         if missing:
             raise ValueError(f"train.scenes: {missing} must also be in features.scenes (their expert features "
@@ -485,50 +552,153 @@ class ConfigError(ValueError):
     """A params file that does not validate; the message names every bad key."""
 
 
+MAX_ERRORS = 20                 # error lines printed for one params file (the rest are counted)
+MAX_LINE = 400                  # characters of one error line
+MAX_PARAMS_BYTES = 1 << 20      # a params file is a few kilobytes; more is not a params file
+MAX_YAML_VALUES = 100_000       # values of a params file once its aliases are expanded (the default: ~400)
+
+
+def _loc(parts: tuple) -> str:
+    """A pydantic error location as a key path: ``eval.datasets['a b']``; a dict key's own error ends in '(key)'."""
+    out = ""
+    for part in parts:
+        if part == "[key]":
+            out += " (key)"
+        elif isinstance(part, int) or (isinstance(part, str) and re.fullmatch(r"[A-Za-z0-9_]+", part)):
+            out += f".{part}" if out else str(part)
+        else:
+            out += f"[{_short(part, 80)}]"
+    return out
+
+
+def _cut(line: str) -> str:
+    line = " ".join(line.split())       # one line, whatever the input held
+    return line if len(line) <= MAX_LINE else line[:MAX_LINE - 3] + "..."
+
+
 def _format_errors(path: Path, err: ValidationError) -> str:
     lines = [f"{path}: invalid parameters"]
-    for e in err.errors():
-        key = ".".join(str(p) for p in e["loc"])
+    errors = err.errors()
+    for e in errors[:MAX_ERRORS]:
+        key = _loc(tuple(e["loc"]))
         if e["type"] == "extra_forbidden":
-            lines.append(f"  {key}: unknown key (misspelt?)")
+            line = f"{key}: unknown key (misspelt?)"
         elif not key:   # a check across sections: its message names the keys
-            lines.append(f"  {e['msg'].removeprefix('Value error, ')}")
+            line = e["msg"].removeprefix("Value error, ")
         else:
-            lines.append(f"  {key}: {e['msg']} (got {e.get('input')!r})")
+            line = f"{key}: {e['msg'].removeprefix('Value error, ')} (got {_short(e.get('input'), 120)})"
+        lines.append("  " + _cut(line))
+    if len(errors) > MAX_ERRORS:
+        lines.append(f"  ... and {len(errors) - MAX_ERRORS} more errors")
     return "\n".join(lines)
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """YAML's safe loader, but a key given twice in one mapping is an error (DVC refuses such a file too)."""
+def _expanded_size(root: yaml.Node, limit: int) -> int:
+    """Values (scalars, lists, mappings) of a composed YAML document once every alias is expanded.
+
+    Counted on the node graph, where an alias is a second reference to its node: nothing is
+    expanded. Raises ComposerError where the count passes ``limit`` (an alias bomb) or an alias
+    refers to a node that contains it (a recursive alias).
+    """
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+
+    def size(node: yaml.Node) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in open_nodes:
+            raise yaml.composer.ComposerError(None, None, "a recursive alias (it refers to a value that holds it); "
+                                              "expected a params file of plain values", node.start_mark)
+        open_nodes.add(key)
+        if isinstance(node, yaml.SequenceNode):
+            n = 1 + sum(size(child) for child in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            n = 1 + sum(size(k) + size(v) for k, v in node.value)
+        else:
+            n = 1
+        open_nodes.discard(key)
+        sizes[key] = n
+        if n > limit:
+            raise yaml.composer.ComposerError(
+                None, None, f"its aliases would expand it to more than {limit} values (an alias bomb?); expected "
+                "a params file of a few hundred values", node.start_mark)
+        return n
+
+    return size(root)
+
+
+class _ParamsLoader(yaml.SafeLoader):
+    """YAML's safe loader for params files.
+
+    - aliases are counted before anything is built: more than :data:`MAX_YAML_VALUES` values once
+      expanded, or a recursive alias, is an error (an alias bomb never reaches pydantic or a message);
+    - merge keys (``<<: *base``) work, and a key given after them overrides the merged one;
+    - a key given twice in one mapping is an error (DVC refuses such a file too);
+    - a key must be a plain value (a name or a number), not a list or a mapping (``? [1, 2]``).
+    """
+
+    def compose_document(self) -> yaml.Node:
+        node = super().compose_document()
+        if node is not None:
+            _expanded_size(node, MAX_YAML_VALUES)
+        return node
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: dict[object, int] = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            line = key_node.start_mark.line + 1
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"key {key!r} given twice (lines {seen[key]} and {line}); the second would "
-                    "silently replace the first", key_node.start_mark)
-            seen[key] = line
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[object, int] = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue                  # `<<:` merges; flatten_mapping (below) checks its value
+                if not isinstance(key_node, yaml.ScalarNode):
+                    kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"a key that is a {kind}; expected a plain key (a name or a number)",
+                        key_node.start_mark)
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                if key in seen:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {_short(key, 80)} given twice (lines {seen[key]} and {line}); the second "
+                        "would silently replace the first", key_node.start_mark)
+                seen[key] = line
         return super().construct_mapping(node, deep=deep)
 
 
 def read_yaml(path: str | Path) -> object:
-    """A YAML file's content (duplicate keys refused); ConfigError naming the file otherwise."""
+    """A YAML file's content (:class:`_ParamsLoader`'s rules); ConfigError naming the file otherwise."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8-sig")
+        data = path.read_bytes()
     except FileNotFoundError:
         raise ConfigError(f"{path}: params file not found") from None
     except IsADirectoryError:
         raise ConfigError(f"{path}: is a directory, expected a params file") from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"{path}: cannot read: {e}") from None
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read: {e.strerror or e}") from None
+    if len(data) > MAX_PARAMS_BYTES:
+        raise ConfigError(f"{path}: {len(data)} bytes, larger than {MAX_PARAMS_BYTES} (1 MiB); expected a params file "
+                          "of a few kilobytes")
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)   # noqa: S506 - a SafeLoader subclass
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    stream = io.StringIO(text)
+    stream.name = str(path)                            # YAML's messages name the file
+    try:
+        return yaml.load(stream, Loader=_ParamsLoader)   # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {e}") from None
+        raise ConfigError(f"{path}: not valid YAML: {_cut_yaml(e)}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not valid YAML: nested too deeply; expected a params file of sections and "
+                          "keys") from None
+    except (ValueError, TypeError, OverflowError) as e:   # an integer of > 4300 digits, say
+        raise ConfigError(f"{path}: not valid YAML: {_cut(str(e))}") from None
+
+
+def _cut_yaml(err: yaml.YAMLError) -> str:
+    """A YAML error's message, every line cut to :data:`MAX_LINE` characters."""
+    return "\n".join(_cut(line) for line in str(err).splitlines() if line.strip())
 
 
 def load_params(path: str | Path = "params.yaml") -> Params:

@@ -13,6 +13,8 @@ import warnings
 import numpy as np
 import pandas as pd
 
+BOOTSTRAP_BLOCK = 1 << 22    # index draws per block of bootstrap resamples (64 MB of int64 and float64)
+
 
 def _nanmean(x: np.ndarray, axis: int | None = None) -> np.ndarray:
     with warnings.catch_warnings():
@@ -30,8 +32,13 @@ def bootstrap_ci(values: np.ndarray, n_resamples: int, confidence: float,
     x = x[np.isfinite(x)]
     if x.size == 0:
         return float("nan"), float("nan")
-    idx = rng.integers(0, x.size, size=(n_resamples, x.size))
-    means = x[idx].mean(axis=1)
+    # In blocks of at most BOOTSTRAP_BLOCK draws: memory stays bounded whatever the resamples and episodes, and
+    # the Generator gives the same draws in blocks as in one call, so the interval is the same.
+    per_block = max(1, BOOTSTRAP_BLOCK // x.size)
+    means = np.empty(n_resamples)
+    for start in range(0, n_resamples, per_block):
+        stop = min(n_resamples, start + per_block)
+        means[start:stop] = x[rng.integers(0, x.size, size=(stop - start, x.size))].mean(axis=1)
     alpha = (1.0 - confidence) / 2.0
     lo, hi = np.quantile(means, [alpha, 1.0 - alpha])
     return float(lo), float(hi)

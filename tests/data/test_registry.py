@@ -69,7 +69,7 @@ def test_the_default_registry_is_the_six_pinned_ucy_scenes():
      "pixel_to_metre is for vsp"),
     ({"data": {"scenes": {"x": {"format": "obsmat", "file": "o.txt", "sha256": "abc"}}}}, "data.scenes.x.sha256",
      "pattern"),
-    ({"data": {"scenes": {"a b": {"format": "obsmat", "file": "o.txt"}}}}, "data.scenes", "file names"),
+    ({"data": {"scenes": {"a b": {"format": "obsmat", "file": "o.txt"}}}}, "data.scenes", "file name"),
     ({"data": {"scenes": {"x": {"format": "obsmat", "file": "o.txt", "fps": 2.5}}}}, "data.scenes.x.fps",
      "unknown key"),
 ])
