@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
+from pydantic import ValidationError
 
-from socialnav.config import ConfigError, Params, load_params, run_fingerprint
+from socialnav.config import ConfigError, Params, load_params, parse_yaml, run_fingerprint, validation_message
 from socialnav.errors import InputError
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
@@ -48,13 +48,16 @@ def apply_overrides(params: Params, overrides: list[str]) -> Params:
             if not isinstance(node.get(part), dict):
                 raise InputError(f"override {item!r}: unknown section {part!r}")
             node = node[part]
-        node[last] = yaml.safe_load(value)
+        try:
+            node[last] = parse_yaml(value, f"override {key}")
+        except ConfigError as e:
+            raise InputError(str(e)) from None
         if path == ["rl"] and last in ("gamma", "horizon_s") and node[last] is not None:
             node["horizon_s" if last == "gamma" else "gamma"] = None   # one discount replaces the other
     try:
         return Params.model_validate(raw)
-    except Exception as e:  # pydantic ValidationError: name the overrides
-        raise InputError(f"overrides {overrides}: {e}") from None
+    except ValidationError as e:   # name the overrides and the bad keys
+        raise InputError(validation_message(f"overrides {overrides}"[:300], e)) from None
 
 
 def _jobs(variants: list[tuple[str, str]], method: str, seed: int, scenes: str, work: str, datasets: list[str],

@@ -343,15 +343,14 @@ def ablate(
     params: Path = ParamsOpt,
 ) -> None:
     """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
-    import yaml
-
     from pipeline import ablate as stage
+    from socialnav.config import ConfigError, read_yaml
 
     if variants is not None:
         try:
-            spec = yaml.safe_load(variants.read_text())
-        except (OSError, yaml.YAMLError) as e:
-            _fail(f"{variants}: {e}")
+            spec = read_yaml(variants)
+        except ConfigError as e:
+            _fail(str(e))
         if not isinstance(spec, dict) or not all(isinstance(v, list) for v in spec.values()):
             _fail(f"{variants}: expected a mapping variant -> list of 'section.key=value' overrides")
         spec = {str(k): [str(x) for x in v] for k, v in spec.items()}

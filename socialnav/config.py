@@ -500,8 +500,8 @@ class RecordConfig(Section):
     methods: Annotated[list[Annotated[str, _name("method")]], _methods("method", learned=None)] | None = Field(
         None, description="record only these methods (null: all evaluated)")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] | None = Field(
-        None, max_length=MAX_SEEDS, description="with all: record the episodes of only these seeds of the learned methods (null: every "
-        "seed; baselines have seed 0 and are always recorded). For many seeds: every pedestrian's episode is still "
+        None, max_length=MAX_SEEDS, description="with all: record the episodes of only these seeds of the learned "
+        "methods (null: every seed; baselines have seed 0 and are always recorded). For many seeds: every pedestrian's episode is still "
         "recorded for these, the others' are in episodes.parquet")
 
 
@@ -683,17 +683,27 @@ def read_yaml(path: str | Path) -> object:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    return parse_yaml(text, str(path))
+
+
+def parse_yaml(text: str, name: str) -> object:
+    """YAML ``text`` read with :class:`_ParamsLoader`'s rules; ConfigError starting with ``name`` otherwise."""
     stream = io.StringIO(text)
-    stream.name = str(path)                            # YAML's messages name the file
+    stream.name = name                                 # YAML's messages name the file
     try:
         return yaml.load(stream, Loader=_ParamsLoader)   # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
-        raise ConfigError(f"{path}: not valid YAML: {_cut_yaml(e)}") from None
+        raise ConfigError(f"{name}: not valid YAML: {_cut_yaml(e)}") from None
     except RecursionError:
-        raise ConfigError(f"{path}: not valid YAML: nested too deeply; expected a params file of sections and "
+        raise ConfigError(f"{name}: not valid YAML: nested too deeply; expected a params file of sections and "
                           "keys") from None
     except (ValueError, TypeError, OverflowError) as e:   # an integer of > 4300 digits, say
-        raise ConfigError(f"{path}: not valid YAML: {_cut(str(e))}") from None
+        raise ConfigError(f"{name}: not valid YAML: {_cut(str(e))}") from None
+
+
+def validation_message(where: str, err: ValidationError) -> str:
+    """The lines of a ValidationError as :func:`load_params` prints them (keys named, input cut)."""
+    return _format_errors(Path(where), err)
 
 
 def _cut_yaml(err: yaml.YAMLError) -> str:

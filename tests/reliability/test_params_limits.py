@@ -198,3 +198,14 @@ def test_an_error_never_echoes_more_than_a_few_hundred_characters(tmp_path):
 
 def test_a_params_file_larger_than_a_megabyte_is_refused(tmp_path):
     _refused(tmp_path, "# " + "x" * (2 << 20) + "\n{}\n", "larger than")
+
+
+@pytest.mark.parametrize("value", ["9" * 5000, "[" * 5000, "*x", "? [1]\n: 2", "1.0e+300"])
+def test_an_ablation_override_is_read_by_the_same_rules(value):
+    from pipeline.ablate import apply_overrides
+    from socialnav.config import Params
+    from socialnav.errors import InputError
+
+    with pytest.raises(InputError) as err:
+        apply_overrides(Params(), [f"eval.bootstrap={value}"])
+    assert len(str(err.value)) < 2000 and "eval.bootstrap" in str(err.value)
