@@ -16,6 +16,7 @@ Length conventions (both are in ``<scene>.json``):
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -72,4 +73,6 @@ def run(params: Params, raw: Path, out: Path, only: list[str] | None = None) -> 
     for p in parsed.values():
         paper = paper_lengths(p.scene)
         print(f"{p.summary}  (paper convention last−first−1: {paper.min()}–{paper.max()} mean {paper.mean():.1f})")
+        for line in p.warnings:
+            print(f"warning: {line}", file=sys.stderr)
     return parsed

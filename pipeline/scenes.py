@@ -1,8 +1,9 @@
 """Command `scenes`: the scene registry (params.data.scenes) with what `parse` found in each scene.
 
 One row per registered scene: format, source (file or URL), whether its sha256 is pinned, whether
-it is parsed (``<scenes>/<scene>.json``) and, if so, pedestrians, lengths, annotation rate, and
-the roles params give it (training, features, evaluation datasets).
+it is parsed (``<scenes>/<scene>.json``) and, if so, pedestrians, lengths, annotation rate, the
+pedestrians dropped, the tracks split at long gaps and the implausibly fast pedestrians, and the
+roles params give it (training, features, evaluation datasets).
 """
 
 from __future__ import annotations
@@ -31,6 +32,11 @@ def table(params: Params, scenes: Path) -> pd.DataFrame:
             "pedestrians": (meta or {}).get("n_pedestrians"),
             "length_frames": f"{lengths['min']}–{lengths['max']} (mean {lengths['mean']:.0f})" if lengths else "",
             "annotation": (f"{rate:g} Hz" if rate else "splines" if src.format == "vsp" else "") if meta else "",
+            # Messy data (<scene>.json): pedestrians dropped (too few rows / control points), tracks split at
+            # gaps longer than data.max_gap_s, pedestrians faster than data.max_speed (kept, reported).
+            "dropped": (meta or {}).get("n_dropped"),
+            "split": (meta or {}).get("n_split"),
+            "fast": (meta or {}).get("n_fast"),
             "roles": ", ".join(roles),
         })
     return pd.DataFrame(rows)

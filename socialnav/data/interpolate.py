@@ -40,19 +40,84 @@ class Track:
         ped_id: pedestrian id (for .vsp: 1-based spline position in the file).
         frames: ``[K]`` float64 video frame indices, strictly increasing.
         xy: ``[K, 2]`` float64 positions, metres.
+        lines: ``[K]`` int64 line of each sample in its file (for messages), or None.
     """
 
     ped_id: int
     frames: np.ndarray
     xy: np.ndarray
+    lines: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         k = self.frames.shape[0]
         if self.frames.shape != (k,) or self.xy.shape != (k, 2):
             raise ValueError(f"track {self.ped_id}: frames must be [K] and xy [K, 2], "
                              f"got {self.frames.shape} / {self.xy.shape}")
+        if self.lines is not None and self.lines.shape != (k,):
+            raise ValueError(f"track {self.ped_id}: lines must be [{k}], got {self.lines.shape}")
         if k == 0 or np.any(np.diff(self.frames) <= 0):
             raise ValueError(f"track {self.ped_id}: frames must be non-empty and strictly increasing")
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.frames.size)
+
+    def line(self, i: int = 0) -> int | None:
+        """The file line of sample ``i`` (None when unknown)."""
+        return None if self.lines is None else int(self.lines[i])
+
+    def piece(self, lo: int, hi: int, ped_id: int) -> Track:
+        """Samples ``lo:hi`` as a track of pedestrian ``ped_id``."""
+        return Track(ped_id=ped_id, frames=self.frames[lo:hi], xy=self.xy[lo:hi],
+                     lines=None if self.lines is None else self.lines[lo:hi])
+
+
+def split_at_gaps(tracks: list[Track], max_gap: float, next_id: int) -> tuple[list[Track], list[dict]]:
+    """Every track cut where two consecutive samples are more than ``max_gap`` video frames apart.
+
+    Someone who leaves the picture and comes back (or an id a tracker reuses) would otherwise be
+    interpolated across the gap as if they had walked. The first piece keeps the pedestrian's id;
+    each later piece becomes a new pedestrian, ids ``next_id, next_id + 1, ...`` in track order.
+    Returns the tracks and one ``{"ped_id", "new_ped_id", "line", "gap_frames"}`` per cut (``line``:
+    the first sample after the gap).
+    """
+    out: list[Track] = []
+    splits: list[dict] = []
+    for tr in tracks:
+        cuts = np.flatnonzero(np.diff(tr.frames) > max_gap) + 1
+        if cuts.size == 0:
+            out.append(tr)
+            continue
+        bounds = [0, *cuts.tolist(), tr.n_samples]
+        for k, (lo, hi) in enumerate(zip(bounds[:-1], bounds[1:])):
+            pid = tr.ped_id if k == 0 else next_id
+            if k:
+                next_id += 1
+                splits.append({"ped_id": tr.ped_id, "new_ped_id": pid, "line": tr.line(lo),
+                               "gap_frames": float(tr.frames[lo] - tr.frames[lo - 1])})
+            out.append(tr.piece(lo, hi, pid))
+    return out, splits
+
+
+def fast_motion(tracks: list[Track], video_fps: float, max_speed: float) -> list[dict]:
+    """``{"ped_id", "speed_mps", "line"}`` of every track with a step between consecutive samples faster than
+    ``max_speed`` m/s (its fastest step; ``line``: the sample it arrives at), by pedestrian."""
+    out = []
+    for tr in tracks:
+        if tr.n_samples < 2:
+            continue
+        speed = np.hypot(*np.diff(tr.xy, axis=0).T) / (np.diff(tr.frames) / video_fps)
+        i = int(np.argmax(speed))
+        if speed[i] > max_speed:
+            out.append({"ped_id": tr.ped_id, "speed_mps": float(speed[i]), "line": tr.line(i + 1)})
+    return out
+
+
+def fastest(tracks: list[Track], video_fps: float) -> float:
+    """The fastest step between consecutive samples of any track, m/s (0 without any step)."""
+    steps = [np.hypot(*np.diff(tr.xy, axis=0).T) / (np.diff(tr.frames) / video_fps) for tr in tracks
+             if tr.n_samples >= 2]
+    return float(max((s.max() for s in steps), default=0.0))
 
 
 def target_frames(first: float, last: float, video_fps: float, fps: float) -> np.ndarray:

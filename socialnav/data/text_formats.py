@@ -7,7 +7,10 @@
 
 The frame indices are video frames. The annotation time step is never assumed: it is the
 frame spacing divided by the stated video fps (``data.scenes.<scene>.video_fps``); a stated
-``frame_step`` makes every row off that step an error naming its line. Every pedestrian is
+``frame_step`` makes every row off that step an error naming its line (the spacing reported is
+always the one measured). Pedestrians with fewer than ``data.min_track_rows`` rows are dropped,
+a track is split at a gap longer than ``data.max_gap_s`` and steps faster than ``data.max_speed``
+are reported, each counted in ``<scene>.json``. Every pedestrian is
 resampled over its own span to the environment's rate (``params.data.fps``) with
 ``data.interpolation`` (linear or PCHIP), producing a Scene whose velocities are finite
 differences (docs/method.md §1). The obsmat velocities are not used, so both formats give the
@@ -22,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from socialnav.config import DataConfig
-from socialnav.data.interpolate import Interpolation, Track, resample_tracks
+from socialnav.data.interpolate import Interpolation, Track, fast_motion, fastest, resample_tracks, split_at_gaps
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
 
@@ -60,17 +63,26 @@ class TextScene:
     Attributes:
         scene: the Scene at ``fps`` (metres, m/s).
         video_fps: frames per second of the file's frame indices.
-        frame_step: most common spacing of consecutive frames of a pedestrian, video frames.
+        frame_step: most common spacing of consecutive frames of a pedestrian in the file, video frames
+            (measured, also when a step was stated).
+        frame_step_stated: the step ``data.scenes.<scene>.frame_step`` states, or None.
         annotation_dt: ``frame_step / video_fps``, seconds between annotated rows.
-        dropped: pedestrians left out, ``{"ped_id", "line", "reason"}``.
+        dropped: pedestrians left out, ``{"ped_id", "line", "reason"}`` (and ``rows`` for too short ones).
+        splits: tracks cut at a gap, ``{"ped_id", "new_ped_id", "line", "gap_frames"}``.
+        fast: pedestrians with a step faster than data.max_speed, ``{"ped_id", "speed_mps", "line"}``.
+        fastest_mps: the fastest step between consecutive rows of any kept pedestrian, m/s.
         source: the file read.
     """
 
     scene: Scene
     video_fps: float
     frame_step: int
+    frame_step_stated: int | None
     annotation_dt: float
     dropped: list[dict]
+    splits: list[dict]
+    fast: list[dict]
+    fastest_mps: float
     source: Path
 
 
@@ -123,11 +135,12 @@ def read_rows(path: str | Path, fmt: TextFormat = SOCIAL_GAN) -> tuple[np.ndarra
 
 
 def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray,
-                   frame_step: int | None = None) -> tuple[list[Track], list[dict], int]:
-    """Group rows by pedestrian (frames sorted). Returns tracks, dropped, and the common frame step.
+                   frame_step: int | None = None) -> tuple[list[Track], int]:
+    """Group rows by pedestrian (frames sorted); return the tracks (single rows too) and the measured step.
 
-    A pedestrian with a single row (it cannot be interpolated) is an InputError naming its line; a repeated
-    ``(frame, ped_id)`` is an InputError naming both lines, and so is, with a stated
+    The measured step is the most common spacing of consecutive frames of a pedestrian (the
+    smallest of equals), whatever ``frame_step`` says: it is what ``<scene>.json`` reports. A
+    repeated ``(frame, ped_id)`` is an InputError naming both lines, and so is, with a stated
     ``frame_step``, a row whose frame is not on that step (``(frame - first frame) % step``).
     """
     if frame_step is not None:
@@ -149,20 +162,23 @@ def rows_to_tracks(path: Path, rows: np.ndarray, linenos: np.ndarray,
         raise InputError(f"{path}:{b}: pedestrian {ped[j]} at frame {frame[j]} appears twice (lines {a} and {b}); "
                          f"expected one row per pedestrian and frame")
     steps = np.diff(frame)[ped[1:] == ped[:-1]]
-    if frame_step is None:   # the most common step (the smallest of equals); no bincount: steps reach MAX_FRAME
-        values, counts = np.unique(steps, return_counts=True)
-        frame_step = int(values[counts.argmax()]) if steps.size else 1
+    # The most common step (the smallest of equals); no bincount: steps reach MAX_FRAME.
+    values, counts = np.unique(steps, return_counts=True)
+    measured = int(values[counts.argmax()]) if steps.size else 1
     starts = np.flatnonzero(np.r_[True, ped[1:] != ped[:-1]])
     ends = np.r_[starts[1:], ped.size]
-    tracks: list[Track] = []
-    dropped: list[dict] = []
-    for s, e in zip(starts, ends, strict=True):
-        pid = int(ped[s])
-        if e - s < 2:
-            raise InputError(f"{path}:{int(linenos[s])}: pedestrian {pid} has a single row; expected at least two "
-                             "rows per pedestrian (one row cannot be interpolated: remove it or add its track)")
-        tracks.append(Track(ped_id=pid, frames=rows[s:e, 0].copy(), xy=rows[s:e, 2:4].copy()))
-    return tracks, dropped, frame_step
+    tracks = [Track(ped_id=int(ped[s]), frames=rows[s:e, 0].copy(), xy=rows[s:e, 2:4].copy(), lines=linenos[s:e].copy())
+              for s, e in zip(starts, ends, strict=True)]
+    return tracks, measured
+
+
+def drop_short(tracks: list[Track], min_rows: int) -> tuple[list[Track], list[dict]]:
+    """The tracks with at least ``min_rows`` rows, and ``{"ped_id", "line", "rows", "reason"}`` of the others."""
+    kept = [t for t in tracks if t.n_samples >= min_rows]
+    dropped = [{"ped_id": t.ped_id, "line": t.line(), "rows": t.n_samples,
+                "reason": f"{t.n_samples} row{'s' if t.n_samples != 1 else ''} < min_track_rows {min_rows}"}
+               for t in tracks if t.n_samples < min_rows]
+    return kept, dropped
 
 
 def load_text_scene(
@@ -174,21 +190,36 @@ def load_text_scene(
     fps: float,
     method: Interpolation = "linear",
     frame_step: int | None = None,
+    min_rows: int = DataConfig.model_fields["min_track_rows"].default,
+    max_gap_s: float = DataConfig.model_fields["max_gap_s"].default,
+    max_speed: float = DataConfig.model_fields["max_speed"].default,
 ) -> TextScene:
-    """Read a frame-indexed metre file and resample every pedestrian to ``fps`` (``method``)."""
+    """Read a frame-indexed metre file and resample every pedestrian to ``fps`` (``method``).
+
+    Messy real data (issue 23): a track is split where consecutive rows are more than ``max_gap_s``
+    apart (:func:`~socialnav.data.interpolate.split_at_gaps`), pieces with fewer than ``min_rows``
+    rows are dropped, and steps faster than ``max_speed`` m/s are reported; all of it counted in the
+    returned :class:`TextScene`.
+    """
     path = Path(path)
     if not video_fps > 0:
         raise InputError(f"{path}: video_fps must be positive, got {video_fps}")
     rows, linenos = read_rows(path, fmt)
-    tracks, dropped, step = rows_to_tracks(path, rows, linenos, frame_step)
+    tracks, step = rows_to_tracks(path, rows, linenos, frame_step)
+    next_id = int(max(t.ped_id for t in tracks)) + 1
+    tracks, splits = split_at_gaps(tracks, max_gap_s * video_fps, next_id)
+    tracks, dropped = drop_short(tracks, min_rows)
     if not tracks:
-        raise InputError(f"{path}: no pedestrian has two or more rows; expected trajectories {fmt.layout}")
+        raise InputError(f"{path}: no pedestrian has {min_rows} or more rows (data.min_track_rows); expected "
+                         f"trajectories {fmt.layout}")
+    fast = fast_motion(tracks, video_fps, max_speed)
     scene, unsampled = resample_tracks(name, tracks, video_fps=video_fps, fps=fps, method=method, source=path)
-    first_line = {int(p): int(n) for p, n in zip(rows[::-1, 1], linenos[::-1], strict=True)}
+    first_line = {t.ped_id: t.line() for t in tracks}
     dropped += [{"ped_id": d["ped_id"], "line": first_line[d["ped_id"]], "reason": d["reason"]} for d in unsampled]
     dropped.sort(key=lambda d: d["ped_id"])
-    return TextScene(scene=scene, video_fps=float(video_fps), frame_step=step, annotation_dt=step / video_fps,
-                     dropped=dropped, source=path)
+    return TextScene(scene=scene, video_fps=float(video_fps), frame_step=step, frame_step_stated=frame_step,
+                     annotation_dt=step / video_fps, dropped=dropped, splits=splits, fast=fast,
+                     fastest_mps=fastest(tracks, video_fps), source=path)
 
 
 def load_social_gan(path: str | Path, name: str, *, video_fps: float,
@@ -196,7 +227,8 @@ def load_social_gan(path: str | Path, name: str, *, video_fps: float,
     """Social-GAN ``frame ped_id x y`` file → Scene at ``config.fps`` (``config.interpolation``)."""
     config = config or DataConfig()
     return load_text_scene(path, name, fmt=SOCIAL_GAN, video_fps=video_fps, fps=config.fps,
-                           method=config.interpolation, frame_step=frame_step)
+                           method=config.interpolation, frame_step=frame_step, min_rows=config.min_track_rows,
+                           max_gap_s=config.max_gap_s, max_speed=config.max_speed)
 
 
 def load_obsmat(path: str | Path, name: str, *, video_fps: float,
@@ -204,7 +236,8 @@ def load_obsmat(path: str | Path, name: str, *, video_fps: float,
     """ETH ``obsmat.txt`` (x = column 2, y = column 4) → Scene at ``config.fps`` (``config.interpolation``)."""
     config = config or DataConfig()
     return load_text_scene(path, name, fmt=OBSMAT, video_fps=video_fps, fps=config.fps,
-                           method=config.interpolation, frame_step=frame_step)
+                           method=config.interpolation, frame_step=frame_step, min_rows=config.min_track_rows,
+                           max_gap_s=config.max_gap_s, max_speed=config.max_speed)
 
 
 def social_gan_rows(path: str | Path) -> np.ndarray:

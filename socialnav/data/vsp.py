@@ -19,13 +19,13 @@ Every problem raises :class:`socialnav.errors.InputError` naming the file, the l
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from socialnav.config import DataConfig, PixelToMetre
-from socialnav.data.interpolate import Track, resample_tracks
+from socialnav.data.interpolate import Track, fast_motion, fastest, resample_tracks, split_at_gaps
 from socialnav.data.scene import Scene
 from socialnav.errors import InputError
 
@@ -50,6 +50,7 @@ class Spline:
         x_px, y_px: ``[K]`` float64 pixels, origin at the image centre, y up.
         frames: ``[K]`` int64 video frames (25 fps), strictly increasing.
         gaze: ``[K]`` float64 viewing direction, degrees (0 = up in the image).
+        lines: ``[K]`` int64 line of each control point (None: unknown).
     """
 
     ped_id: int
@@ -58,6 +59,7 @@ class Spline:
     y_px: np.ndarray
     frames: np.ndarray
     gaze: np.ndarray
+    lines: np.ndarray | None = None
 
     @property
     def n_points(self) -> int:
@@ -79,6 +81,9 @@ class VspScene:
         dropped: splines left out, ``{"ped_id", "line", "control_points", "reason"}``.
         sha256: hex digest of the file's bytes.
         source: the file read.
+        splits: splines cut at a gap, ``{"ped_id", "new_ped_id", "line", "gap_frames"}``.
+        fast: pedestrians with a step faster than data.max_speed, ``{"ped_id", "speed_mps", "line"}``.
+        fastest_mps: the fastest step between consecutive control points of a kept spline, m/s.
     """
 
     scene: Scene
@@ -86,6 +91,9 @@ class VspScene:
     dropped: list[dict]
     sha256: str
     source: Path
+    splits: list[dict] = field(default_factory=list)
+    fast: list[dict] = field(default_factory=list)
+    fastest_mps: float = 0.0
 
 
 def _fields(text: str) -> list[str]:
@@ -151,7 +159,7 @@ def parse_vsp_text(path: Path, data: bytes) -> list[Spline]:
         lineno, text = nxt
         header = lineno
         k = _count(path, lineno, text, "Num of control points")
-        pts = []
+        pts, point_lines = [], []
         for j in range(k):
             nxt = next(it, None)
             if nxt is None:
@@ -164,9 +172,11 @@ def parse_vsp_text(path: Path, data: bytes) -> list[Spline]:
                                  f"increase on the previous control point's frame {pts[-1][2]}; expected "
                                  f"strictly increasing frames")
             pts.append(pt)
+            point_lines.append(lineno)
         arr = np.array(pts, np.float64)
         splines.append(Spline(ped_id=s, line=header, x_px=arr[:, 0], y_px=arr[:, 1],
-                              frames=arr[:, 2].astype(np.int64), gaze=arr[:, 3]))
+                              frames=arr[:, 2].astype(np.int64), gaze=arr[:, 3],
+                              lines=np.array(point_lines, np.int64)))
     # Anything after spline N (students003: line and cylinder obstacles) is not pedestrian data.
     return splines
 
@@ -193,30 +203,47 @@ def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
     """Drop short splines, convert to metres and interpolate to ``config.fps`` (docs/method.md §1).
 
     Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``);
-    ``source`` (the file) names the errors.
+    ``source`` (the file) names the errors. :func:`splines_to_tracks` has the splits and fast motion.
     """
+    scene, dropped, _, _, _ = _splines_to_scene(name, splines, config, pixel_to_metre, source)
+    return scene, dropped
+
+
+def _splines_to_scene(name: str, splines: list[Spline], config: DataConfig, pixel_to_metre: PixelToMetre | None,
+                      source: Path | None) -> tuple[Scene, list[dict], list[dict], list[dict], float]:
+    """The scene, dropped splines, splits at gaps (``data.max_gap_s``), fast motion (``data.max_speed``) and the
+    fastest step between control points (m/s)."""
     p2m = pixel_to_metre or PixelToMetre()
+    headers = {sp.ped_id: sp.line for sp in splines}
+    tracks = [Track(ped_id=sp.ped_id, frames=sp.frames.astype(np.float64), xy=sp.metres(p2m), lines=sp.lines)
+              for sp in splines]
+    next_id = max((sp.ped_id for sp in splines), default=0) + 1
+    tracks, splits = split_at_gaps(tracks, config.max_gap_s * VSP_VIDEO_FPS, next_id)
+    new = {d["new_ped_id"] for d in splits}
     dropped: list[dict] = []
-    tracks: list[Track] = []
-    for sp in splines:
-        if sp.n_points < config.min_control_points:
-            dropped.append({"ped_id": sp.ped_id, "line": sp.line, "control_points": sp.n_points,
-                            "reason": f"{sp.n_points} control points < min_control_points "
+    kept: list[Track] = []
+    for tr in tracks:
+        if tr.n_samples < config.min_control_points:
+            dropped.append({"ped_id": tr.ped_id, "line": tr.line() if tr.ped_id in new else headers[tr.ped_id],
+                            "control_points": tr.n_samples,
+                            "reason": f"{tr.n_samples} control points < min_control_points "
                                       f"{config.min_control_points}"})
-            continue
-        tracks.append(Track(ped_id=sp.ped_id, frames=sp.frames.astype(np.float64), xy=sp.metres(p2m)))
-    if not tracks:
+        else:
+            kept.append(tr)
+    if not kept:
         where = f"{source}: scene {name}" if source is not None else f"scene {name}"
         raise InputError(f"{where}: every one of the {len(splines)} splines has fewer than "
                          f"min_control_points={config.min_control_points} control points")
-    scene, unsampled = resample_tracks(name, tracks, video_fps=VSP_VIDEO_FPS, fps=config.fps,
+    fast = fast_motion(kept, VSP_VIDEO_FPS, config.max_speed)
+    scene, unsampled = resample_tracks(name, kept, video_fps=VSP_VIDEO_FPS, fps=config.fps,
                                        method=config.interpolation, source=source)
-    by_id = {sp.ped_id: sp for sp in splines}
+    by_id = {tr.ped_id: tr for tr in kept}
     for d in unsampled:
-        sp = by_id[d["ped_id"]]
-        dropped.append({"ped_id": sp.ped_id, "line": sp.line, "control_points": sp.n_points, "reason": d["reason"]})
+        tr = by_id[d["ped_id"]]
+        dropped.append({"ped_id": tr.ped_id, "line": headers.get(tr.ped_id, tr.line()), "control_points": tr.n_samples,
+                        "reason": d["reason"]})
     dropped.sort(key=lambda d: d["ped_id"])
-    return scene, dropped
+    return scene, dropped, splits, fast, fastest(kept, VSP_VIDEO_FPS)
 
 
 def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: str | None = None,
@@ -238,5 +265,6 @@ def load_vsp_scene(path: str | Path, name: str, config: DataConfig, *, sha256: s
         raise InputError(f"{path}: sha256 mismatch for scene {name}: expected {sha256}, got {digest} "
                          f"(a different or damaged file; run `socialnav fetch` again)")
     splines = parse_vsp_text(path, data)
-    scene, dropped = splines_to_scene(name, splines, config, pixel_to_metre, source=path)
-    return VspScene(scene=scene, n_splines=len(splines), dropped=dropped, sha256=digest, source=path)
+    scene, dropped, splits, fast, top = _splines_to_scene(name, splines, config, pixel_to_metre, source=path)
+    return VspScene(scene=scene, n_splines=len(splines), dropped=dropped, sha256=digest, source=path, splits=splits,
+                    fast=fast, fastest_mps=top)

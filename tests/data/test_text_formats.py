@@ -85,10 +85,14 @@ def test_time_step_from_frame_spacing_and_video_fps(tmp_path):
     assert load_obsmat(path, "eth", video_fps=25.0).scene.n_frames == 13
 
 
-def test_single_row_pedestrian_is_an_error_naming_its_line(tmp_path):
+def test_single_row_pedestrian_is_dropped_naming_its_line(tmp_path):
     path = tmp_path / "s.txt"
     path.write_text("0\t1\t1.0\t2.0\n10\t1\t2.0\t2.0\n10\t2\t5.0\t5.0\n")
-    with pytest.raises(InputError, match=r"s\.txt:3: pedestrian 2 has a single row"):
+    parsed = load_social_gan(path, "s", video_fps=25.0)          # data.min_track_rows: 2 (issue 23)
+    assert parsed.scene.ped_ids.tolist() == [1]
+    assert parsed.dropped == [{"ped_id": 2, "line": 3, "rows": 1, "reason": "1 row < min_track_rows 2"}]
+    path.write_text("10\t2\t5.0\t5.0\n")
+    with pytest.raises(InputError, match=r"s\.txt: no pedestrian has 2 or more rows"):
         load_social_gan(path, "s", video_fps=25.0)
 
 
