@@ -157,7 +157,10 @@ stages:
         - socialnav/io.py
         - socialnav/methods.py
         - socialnav/data/scene.py
+        - socialnav/env/actions.py
         - socialnav/irl/selection.py
+        - socialnav/rl/checkpoint.py
+        - socialnav/rl/networks.py
       params:
         - train.seeds
         - train.select_by
@@ -185,6 +188,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
       - socialnav/control
@@ -237,6 +241,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
       - socialnav/control
@@ -287,6 +292,7 @@ stages:
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
+        - socialnav/irl/selection.py
         - socialnav/rl/checkpoint.py
         - socialnav/rl/networks.py
         - socialnav/control

@@ -85,7 +85,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
     fs_name = feature_set_of(method)
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     parts, experts = [], []
     for name in params.train.scenes:
         part = folder.load(name)

@@ -51,7 +51,7 @@ STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
     """A parsed scene, or (not parsed yet) the one parsed from the data mirror's .vsp in memory."""
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     if folder.parquet(name).exists():
         return folder.load(name)
     from socialnav.data.fetch import resolve_mirror

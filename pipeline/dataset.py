@@ -20,7 +20,7 @@ from socialnav.io import atomic_dir, ensure_writable_dir
 def run(params: Params, name: str, scenes: Path, out: Path) -> list[str]:
     if name not in params.eval.datasets:
         raise InputError(f"unknown dataset {name!r}; eval.datasets has {sorted(params.eval.datasets)}")
-    source = ScenesFolder(Path(scenes))
+    source = ScenesFolder(Path(scenes), fps=params.data.fps)
     names = list(params.eval.datasets[name])
     for scene in names:                 # every file there and readable before anything is written
         for path in (source.parquet(scene), source.metadata_path(scene)):

@@ -29,6 +29,7 @@ from socialnav.config import METHODS, Params
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
 from socialnav.io import ensure_writable_dir
+from socialnav.irl.selection import verified_checkpoints
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
@@ -43,7 +44,7 @@ def checkpoints(params: Params, method: str, selection: Path | None,
         raise InputError(f"{method} is a learned method: give --selection (selected.json) and --runs "
                          "(the folder of its seed_<k> run folders)")
     sel = Selection.read(selection, method)
-    ck = sel.checkpoints(runs, params.train.seeds)
+    ck = verified_checkpoints(sel, runs, list(params.train.seeds))   # the very checkpoints select chose
     return ck, sel.best_seed if sel.best_seed in ck else params.train.seeds[0]
 
 
@@ -55,7 +56,7 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
     if dataset not in params.eval.datasets:
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
     ck, recorded_seed = checkpoints(params, method, selection, runs)
-    scene_map = ScenesFolder(Path(scenes)).load_all(params.eval.datasets[dataset])
+    scene_map = ScenesFolder(Path(scenes), fps=params.data.fps).load_all(params.eval.datasets[dataset])
     ensure_writable_dir(Path(out).parent, "the evaluation")       # inputs good: check the outputs before the work
     if recordings is not None:
         ensure_writable_dir(Path(recordings).parent, "the recordings")

@@ -28,7 +28,7 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
     if feature_set not in FEATURE_SETS:
         raise InputError(f"unknown feature set {feature_set!r}; expected one of {list(FEATURE_SETS)}")
     folder = FeatureSetFolder(Path(out))
-    scene_folder = ScenesFolder(Path(scenes))
+    scene_folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     loaded = scene_folder.load_all(params.features.scenes)  # fail before writing
     ensure_writable_dir(folder.path, f"the {feature_set} expert features")
     summary = {}

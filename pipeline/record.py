@@ -23,14 +23,15 @@ from socialnav.eval.evaluate import evaluate_episode
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
-def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path) -> Scene:
+def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path,
+               fps: float | None = None) -> Scene:
     """The scene of ``dataset`` that holds pedestrian ``ped`` (``scene`` if given, else the first with that id)."""
     if dataset not in cfg.datasets:
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(cfg.datasets)}")
     names = cfg.datasets[dataset]
     if scene is not None and scene not in names:
         raise InputError(f"scene {scene!r} is not part of dataset {dataset!r} ({names})")
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=fps)
     for name in [scene] if scene is not None else names:
         s = folder.load(name)
         if np.any(s.ped_ids == ped):
@@ -42,8 +43,10 @@ def checkpoint(method: str, seed: int, models: Path) -> Path | None:
     """The selected checkpoint of ``seed`` (None for a baseline)."""
     if not is_learned(method):
         return None
+    from socialnav.irl.selection import verified_checkpoints
+
     trained = MethodModels(Path(models), method)
-    return Selection.read(trained.selection, method).checkpoints(trained.runs, [seed])[seed]
+    return verified_checkpoints(Selection.read(trained.selection, method), trained.runs, [seed])[seed]
 
 
 def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[str, int]:
@@ -52,7 +55,7 @@ def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[
 
     if dataset not in params.eval.datasets:
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     sizes = write_scene_layers(Path(out), [folder.load(n) for n in params.eval.datasets[dataset]], params.env)
     for name, size in sizes.items():
         print(f"{Path(out) / name}: {size / 1e6:.1f} MB")
@@ -66,7 +69,7 @@ def run(params: Params, method: str, dataset: str, ped: int, seed: int, scene: s
 
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
-    sc = find_scene(params.eval, dataset, ped, scene, Path(scenes))
+    sc = find_scene(params.eval, dataset, ped, scene, Path(scenes), params.data.fps)
     trace = evaluate_episode(method, dataset, sc, ped, seed, checkpoint(method, seed, Path(models)),
                              env=params.env, features=params.features, baselines=params.baselines,
                              device=params.train.device)

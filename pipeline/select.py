@@ -1,11 +1,12 @@
 """Stage `select`: for each seed of a method, the iteration to evaluate (``socialnav.irl.selection``).
 
-Reads params section train (seeds, select_by); inputs ``<runs>/seed_<k>/history.tsv`` and the
-checkpoints they name (``socialnav.artifacts.RunFolder``); writes ``out`` (``selected.json``,
-``socialnav.artifacts.Selection``)::
+Reads params section train (seeds, select_by); inputs ``<runs>/seed_<k>/``: ``run.json``, every checkpoint
+(the history rows come from them) and ``history.tsv`` (which must agree); a run that is incomplete, of
+another method or seed, mixed or edited is refused (``socialnav.irl.selection``). Writes ``out``
+(``selected.json``, ``socialnav.artifacts.Selection``)::
 
-    {"method": ..., "select_by": ..., "seeds": {"<k>": {"iteration": i, "svf_diff": x, "goal_rate": g}},
-     "best_seed": k}
+    {"method": ..., "select_by": ..., "seeds": {"<k>": {"iteration": i, "svf_diff": x, "goal_rate": g,
+     "checkpoint_sha256": "...", "fingerprint": "..."}}, "best_seed": k}
 
 It names iterations, not paths: `evaluate` finds checkpoint i of seed k in the run folders it is given.
 """

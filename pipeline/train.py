@@ -46,7 +46,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
 
-    scene_folder, feature_folder = ScenesFolder(Path(scenes)), FeaturesFolder(Path(features))
+    scene_folder, feature_folder = ScenesFolder(Path(scenes), fps=params.data.fps), FeaturesFolder(Path(features))
     parts, experts = [], []
     for name in cfg.scenes:   # each scene's demonstrations checked against it, then pooled
         scene = scene_folder.load(name)
@@ -54,7 +54,10 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         expert = load_expert(expert_path).first(cfg.max_peds)
         if expert.scene != name:
             raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {name!r}")
-        if expert.scene_sha256 is not None and expert.scene_sha256 != scene_folder.sha256(name):
+        if expert.scene_sha256 is None:
+            raise InputError(f"{expert_path}: records no sha256 of the scene it was computed from (written by an "
+                             "older socialnav? rerun `socialnav features`)")
+        if expert.scene_sha256 != scene_folder.sha256(name):
             raise InputError(f"{expert_path}: computed from another {scene_folder.parquet(name)} (sha256 differs; "
                              "stale features? rerun `socialnav features`)")
         env_params = EnvParams.from_config(params.env, scene.fps)
@@ -87,6 +90,8 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     wall: dict[int, float] = {}
     try:
         with run_dir.lock():   # one writer per run folder: a second run fails at once
+            # run.json says the run is complete (select refuses a run without it): gone until the end.
+            run_dir.summary_path.unlink(missing_ok=True)
             rows, resumed_from = train(trainer, params.irl.iterations, run_dir, method=method, seed=seed,
                                        fingerprint=run_fingerprint(params, method, seed), progress=progress,
                                        timings=wall)

@@ -87,9 +87,13 @@ def _field(obj: dict, key: str, kind: type | tuple[type, ...], path: Path, where
 # ----------------------------------------------------------------------------- scenes
 @dataclass(frozen=True)
 class ScenesFolder:
-    """Parsed scenes: ``<scene>.parquet`` (the tracks) and ``<scene>.json`` (metadata)."""
+    """Parsed scenes: ``<scene>.parquet`` (the tracks) and ``<scene>.json`` (metadata, with the parquet's sha256).
+
+    ``fps``: ``data.fps`` of the params; every scene loaded must have been parsed at it (None: not checked).
+    """
 
     path: Path
+    fps: float | None = None
 
     def parquet(self, name: str) -> Path:
         return Path(self.path) / f"{name}.parquet"
@@ -107,20 +111,26 @@ class ScenesFolder:
             raise InputError(f"{self.parquet(name)}: cannot read: {e.strerror or e}") from None
 
     def load(self, name: str) -> Scene:
-        """The scene ``name``; InputError naming the file if it is missing or malformed."""
+        """The scene ``name``, checked against its recorded sha256 (and ``fps``); InputError naming the file if it
+        is missing, malformed, damaged or edited."""
         from socialnav.data.scene import Scene, SceneError
 
         try:
-            return Scene.load(self.parquet(name))
+            return Scene.load(self.parquet(name), fps=self.fps)
         except SceneError as e:
             raise InputError(str(e)) from None
 
     def save(self, scene: Scene, metadata: dict | None = None) -> None:
-        """``<scene>.parquet`` and ``<scene>.json`` (``metadata``, default ``scene.metadata()``), each atomically."""
+        """``<scene>.parquet`` and ``<scene>.json`` (``metadata``, default ``scene.metadata()``, with the parquet's
+        ``parquet_sha256``), each atomically, the parquet first: a json always describes the parquet beside it
+        or is refused with it."""
         table = scene.to_table()
         with atomic_path(self.parquet(scene.name)) as tmp:
             table.to_parquet(tmp, index=False)
-        write_json(self.metadata_path(scene.name), scene.metadata() if metadata is None else metadata)
+            digest = sha256_file(tmp)
+        meta = dict(scene.metadata() if metadata is None else metadata)
+        meta["parquet_sha256"] = digest
+        write_json(self.metadata_path(scene.name), meta)
 
     def load_all(self, names: Iterable[str]) -> dict[str, Scene]:
         return {name: self.load(name) for name in names}
@@ -294,6 +304,13 @@ class TrainTimings:
         return obj
 
 
+def _digest(entry: dict, key: str, path: Path, seed: object) -> str:
+    value = _field(entry, key, str, path, f"seeds[{seed!r}].")
+    if len(value) != 64 or any(c not in "0123456789abcdef" for c in value):
+        raise InputError(f"{path}: key seeds[{seed!r}].{key!r}: expected a sha256 (64 hex digits), got {value[:80]!r}")
+    return value
+
+
 def _fmt(value: object) -> str:
     if isinstance(value, float):
         return "nan" if math.isnan(value) else repr(value)
@@ -332,11 +349,14 @@ def run_folder(runs: str | Path, seed: int) -> RunFolder:
 # ----------------------------------------------------------------------------- selection
 @dataclass(frozen=True)
 class SeedChoice:
-    """The iteration kept for one seed, with the history values it was chosen by."""
+    """The iteration kept for one seed, with the history values it was chosen by, the sha256 of its checkpoint
+    and the fingerprint of its run (``evaluate`` uses nothing else: socialnav.irl.selection.verified_checkpoints)."""
 
     iteration: int
     svf_diff: float
     goal_rate: float
+    checkpoint_sha256: str
+    fingerprint: str
 
 
 @dataclass(frozen=True)
@@ -358,7 +378,8 @@ class Selection:
 
     def to_json(self) -> dict:
         return {"method": self.method, "select_by": self.select_by,
-                "seeds": {str(k): {"iteration": c.iteration, "svf_diff": c.svf_diff, "goal_rate": c.goal_rate}
+                "seeds": {str(k): {"iteration": c.iteration, "svf_diff": c.svf_diff, "goal_rate": c.goal_rate,
+                                   "checkpoint_sha256": c.checkpoint_sha256, "fingerprint": c.fingerprint}
                           for k, c in sorted(self.seeds.items())},
                 "best_seed": self.best_seed}
 
@@ -384,7 +405,7 @@ class Selection:
         for key, entry in raw.items():
             if not str(key).lstrip("-").isdigit() or not isinstance(entry, dict):
                 raise InputError(f"{path}: seeds[{key!r}]: expected an integer seed -> {{iteration, svf_diff, "
-                                 "goal_rate}}")
+                                 "goal_rate, checkpoint_sha256, fingerprint}}")
             it = _field(entry, "iteration", int, path, f"seeds[{key!r}].")
             if it < 0:
                 raise InputError(f"{path}: key seeds[{key!r}].'iteration': expected >= 0, got {it}")
@@ -392,7 +413,9 @@ class Selection:
                                          svf_diff=float(_field(entry, "svf_diff", (int, float), path,
                                                                f"seeds[{key!r}].")),
                                          goal_rate=float(_field(entry, "goal_rate", (int, float), path,
-                                                                f"seeds[{key!r}].")))
+                                                                f"seeds[{key!r}].")),
+                                         checkpoint_sha256=_digest(entry, "checkpoint_sha256", path, key),
+                                         fingerprint=_field(entry, "fingerprint", str, path, f"seeds[{key!r}]."))
         if not seeds:
             raise InputError(f"{path}: key 'seeds': expected at least one seed")
         best = _field(obj, "best_seed", int, path)
@@ -401,7 +424,8 @@ class Selection:
         return cls(method=name, select_by=by, seeds=seeds, best_seed=best)
 
     def checkpoints(self, runs: str | Path, seeds: Iterable[int]) -> dict[int, Path]:
-        """``{seed: checkpoint}`` for ``seeds`` in the folder of runs ``runs``; InputError naming what is missing."""
+        """``{seed: checkpoint}`` for ``seeds`` in the folder of runs ``runs`` (present, CRC-checked); InputError naming
+        what is missing. ``socialnav.irl.selection.verified_checkpoints`` also checks they are the ones selected."""
         seeds = list(seeds)
         missing = [s for s in seeds if s not in self.seeds]
         if missing:

@@ -501,8 +501,8 @@ class RecordConfig(Section):
         None, description="record only these methods (null: all evaluated)")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] | None = Field(
         None, max_length=MAX_SEEDS, description="with all: record the episodes of only these seeds of the learned "
-        "methods (null: every seed; baselines have seed 0 and are always recorded). For many seeds: every pedestrian's episode is still "
-        "recorded for these, the others' are in episodes.parquet")
+        "methods (null: every seed; baselines have seed 0 and are always recorded). For many seeds: every "
+        "pedestrian's episode is still recorded for these, the others' are in episodes.parquet")
 
 
 class ReportConfig(Section):

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from socialnav.artifacts import RunFolder
+from socialnav.artifacts import RunFolder, ScenesFolder
 from socialnav.config import Params
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
@@ -38,14 +37,13 @@ def expert_of(scene: Scene, env: EnvParams, features: FeatureSet, cols: np.ndarr
 def write_stage_inputs(root: Path, scene: Scene, params: Params, n_expert: int) -> None:
     """What `socialnav train` reads: ``<root>/scenes/<scene>.parquet|.json`` and the risk expert of the
     first ``n_expert`` pedestrians, ``<root>/features/risk/<scene>.npz``."""
-    (root / "scenes").mkdir(parents=True, exist_ok=True)
-    scene.to_table().to_parquet(root / "scenes" / f"{scene.name}.parquet")
-    (root / "scenes" / f"{scene.name}.json").write_text(json.dumps(scene.metadata()))
+    folder = ScenesFolder(root / "scenes")
+    folder.save(scene)
     env = EnvParams.from_config(params.env, scene.fps)
     fs = make_feature_set("risk", params.features, env)
     cols = np.arange(n_expert)
     save_expert(root / "features" / "risk" / f"{scene.name}.npz", scene.name, "risk", fs.dim, scene.ped_ids[cols],
-                cols, collect_states(scene, cols, env, fs))
+                cols, collect_states(scene, cols, env, fs), scene_sha256=folder.sha256(scene.name))
 
 
 def same_run_bytes(a: Path, b: Path, files: tuple[str, ...] = ("history.tsv",)) -> None:
@@ -65,3 +63,47 @@ def error_line(result) -> str:
     errors = [ln for ln in result.stderr.splitlines() if ln.startswith("error:")]
     assert len(errors) == 1, result.stderr
     return errors[0]
+
+
+def write_trained_run(runs: Path, method: str, seed: int, svf_diff: list[float], fingerprint: str = "test-run",
+                      hidden: int = 16, goal_rate: list[float] | None = None) -> RunFolder:
+    """A finished run folder as `socialnav train` leaves it, of small untrained nets (for the stages after training):
+    ``run.json``, checkpoints ``0 .. len(svf_diff) - 1`` with their history rows, ``history.tsv``."""
+    import torch
+
+    from socialnav.artifacts import run_folder
+    from socialnav.config import feature_set_of
+    from socialnav.rl.checkpoint import FORMAT, save_checkpoint
+    from socialnav.rl.networks import PolicyNet, RewardNet
+
+    fs = feature_set_of(method)
+    dim = make_feature_set(fs, Params().features, EnvParams.from_config(Params().env, 25.0)).dim
+    run = run_folder(runs, seed)
+    torch.manual_seed(seed)
+    policy, reward = PolicyNet(dim, hidden), RewardNet(dim + 2, hidden // 2)
+    goals = [0.1] * len(svf_diff) if goal_rate is None else goal_rate
+    rows = [{"iteration": k, "svf_diff": float(v), "mean_return": -float(v), "goal_rate": float(g),
+             "collision_rate": 0.1, "timeout_rate": 0.5, "a2c_policy_loss": 0.1, "a2c_value_loss": 0.2,
+             "a2c_entropy": 3.5} for k, (v, g) in enumerate(zip(svf_diff, goals))]
+    for row in rows:
+        save_checkpoint(run.checkpoint(row["iteration"]), {
+            "format": FORMAT, "method": method, "seed": seed, "feature_set": fs,
+            "dims": {"features": dim, "state": dim + 2},
+            "hidden": {"policy": hidden, "reward": hidden // 2, "reward_output": "tanh"},
+            "fingerprint": fingerprint, "row": row, "iteration": row["iteration"], "policy": policy.state_dict(),
+            "reward": None if method == "rl_risk" else reward.state_dict()})
+    run.write_history(rows)
+    run.write_summary({"method": method, "seed": seed, "iterations": len(rows) - 1, "fingerprint": fingerprint,
+                       "params": {}})
+    return run
+
+
+def select_runs(runs: Path, method: str, seeds: list[int], out: Path | None = None):
+    """The Selection ``socialnav select`` makes of these runs (by svf_diff), written to ``out`` when given."""
+    from socialnav.artifacts import run_folder
+    from socialnav.irl.selection import select
+
+    selection = select(method, {k: run_folder(runs, k) for k in seeds}, "svf_diff")
+    if out is not None:
+        selection.write(out)
+    return selection

@@ -87,7 +87,7 @@ def test_checkpoints_are_listed_by_iteration_and_strays_ignored(tmp_path):
 
 def _selection() -> Selection:
     return Selection(method="irl_risk", select_by="goal_rate", best_seed=1,
-                     seeds={0: SeedChoice(3, 1.25, 0.5), 1: SeedChoice(0, 1.5, 0.75)})
+                     seeds={0: SeedChoice(3, 1.25, 0.5, "a" * 64, "fp0"), 1: SeedChoice(0, 1.5, 0.75, "b" * 64, "fp1")})
 
 
 def test_selection_round_trip_names_iterations_only(tmp_path):
@@ -95,7 +95,8 @@ def test_selection_round_trip_names_iterations_only(tmp_path):
     sel.write(tmp_path / "selected.json")
     assert Selection.read(tmp_path / "selected.json", "irl_risk") == sel
     obj = json.loads((tmp_path / "selected.json").read_text())
-    assert obj["seeds"]["0"] == {"iteration": 3, "svf_diff": 1.25, "goal_rate": 0.5}
+    assert obj["seeds"]["0"] == {"iteration": 3, "svf_diff": 1.25, "goal_rate": 0.5, "checkpoint_sha256": "a" * 64,
+                                 "fingerprint": "fp0"}
     assert sel.to_json() == obj
 
 
@@ -110,6 +111,9 @@ def test_selection_round_trip_names_iterations_only(tmp_path):
     (lambda o: o["seeds"].update(x={}), r"seeds\['x'\]: expected an integer seed"),
     (lambda o: o.update(seeds={}), "at least one seed"),
     (lambda o: o.update(method="rl_risk"), "selection of method 'rl_risk', expected 'irl_risk'"),
+    (lambda o: o["seeds"]["0"].pop("checkpoint_sha256"), r"seeds\['0'\]\.'checkpoint_sha256'"),
+    (lambda o: o["seeds"]["0"].update(checkpoint_sha256="abc"), "expected a sha256"),
+    (lambda o: o["seeds"]["1"].pop("fingerprint"), r"seeds\['1'\]\.'fingerprint'"),
 ])
 def test_bad_selection_names_the_file_and_key(tmp_path, edit, match):
     obj = _selection().to_json()

@@ -13,6 +13,8 @@ On disk a scene is a long parquet table (one row per pedestrian per frame:
 
 from __future__ import annotations
 
+import hashlib
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -266,9 +268,14 @@ class Scene:
         }
 
     @classmethod
-    def load(cls, parquet: str | Path) -> Scene:
+    def load(cls, parquet: str | Path, fps: float | None = None) -> Scene:
         """Load ``<scene>.parquet`` and its frame rate from the ``<scene>.json`` beside it (both written by
-        `socialnav parse`). SceneError naming the file for anything missing, unreadable or malformed."""
+        `socialnav parse`). SceneError naming the file for anything missing, unreadable or malformed.
+
+        Nothing damaged or edited is used (issue 23): the parquet's sha256 must be the one the json
+        records (``parquet_sha256``, written with it), and the json's ``fps`` must be ``fps``
+        (``data.fps`` of the params, when given).
+        """
         parquet = Path(parquet)
         meta_path = parquet.with_suffix(".json")
         rerun = "rerun `socialnav parse`"
@@ -285,20 +292,32 @@ class Scene:
                              ) from None
         if not isinstance(meta, dict) or "fps" not in meta:
             raise SceneError(f"{meta_path}: expected a key 'fps' (frames per second of the scene)")
-        fps = meta["fps"]
-        if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not math.isfinite(fps) or fps <= 0:
+        found = meta["fps"]
+        if isinstance(found, bool) or not isinstance(found, (int, float)) or not math.isfinite(found) or found <= 0:
             raise SceneError(f"{meta_path}: key 'fps': expected a positive finite number (frames per second of "
-                             f"the scene), got {fps!r}")
+                             f"the scene), got {found!r}")
+        if fps is not None and float(found) != float(fps):
+            raise SceneError(f"{meta_path}: key 'fps': {found!r}, but data.fps is {fps!r} (edited, or parsed with "
+                             f"other params; {rerun})")
+        digest = meta.get("parquet_sha256")
+        if not isinstance(digest, str) or len(digest) != 64:
+            raise SceneError(f"{meta_path}: key 'parquet_sha256': expected the sha256 of {parquet.name}, got "
+                             f"{str(digest)[:80]!r} (written by an older socialnav? {rerun})")
         try:
-            table = pd.read_parquet(parquet)
+            data = parquet.read_bytes()
+            table = pd.read_parquet(io.BytesIO(data))
         except Exception as e:  # pyarrow raises several types (ArrowInvalid, OSError, ...) for a damaged file
             reason = _one_line(e).split(f"'{parquet}': ", 1)[-1]   # pyarrow repeats the path
             raise SceneError(f"{parquet}: cannot read the scene table ({type(e).__name__}: {reason}); "
                              f"expected a parquet table {list(COLUMNS)} ({rerun})") from None
         try:
-            return cls.from_table(parquet.stem, table, float(fps))
+            scene = cls.from_table(parquet.stem, table, float(found))
         except SceneError as e:
             raise SceneError(f"{parquet}: {e}") from None
+        if hashlib.sha256(data).hexdigest() != digest:
+            raise SceneError(f"{parquet}: sha256 differs from the one {meta_path.name} records (damaged or edited "
+                             f"after `socialnav parse`; {rerun})")
+        return scene
 
 
 def _one_line(exc: BaseException) -> str:

@@ -110,7 +110,7 @@ def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Param
     elif not isinstance(params, Params):
         params = load_params(params)
     if isinstance(scene, str):
-        scene = ScenesFolder(Path(scenes_dir)).load(scene)
+        scene = ScenesFolder(Path(scenes_dir), fps=params.data.fps).load(scene)
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(feature_set, params.features, env)
     cols = np.arange(scene.n_peds, dtype=np.int64) if cols is None else np.asarray(cols, np.int64)

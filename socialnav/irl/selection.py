@@ -5,14 +5,28 @@ goal rate of the greedy SVF rollout on the *training* pedestrians (collisions en
 episodes), ties to the smaller SVF difference — docs/results.md ("What the default run finds") measures why: the
 SVF difference is nearly flat between standing and walking policies. Ties go to the earliest
 iteration; the best seed is the best of the seeds' choices, ties to the smallest seed.
+
+Nothing damaged or mismatched is used (issue 23). A run is selected from only when it is complete
+and of one piece (:func:`checked_run`): its ``run.json`` is there (train writes it last) and names
+this method and seed, its checkpoints are exactly iterations 0 … ``run.json``'s ``iterations``, every
+one of them stores this method, seed, its own iteration and ``run.json``'s fingerprint, and
+``history.tsv`` agrees with the history rows the checkpoints carry — the rows are taken from the
+checkpoints. The seeds of a method must have been trained with the same params. ``selected.json``
+records each chosen checkpoint's sha256 and run fingerprint, and :func:`verified_checkpoints`
+(evaluate, record) refuses a checkpoint that is not the one selected.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from pathlib import Path
 
-from socialnav.artifacts import RunFolder, SeedChoice, Selection
+from socialnav.artifacts import RunFolder, SeedChoice, Selection, read_json, run_folder
 from socialnav.errors import InputError
+from socialnav.rl.checkpoint import check_identity, read_checkpoint, verify_checkpoint
+
+RETRAIN = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
 
 
 def _key(row: dict, by: str) -> tuple:
@@ -30,15 +44,89 @@ def best_row(rows: list[dict], by: str) -> dict:
     return min(rows, key=lambda r: _key(r, by))
 
 
-def choose(run: RunFolder, by: str) -> SeedChoice:
-    """The iteration kept from one run folder; InputError if its history is empty or its checkpoint missing."""
+@dataclass(frozen=True)
+class CheckedRun:
+    """A complete run of one method and seed: ``run.json``, the history rows and sha256 of its checkpoints."""
+
+    summary: dict
+    rows: list[dict]
+    digests: dict[int, str]
+
+
+def run_summary(run: RunFolder, method: str, seed: int) -> dict:
+    """``run.json`` of a finished run of ``method`` and ``seed``; InputError naming the file otherwise."""
+    path = run.summary_path
+    if not path.is_file():
+        raise InputError(f"{path}: not found: the training run did not finish (interrupted?); {RETRAIN}")
+    summary = read_json(path)
+    for key, want in (("method", method), ("seed", seed)):
+        if summary.get(key) != want:
+            got = summary.get(key)
+            raise InputError(f"{path}: a run of {key} {repr(got)[:40]}, expected {want!r} (its folder); "
+                             f"copied from another run? {RETRAIN}")
+    its, fp = summary.get("iterations"), summary.get("fingerprint")
+    if isinstance(its, bool) or not isinstance(its, int) or its < 0 or not isinstance(fp, str):
+        raise InputError(f"{path}: expected keys 'iterations' (an integer >= 0) and 'fingerprint' (a string); "
+                         f"{RETRAIN}")
+    return summary
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+def checked_run(run: RunFolder, method: str, seed: int) -> CheckedRun:
+    """The rows of a complete, consistent run (see the module docstring); InputError naming what is not."""
+    found = run.checkpoints()
+    for path in found.values():        # a damaged file is named first, whatever else is wrong
+        verify_checkpoint(path)
+    summary = run_summary(run, method, seed)
+    want = list(range(summary["iterations"] + 1))
+    if list(found) != want:
+        have = list(found)
+        shown = f"{have[:3]}...{have[-2:]}" if len(have) > 6 else str(have)
+        raise InputError(f"{run.checkpoints_dir}: checkpoints of iterations {shown} ({len(have)}), but "
+                         f"{run.summary_path.name} says iterations 0..{summary['iterations']}: an interrupted or "
+                         f"mixed run; {RETRAIN}")
+    rows, digests = [], {}
+    for k, path in found.items():
+        ck, digests[k] = read_checkpoint(path)
+        check_identity(path, ck, method=method, seed=seed, iteration=k, fingerprint=summary["fingerprint"])
+        rows.append(ck["row"])
+    history = run.read_history()
+    if len(history) != len(rows):
+        raise InputError(f"{run.history_path}: {len(history)} rows, but the run has {len(rows)} checkpoints "
+                         f"(edited or stale?); {RETRAIN}")
+    for n, (kept, carried) in enumerate(zip(history, rows), start=2):
+        bad = [c for c in carried if c in kept and not _same(float(kept[c]), float(carried[c]))]
+        if bad:
+            raise InputError(f"{run.history_path}:{n}: {bad[0]} {kept[bad[0]]!r} differs from the "
+                             f"{carried[bad[0]]!r} that checkpoint iter_{carried['iteration']}.pt carries (edited? the "
+                             f"checkpoints are what was trained); {RETRAIN}")
+    return CheckedRun(summary=summary, rows=rows, digests=digests)
+
+
+def choose(run: RunFolder, by: str, method: str | None = None, seed: int | None = None) -> SeedChoice:
+    """The iteration kept from one complete run (rows from its checkpoints); ``method`` and ``seed``
+    default to what its ``run.json`` says."""
+    return _choose(run, by, method, seed)[0]
+
+
+def _choose(run: RunFolder, by: str, method: str | None, seed: int | None) -> tuple[SeedChoice, dict]:
+    if method is None or seed is None:
+        summary = read_json(run.summary_path) if run.summary_path.is_file() else {}
+        method = summary.get("method") if method is None else method
+        seed = summary.get("seed") if seed is None else seed
+    checked = checked_run(run, method, seed)
     try:
-        row = best_row(run.read_history(), by)
+        row = best_row(checked.rows, by)
     except ValueError as e:
-        raise InputError(f"{run.history_path}: {e}") from None
-    run.existing_checkpoint(row["iteration"])
-    return SeedChoice(iteration=int(row["iteration"]), svf_diff=float(row["svf_diff"]),
-                      goal_rate=float(row["goal_rate"]))
+        raise InputError(f"{run.path}: {e}") from None
+    k = int(row["iteration"])
+    return SeedChoice(iteration=k, svf_diff=float(row["svf_diff"]), goal_rate=float(row["goal_rate"]),
+                      checkpoint_sha256=checked.digests[k], fingerprint=checked.summary["fingerprint"]), checked.summary
 
 
 def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
@@ -46,6 +134,50 @@ def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
     missing = [str(r.path) for r in runs.values() if not r.path.is_dir()]
     if missing:
         raise InputError(f"missing training run folder(s) for {method}: {missing} (run `socialnav train`)")
-    chosen = {seed: choose(run, by) for seed, run in runs.items()}
-    best = min(chosen, key=lambda k: (*_key({**vars(chosen[k]), "iteration": 0}, by), k))
+    chosen, summaries = {}, {}
+    for seed, run in runs.items():
+        chosen[seed], summaries[seed] = _choose(run, by, method, seed)
+    first = next(iter(runs))
+    for seed, summary in summaries.items():      # one configuration for every seed (a t interval across them)
+        diff = [k for k in sorted(set(summary.get("params", {})) | set(summaries[first].get("params", {})))
+                if summary.get("params", {}).get(k) != summaries[first].get("params", {}).get(k)]
+        if diff:
+            raise InputError(f"{runs[seed].summary_path}: trained with other params.{diff[0]} than seed {first} "
+                             f"({runs[first].summary_path}): a mixed method; rerun `socialnav train` for the stale "
+                             "seeds")
+    best = min(chosen, key=lambda k: (*_key({"svf_diff": chosen[k].svf_diff, "goal_rate": chosen[k].goal_rate,
+                                             "iteration": 0}, by), k))
     return Selection(method=method, select_by=by, seeds=chosen, best_seed=best)
+
+
+def verified_checkpoints(selection: Selection, runs: str | Path, seeds: list[int]) -> dict[int, Path]:
+    """``{seed: checkpoint}`` of ``seeds``, each the very file ``selected.json`` chose; InputError otherwise.
+
+    The checkpoint's sha256 must be the one recorded, its stored method, seed, iteration and fingerprint
+    those of its path, ``run.json`` and the selection, and its history row the values the selection
+    quotes: a replaced checkpoint, an edited ``selected.json`` or a run trained again since
+    ``socialnav select`` is refused.
+    """
+    paths = selection.checkpoints(runs, seeds)
+    for seed, path in paths.items():
+        choice = selection.seeds[seed]
+        run = run_folder(runs, seed)
+        summary = run_summary(run, selection.method, seed)
+        if summary["fingerprint"] != choice.fingerprint:
+            raise InputError(f"{run.summary_path}: a run of another configuration (fingerprint "
+                             f"{summary['fingerprint']}) than selected.json chose from ({choice.fingerprint}): "
+                             "trained again since `socialnav select`? rerun `socialnav select`")
+        ck, digest = read_checkpoint(path)
+        if digest != choice.checkpoint_sha256:
+            raise InputError(f"{path}: not the checkpoint selected.json chose (sha256 {digest[:12]}…, recorded "
+                             f"{choice.checkpoint_sha256[:12]}…): replaced since `socialnav select`, or selected.json "
+                             "edited; rerun `socialnav select`")
+        check_identity(path, ck, method=selection.method, seed=seed, iteration=choice.iteration,
+                       fingerprint=choice.fingerprint)
+        row = ck["row"]
+        for key in ("svf_diff", "goal_rate"):
+            if not _same(float(row[key]), float(getattr(choice, key))):
+                raise InputError(f"selected.json of {selection.method}: seeds['{seed}'].{key} {getattr(choice, key)!r}"
+                                 f" but checkpoint {path.name} carries {row[key]!r} (edited?); rerun `socialnav "
+                                 "select`")
+    return paths

@@ -19,6 +19,7 @@ first (:func:`verify_checkpoint`), so a damaged file is refused, never loaded as
 
 from __future__ import annotations
 
+import hashlib
 import io
 from pathlib import Path
 
@@ -47,6 +48,11 @@ def verify_checkpoint(path: str | Path) -> bytes:
 
 def load_checkpoint(path: str | Path) -> dict:
     """Read a checkpoint written by :func:`save_checkpoint`: CRC-checked, weights only (no code is unpickled)."""
+    return read_checkpoint(path)[0]
+
+
+def read_checkpoint(path: str | Path) -> tuple[dict, str]:
+    """:func:`load_checkpoint`'s dict and the sha256 of the file's bytes (what ``selected.json`` records)."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: checkpoint not found (run `socialnav train`)")
@@ -54,10 +60,28 @@ def load_checkpoint(path: str | Path) -> dict:
     try:
         ck = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is the same input error
-        raise InputError(f"{path}: not a readable checkpoint ({e})") from None
+        raise InputError(f"{path}: not a readable checkpoint ({' '.join(str(e).split())[:200]})") from None
     if not isinstance(ck, dict) or ck.get("format") != FORMAT:
         raise InputError(f"{path}: not a socialnav checkpoint of format {FORMAT}")
-    return ck
+    return ck, hashlib.sha256(data).hexdigest()
+
+
+def _shown(value: object) -> str:
+    return repr(value[:40]) if isinstance(value, str) else str(value)[:40]
+
+
+def check_identity(path: str | Path, ck: dict, **expected: object) -> None:
+    """InputError naming ``path`` unless the checkpoint's stored ``method``, ``seed``, ``iteration``, ``fingerprint``
+    (those given) are the expected ones: the path, ``run.json`` and ``selected.json`` say which it must be."""
+    for key, want in expected.items():
+        got = ck.get(key)
+        if got != want or isinstance(got, bool) != isinstance(want, bool):
+            raise InputError(f"{path}: a checkpoint of {key} {_shown(got)}, expected {_shown(want)} (from its "
+                             "path, run.json or selected.json): copied from another run? rerun `socialnav train` "
+                             "for this run")
+    row = ck.get("row")
+    if not isinstance(row, dict) or ("iteration" in expected and row.get("iteration") != expected["iteration"]):
+        raise InputError(f"{path}: its history row is missing or of another iteration; rerun `socialnav train`")
 
 
 def load_policy(path: str | Path) -> tuple[PolicyNet, RewardNet | None, dict]:

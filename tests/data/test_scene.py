@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import numpy as np
@@ -33,11 +34,15 @@ def test_velocity_forward_difference_at_first_frame():
     np.testing.assert_allclose(vel[:, 0, 0], [1.0, 1.0, 2.0], rtol=1e-5)
 
 
+def _digest(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def test_parquet_round_trip(tmp_path):
     s = _scene()
     s.to_table().to_parquet(tmp_path / "x.parquet")
-    (tmp_path / "x.json").write_text(json.dumps({"fps": 25.0}))
-    back = Scene.load(tmp_path / "x.parquet")
+    (tmp_path / "x.json").write_text(json.dumps({"fps": 25.0, "parquet_sha256": _digest(tmp_path / "x.parquet")}))
+    back = Scene.load(tmp_path / "x.parquet", fps=25.0)
     np.testing.assert_array_equal(back.positions, s.positions)
     np.testing.assert_array_equal(back.present, s.present)
 
@@ -51,7 +56,12 @@ def test_load_takes_the_fps_from_the_metadata(tmp_path):
     with pytest.raises(SceneError, match=r"x\.json: expected a key 'fps'"):
         Scene.load(tmp_path / "x.parquet")
     (tmp_path / "x.json").write_text(json.dumps({"fps": 12.5}))
+    with pytest.raises(SceneError, match=r"x\.json: key 'parquet_sha256': expected the sha256 of x\.parquet"):
+        Scene.load(tmp_path / "x.parquet")
+    (tmp_path / "x.json").write_text(json.dumps({"fps": 12.5, "parquet_sha256": _digest(tmp_path / "x.parquet")}))
     assert Scene.load(tmp_path / "x.parquet").fps == 12.5
+    with pytest.raises(SceneError, match=r"x\.json: key 'fps': 12\.5, but data\.fps is 25\.0"):
+        Scene.load(tmp_path / "x.parquet", fps=25.0)
 
 
 def test_goals_and_mean_speeds():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import zipfile
 
 import numpy as np
 import pandas as pd
@@ -11,11 +10,12 @@ import pytest
 import torch
 
 from pipeline import evaluate
-from socialnav.artifacts import ScenesFolder, SeedChoice, Selection, run_folder
+from socialnav.artifacts import ScenesFolder, run_folder
 from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.eval.metrics import METRIC_COLUMNS, OUTCOMES, drift_columns
 from socialnav.rl.networks import PolicyNet, RewardNet
+from tests.support import select_runs, write_trained_run
 
 TINY = {"eval": {"max_peds": 12, "bootstrap": 50, "datasets": {"students001": ["students001"]}},
         "record": {"episodes": "sample", "per_dataset": 2}, "train": {"seeds": [0, 1]}}
@@ -48,15 +48,14 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
 
 
 def _selection(tmp_path, iterations=(1, 1), best_seed=1):
-    """A selected.json naming ``iterations`` of seeds 0, 1 and (empty zip) checkpoint files where it says."""
+    """Finished runs of seeds 0, 1 (small untrained nets) whose smallest SVF difference is at ``iterations``, the
+    best at ``best_seed``, and their selected.json (as `socialnav select` writes it)."""
     runs = tmp_path / "models" / "irl_risk" / "seeds"
     for k, it in enumerate(iterations):
-        path = run_folder(runs, k).checkpoint(it)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        zipfile.ZipFile(path, "w").close()       # passes the CRC check; the tests fake what loads it
-    sel = Selection(method="irl_risk", select_by="svf_diff", best_seed=best_seed,
-                    seeds={k: SeedChoice(iteration=it, svf_diff=0.5, goal_rate=0.1) for k, it in enumerate(iterations)})
-    sel.write(tmp_path / "selected.json")
+        svf = [1.0] * (max(iterations) + 2)
+        svf[it] = 0.4 if k == best_seed else 0.5
+        write_trained_run(runs, "irl_risk", k, svf)
+    select_runs(runs, "irl_risk", list(range(len(iterations))), tmp_path / "selected.json")
     return tmp_path / "selected.json", runs
 
 

@@ -214,6 +214,7 @@ def test_learned_reward_from_a_run_folder(tiny, tmp_path):
         trainer = Medirl(tiny.scene, tiny.expert, tiny.env, tiny.features, irl, rl, learn_reward=learn,
                          rng=np.random.default_rng(0), generator=torch.Generator().manual_seed(0))
         train(trainer, 1, RunFolder(tmp_path / method), method=method, seed=0, fingerprint="f")
+        RunFolder(tmp_path / method).write_summary({"method": method, "seed": 0, "iterations": 1, "fingerprint": "f"})
     run = RunFolder(tmp_path / "irl_risk")
     _, net, _ = load_policy(run.checkpoint(choose(run, "svf_diff").iteration))
     envs = ReplayVectorEnv(scene=tiny.scene, cols=tiny.expert.cols, reward="learned", reward_from=run.path)

@@ -3,51 +3,48 @@
 from __future__ import annotations
 
 import math
-import zipfile
 
 import pytest
 
 from pipeline.select import run
-from socialnav.artifacts import HISTORY_COLUMNS, RunFolder, Selection
+from socialnav.artifacts import RunFolder, Selection
 from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.irl.selection import choose
+from tests.support import write_trained_run
 
 
-def _run_folder(root, svf, goal, checkpoints=True):
-    run = RunFolder(root)
-    rows = []
-    for k, (d, g) in enumerate(zip(svf, goal)):
-        row = dict.fromkeys(HISTORY_COLUMNS, math.nan)
-        row.update(iteration=k, svf_diff=d, goal_rate=g)
-        rows.append(row)
-        if checkpoints:
-            run.checkpoint(k).parent.mkdir(parents=True, exist_ok=True)
-            zipfile.ZipFile(run.checkpoint(k), "w").close()    # an empty zip: passes the CRC check
-    run.write_history(rows)
-    return run
+def _run_folder(root, svf, goal):
+    """A finished irl_risk run of seed ``root``'s ``seed_<k>`` (seed 0 otherwise) with these history values."""
+    seed = int(root.name.removeprefix("seed_")) if root.name.startswith("seed_") else 0
+    write_trained_run(root.parent, "irl_risk", seed, svf, goal_rate=goal)
+    run = RunFolder(root.parent / f"seed_{seed}")
+    if run.path != root:
+        run.path.rename(root)
+    return RunFolder(root)
 
 
 def test_known_answers_for_both_rules(tmp_path):
     # A standing policy at iteration 2 has the smallest SVF difference; iterations 3 and 4 walk.
     run = _run_folder(tmp_path / "r", svf=[1.9, 1.5, 1.36, 1.40, 1.38], goal=[0.0, 0.1, 0.01, 0.47, 0.47])
-    assert choose(run, "svf_diff").iteration == 2
-    by_goal = choose(run, "goal_rate")
+    assert choose(run, "svf_diff", "irl_risk", 0).iteration == 2
+    by_goal = choose(run, "goal_rate", "irl_risk", 0)
     assert by_goal.iteration == 4                      # tie on goal rate: the smaller SVF difference
     assert by_goal.goal_rate == 0.47 and by_goal.svf_diff == 1.38
 
 
 def test_nan_rows_are_skipped_and_an_all_nan_history_is_an_input_error(tmp_path):
     run = _run_folder(tmp_path / "r", svf=[math.nan, 1.2, 1.1], goal=[0.9, 0.1, 0.0])
-    assert choose(run, "goal_rate").iteration == 1     # the NaN row's 0.9 does not count
+    assert choose(run, "goal_rate").iteration == 1     # the NaN row's 0.9 does not count (method, seed: run.json)
     empty = _run_folder(tmp_path / "e", svf=[math.nan], goal=[0.5])
-    with pytest.raises(InputError, match="history.tsv: no iteration with an SVF difference"):
+    with pytest.raises(InputError, match=r"/e: no iteration with an SVF difference"):
         choose(empty, "svf_diff")
 
 
-def test_a_missing_checkpoint_of_the_chosen_iteration_is_named(tmp_path):
-    run = _run_folder(tmp_path / "r", svf=[1.5, 1.2], goal=[0.3, 0.1], checkpoints=False)
-    with pytest.raises(InputError, match=r"iter_1\.pt: checkpoint of iteration 1 not found"):
+def test_a_missing_checkpoint_is_an_incomplete_run(tmp_path):
+    run = _run_folder(tmp_path / "r", svf=[1.5, 1.2], goal=[0.3, 0.1])
+    run.checkpoint(1).unlink()
+    with pytest.raises(InputError, match=r"checkpoints of iterations \[0\] \(1\), but run.json says iterations 0..1"):
         choose(run, "svf_diff")
 
 
@@ -60,7 +57,7 @@ def test_select_stage_writes_iterations_not_paths(tmp_path):
     assert sel.select_by == "goal_rate" and sel.best_seed == 1
     assert {k: c.iteration for k, c in sel.seeds.items()} == {0: 0, 1: 1}
     assert Selection.read(out, "irl_risk") == sel
-    assert "checkpoint" not in out.read_text() and str(tmp_path) not in out.read_text()
+    assert "iter_" not in out.read_text() and str(tmp_path) not in out.read_text()     # iterations, not paths
     sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "irl_risk", runs, out)
     assert sel.select_by == "svf_diff" and sel.best_seed == 0
     assert {k: c.iteration for k, c in sel.seeds.items()} == {0: 1, 1: 1}

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import pandas as pd
 import pytest
 import yaml
@@ -11,6 +9,7 @@ from typer.testing import CliRunner
 
 from pipeline.ablate import COLUMNS, apply_overrides, markdown
 from pipeline.cli import app
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.errors import InputError
 
@@ -29,11 +28,8 @@ def test_overrides_are_typed_validated_and_swap_the_discount():
 @pytest.mark.slow
 def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
     scenes = tmp_path / "scenes"
-    scenes.mkdir()
     for name in ("students003", "students001"):
-        sc = real_scene_factory(name)
-        sc.to_table().to_parquet(scenes / f"{name}.parquet")
-        (scenes / f"{name}.json").write_text(json.dumps(sc.metadata()))
+        ScenesFolder(scenes).save(real_scene_factory(name))
     params = tmp_path / "params.yaml"
     params.write_text(yaml.safe_dump({"train": {"max_peds": 4}, "irl": {"iterations": 1, "rl_updates_per_iter": 1,
                                                                       "reward_hidden": 8}, "rl": {"hidden": 8}}))

@@ -100,7 +100,7 @@ def test_full_dag_tiny(tiny_repo: Path):
     sel = json.loads((root / "data/models/irl_risk/selected.json").read_text())
     best = sel["seeds"]["0"]
     assert best["svf_diff"] == pytest.approx(hist["svf_diff"].min())
-    assert set(best) == {"iteration", "svf_diff", "goal_rate"}       # iterations, not paths
+    assert set(best) == {"iteration", "svf_diff", "goal_rate", "checkpoint_sha256", "fingerprint"}   # not paths
     assert (run_dir / "checkpoints" / f"iter_{best['iteration']}.pt").exists()
 
     for method in ("irl_risk", "potential_field", "ground_truth"):

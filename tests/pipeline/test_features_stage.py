@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 import pytest
 
 from pipeline import features as stage
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.errors import InputError
@@ -15,9 +14,8 @@ from socialnav.irl.expert import load_expert
 
 
 def _write_scene(folder, name, scene):
-    folder.mkdir(parents=True, exist_ok=True)
-    scene.to_table().to_parquet(folder / f"{name}.parquet")
-    (folder / f"{name}.json").write_text(json.dumps({"fps": scene.fps}))
+    assert scene.name == name
+    ScenesFolder(folder).save(scene)
 
 
 def test_stage_writes_expert_npz(tmp_path):

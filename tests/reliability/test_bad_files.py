@@ -281,7 +281,8 @@ def _selection(tmp_path) -> Path:
     from socialnav.artifacts import SeedChoice
 
     path = tmp_path / "selected.json"
-    Selection(method="irl_risk", select_by="svf_diff", seeds={0: SeedChoice(3, 0.1, 0.5)}, best_seed=0).write(path)
+    Selection(method="irl_risk", select_by="svf_diff", seeds={0: SeedChoice(3, 0.1, 0.5, "0" * 64, "fp")},
+              best_seed=0).write(path)
     return path
 
 

@@ -151,7 +151,8 @@ def write_tree(root: Path, table: dict | None = None, methods: list[str] | None 
                               "a2c_value_loss": 0.2, "a2c_entropy": 3.5, "wall_s": 1.0 + it}
                              ).to_csv(run / "history.tsv", sep="\t", index=False)
                 best = int(np.argmin(svf))
-                sel[seed] = SeedChoice(iteration=best, svf_diff=float(svf[best]), goal_rate=0.1 * best)
+                sel[seed] = SeedChoice(iteration=best, svf_diff=float(svf[best]), goal_rate=0.1 * best,
+                                       checkpoint_sha256=f"{seed:064x}", fingerprint="report-fixture")
             Selection(method=method, select_by="svf_diff", seeds=sel, best_seed=int(m_seeds[0])).write(
                 MethodModels(tree.models, method).selection)
     tree.scenes.mkdir(parents=True)

@@ -3,7 +3,6 @@ recording; deterministic, atomic, small; the index; the scene layer; the `record
 
 from __future__ import annotations
 
-import json
 import re
 import subprocess
 import sys
@@ -13,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
@@ -257,9 +257,7 @@ def test_record_command(tmp_path, scene, params):
     from socialnav.errors import InputError
 
     scenes = tmp_path / "scenes"
-    scenes.mkdir()
-    scene.to_table().to_parquet(scenes / "students001.parquet")
-    (scenes / "students001.json").write_text(json.dumps(scene.metadata()))
+    ScenesFolder(scenes).save(scene)
     path = record.run(params, method="keep_course", dataset="students001", ped=2, seed=0, scene=None,
                       scenes=scenes, models=tmp_path / "models", out=tmp_path / "out")
     assert path.name == "keep_course__students001__seed0__students001__ped2.rrd"

@@ -21,12 +21,12 @@ from typer.testing import CliRunner
 
 from pipeline import evaluate, record, view
 from pipeline.cli import app
-from socialnav.artifacts import ScenesFolder, SeedChoice, Selection, recordings_folder, run_folder, scene_layer_path
+from socialnav.artifacts import ScenesFolder, recordings_folder, scene_layer_path
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.rl.checkpoint import save_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.viz.layout import METHOD_COLOURS
+from tests.support import select_runs, write_trained_run
 
 RERUN = Path(sys.executable).parent / "rerun"
 KEYS = ["method", "dataset", "seed", "scene", "ped_id"]
@@ -45,11 +45,8 @@ def tiny_run(tmp_path_factory, real_scene_factory):
     assert params.record.episodes == "all"           # the default
     runs = root / "models" / "irl_risk" / "seeds"
     for k in (0, 1):
-        path = run_folder(runs, k).checkpoint(1)
-        save_checkpoint(path, {"format": 0})     # a valid file; load_policy is replaced below
-    Selection(method="irl_risk", select_by="svf_diff", best_seed=0,
-              seeds={k: SeedChoice(iteration=1, svf_diff=0.5, goal_rate=0.1) for k in (0, 1)}).write(
-        root / "selected.json")
+        write_trained_run(runs, "irl_risk", k, [1.0, 0.5])     # iteration 1 selected; load_policy is replaced below
+    select_runs(runs, "irl_risk", [0, 1], root / "selected.json")
 
     def fake_load(path):
         torch.manual_seed(int(path.parent.parent.name.removeprefix("seed_")))
