@@ -9,6 +9,10 @@
 - ``<out>/metrics.json``: ``{"method", "dataset", "n_episodes" (per seed), "n_rows", "seeds",
   "metrics": {name: {"mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds"}}}``; bootstrap
   over all rows; across seeds, the hierarchical bootstrap over seeds and their episodes (null with one seed).
+Outputs are published together or not at all: the recordings first, then the episodes and metrics
+(written beside their places before the recordings are finished), so a failure anywhere (a full
+disk for the recordings, say) leaves every output as it was, and names the file that failed.
+
 - ``<recordings>/``: when a folder is given, one Rerun recording per episode chosen by params.record
   (``all``, the default: every episode of every seed, written by a writer process while the
   evaluation goes on) and ``index.parquet`` (``socialnav.viz.recording``); the crowd is in the scene layer,
@@ -28,7 +32,7 @@ from socialnav.artifacts import EvalFolder, ScenesFolder, Selection
 from socialnav.config import METHODS, Params
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
-from socialnav.io import ensure_writable_dir
+from socialnav.io import Staged, ensure_writable_dir
 from socialnav.irl.selection import verified_checkpoints
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
@@ -57,13 +61,16 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes), fps=params.data.fps).load_all(params.eval.datasets[dataset])
-    ensure_writable_dir(Path(out).parent, "the evaluation")       # inputs good: check the outputs before the work
+    # Inputs good: check the outputs before the work (which also clears what dead evaluations left there).
+    ensure_writable_dir(Path(out), "the evaluation")
     if recordings is not None:
         ensure_writable_dir(Path(recordings).parent, "the recordings")
     import torch
 
     torch.set_num_threads(params.train.num_threads)
-    with ExitStack() as stack:
+    # All or nothing: the episodes and metrics are written beside their places, then the recordings are
+    # finished and put in place, and only then the episodes and metrics; a failure anywhere publishes none.
+    with Staged() as staged, ExitStack() as stack:
         # `all`: each (seed, scene)'s recordings are written in another process while its drift is computed.
         writer = None
         if recordings is not None and records_every_episode(params.record, method):
@@ -80,13 +87,15 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
                                            baselines=params.baselines, cfg=params.eval, device=params.train.device,
                                            progress=progress, on_job=on_job)
         metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
-        EvalFolder(Path(out)).write(episodes, metrics)
+        EvalFolder(Path(out)).stage(staged, episodes, metrics)
         if writer is not None:
-            writer.finish(episodes)
+            writer.finish(episodes)            # every file and the index, in the writer's folder beside its place
         elif recordings is not None:
             chosen = select_recorded(params.record, method, episodes, recorded_seed)
             _record(Path(recordings), [traces[i] for i in chosen], scene_map,
                     episodes.iloc[chosen].reset_index(drop=True), params)
+        stack.close()                           # the recordings in place (the writer's folder renamed) ...
+    # ... and then (leaving Staged) the episodes and metrics.
     m = metrics.metrics
     print(f"{method} on {dataset}: {metrics.n_episodes} episodes x {len(ck)} seed(s); "
           f"success {m['success']['mean']:.3f}, collided {m['collided']['mean']:.3f}, "

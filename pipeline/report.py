@@ -18,6 +18,7 @@ from importlib import metadata
 from pathlib import Path
 
 from socialnav.config import Params, params_hash
+from socialnav.io import ensure_writable_dir
 from socialnav.methods import is_learned
 from socialnav.report.build import ReportInputs, build_report
 from socialnav.report.results import discover_methods, load_eval, load_recordings, load_scenes, load_training
@@ -89,7 +90,7 @@ def install(built: Path, out: Path, names: tuple[str, ...] = OUTPUTS) -> None:
     The previous outputs are first renamed into a backup folder; if any move fails they are
     renamed back. Renames stay inside ``out``'s file system, so each one is atomic.
     """
-    backup = Path(tempfile.mkdtemp(prefix=".report-old.", dir=out))
+    backup = Path(tempfile.mkdtemp(prefix=f".report-old.{os.getpid()}.", dir=out))
     moved: list[str] = []
     try:
         for name in names:
@@ -110,10 +111,11 @@ def install(built: Path, out: Path, names: tuple[str, ...] = OUTPUTS) -> None:
 def run(params: Params, eval_dir: Path, models: Path, recordings: Path, scenes: Path, out: Path,
         params_path: Path | None = None) -> Path:
     """Write ``out``/report.md, figures/, plots/, metrics.json; returns the path of report.md."""
-    out = Path(out)
+    # The output folder first (a file there, no permission: at once), which also removes the staging folders of
+    # reports that died (socialnav.io.remove_stale_temps).
+    out = ensure_writable_dir(Path(out), "the report")
     inputs = collect_inputs(params, Path(eval_dir), Path(models), Path(recordings), Path(scenes), params_path)
-    out.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=".report-new.", dir=out))
+    tmp = Path(tempfile.mkdtemp(prefix=f".report-new.{os.getpid()}.", dir=out))
     try:
         build_report(inputs, tmp, report_dir=out)
         install(tmp, out)

@@ -22,7 +22,7 @@ from socialnav.config import TRAIN_RUN_KEYS, Params, feature_set_of, run_fingerp
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.io import ensure_writable_dir
+from socialnav.io import ensure_writable_dir, remove_stale_temps
 from socialnav.irl.expert import load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
 from socialnav.methods import method_spec
@@ -70,6 +70,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         experts.append(expert)
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
     ensure_writable_dir(out, "the run folder")   # inputs good: check the output before minutes of work
+    remove_stale_temps(RunFolder(Path(out)).checkpoints_dir)   # checkpoints half-written by a killed run
     if timings is not None:
         ensure_writable_dir(Path(timings).parent, "the training timings")
     env_params = EnvParams.from_config(params.env, scene.fps)

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING
 import pandas as pd
 
 from socialnav.errors import InputError
-from socialnav.io import atomic_path, read_verified_zip, sha256_file, write_json
+from socialnav.io import Staged, atomic_path, read_verified_zip, sha256_file, write_json
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
@@ -480,9 +480,13 @@ class EvalFolder:
 
     def write(self, episodes: pd.DataFrame, metrics: EvalMetrics) -> None:
         """Both files, each atomically; episodes first, so a metrics.json always has its episodes."""
-        with atomic_path(self.episodes_path) as tmp:
-            episodes.to_parquet(tmp, index=False)
-        write_json(self.metrics_path, metrics.to_json())
+        with Staged() as staged:
+            self.stage(staged, episodes, metrics)
+
+    def stage(self, staged: Staged, episodes: pd.DataFrame, metrics: EvalMetrics) -> None:
+        """Write both files beside their places (``staged.commit()`` puts them there, episodes first)."""
+        staged.write(self.episodes_path, lambda p: episodes.to_parquet(p, index=False))
+        staged.write(self.metrics_path, lambda p: p.write_text(json.dumps(metrics.to_json(), indent=2) + "\n"))
 
     def read_metrics(self) -> EvalMetrics:
         return EvalMetrics.from_json(read_json(self.metrics_path), self.metrics_path)

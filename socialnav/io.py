@@ -1,4 +1,9 @@
-"""Atomic writes: every artifact is written to a temporary path beside it, then renamed."""
+"""Atomic writes: every artifact is written to a temporary path beside it, then renamed.
+
+A temporary is ``<parent>/.<name>.<pid>.<random>.tmp`` (a file or a folder): the writer's process id is in
+its name, so one left by a process that died (``kill -9``, a power cut) is known for what it is and
+removed by the next writer (:func:`remove_stale_temps`), while a running writer's are never touched.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +12,10 @@ import hashlib
 import io
 import json
 import os
+import re
 import shutil
 import tempfile
+import time
 import zipfile
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -24,7 +31,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    remove_stale_temps(path.parent, path.name)
+    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
     try:
@@ -47,7 +55,8 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    remove_stale_temps(path.parent, path.name)
+    tmp = Path(tempfile.mkdtemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent))
     try:
         yield tmp
         os.chmod(tmp, 0o755)
@@ -60,6 +69,132 @@ def atomic_dir(path: str | Path) -> Iterator[Path]:
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+
+
+class Staged:
+    """Files written now, beside their targets, and put in place later all together (:meth:`commit`: renames
+    only) or not at all (:meth:`discard`, also what leaving a ``with`` block on an error does).
+
+    A write that fails raises OutputError naming its own file (as :func:`atomic_path` does), so a stage
+    that stages its outputs before it publishes another one (evaluate: the episodes and metrics, then
+    the recordings) reports the file that actually failed and publishes none on a failure.
+    """
+
+    def __init__(self) -> None:
+        self._items: list[tuple[Path, Path]] = []
+
+    def write(self, path: str | Path, writer: Callable[[Path], None]) -> None:
+        """Write ``path``'s content (``writer(tmp)``) to a temporary beside it."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temps(path.parent, path.name)
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent)
+        os.close(fd)
+        tmp_path = Path(tmp)
+        try:
+            writer(tmp_path)
+            os.chmod(tmp_path, 0o644)
+        except BaseException as e:
+            tmp_path.unlink(missing_ok=True)
+            if isinstance(e, OSError):
+                _raise_if_write_failure(e, path)
+            raise
+        self._items.append((tmp_path, path))
+
+    def commit(self) -> None:
+        """Rename every staged file into place, in the order written."""
+        while self._items:
+            tmp, path = self._items[0]
+            try:
+                os.replace(tmp, path)
+            except OSError as e:
+                _raise_if_write_failure(e, path)
+                raise
+            self._items.pop(0)
+
+    def discard(self) -> None:
+        """Remove every staged file not yet in place."""
+        for tmp, _ in self._items:
+            tmp.unlink(missing_ok=True)
+        self._items.clear()
+
+    def __enter__(self) -> Staged:
+        return self
+
+    def __exit__(self, kind, value, tb) -> None:
+        if kind is None:
+            self.commit()
+        self.discard()
+
+
+# ----------------------------------------------------------------------------- temporaries of dead processes
+LEGACY_TEMP_AGE_S = 24 * 3600      # temporaries named before the PID was in the name: stale after a day
+# .<name>.<pid>.<random>.tmp (atomic_path, atomic_dir, Staged, the write check); .report-new.<pid>.<random> and
+# .report-old.<pid>.<random> (the report's staging folders).
+_TEMP = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]+)\.[A-Za-z0-9_]+\.tmp")
+_REPORT_TEMP = re.compile(r"\.report-(?:new|old)\.(?P<pid>[0-9]+)\.[A-Za-z0-9_]+")
+_LEGACY_TEMP = re.compile(r"\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp|\.report-(?:new|old)\.[a-z0-9_]{8}")
+
+
+def temp_prefix(name: str) -> str:
+    """The prefix of this process's temporaries for ``name`` (``.<name>.<pid>.``)."""
+    return f".{name}.{os.getpid()}."
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True             # someone else's process (or not a pid we can ask about): leave it
+    return True
+
+
+def remove_stale_temps(folder: str | Path, name: str | None = None) -> list[Path]:
+    """Remove the temporaries in ``folder`` (of artifact ``name`` only, when given) that no running process owns.
+
+    One is stale when the process whose id is in its name is gone, or (a name from before the id was in
+    it) when it is older than :data:`LEGACY_TEMP_AGE_S`. A running writer's temporaries, this process's
+    included, are never removed. Returns what was removed; errors removing one are ignored (the next
+    writer tries again).
+    """
+    folder = Path(folder)
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return []
+    removed = []
+    for entry in entries:
+        if not entry.name.startswith("."):
+            continue
+        m = _TEMP.fullmatch(entry.name) or _REPORT_TEMP.fullmatch(entry.name)
+        if m is not None:
+            if name is not None and m.groupdict().get("name") != name:
+                continue
+            if _alive(int(m["pid"])):
+                continue
+        else:
+            legacy = _LEGACY_TEMP.fullmatch(entry.name)
+            if legacy is None or (name is not None and legacy["name"] != name):
+                continue
+            try:
+                if time.time() - entry.stat(follow_symlinks=False).st_mtime < LEGACY_TEMP_AGE_S:
+                    continue
+            except OSError:
+                continue
+        path = Path(entry.path)
+        try:
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+            removed.append(path)
+        except OSError:
+            pass
+    return removed
 
 
 def _raise_if_write_failure(e: OSError, artifact: Path) -> None:
@@ -158,9 +293,10 @@ def ensure_writable_dir(path: str | Path, what: str) -> Path:
                          "another --out)")
     try:
         path.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(prefix=".write-check.", suffix=".tmp", dir=path)
+        fd, probe = tempfile.mkstemp(prefix=temp_prefix("write-check"), suffix=".tmp", dir=path)
         os.close(fd)
         os.unlink(probe)
+        remove_stale_temps(path)     # what dead writers left here (a stage's outputs go here: it starts clean)
     except OSError as e:
         # Name the ancestor in the way where one is (mkdir failed there), else the folder, never the probe.
         blocked = Path(e.filename) if e.filename else path
@@ -174,14 +310,15 @@ def artifact_of_temp(path: str | Path) -> Path | None:
     """The artifact that an :func:`atomic_path` / :func:`atomic_dir` temporary ``path`` stands for; None if it is no
     such temporary.
 
-    Temporaries are ``<parent>/.<name>.<random>.tmp`` (``tempfile`` with the prefix and suffix those
+    Temporaries are ``<parent>/.<name>.<pid>.<random>.tmp`` (``tempfile`` with the prefix and suffix those
     functions give), for a file or a folder; a path inside a temporary folder maps into the real one.
     """
     parts = list(Path(path).parts)
     found = False
     for i, part in enumerate(parts):
-        if part.startswith(".") and part.endswith(".tmp") and part.count(".") >= 3:
-            parts[i] = part[1:-len(".tmp")].rsplit(".", 1)[0]
+        m = _TEMP.fullmatch(part)
+        if m is not None:
+            parts[i] = m["name"]
             found = True
     return Path(*parts) if found else None
 
