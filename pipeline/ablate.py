@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -65,6 +66,11 @@ def _jobs(variants: list[tuple[str, str]], method: str, seed: int, scenes: str, 
     """The variants ``[(params json, name)]`` of one shared run, in order (see :func:`run`)."""
     return [row for params_json, variant in variants
             for row in _job(params_json, variant, method, seed, scenes, work, datasets, max_eval_peds)]
+
+
+def _ignore_sigint() -> None:
+    """Workers ignore Ctrl-C (sent to the whole process group): the parent stops them and prints the one line."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, work: str,
@@ -152,7 +158,7 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
     if not out.exists():
         out.write_text("\t".join(COLUMNS) + "\n")
     collected = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) as pool:
         futures = {}
         for (_, m, s), names in groups.items():
             names = sorted(names, key=lambda n: resolved[n].irl.iterations)

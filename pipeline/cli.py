@@ -7,13 +7,46 @@ Paths are arguments (dvc.yaml holds them); defaults match dvc.yaml for hand use.
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
 
-app = typer.Typer(
+INTERRUPTED = 130   # the shell's code for a command ended by SIGINT (128 + 2)
+
+
+class Interrupted(BaseException):
+    """SIGINT (Ctrl-C). Not a KeyboardInterrupt, which click turns into "Aborted!" and exit 1, and not an
+    Exception, which code may catch: it unwinds every ``with`` and ``finally`` (the atomic writers remove their
+    temporaries, a process pool waits for its workers) up to :class:`_App`, which prints one line."""
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    raise Interrupted
+
+
+class _App(typer.Typer):
+    """The CLI: every command ends on SIGINT with one ``error:`` line and exit code 130, no traceback.
+
+    Worker processes a command starts ignore SIGINT (a terminal sends it to the whole process group):
+    the command stops them itself.
+    """
+
+    def __call__(self, *args, **kwargs):
+        previous = signal.signal(signal.SIGINT, _on_sigint)
+        try:
+            return super().__call__(*args, **kwargs)
+        except Interrupted:
+            sys.stderr.write("error: interrupted (SIGINT); nothing half-written was kept (run the command again to "
+                             "finish)\n")
+            sys.exit(INTERRUPTED)
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+app = _App(
     help="socialnav: learn socially compliant navigation from UCY pedestrian demonstrations "
     "(deterministic MEDIRL with risk-based features). Each command is one pipeline stage.",
     no_args_is_help=True,

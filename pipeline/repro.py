@@ -26,7 +26,9 @@ processes of this command.
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
+import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -101,14 +103,33 @@ def _log(log_dir: Path, job: Job) -> Path:
     return log_dir / f"{job.stage.replace('@', '_')}.log"
 
 
+_RUNNING: set[subprocess.Popen] = set()     # the stage commands running now (a SIGINT is passed on to them)
+_RUNNING_LOCK = threading.Lock()
+
+
 def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int, float]:
     """Run one stage's command; returns its exit code and seconds. Output goes to ``<log_dir>/<stage>.log``."""
     env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
     t0 = time.perf_counter()
     with open(_log(log_dir, job), "ab") as out:
-        code = subprocess.run(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out,
-                              stderr=subprocess.STDOUT).returncode
+        proc = subprocess.Popen(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out, stderr=subprocess.STDOUT)
+        with _RUNNING_LOCK:
+            _RUNNING.add(proc)
+        try:
+            code = proc.wait()
+        finally:
+            with _RUNNING_LOCK:
+                _RUNNING.discard(proc)
     return code, time.perf_counter() - t0
+
+
+def _interrupt_running() -> None:
+    """Pass SIGINT on to the stage commands still running (a `kill -INT` of this process alone reaches no child):
+    each stops as a SIGINT stops it (its own one line, in its log), so this process does not wait for them."""
+    with _RUNNING_LOCK:
+        for proc in _RUNNING:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
 
 
 class _Local:
@@ -271,6 +292,9 @@ def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = 
                     tqdm.write(f"{job.stage}: failed twice (exit code {code}; see {_log(log_dir, job)}); "
                                f"{len(stopped)} stage(s) that depend on it will not run")
             schedule()
+    except BaseException:
+        _interrupt_running()     # interrupted (or failed): the running stages stop too
+        raise
     finally:
         bar.close()
         if executor is not None:

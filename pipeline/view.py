@@ -3,8 +3,10 @@
 Finds in the recordings indexes (``<recordings>/<method>/<dataset>/index.parquet``) the episodes in
 which an agent replaced pedestrian ``ped`` of ``dataset`` — of every evaluated method unless
 ``methods`` names some, of every seed unless ``seed`` is given (baselines have seed 0 only) — and
-opens, in one viewer bound to 127.0.0.1: a layout file written for them, the scene layer
-(``<recordings>/scenes/<dataset>/<scene>.rrd``) and the episode files. They share the scene's
+opens, in one viewer bound to 127.0.0.1 with Rerun's usage analytics off: a layout file written for
+them (in a temporary folder of this run's own, removed when the viewer ends), the scene layer
+(``<recordings>/scenes/<dataset>/<scene>.rrd``) and the episode files, each checked first with
+``rerun rrd verify``; an index that names a file outside its folder is refused. They share the scene's
 recording id, so the viewer pools them: the methods overlaid on the same episode, in its crowd
 (``socialnav.viz.view`` says how rerun 0.41 does it).
 """
@@ -12,6 +14,7 @@ recording id, so the viewer pools them: the methods overlaid on the same episode
 from __future__ import annotations
 
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -27,8 +30,9 @@ from socialnav.methods import SCHEDULED_FORM, is_learned, is_method, method_orde
 MARGIN = 2.0      # m around the episodes' paths in the first view of the scene
 
 
-def default_layout_dir() -> Path:
-    return Path(tempfile.gettempdir()) / "socialnav-view"
+def new_layout_dir() -> Path:
+    """A folder of this run's own for the layout file (mode 0700; not shared between users or runs)."""
+    return Path(tempfile.mkdtemp(prefix="socialnav-view-"))
 
 
 def find_episodes(recordings: Path, dataset: str, ped: int, methods: list[str] | None = None,
@@ -108,39 +112,59 @@ def prepare(recordings: Path, dataset: str, ped: int, methods: list[str] | None 
     missing = [str(p) for p in rows["path"] if not Path(p).is_file()]
     if missing:
         raise InputError(f"recordings listed in the index are missing: {missing[:3]}")
-    agents = [(str(r.method), int(r.seed), int(r.ped_id)) for r in rows.itertuples()]
-    layout = write_layout((layout_dir or default_layout_dir()) / f"{dataset}__{scene_name}__ped{ped}.rrd",
-                          scene_name, agents, _span(rows), _bounds(rows), _panels(rows))
-    files = [layout]
+    episodes = [Path(p) for p in rows["path"]]
     layer = scene_layer_path(recordings, dataset, scene_name)
-    if layer.is_file():
-        files.append(layer)
-    else:
+    if not layer.is_file():
         print(f"note: no scene layer {layer} (run `socialnav record --scene-layer`): the episodes without their "
               "crowd", file=sys.stderr)
-    return files + [Path(p) for p in rows["path"]], rows
+    verify_recordings(([layer] if layer.is_file() else []) + episodes)     # nothing damaged reaches the viewer
+    agents = [(str(r.method), int(r.seed), int(r.ped_id)) for r in rows.itertuples()]
+    layout = write_layout((layout_dir or new_layout_dir()) / f"{dataset}__{scene_name}__ped{ped}.rrd",
+                          scene_name, agents, _span(rows), _bounds(rows), _panels(rows))
+    return [layout] + ([layer] if layer.is_file() else []) + episodes, rows
+
+
+def verify_recordings(files: list[Path]) -> None:
+    """InputError naming the first of ``files`` that ``rerun rrd verify`` refuses (one call when all are good)."""
+    from socialnav.viz.rrd import verify
+
+    if not files or verify(files) is None:
+        return
+    for f in files:
+        problem = verify([f])
+        if problem is not None:
+            raise InputError(f"{f}: not a valid Rerun recording ({problem[:300]}); rerun the stage that wrote it "
+                             "(`socialnav evaluate`, or `socialnav record --scene-layer` for a scene layer)")
 
 
 def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed: int | None, scene: str | None,
         recordings: Path, print_only: bool = False, screenshot: Path | None = None, frame: int | None = None,
         layout_dir: Path | None = None) -> int:
     """Open the viewer (or, ``print_only``, print its command; ``screenshot``, save a headless PNG); its exit code."""
+    from socialnav.viz.rrd import rerun_env
     from socialnav.viz.view import screenshot as take_screenshot
     from socialnav.viz.view import viewer_command
 
     if dataset not in params.eval.datasets:
         raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
-    files, rows = prepare(recordings, dataset, ped, methods, seed, scene, layout_dir)
-    cmd = viewer_command(files)
-    shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
-    if screenshot is not None:
-        span = _span(rows)
-        at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
-        take_screenshot(files, Path(screenshot), at)
-        print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
-        return 0
-    print(shlex.join(cmd))
-    if print_only:
-        return 0
-    print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
-    return subprocess.call(cmd)
+    own = layout_dir is None and not print_only       # a folder of this run's own, removed when the viewer ends
+    folder = layout_dir if layout_dir is not None else new_layout_dir()
+    try:
+        files, rows = prepare(recordings, dataset, ped, methods, seed, scene, folder)
+        cmd = viewer_command(files)
+        shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
+        if screenshot is not None:
+            span = _span(rows)
+            at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
+            take_screenshot(files, Path(screenshot), at)
+            print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
+            return 0
+        # What the project runs: analytics off (CI=1, socialnav.viz.rrd.rerun_env), bound to 127.0.0.1.
+        print("CI=1 " + shlex.join(cmd))
+        if print_only:
+            return 0
+        print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
+        return subprocess.call(cmd, env=rerun_env())
+    finally:
+        if own:
+            shutil.rmtree(folder, ignore_errors=True)

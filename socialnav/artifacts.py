@@ -24,6 +24,7 @@ import fcntl
 import json
 import math
 import os
+import re
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -526,6 +527,10 @@ class RecordingsFolder:
             raise InputError(f"{path}: cannot read recordings index: {e}") from None
         if "file" not in idx.columns:
             raise InputError(f"{path}: expected a 'file' column, got {list(idx.columns)}")
+        for row, name in enumerate(idx["file"]):   # a file of this folder, never a path out of it (/etc/hostname)
+            if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*\.rrd", name) or ".." in name:
+                raise InputError(f"{path}: row {row}: file {str(name)[:120]!r}: expected the name of an .rrd file in "
+                                 f"{self.path} (letters, digits, '_', '.', '-'), not a path")
         idx = idx.copy()
         idx["path"] = [Path(self.path) / f for f in idx["file"]]
         return idx

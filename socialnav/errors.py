@@ -11,3 +11,9 @@ class OutputError(InputError):
     Raised by the atomic writers of ``socialnav.io`` naming the artifact, not its temporary; the
     CLI prints it like an input error (one line, exit 2), and nothing half-written stays behind.
     """
+
+
+class ToolError(InputError):
+    """An external program a command runs is missing or failed for want of something on this machine (the
+    Rerun viewer without a Vulkan driver, say). The message says what to install; the CLI prints it like an
+    input error (one line, exit 2)."""

@@ -31,6 +31,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import re
+import signal
 from collections import Counter
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -515,6 +516,10 @@ _CHILD: dict = {}
 
 
 def _start_writer(scenes: dict[str, Scene], env: EnvConfig, features: FeaturesConfig, nice: int = 0) -> None:
+    if multiprocessing.parent_process() is not None:
+        # A worker: Ctrl-C reaches the whole process group, but the evaluation (the parent) handles it, stops
+        # this process when its batch is written, and prints the one line; a worker never prints a traceback.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     if nice:
         os.nice(nice)      # the writer process: the evaluation comes first when the cores are busy
     _CHILD.update(writer=EpisodeWriter(env, features), scenes=scenes)

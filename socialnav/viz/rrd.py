@@ -25,8 +25,10 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import struct
 import subprocess
+import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
@@ -46,6 +48,17 @@ COMPRESSION_NONE, COMPRESSION_LZ4 = 1, 2
 
 class RrdFormatError(ValueError):
     """Bytes that are not laid out as rerun 0.41 writes them (so they cannot be made canonical)."""
+
+
+def rerun_executable() -> str:
+    """The ``rerun`` next to this interpreter (the venv's), else the one on PATH."""
+    here = Path(sys.executable).parent / "rerun"
+    if here.is_file():
+        return str(here)
+    found = shutil.which("rerun")
+    if found is None:
+        raise FileNotFoundError("the rerun viewer is not installed (pip install rerun-sdk)")
+    return found
 
 
 def rerun_env(base: dict[str, str] | None = None) -> dict[str, str]:
@@ -345,8 +358,6 @@ def canonical(data: bytes, key: str) -> bytes:
 # ----------------------------------------------------------------------------- checks
 def verify(files: Sequence[Path], rerun: str | None = None, timeout: float = 120.0) -> str | None:
     """None if ``rerun rrd verify`` accepts every file, else its complaint (the last lines it printed)."""
-    from socialnav.viz.view import rerun_executable
-
     try:
         res = subprocess.run([rerun or rerun_executable(), "rrd", "verify", *map(str, files)], env=rerun_env(),
                              capture_output=True, text=True, timeout=timeout)

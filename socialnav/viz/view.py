@@ -9,39 +9,41 @@ applied to catalog recordings at all. So ``socialnav view`` writes a small layou
 (:func:`write_layout`: recording properties and the blueprint for these episodes), the only file
 with a blueprint, and passes it first, then the scene layer, then the episode files.
 
-The viewer serves on ``--bind 127.0.0.1`` only (the CLI's default is every interface).
+The viewer serves on ``--bind 127.0.0.1`` only (the CLI's default is every interface), with Rerun's
+usage analytics off (:func:`socialnav.viz.rrd.rerun_env`). A headless screenshot needs a Vulkan
+driver: without one the command says so in one line, with what to install.
 """
 
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
-from shutil import which
 
 import rerun as rr
 
 from socialnav.io import atomic_path
 from socialnav.viz.layout import APPLICATION_ID, blueprint, scene_recording_id
+from socialnav.viz.rrd import rerun_env, rerun_executable
 
 BIND = "127.0.0.1"
 SCREENSHOT_SIZE = (1600, 900)     # logical points
+VULKAN_HINT = "a Vulkan driver is needed (a CPU one is enough; on Debian: apt-get install mesa-vulkan-drivers)"
+# Where the Vulkan loader finds drivers (ICD manifests), and the variables that point it elsewhere.
+VULKAN_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d", "/usr/local/share/vulkan/icd.d")
+VULKAN_ENV = ("VK_ICD_FILENAMES", "VK_DRIVER_FILES", "VK_ADD_DRIVER_FILES")
 
 
-def rerun_executable() -> str:
-    """The ``rerun`` next to this interpreter (the venv's), else the one on PATH."""
-    here = Path(sys.executable).parent / "rerun"
-    if here.is_file():
-        return str(here)
-    found = which("rerun")
-    if found is None:
-        raise FileNotFoundError("the rerun viewer is not installed (pip install rerun-sdk)")
-    return found
+def vulkan_driver() -> bool:
+    """Whether the Vulkan loader can find a driver: an ICD manifest in its folders or named by its variables."""
+    if any(os.environ.get(v) for v in VULKAN_ENV):
+        return True
+    return any(Path(d).is_dir() and any(Path(d).glob("*.json")) for d in VULKAN_ICD_DIRS)
 
 
 def write_layout(path: Path, scene: str, agents: list[tuple[str, int, int]], frames: tuple[int, int] | None,
@@ -61,7 +63,8 @@ def write_layout(path: Path, scene: str, agents: list[tuple[str, int, int]], fra
 
 
 def viewer_command(files: list[Path], rerun: str | None = None) -> list[str]:
-    """``rerun --bind 127.0.0.1 FILE...`` (the layout file first, see the module docstring)."""
+    """``rerun --bind 127.0.0.1 FILE...`` (the layout file first, see the module docstring); run it with
+    :func:`~socialnav.viz.rrd.rerun_env` (analytics off)."""
     return [rerun or rerun_executable(), "--bind", BIND, *[str(f) for f in files]]
 
 
@@ -114,6 +117,10 @@ def screenshot(files: list[Path], out: Path, frame: int, size: tuple[int, int] =
     """
     from rerun.experimental import ViewerClient
 
+    from socialnav.errors import ToolError
+
+    if not vulkan_driver():
+        raise ToolError(f"{out}: cannot take a headless screenshot: no Vulkan driver on this machine; {VULKAN_HINT}")
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     port = _free_port()
@@ -122,7 +129,8 @@ def screenshot(files: list[Path], out: Path, frame: int, size: tuple[int, int] =
     log = tempfile.TemporaryFile("w+")
     # Its own process group: the `rerun` entry point is a Python wrapper that runs the viewer binary
     # as a child, and terminating the wrapper alone would leave the viewer running.
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log, text=True, start_new_session=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log, text=True, start_new_session=True,
+                            env=rerun_env())
     try:
         _wait_for_port(port, proc, timeout)
         client = ViewerClient.connect(f"rerun+http://{BIND}:{port}/proxy")
@@ -142,10 +150,23 @@ def screenshot(files: list[Path], out: Path, frame: int, size: tuple[int, int] =
         client.save_screenshot(str(out))
     except Exception as e:
         log.seek(0)
-        raise RuntimeError(f"headless screenshot failed: {e}\nviewer log (end):\n{log.read()[-2000:]}") from e
+        raise ToolError(f"{out}: headless screenshot failed: {_one_line(e)}{_viewer_said(log.read())}; "
+                        f"{VULKAN_HINT}") from None
     finally:
         _stop(proc)
         log.close()
     if not out.is_file():
-        raise RuntimeError(f"the viewer wrote no screenshot to {out}")
+        raise ToolError(f"{out}: the headless viewer wrote no screenshot; {VULKAN_HINT}")
     return out
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split())[:300] or type(e).__name__
+
+
+def _viewer_said(log: str) -> str:
+    """The viewer's last error or warning line (its log has colour codes and timestamps), as ``" (viewer: ...)"``."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", ln).strip() for ln in log.splitlines()]
+    lines = [ln for ln in lines if ln]
+    picked = [ln for ln in lines if re.search(r"ERROR|WARN|render context|[Vv]ulkan|adapter", ln)] or lines
+    return f" (viewer: {' '.join(picked[-1].split())[:300]})" if picked else ""

@@ -26,6 +26,7 @@ from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.viz.layout import METHOD_COLOURS
+from socialnav.viz.rrd import rerun_env
 from tests.support import select_runs, write_trained_run
 
 RERUN = Path(sys.executable).parent / "rerun"
@@ -81,7 +82,7 @@ def test_every_episode_row_has_a_valid_recording(tiny_run):
         files += [str(p) for p in index["path"]]
     layer = scene_layer_path(root / "rec", "students001", "students001")
     res = subprocess.run([str(RERUN), "rrd", "verify", str(layer), *files], capture_output=True, text=True,
-                         timeout=120)
+                         timeout=120, env=rerun_env())
     assert res.returncode == 0, res.stderr[-2000:]
     assert f"{len(files) + 1} files verified" in res.stdout + res.stderr
 
@@ -100,7 +101,8 @@ def test_view_finds_the_files_and_prints_the_command(tiny_run, tmp_path):
     res = CliRunner().invoke(app, ["view", "--dataset", "students001", "--ped", "2", "--method", "orca",
                                    "--recordings", str(root / "rec"), "--print"])
     assert res.exit_code == 0, res.output
-    cmd = shlex.split(res.output.strip().splitlines()[-1])
+    env, *cmd = shlex.split(res.output.strip().splitlines()[-1])
+    assert env == "CI=1"                          # what the project runs: Rerun's analytics off
     assert Path(cmd[0]).name == "rerun" and cmd[1:3] == ["--bind", "127.0.0.1"]
     assert cmd[-1].endswith("orca__students001__seed0__students001__ped2.rrd") and len(cmd) == 6
     for dataset, args, message in [("students001", ["--ped", "99"], "no recorded episode of pedestrian 99"),
