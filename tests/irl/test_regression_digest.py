@@ -21,10 +21,12 @@ PARAMS = {
     "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32},
     "rl": {"hidden": 32, "n_steps": 4},
 }
-# sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run.
+# sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run. Issue 23 moved both: the run
+# fingerprint each checkpoint stores now holds train.num_threads (weights, rows and draws unchanged: with the old
+# fingerprint the digests were a24a8a1b... and 6372005e...).
 DIGESTS = {
-    "irl_risk": "a24a8a1b61329f00c798a58270c78ad725cae58718e02c28724aa300601b09ae",
-    "rl_risk": "6372005e534f2dcbf1fa94570ae3fb5d7d05cc420f68809a8873f8773ac15b11",
+    "irl_risk": "38345114f759faae794e7defed618038b3cbbf1ddb68872918aa94b743e320f0",
+    "rl_risk": "fac9b02d844998988ac6abfa61daa95c481065c9baed8d8585fe4fa32211d4a6",
 }
 
 
