@@ -377,8 +377,7 @@ def bench_record(scene: Scene, params: Params, method: str = "potential_field") 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         (root / "scenes").mkdir()
-        scene.to_table().to_parquet(root / "scenes" / f"{scene.name}.parquet")
-        (root / "scenes" / f"{scene.name}.json").write_text(json.dumps(scene.metadata()))
+        ScenesFolder(root / "scenes").save(scene)      # with its sha256 (what evaluate checks)
         times: dict[str, list[float]] = {"none": [], "all": []}
         for rnd in range(2):                       # alternated, so a change in the machine's load hits both
             for mode in ("none", "all"):
