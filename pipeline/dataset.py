@@ -13,13 +13,13 @@ from pathlib import Path
 
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.io import atomic_dir, ensure_writable_dir
 
 
 def run(params: Params, name: str, scenes: Path, out: Path) -> list[str]:
     if name not in params.eval.datasets:
-        raise InputError(f"unknown dataset {name!r}; eval.datasets has {sorted(params.eval.datasets)}")
+        raise InputError(f"unknown dataset {shown(name, 80)}; eval.datasets has {shown(sorted(params.eval.datasets))}")
     source = ScenesFolder(Path(scenes), fps=params.data.fps)
     names = list(params.eval.datasets[name])
     for scene in names:                 # every file there and readable before anything is written

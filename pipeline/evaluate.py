@@ -30,7 +30,7 @@ from pathlib import Path
 
 from socialnav.artifacts import EvalFolder, ScenesFolder, Selection
 from socialnav.config import METHODS, Params
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
 from socialnav.io import Staged, ensure_writable_dir
 from socialnav.irl.selection import verified_checkpoints
@@ -58,7 +58,8 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
     if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+        raise InputError(f"unknown dataset {shown(dataset, 80)}; eval.datasets has "
+                         f"{shown(sorted(params.eval.datasets))}")
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes), fps=params.data.fps).load_all(params.eval.datasets[dataset])
     # Inputs good: check the outputs before the work (which also clears what dead evaluations left there).

@@ -27,7 +27,7 @@ from socialnav.config import Params
 from socialnav.data.fetch import raw_name
 from socialnav.data.scene import Scene
 from socialnav.data.sources import ParsedScene, parse_registered
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.io import ensure_writable_dir
 
 LENGTH_CONVENTION = ("length_frames = last - first + 1 (frames present); "
@@ -59,7 +59,8 @@ def run(params: Params, raw: Path, out: Path, only: list[str] | None = None) -> 
     names = list(only) if only else list(registry)
     unknown = [s for s in names if s not in registry]
     if unknown:
-        raise InputError(f"scene(s) {unknown} not registered in data.scenes (registered: {list(registry)})")
+        raise InputError(f"scene(s) {shown(unknown)} not registered in data.scenes (registered: "
+                         f"{shown(list(registry))})")
     raw, out = Path(raw), Path(out)
     parsed: dict[str, ParsedScene] = {}
     # Phase 1: read, verify and validate everything; nothing is written yet.

@@ -18,7 +18,7 @@ import numpy as np
 from socialnav.artifacts import MethodModels, ScenesFolder, Selection
 from socialnav.config import METHODS, EvalConfig, Params
 from socialnav.data.scene import Scene
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.eval.evaluate import evaluate_episode
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
@@ -27,7 +27,7 @@ def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scene
                fps: float | None = None) -> Scene:
     """The scene of ``dataset`` that holds pedestrian ``ped`` (``scene`` if given, else the first with that id)."""
     if dataset not in cfg.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(cfg.datasets)}")
+        raise InputError(f"unknown dataset {shown(dataset, 80)}; eval.datasets has {shown(sorted(cfg.datasets))}")
     names = cfg.datasets[dataset]
     if scene is not None and scene not in names:
         raise InputError(f"scene {scene!r} is not part of dataset {dataset!r} ({names})")
@@ -54,7 +54,8 @@ def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[
     from socialnav.viz.scene_layer import write_scene_layers
 
     if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+        raise InputError(f"unknown dataset {shown(dataset, 80)}; eval.datasets has "
+                         f"{shown(sorted(params.eval.datasets))}")
     folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     sizes = write_scene_layers(Path(out), [folder.load(n) for n in params.eval.datasets[dataset]], params.env)
     for name, size in sizes.items():

@@ -24,7 +24,7 @@ import pandas as pd
 
 from socialnav.artifacts import recordings_folder, scene_layer_path
 from socialnav.config import METHODS, Params
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method, method_order
 
 MARGIN = 2.0      # m around the episodes' paths in the first view of the scene
@@ -146,24 +146,25 @@ def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed:
     from socialnav.viz.view import viewer_command
 
     if dataset not in params.eval.datasets:
-        raise InputError(f"unknown dataset {dataset!r}; eval.datasets has {sorted(params.eval.datasets)}")
+        raise InputError(f"unknown dataset {shown(dataset, 80)}; eval.datasets has "
+                         f"{shown(sorted(params.eval.datasets))}")
     own = layout_dir is None and not print_only       # a folder of this run's own, removed when the viewer ends
     folder = layout_dir if layout_dir is not None else new_layout_dir()
     try:
         files, rows = prepare(recordings, dataset, ped, methods, seed, scene, folder)
         cmd = viewer_command(files)
-        shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
+        agents = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
         if screenshot is not None:
             span = _span(rows)
             at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
             take_screenshot(files, Path(screenshot), at)
-            print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
+            print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {agents}")
             return 0
         # What the project runs: analytics off (CI=1, socialnav.viz.rrd.rerun_env), bound to 127.0.0.1.
         print("CI=1 " + shlex.join(cmd))
         if print_only:
             return 0
-        print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
+        print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {agents}", file=sys.stderr)
         return subprocess.call(cmd, env=rerun_env())
     finally:
         if own:

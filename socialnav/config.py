@@ -98,8 +98,9 @@ def _known(names: tuple[str, ...], what: str) -> AfterValidator:
 
 def _short(value: object, limit: int = 200) -> str:
     """``repr(value)`` cut to ``limit`` characters (error messages never echo a whole input)."""
-    text = repr(value)
-    return text if len(text) <= limit else f"{text[:limit]}... ({len(text) - limit} more characters)"
+    from socialnav.errors import shown
+
+    return shown(value, limit)
 
 
 def check_name(name: object, what: str) -> str:

@@ -1,6 +1,12 @@
 """Errors raised for bad input and for outputs that cannot be written: the CLI prints their message and exits 2."""
 
 
+def shown(value: object, limit: int = 200) -> str:
+    """``repr(value)`` cut to ``limit`` characters: a message names what it got without echoing a whole input."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text) - limit} more characters)"
+
+
 class InputError(ValueError):
     """Bad input (file, parameter, argument). The message names the file/line or key and what was expected."""
 
