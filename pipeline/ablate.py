@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -30,6 +29,7 @@ from pydantic import ValidationError
 
 from socialnav.config import ConfigError, Params, load_params, parse_yaml, run_fingerprint, validation_message
 from socialnav.errors import InputError
+from socialnav.io import ignore_sigint, sigint_blocked
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
            "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
@@ -66,11 +66,6 @@ def _jobs(variants: list[tuple[str, str]], method: str, seed: int, scenes: str, 
     """The variants ``[(params json, name)]`` of one shared run, in order (see :func:`run`)."""
     return [row for params_json, variant in variants
             for row in _job(params_json, variant, method, seed, scenes, work, datasets, max_eval_peds)]
-
-
-def _ignore_sigint() -> None:
-    """Workers ignore Ctrl-C (sent to the whole process group): the parent stops them and prints the one line."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, work: str,
@@ -158,12 +153,13 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
     if not out.exists():
         out.write_text("\t".join(COLUMNS) + "\n")
     collected = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=ignore_sigint) as pool:
         futures = {}
-        for (_, m, s), names in groups.items():
-            names = sorted(names, key=lambda n: resolved[n].irl.iterations)
-            futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
-                                str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
+        with sigint_blocked():        # the workers are forked here: they start with SIGINT blocked, then ignore it
+            for (_, m, s), names in groups.items():
+                names = sorted(names, key=lambda n: resolved[n].irl.iterations)
+                futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
+                                    str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
         for fut in as_completed(futures):
             v, m, s = futures[fut]
             rows = fut.result()

@@ -14,6 +14,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import tempfile
 import time
 import zipfile
@@ -125,6 +126,28 @@ class Staged:
         if kind is None:
             self.commit()
         self.discard()
+
+
+# ----------------------------------------------------------------------------- worker processes and Ctrl-C
+@contextmanager
+def sigint_blocked() -> Iterator[None]:
+    """SIGINT held back in this thread while the block runs (delivered when it ends): wrap what forks worker
+    processes, so each starts with it blocked and has ignored it (:func:`ignore_sigint`) before any arrives.
+
+    A terminal's Ctrl-C reaches the whole process group; a worker that got it while starting up would print a
+    traceback. The parent handles it (the CLI's one line) and stops its workers itself.
+    """
+    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def ignore_sigint() -> None:
+    """In a worker process: ignore SIGINT from now on (then unblock it, see :func:`sigint_blocked`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
 # ----------------------------------------------------------------------------- temporaries of dead processes

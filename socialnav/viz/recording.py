@@ -31,7 +31,6 @@ from __future__ import annotations
 import multiprocessing
 import os
 import re
-import signal
 from collections import Counter
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -51,7 +50,7 @@ from socialnav.env.replay import EnvParams, Reason, contact_starts, make_observa
 from socialnav.eval.outcome import outcome
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.features.core import N_RISK_BINS, risk_levels
-from socialnav.io import atomic_dir, atomic_path
+from socialnav.io import atomic_dir, atomic_path, ignore_sigint, sigint_blocked
 from socialnav.viz import rrd
 from socialnav.viz.layout import (
     CONTACT_COLOUR,
@@ -519,7 +518,8 @@ def _start_writer(scenes: dict[str, Scene], env: EnvConfig, features: FeaturesCo
     if multiprocessing.parent_process() is not None:
         # A worker: Ctrl-C reaches the whole process group, but the evaluation (the parent) handles it, stops
         # this process when its batch is written, and prints the one line; a worker never prints a traceback.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        # It was forked with SIGINT blocked (submit), so none arrived before this.
+        ignore_sigint()
     if nice:
         os.nice(nice)      # the writer process: the evaluation comes first when the cores are busy
     _CHILD.update(writer=EpisodeWriter(env, features), scenes=scenes)
@@ -616,8 +616,11 @@ class RecordingsWriter:
             raise ValueError(f"no scene given for {missing}")
         self._names.update(names)
         items = list(zip(traces, names, _metrics_rows(traces, episodes)))
-        self._batches.append(self._pool.submit(_write_batch, self.tmp, items) if self.processes
-                             else _write_batch(self.tmp, items))
+        if self.processes:
+            with sigint_blocked():        # the first submit forks the writer: it starts with SIGINT blocked
+                self._batches.append(self._pool.submit(_write_batch, self.tmp, items))
+        else:
+            self._batches.append(_write_batch(self.tmp, items))
 
     def finish(self, episodes: pd.DataFrame | None) -> pd.DataFrame:
         """Wait for every file, then write and return the index (joined with ``episodes``)."""
