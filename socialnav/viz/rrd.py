@@ -222,34 +222,35 @@ def _rotl(x: int, r: int) -> int:
 
 def xxh32(data: bytes, seed: int = 0) -> int:
     """xxHash32 of ``data`` (the footer checksum of an rrd file)."""
+    p1, p2, m = _P1, _P2, _M32
     n, i = len(data), 0
     if n >= 16:
-        v1, v2, v3, v4 = (seed + _P1 + _P2) & _M32, (seed + _P2) & _M32, seed & _M32, (seed - _P1) & _M32
+        v1, v2, v3, v4 = (seed + p1 + p2) & m, (seed + p2) & m, seed & m, (seed - p1) & m
         for a, b, c, d in struct.iter_unpack("<4I", data[: n - n % 16]):
-            v1 = (v1 + a * _P2) & _M32
-            v1 = ((v1 << 13 | v1 >> 19) & _M32) * _P1 & _M32
-            v2 = (v2 + b * _P2) & _M32
-            v2 = ((v2 << 13 | v2 >> 19) & _M32) * _P1 & _M32
-            v3 = (v3 + c * _P2) & _M32
-            v3 = ((v3 << 13 | v3 >> 19) & _M32) * _P1 & _M32
-            v4 = (v4 + d * _P2) & _M32
-            v4 = ((v4 << 13 | v4 >> 19) & _M32) * _P1 & _M32
+            v1 = (v1 + a * p2) & m
+            v1 = ((v1 << 13 | v1 >> 19) & m) * p1 & m
+            v2 = (v2 + b * p2) & m
+            v2 = ((v2 << 13 | v2 >> 19) & m) * p1 & m
+            v3 = (v3 + c * p2) & m
+            v3 = ((v3 << 13 | v3 >> 19) & m) * p1 & m
+            v4 = (v4 + d * p2) & m
+            v4 = ((v4 << 13 | v4 >> 19) & m) * p1 & m
         i = n - n % 16
-        h = (_rotl(v1, 1) + _rotl(v2, 7) + _rotl(v3, 12) + _rotl(v4, 18)) & _M32
+        h = (_rotl(v1, 1) + _rotl(v2, 7) + _rotl(v3, 12) + _rotl(v4, 18)) & m
     else:
-        h = (seed + _P5) & _M32
-    h = (h + n) & _M32
+        h = (seed + _P5) & m
+    h = (h + n) & m
     while i + 4 <= n:
         (k,) = struct.unpack_from("<I", data, i)
-        h = _rotl((h + k * _P3) & _M32, 17) * _P4 & _M32
+        h = _rotl((h + k * _P3) & m, 17) * _P4 & m
         i += 4
     while i < n:
-        h = _rotl((h + data[i] * _P5) & _M32, 11) * _P1 & _M32
+        h = _rotl((h + data[i] * _P5) & m, 11) * p1 & m
         i += 1
     h ^= h >> 15
-    h = h * _P2 & _M32
+    h = h * p2 & m
     h ^= h >> 13
-    h = h * _P3 & _M32
+    h = h * _P3 & m
     return h ^ (h >> 16)
 
 
