@@ -133,6 +133,7 @@ stages:
       - train.scenes
       - train.max_peds
       - train.device
+      - train.num_threads   # torch threads: another number gives other checkpoint bytes (reductions in another order)
     outs:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true   # an interrupted run resumes from its last checkpoint
@@ -157,7 +158,10 @@ stages:
         - socialnav/io.py
         - socialnav/methods.py
         - socialnav/data/scene.py
+        - socialnav/env/actions.py
         - socialnav/irl/selection.py
+        - socialnav/rl/checkpoint.py
+        - socialnav/rl/networks.py
       params:
         - train.seeds
         - train.select_by
@@ -185,6 +189,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
       - socialnav/control
@@ -237,6 +242,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
       - socialnav/control
@@ -287,6 +293,7 @@ stages:
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
+        - socialnav/irl/selection.py
         - socialnav/rl/checkpoint.py
         - socialnav/rl/networks.py
         - socialnav/control

@@ -25,10 +25,11 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
+from pydantic import ValidationError
 
-from socialnav.config import ConfigError, Params, load_params, run_fingerprint
+from socialnav.config import ConfigError, Params, load_params, parse_yaml, run_fingerprint, validation_message
 from socialnav.errors import InputError
+from socialnav.io import ignore_sigint, sigint_blocked
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
            "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
@@ -48,13 +49,16 @@ def apply_overrides(params: Params, overrides: list[str]) -> Params:
             if not isinstance(node.get(part), dict):
                 raise InputError(f"override {item!r}: unknown section {part!r}")
             node = node[part]
-        node[last] = yaml.safe_load(value)
+        try:
+            node[last] = parse_yaml(value, f"override {key}")
+        except ConfigError as e:
+            raise InputError(str(e)) from None
         if path == ["rl"] and last in ("gamma", "horizon_s") and node[last] is not None:
             node["horizon_s" if last == "gamma" else "gamma"] = None   # one discount replaces the other
     try:
         return Params.model_validate(raw)
-    except Exception as e:  # pydantic ValidationError: name the overrides
-        raise InputError(f"overrides {overrides}: {e}") from None
+    except ValidationError as e:   # name the overrides and the bad keys
+        raise InputError(validation_message(f"overrides {overrides}"[:300], e)) from None
 
 
 def _jobs(variants: list[tuple[str, str]], method: str, seed: int, scenes: str, work: str, datasets: list[str],
@@ -81,7 +85,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
     fs_name = feature_set_name(method)
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     # The demonstrations are computed here, not read from the features stage: a variant may change what
     # they depend on (env.control_every, env.decide_on, features.tau, ...).
     parts, experts = [], []
@@ -148,12 +152,13 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
     if not out.exists():
         out.write_text("\t".join(COLUMNS) + "\n")
     collected = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=ignore_sigint) as pool:
         futures = {}
-        for (_, m, s), names in groups.items():
-            names = sorted(names, key=lambda n: resolved[n].irl.iterations)
-            futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
-                                str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
+        with sigint_blocked():        # the workers are forked here: they start with SIGINT blocked, then ignore it
+            for (_, m, s), names in groups.items():
+                names = sorted(names, key=lambda n: resolved[n].irl.iterations)
+                futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
+                                    str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
         for fut in as_completed(futures):
             v, m, s = futures[fut]
             rows = fut.result()

@@ -51,7 +51,7 @@ STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
     """A parsed scene, or (not parsed yet) the one parsed from the data mirror's .vsp in memory."""
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     if folder.parquet(name).exists():
         return folder.load(name)
     from socialnav.data.fetch import resolve_mirror
@@ -376,8 +376,7 @@ def bench_record(scene: Scene, params: Params, method: str = "potential_field") 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         (root / "scenes").mkdir()
-        scene.to_table().to_parquet(root / "scenes" / f"{scene.name}.parquet")
-        (root / "scenes" / f"{scene.name}.json").write_text(json.dumps(scene.metadata()))
+        ScenesFolder(root / "scenes").save(scene)      # with its sha256 (what evaluate checks)
         times: dict[str, list[float]] = {"none": [], "all": []}
         for rnd in range(2):                       # alternated, so a change in the machine's load hits both
             for mode in ("none", "all"):

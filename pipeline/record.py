@@ -23,12 +23,13 @@ from socialnav.eval.evaluate import evaluate_episode
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
-def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path) -> Scene:
+def find_scene(cfg: EvalConfig, dataset: str, ped: int, scene: str | None, scenes: Path,
+               fps: float | None = None) -> Scene:
     """The scene of ``dataset`` that holds pedestrian ``ped`` (``scene`` if given, else the first with that id)."""
     names = cfg.scenes_of(dataset)
     if scene is not None and scene not in names:
         raise InputError(f"scene {scene!r} is not part of dataset {dataset!r} ({names})")
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=fps)
     for name in [scene] if scene is not None else names:
         s = folder.load(name)
         if np.any(s.ped_ids == ped):
@@ -40,8 +41,10 @@ def checkpoint(method: str, seed: int, models: Path) -> Path | None:
     """The selected checkpoint of ``seed`` (None for a baseline)."""
     if not is_learned(method):
         return None
+    from socialnav.irl.selection import verified_checkpoints
+
     trained = MethodModels(Path(models), method)
-    return Selection.read(trained.selection, method).checkpoints(trained.runs, [seed])[seed]
+    return verified_checkpoints(Selection.read(trained.selection, method), trained.runs, [seed])[seed]
 
 
 def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[str, int]:
@@ -49,7 +52,7 @@ def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[
     from socialnav.viz.scene_layer import write_scene_layers
 
     params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
-    folder = ScenesFolder(Path(scenes))
+    folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     sizes = write_scene_layers(Path(out), [folder.load(n) for n in params.eval.datasets[dataset]], params.env)
     for name, size in sizes.items():
         print(f"{Path(out) / name}: {size / 1e6:.1f} MB")
@@ -63,7 +66,7 @@ def run(params: Params, method: str, dataset: str, ped: int, seed: int, scene: s
 
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
-    sc = find_scene(params.eval, dataset, ped, scene, Path(scenes))
+    sc = find_scene(params.eval, dataset, ped, scene, Path(scenes), params.data.fps)
     trace = evaluate_episode(method, dataset, sc, ped, seed, checkpoint(method, seed, Path(models)),
                              env=params.env, features=params.features, baselines=params.baselines,
                              device=params.train.device)

@@ -19,7 +19,7 @@ from tqdm import tqdm
 from socialnav.artifacts import RunFolder, TrainTimings
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.io import ensure_writable_dir
+from socialnav.io import ensure_writable_dir, remove_stale_temps
 from socialnav.runs import build_trainer, load_training_data, train_run
 
 
@@ -38,6 +38,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
     scene, expert = load_training_data(params, method, Path(scenes), Path(features))
     ensure_writable_dir(out, "the run folder")   # inputs good: check the output before minutes of work
+    remove_stale_temps(RunFolder(Path(out)).checkpoints_dir)   # checkpoints half-written by a killed run
     if timings is not None:
         ensure_writable_dir(Path(timings).parent, "the training timings")
     trainer = build_trainer(params, method, scene, expert, seed)

@@ -24,7 +24,7 @@ import numpy as np
 import torch
 
 from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
-from socialnav.config import Params, run_fingerprint
+from socialnav.config import TRAIN_RUN_KEYS, Params, run_fingerprint
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
@@ -77,7 +77,7 @@ def load_training_data(params: Params, method: str, scenes: Path, features: Path
     """
     fs_name = feature_set_name(method)
     cfg = params.train
-    scene_folder, feature_folder = ScenesFolder(Path(scenes)), FeaturesFolder(Path(features))
+    scene_folder, feature_folder = ScenesFolder(Path(scenes), fps=params.data.fps), FeaturesFolder(Path(features))
     parts, experts = [], []
     for name in cfg.scenes:
         scene = scene_folder.load(name)
@@ -85,7 +85,10 @@ def load_training_data(params: Params, method: str, scenes: Path, features: Path
         expert = load_expert(expert_path).first(cfg.max_peds)
         if expert.scene != name:
             raise InputError(f"{expert_path}: expert of scene {expert.scene!r}, expected {name!r}")
-        if expert.scene_sha256 is not None and expert.scene_sha256 != scene_folder.sha256(name):
+        if expert.scene_sha256 is None:
+            raise InputError(f"{expert_path}: records no sha256 of the scene it was computed from (written by an "
+                             "older socialnav? rerun `socialnav features`)")
+        if expert.scene_sha256 != scene_folder.sha256(name):
             raise InputError(f"{expert_path}: computed from another {scene_folder.parquet(name)} (sha256 differs; "
                              "stale features? rerun `socialnav features`)")
         env = EnvParams.from_config(params.env, scene.fps)
@@ -120,6 +123,7 @@ def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: Run
     caller holds the run folder's lock.
     """
     fp = run_fingerprint(params, method, seed)
+    run.summary_path.unlink(missing_ok=True)   # run.json says the run is complete (select refuses one without it)
     rows, resumed_from = train(trainer, params.irl.iterations, run, method=method, seed=seed, fingerprint=fp,
                                progress=progress, timings=timings)
     # Which iteration is kept is the `select` stage's business (train.select_by, selected.json), not the run's.
@@ -130,7 +134,7 @@ def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: Run
         "params": {
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
             "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
-            "train": params.train.model_dump(mode="json", include={"scenes", "max_peds", "device"}),
+            "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
         },
         "fingerprint": fp,
     }

@@ -21,10 +21,14 @@ PARAMS = {
     "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32},
     "rl": {"hidden": 32, "n_steps": 4},
 }
-# sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run.
+# sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run. History of these digests (each
+# move with its reason; the trained weights, rows and draws were bit-identical through all of them):
+# - a24a8a1b / 6372005e: first pinned;
+# - issue 22: the history's solver_* column names and the fingerprint's layout version;
+# - issue 23: the run fingerprint each checkpoint stores also holds train.num_threads.
 DIGESTS = {
-    "irl_risk": "70dc47408481442eb34ea1f06ecd3c4d043b082d5bdef4054ee8e10a39011e0c",
-    "rl_risk": "bd66e8516bcef77fae35eeeceb6a10ac2a86a1c51171b235f684efaecd924dba",
+    "irl_risk": "601ae2632b80562464e748c74c3d1f043a912a781b21009d657ff9884191fb33",
+    "rl_risk": "37cc727cc00ccdb3a532f1f34889b2f0abb55f7cabfdc6f502854ede2ee3e73d",
 }
 
 

@@ -3,7 +3,6 @@ recording; deterministic, atomic, small; the index; the scene layer; the `record
 
 from __future__ import annotations
 
-import json
 import re
 import subprocess
 import sys
@@ -13,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
@@ -29,7 +29,9 @@ RERUN = Path(sys.executable).parent / "rerun"
 
 
 def rerun_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=60)
+    from socialnav.viz.rrd import rerun_env  # Rerun's usage analytics off
+
+    return subprocess.run([str(RERUN), *args], capture_output=True, text=True, timeout=60, env=rerun_env())
 
 
 def chunks(path: Path) -> dict[str, set[str]]:
@@ -116,10 +118,14 @@ def test_episode_file_holds_only_its_episode_in_the_scenes_recording(tmp_path, s
 
 
 def test_same_episode_same_content(tmp_path, scene, params):
-    # Row ids and chunk ids are fresh on every write, so the bytes differ; the data must not.
+    # Row and chunk ids come from the file name (socialnav.viz.rrd): same name, same bytes; another name,
+    # the same data under other ids.
     (tr,) = traces_for(scene, params, "keep_course", cols=(1,))
     write_recording(tmp_path / "a.rrd", scene, tr, params.env, params.features)
     write_recording(tmp_path / "b.rrd", scene, tr, params.env, params.features)
+    (tmp_path / "same").mkdir()
+    write_recording(tmp_path / "same" / "a.rrd", scene, tr, params.env, params.features)
+    assert (tmp_path / "a.rrd").read_bytes() == (tmp_path / "same" / "a.rrd").read_bytes()
     assert rerun_cli("rrd", "compare", str(tmp_path / "a.rrd"), str(tmp_path / "b.rrd")).returncode == 0
     (other,) = traces_for(scene, params, "keep_course", cols=(2,))
     write_recording(tmp_path / "c.rrd", scene, other, params.env, params.features)
@@ -251,9 +257,7 @@ def test_record_command(tmp_path, scene, params):
     from socialnav.errors import InputError
 
     scenes = tmp_path / "scenes"
-    scenes.mkdir()
-    scene.to_table().to_parquet(scenes / "students001.parquet")
-    (scenes / "students001.json").write_text(json.dumps(scene.metadata()))
+    ScenesFolder(scenes).save(scene)
     path = record.run(params, method="keep_course", dataset="students001", ped=2, seed=0, scene=None,
                       scenes=scenes, models=tmp_path / "models", out=tmp_path / "out")
     assert path.name == "keep_course__students001__seed0__students001__ped2.rrd"
