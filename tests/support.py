@@ -83,8 +83,8 @@ def write_trained_run(runs: Path, method: str, seed: int, svf_diff: list[float],
     policy, reward = PolicyNet(dim, hidden), RewardNet(dim + 2, hidden // 2)
     goals = [0.1] * len(svf_diff) if goal_rate is None else goal_rate
     rows = [{"iteration": k, "svf_diff": float(v), "mean_return": -float(v), "goal_rate": float(g),
-             "collision_rate": 0.1, "timeout_rate": 0.5, "a2c_policy_loss": 0.1, "a2c_value_loss": 0.2,
-             "a2c_entropy": 3.5} for k, (v, g) in enumerate(zip(svf_diff, goals))]
+             "collision_rate": 0.1, "timeout_rate": 0.5, "solver_policy_loss": 0.1, "solver_value_loss": 0.2,
+             "solver_entropy": 3.5} for k, (v, g) in enumerate(zip(svf_diff, goals))]
     for row in rows:
         save_checkpoint(run.checkpoint(row["iteration"]), {
             "format": FORMAT, "method": method, "seed": seed, "feature_set": fs,
