@@ -18,6 +18,7 @@ import io
 import json
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -124,6 +125,17 @@ class Scene:
         object.__setattr__(self, "by_first", np.argsort(first, kind="stable"))
         object.__setattr__(self, "by_last", np.argsort(last, kind="stable"))
         object.__setattr__(self, "bounds", bounds)
+
+    @cached_property
+    def ped_major_positions(self) -> np.ndarray:
+        """``[P, T, 2]`` float32: ``positions`` pedestrian by pedestrian, so a pedestrian's consecutive frames are
+        adjacent in memory (the environment reads a few pedestrians over a few frames at a time)."""
+        return np.ascontiguousarray(self.positions.transpose(1, 0, 2))
+
+    @cached_property
+    def ped_major_velocities(self) -> np.ndarray:
+        """``[P, T, 2]`` float32: ``velocities`` pedestrian by pedestrian."""
+        return np.ascontiguousarray(self.velocities.transpose(1, 0, 2))
 
     @property
     def n_frames(self) -> int:

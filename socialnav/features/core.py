@@ -123,7 +123,22 @@ def goal_block(obs: Observation) -> np.ndarray:
 
 
 def risk_block(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
-    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, docs/method.md §3 worked cases).
+    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, docs/method.md §3 worked cases); see
+    :func:`risk_bins`."""
+    any_high, any_mid_or_high = risk_bins(pairs, cfg)
+    out = np.stack([any_high, any_mid_or_high & ~any_high, ~any_mid_or_high], axis=2)
+    return out.reshape(pairs.B, N_RISK_BINS * len(RISK_LEVELS)).astype(np.uint8)
+
+
+def risk_bin_levels(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
+    """``[B, 16]`` int8 risk level of each bin (0 high, 1 medium, 2 low: the argmax of :func:`risk_block`)."""
+    any_high, any_mid_or_high = risk_bins(pairs, cfg)
+    return (2 - any_mid_or_high.astype(np.int8) - any_high.astype(np.int8)).astype(np.int8)
+
+
+def risk_bins(pairs: Pairs, cfg: FeaturesConfig) -> tuple[np.ndarray, np.ndarray]:
+    """``(any_high, any_medium_or_high)``, each ``[B, 16]`` bool: which bins hold a high-risk pedestrian, and one
+    that is not low.
 
     p_ap = p_a − p_p, o_ap = û(v_p) − û(v_a), α = ∠(p_ap, o_ap). With dot = p_ap·o_ap and
     cross = p_ap × o_ap: α < 90° ⟺ dot > 0, and tan(α)·‖p_ap‖ < τ ⟺ |cross|·‖p_ap‖ < τ·dot,
@@ -144,10 +159,7 @@ def risk_block(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
     o_zero = (ox * ox + oy * oy) < cfg.speed_eps ** 2
     high = ~o_zero & (dot > 0) & (cross * pairs.dist < cfg.tau * dot)
     low = ~o_zero & (dot < 0)
-    any_high = binned_count(pairs, bins, high, 16) > 0
-    any_mid_or_high = binned_count(pairs, bins, ~low, 16) > 0
-    out = np.stack([any_high, any_mid_or_high & ~any_high, ~any_mid_or_high], axis=2)
-    return out.reshape(pairs.B, N_RISK_BINS * len(RISK_LEVELS)).astype(np.uint8)
+    return binned_count(pairs, bins, high, 16) > 0, binned_count(pairs, bins, ~low, 16) > 0
 
 
 def speed_block(obs: Observation, v_max: float) -> np.ndarray:

@@ -24,7 +24,7 @@ import numpy as np
 from socialnav.config import FeaturesConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvState, HeldMotion, Observation
-from socialnav.features.core import N_RISK_BINS, RISK_LEVELS, FeatureSet, Pairs, risk_block, risk_levels
+from socialnav.features.core import N_RISK_BINS, RISK_LEVELS, FeatureSet, Pairs, risk_bin_levels, risk_levels
 
 HIGH = RISK_LEVELS.index("high")
 _MARGIN = 1e-3   # m: absorbs float32 rounding when pedestrians out of reach are skipped
@@ -65,7 +65,7 @@ class RiskEvents:
         idx = np.flatnonzero(~s.done)
         if m <= 0 or idx.size == 0:
             return fired
-        T, P = scene.n_frames, scene.n_peds
+        T = scene.n_frames
         r2 = self.cfg.r2
         f0, col, p0, stride = s.frame[idx], s.col[idx], s.pos[idx], motion.stride[idx]
         reach = r2 + m * stride + _MARGIN                                                # [n]
@@ -96,12 +96,13 @@ class RiskEvents:
         speed = np.concatenate([s.speed[None], motion.speed[:m]])
         ep = idx[row]
         at = f0[row][:, None] + np.arange(k)                                              # [M, k]
-        cell = np.minimum(at, T - 1) * P + c[:, None]
-        present = scene.present.reshape(-1)[cell] & (at < T)
-        rel = scene.positions.reshape(-1, 2)[cell] - pos[:, ep].transpose(1, 0, 2).astype(np.float32)
+        present = (at >= scene.first[c][:, None]) & (at <= scene.last[c][:, None])       # a span per pedestrian
+        cell = c[:, None] * T + np.minimum(at, T - 1)                                    # [column, frame]: adjacent
+        rel = scene.ped_major_positions.reshape(-1, 2)[cell] - pos[:, ep].transpose(1, 0, 2).astype(np.float32)
         d2 = rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1]
         pair, j = np.nonzero(present & (d2 <= np.float32(r2 * r2)))
-        pairs = Pairs.build(k * B, j * B + ep[pair], rel[pair, j], scene.velocities.reshape(-1, 2)[cell[pair, j]],
+        cell = cell[pair, j]
+        pairs = Pairs.build(k * B, j * B + ep[pair], rel[pair, j], scene.ped_major_velocities.reshape(-1, 2)[cell],
                             d2[pair, j], heading.reshape(-1), speed.reshape(-1))
-        levels = risk_block(pairs, self.cfg).reshape(k, B, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=3)
+        levels = risk_bin_levels(pairs, self.cfg).reshape(k, B, N_RISK_BINS)
         return self.fires(levels[1:], levels[0][None])
