@@ -29,7 +29,7 @@ from pydantic import ValidationError
 
 from socialnav.config import ConfigError, Params, load_params, parse_yaml, run_fingerprint, validation_message
 from socialnav.errors import InputError
-from socialnav.io import ignore_sigint, sigint_blocked
+from socialnav.io import atomic_path, ignore_sigint, sigint_blocked
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
            "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
@@ -205,3 +205,33 @@ def markdown(table: pd.DataFrame, variants: list[str] | None = None) -> str:
             cells.append(f"{t['train_s'].astype(float).mean():.0f}")
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def budget_figure(table: pd.DataFrame, variants: list[str] | None, dataset: str, out: Path) -> None:
+    """Success on ``dataset`` against training time (mean over seeds, ± sd both ways), one line per method through
+    its variants in order (e.g. 1x, 3x, 10x the budget)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    order = variants or list(dict.fromkeys(table["variant"]))
+    t = table[(table["dataset"] == dataset) & table["variant"].isin(order)]
+    if t.empty:
+        raise InputError(f"no rows of {order} on {dataset} to draw")
+    fig = Figure(figsize=(6.0, 4.0), dpi=110, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    for method, rows in t.groupby("method", sort=False):
+        g = rows.groupby("variant")[["train_s", "success"]].agg(["mean", "std"]).reindex(
+            [v for v in order if v in set(rows["variant"])])
+        ax.errorbar(g[("train_s", "mean")] / 60, g[("success", "mean")], xerr=g[("train_s", "std")] / 60,
+                    yerr=g[("success", "std")], marker="o", capsize=3, label=method)
+        for v, x, y in zip(g.index, g[("train_s", "mean")] / 60, g[("success", "mean")]):
+            ax.annotate(v, (x, y), textcoords="offset points", xytext=(4, -10), fontsize=7)
+    ax.set_xscale("log")
+    ax.set_xlabel("training time per seed (min, one core; log scale)")
+    ax.set_ylabel(f"success on {dataset} (mean ± sd over seeds)")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", metadata={"Software": None})

@@ -373,6 +373,8 @@ def ablate(
     max_eval_peds: Optional[int] = typer.Option(None, help="evaluate only the first N pedestrians per scene"),
     table: bool = typer.Option(False, "--table", help="run nothing: print --out as a markdown table (mean ± sd "
                                "over seeds), variants in the order of --variants"),
+    plot: Optional[Path] = typer.Option(None, help="run nothing: draw --out's success on --dataset against training "
+                                        "time per method, one point per variant (PNG)"),
     params: Path = ParamsOpt,
 ) -> None:
     """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
@@ -393,13 +395,18 @@ def ablate(
         spec = {k: v for k, v in spec.items() if not only or k in only}
     else:
         spec = {"base": list(set_ or [])}
-    if table:
+    if table or plot is not None:
         import pandas as pd
 
         if not out.is_file():
             _fail(f"{out}: no ablation results (run `socialnav ablate` first)")
         rows = pd.read_csv(out, sep="\t")
-        typer.echo(stage.markdown(rows, [v for v in spec if v in set(rows["variant"])] if variants else None))
+        order = [v for v in spec if v in set(rows["variant"])] if variants else None
+        if plot is not None:
+            _run(stage.budget_figure, rows, order, dataset[0], plot)
+            typer.echo(f"{plot}: success on {dataset[0]} against training time")
+        if table:
+            typer.echo(stage.markdown(rows, order))
         return
     result = _run(stage.run, params, spec, method, seed, scenes, work, out, dataset, workers, max_eval_peds)
     typer.echo(stage.summary(result).to_string(float_format=lambda x: f"{x:.3f}"))

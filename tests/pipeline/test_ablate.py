@@ -58,3 +58,17 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
     r = CliRunner().invoke(app, [str(a) for a in ["ablate", "--variants", variants, "--out", out, "--table",
                                                    "--params", params]])
     assert r.exit_code == 0 and "| k5 | irl_risk | 2 |" in r.output
+
+
+def test_the_budget_figure(tmp_path):
+    from pipeline.ablate import budget_figure
+    from socialnav.errors import InputError
+
+    rows = pd.DataFrame([{"variant": v, "method": m, "seed": s, "dataset": "students001", "success": 0.1 * i + 0.01 * s,
+                          "train_s": 60.0 * 3 ** i} for i, v in enumerate(["b1", "b3", "b10"])
+                         for m in ("irl_risk", "rl_risk") for s in range(3)])
+    budget_figure(rows, ["b1", "b3", "b10"], "students001", tmp_path / "b.png")
+    assert (tmp_path / "b.png").read_bytes().startswith(b"\x89PNG")
+    with pytest.raises(InputError, match="no rows"):
+        budget_figure(rows, ["b1"], "zara", tmp_path / "z.png")
+    assert not (tmp_path / "z.png").exists()
