@@ -14,6 +14,7 @@ recording id, so the viewer pools them: the methods overlaid on the same episode
 from __future__ import annotations
 
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -140,21 +141,29 @@ def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed:
         recordings: Path, print_only: bool = False, screenshot: Path | None = None, frame: int | None = None,
         layout_dir: Path | None = None) -> int:
     """Open the viewer (or, ``print_only``, print its command; ``screenshot``, save a headless PNG); its exit code."""
+    from socialnav.viz.rrd import rerun_env
     from socialnav.viz.view import screenshot as take_screenshot
     from socialnav.viz.view import viewer_command
 
     params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
-    files, rows = prepare(recordings, dataset, ped, methods, seed, scene, layout_dir)
-    cmd = viewer_command(files)
-    shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
-    if screenshot is not None:
-        span = _span(rows)
-        at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
-        take_screenshot(files, Path(screenshot), at)
-        print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
-        return 0
-    print(shlex.join(cmd))
-    if print_only:
-        return 0
-    print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
-    return subprocess.call(cmd)
+    own = layout_dir is None and not print_only       # a folder of this run's own, removed when the viewer ends
+    folder = layout_dir if layout_dir is not None else new_layout_dir()
+    try:
+        files, rows = prepare(recordings, dataset, ped, methods, seed, scene, folder)
+        cmd = viewer_command(files)
+        shown = ", ".join(f"{r.method} seed {r.seed}" for r in rows.itertuples())
+        if screenshot is not None:
+            span = _span(rows)
+            at = frame if frame is not None else (0 if span is None else (span[0] + span[1]) // 2)
+            take_screenshot(files, Path(screenshot), at)
+            print(f"{screenshot}: pedestrian {ped} of {rows['scene'].iloc[0]} at frame {at}: {shown}")
+            return 0
+        # What the project runs: analytics off (CI=1, socialnav.viz.rrd.rerun_env), bound to 127.0.0.1.
+        print("CI=1 " + shlex.join(cmd))
+        if print_only:
+            return 0
+        print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
+        return subprocess.call(cmd, env=rerun_env())
+    finally:
+        if own:
+            shutil.rmtree(folder, ignore_errors=True)
