@@ -109,3 +109,13 @@ tau_018:               # half the apparent-safety threshold of "high" risk: 15.6
   - features.tau=0.18
 tau_012:               # a third of it: 10.3% high, near the authors' own expert files (11.7%)
   - features.tau=0.12
+il:                    # the defaults: the imitation learners (issue 24) next to irl_risk, same features, budget, schedule
+  []
+airl_fu:               # AIRL's policy reward exactly log D - log(1 - D) (entropy weight 1) with unbounded g, h (Fu et al.)
+  - airl.reward_output=linear
+  - airl.entropy_weight=1.0
+  - airl.disc_lr=0.01
+gail_logit:            # GAIL's policy reward log D - log(1 - D) instead of -log(1 - D)
+  - gail.reward=logit
+il_goal_rate:          # irl_risk kept by the training goal rate, the rule gail_risk and airl_risk use (the same runs as il)
+  - train.select_by=goal_rate

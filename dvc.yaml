@@ -110,6 +110,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
+      - socialnav/il
       - socialnav/irl/expert.py
       - socialnav/irl/medirl.py
       - socialnav/irl/svf.py
@@ -130,6 +131,9 @@ stages:
       - features.terminal_features
       - irl
       - rl
+      - bc     # the trainers of bc_*, gail_*, airl_* (socialnav/il); irl is MEDIRL's and rl_risk's
+      - gail
+      - airl
       - train.scenes
       - train.max_peds
       - train.device
@@ -328,6 +332,9 @@ stages:
       - features
       - irl
       - rl
+      - bc
+      - gail
+      - airl
       - train
       - baselines
       - eval

@@ -108,14 +108,43 @@ rl:
   collision_reward: -1.0     # rl_risk baseline: reward at a collision
   progress_reward: 1.0       # rl_risk baseline: reward per metre of decrease of distance to the goal (docs/method.md §4: 0.001, too weak)
 
+bc:                          # behaviour cloning, bc_risk / bc_risk_ext (socialnav/il/bc.py): cross-entropy on the policy's action head
+  epochs: 30                 # most epochs over the demonstrations (one checkpoint each; early stopping may end sooner)
+  batch_size: 256            # decisions per minibatch
+  lr: 1.0e-3                 # Adam learning rate
+  holdout: 0.2               # fraction of the training pedestrians held out (drawn by the seed) for early stopping, [0, 1)
+  patience: 5                # stop after this many epochs without a lower held-out loss
+
+gail:                        # GAIL, gail_risk (socialnav/il/adversarial.py): state-only discriminator D(s), policy by rl.solver
+  iterations: 10             # iterations: solver updates, then sampled agent rollouts, then discriminator steps
+  rl_updates_per_iter: 60    # policy-solver updates per iteration (as irl.rl_updates_per_iter)
+  disc_hidden: 256           # discriminator hidden units
+  disc_lr: 0.01              # Adam learning rate of the discriminator
+  disc_steps: 10             # discriminator gradient steps per iteration (full batch)
+  disc_l2: 0.0               # L2 penalty on the discriminator's weights
+  reward: positive           # policy reward of a reached state: positive = -log(1 - D) >= 0 | logit = log D - log(1 - D)
+  agent_rollouts: 1          # sampled rollouts of every training pedestrian per iteration (the agent's samples)
+
+airl:                        # AIRL, airl_risk (socialnav/il/adversarial.py): f = g(s) + gamma h(s') - h(s), g is the learned reward
+  iterations: 10             # iterations: solver updates, then sampled agent rollouts, then discriminator steps
+  rl_updates_per_iter: 60    # policy-solver updates per iteration (as irl.rl_updates_per_iter)
+  reward_hidden: 256         # hidden units of g(s), the learned reward (recorded like MEDIRL's)
+  shaping_hidden: 256        # hidden units of the shaping term h(s)
+  reward_output: tanh        # output of g and h: tanh (bounded in (-1, 1) like irl's reward) | linear (unbounded, Fu et al.)
+  disc_lr: 1.0e-3            # Adam learning rate of g and h
+  disc_steps: 10             # discriminator gradient steps per iteration (full batch)
+  disc_l2: 0.0               # L2 penalty on the weights of g and h
+  entropy_weight: 0.1        # weight w of -log pi(a|s) in the policy's reward f - w log pi: 1 = log D - log(1 - D) (Fu et al.); 0 = f alone (docs/results.md)
+  agent_rollouts: 1          # sampled rollouts of every training pedestrian per iteration (the agent's transitions)
+
 train:
   scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)
-  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext]  # learned methods
+  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, bc_risk, gail_risk, airl_risk]  # learned methods (bc_*, gail_*, airl_*: the imitation learners, socialnav/il)
   seeds: [0, 1, 2]           # seeds to train: learned-method intervals are across seeds and episodes (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
-  select_by: svf_diff        # checkpoint kept per seed: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate)
+  select_by: svf_diff        # checkpoint kept per seed of irl_*, rl_risk: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate); bc_*: lowest held-out loss, gail_*/airl_*: goal_rate (their own rules)
 
 baselines:
   potential_field:

@@ -6,9 +6,11 @@ Not a DVC stage: a research tool for choosing defaults (docs/results.md, "Ablati
 1. the variant is params.yaml with ``--set section.key=value`` overrides (validated like params.yaml);
 2. the expert demonstrations of ``train.scenes`` are computed in the worker (≈ 1 s), so a
    variant may change anything that the features depend on (env.control_every, …);
-3. the method is trained for ``irl.iterations`` into ``<work>/<variant>/<method>/seeds/seed_<k>``
-   (``socialnav.artifacts.MethodModels``), and the iteration is selected by ``train.select_by``,
-   as the `select` stage does (``socialnav.irl.selection``);
+3. the method is trained by its trainer (``socialnav.runs.build_trainer``: MEDIRL, BC, GAIL, AIRL) for its
+   budget (``irl.iterations``, ``bc.epochs``, ...: ``socialnav.config.iterations_of``) into
+   ``<work>/<fingerprint>/<method>/seeds/seed_<k>`` (``socialnav.artifacts.MethodModels``), and the iteration
+   is selected by the method's rule (``train.select_by`` or its own), as the `select` stage does
+   (``socialnav.irl.selection``);
 4. the selected policy is evaluated on the chosen evaluation datasets (no drift, no
    recordings): goal-reaching rate, collision rate, orientation change (deg/step).
 
@@ -27,7 +29,7 @@ import numpy as np
 import pandas as pd
 from pydantic import ValidationError
 
-from socialnav.config import ConfigError, Params, load_params, parse_yaml, run_fingerprint, validation_message
+from socialnav.config import ConfigError, Params, iterations_of, load_params, parse_yaml, run_fingerprint, validation_message
 from socialnav.errors import InputError
 from socialnav.io import ignore_sigint, sigint_blocked
 
@@ -77,7 +79,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     from socialnav.eval.evaluate import evaluate_method
     from socialnav.features.core import make_feature_set
     from socialnav.irl.expert import ExpertData, training_set
-    from socialnav.irl.selection import best_row
+    from socialnav.irl.selection import best_row, rule
     from socialnav.irl.svf import collect_states
     from socialnav.methods import method_spec
     from socialnav.runs import build_trainer, feature_set_name, train_run
@@ -102,17 +104,18 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     t0 = time.perf_counter()
     trainer = build_trainer(params, method, scene, expert, seed)
     # Runs are kept by what determines them, not by variant: variants that differ only in how a checkpoint is
-    # selected or evaluated share their training (and a longer irl.iterations extends a run).
+    # selected or evaluated share their training (and a longer budget, irl.iterations ..., extends a run).
     run_dir = MethodModels(Path(work) / run_fingerprint(params, method, seed), method).run(seed)
     wall: dict[int, float] = {}
     with run_dir.lock():
         rows, resumed_from, _ = train_run(params, method, seed, trainer, run_dir, timings=wall)
-    # The run's training time over its iterations 0 … irl.iterations, whichever process ran them.
+    # The run's training time over its iterations 0 … its budget, whichever process ran them.
+    iterations = iterations_of(params, method)
     timing = TrainTimings(run_dir.path.parent / f"{run_dir.path.name}.timings.json").add(
         wall, resumed_from=resumed_from, process_s=time.perf_counter() - t0, num_threads=1)["iterations_s"]
-    train_s = sum(v for k, v in timing.items() if int(k) <= params.irl.iterations)
-    rows = [r for r in rows if r["iteration"] <= params.irl.iterations]   # a shared run may be longer already
-    best = best_row(rows, params.train.select_by)
+    train_s = sum(v for k, v in timing.items() if int(k) <= iterations)
+    rows = [r for r in rows if r["iteration"] <= iterations]   # a shared run may be longer already
+    best = best_row(rows, rule(method, params.train.select_by))
     cfg = params.eval.model_copy(update={"max_peds": max_eval_peds})
     result = []
     for dataset in datasets:
@@ -140,8 +143,8 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
         unknown = [d for d in datasets if d not in p.eval.datasets]
         if unknown:
             raise InputError(f"variant {name}: unknown dataset(s) {unknown}; eval.datasets has {list(p.eval.datasets)}")
-    # Variants whose training is the same (they differ in irl.iterations, selection or evaluation only) share one
-    # run folder: one worker takes them in order of irl.iterations, extending the run as it goes.
+    # Variants whose training is the same (they differ in the budget, selection or evaluation only) share one
+    # run folder: one worker takes them in order of their budget, extending the run as it goes.
     groups: dict[tuple, list[str]] = {}
     for name, p in resolved.items():
         for m in methods:
@@ -156,7 +159,7 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
         futures = {}
         with sigint_blocked():        # the workers are forked here: they start with SIGINT blocked, then ignore it
             for (_, m, s), names in groups.items():
-                names = sorted(names, key=lambda n: resolved[n].irl.iterations)
+                names = sorted(names, key=lambda n: iterations_of(resolved[n], m))
                 futures[pool.submit(_jobs, [(resolved[v].model_dump_json(by_alias=True), v) for v in names], m, s,
                                     str(scenes), str(work), datasets, max_eval_peds)] = (", ".join(names), m, s)
         for fut in as_completed(futures):

@@ -1,6 +1,7 @@
 """Stage `select`: for each seed of a method, the iteration to evaluate (``socialnav.irl.selection``).
 
-Reads params section train (seeds, select_by); inputs ``<runs>/seed_<k>/``: ``run.json``, every checkpoint
+Reads params section train (seeds, select_by: the rule of irl_* and rl_risk; bc, gail and airl have their
+own, ``socialnav.irl.selection.rule``); inputs ``<runs>/seed_<k>/``: ``run.json``, every checkpoint
 (the history rows come from them) and ``history.tsv`` (which must agree); a run that is incomplete, of
 another method or seed, mixed or edited is refused (``socialnav.irl.selection``). Writes ``out``
 (``selected.json``, ``socialnav.artifacts.Selection``)::
@@ -18,15 +19,16 @@ from pathlib import Path
 from socialnav.artifacts import Selection, run_folder
 from socialnav.config import LEARNED_METHODS, Params
 from socialnav.errors import InputError
-from socialnav.irl.selection import select
+from socialnav.irl.selection import rule, select
 
 
 def run(params: Params, method: str, runs: Path, out: Path) -> Selection:
     train = params.train
     if method not in LEARNED_METHODS:
         raise InputError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
-    selection = select(method, {k: run_folder(runs, k) for k in train.seeds}, train.select_by)
+    by = rule(method, train.select_by)
+    selection = select(method, {k: run_folder(runs, k) for k in train.seeds}, by)
     selection.write(out)
     chosen = ", ".join(f"seed {k}: iteration {c.iteration}" for k, c in selection.seeds.items())
-    print(f"{method} ({train.select_by}): {chosen}; best seed {selection.best_seed} -> {out}")
+    print(f"{method} ({by}): {chosen}; best seed {selection.best_seed} -> {out}")
     return selection

@@ -1,6 +1,7 @@
-"""Stage `train`: one learned method and seed on the training scene (deterministic MEDIRL or the RL baseline).
+"""Stage `train`: one learned method and seed on the training scene (MEDIRL, the RL baseline, BC, GAIL or AIRL).
 
-Reads params sections env, features, irl, rl, train; inputs ``<scenes>/<s>.parquet`` and
+Reads params sections env, features, rl, train and the method's trainer's (irl, bc, gail or airl:
+``socialnav.runs.build_trainer``); inputs ``<scenes>/<s>.parquet`` and
 ``<features>/<feature_set>/<s>.npz`` of every training scene s (``train.scenes``, pooled
 demonstrations when there are several: ``socialnav.irl.expert.training_set``); writes the run folder ``<out>/``
 (``socialnav.artifacts.RunFolder``): ``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every
@@ -17,7 +18,7 @@ import torch
 from tqdm import tqdm
 
 from socialnav.artifacts import RunFolder, TrainTimings
-from socialnav.config import Params
+from socialnav.config import Params, iterations_of
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, remove_stale_temps
 from socialnav.runs import build_trainer, load_training_data, train_run
@@ -43,7 +44,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
         ensure_writable_dir(Path(timings).parent, "the training timings")
     trainer = build_trainer(params, method, scene, expert, seed)
     run_dir = RunFolder(Path(out))
-    bar = tqdm(total=params.irl.iterations + 1, desc=f"{method} seed {seed}", unit="iter")
+    bar = tqdm(total=iterations_of(params, method) + 1, desc=f"{method} seed {seed}", unit="iter")
 
     def progress(row: dict) -> None:
         bar.update(1)

@@ -39,7 +39,7 @@ from socialnav.io import Staged, atomic_path, read_verified_zip, sha256_file, wr
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
 
-SELECT_BY = ("svf_diff", "goal_rate")
+SELECT_BY = ("svf_diff", "goal_rate", "bc_val_loss")   # socialnav.irl.selection
 # The columns every trainer writes (the policy solver's losses under neutral names: A2C's or PPO's); a trainer may
 # add its own after them (the same in every row). No timings: same run, same bytes.
 HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",

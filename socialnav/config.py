@@ -378,6 +378,56 @@ class RlConfig(Section):
         return max(0.0, 1.0 - decision_dt / self.horizon_s)
 
 
+class BcConfig(Section):
+    """Behaviour cloning, ``bc_*`` (socialnav.il.bc): cross-entropy on the policy's action head."""
+
+    epochs: int = Field(30, ge=1, description="most training epochs over the demonstrations (one checkpoint each)")
+    batch_size: int = Field(256, ge=1, description="decisions per minibatch")
+    lr: float = Field(1e-3, gt=0, description="Adam learning rate")
+    holdout: float = Field(0.2, ge=0, lt=1, description="fraction of the training pedestrians held out (drawn by "
+                           "the seed) for the early-stopping loss; 0: no held-out set (the training loss instead)")
+    patience: int = Field(5, ge=1, description="stop after this many epochs without a lower held-out loss")
+
+
+class GailConfig(Section):
+    """GAIL, ``gail_*`` (socialnav.il.adversarial, Ho & Ermon 2016): a state-only discriminator D(s)."""
+
+    iterations: int = Field(10, ge=1, description="iterations: solver updates, then agent rollouts, then "
+                            "discriminator steps")
+    rl_updates_per_iter: int = Field(60, ge=0, description="policy-solver updates (rl.solver) per iteration")
+    disc_hidden: int = Field(256, ge=1, description="discriminator hidden units")
+    disc_lr: float = Field(0.01, gt=0, description="Adam learning rate of the discriminator")
+    disc_steps: int = Field(10, ge=1, description="discriminator gradient steps per iteration (full batch)")
+    disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the discriminator's weights")
+    reward: Literal["positive", "logit"] = Field(
+        "positive", description="policy reward of a reached state: positive = -log(1 - D) (>= 0; states only the "
+        "agent visits pay ~0); logit = log D - log(1 - D) (they pay < 0, which can trap the agent before the states "
+        "between its start and the expert's, socialnav.il.adversarial)")
+    agent_rollouts: int = Field(1, ge=1, description="sampled lock-step rollouts of every training pedestrian per "
+                                "iteration: the agent's samples for the discriminator")
+
+
+class AirlConfig(Section):
+    """AIRL, ``airl_*`` (socialnav.il.adversarial, Fu et al. 2018): f = g(s) + gamma h(s') - h(s)."""
+
+    iterations: int = Field(10, ge=1, description="iterations: solver updates, then agent rollouts, then "
+                            "discriminator steps")
+    rl_updates_per_iter: int = Field(60, ge=0, description="policy-solver updates (rl.solver) per iteration")
+    reward_hidden: int = Field(256, ge=1, description="hidden units of g(s), the learned reward")
+    shaping_hidden: int = Field(256, ge=1, description="hidden units of the shaping term h(s)")
+    reward_output: Literal["tanh", "linear"] = Field(
+        "tanh", description="output of g and h: tanh (bounded in (-1, 1) like MEDIRL's reward, docs/method.md §4) or "
+        "linear (unbounded, Fu et al.)")
+    disc_lr: float = Field(1e-3, gt=0, description="Adam learning rate of g and h")
+    disc_steps: int = Field(10, ge=1, description="discriminator gradient steps per iteration (full batch)")
+    disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the weights of g and h")
+    entropy_weight: float = Field(0.1, ge=0, description="weight of -log pi(a|s) in the policy's reward "
+                                  "f(s, s') - w log pi(a|s): 1 = Fu et al.'s log D - log(1 - D); 0 = f alone (the "
+                                  "solver's rl.entropy_coef applies either way)")
+    agent_rollouts: int = Field(1, ge=1, description="sampled lock-step rollouts of every training pedestrian per "
+                                "iteration: the agent's transitions for the discriminator")
+
+
 class TrainConfig(Section):
     """The train stage: which methods and seeds, where, on what hardware."""
 
@@ -394,7 +444,8 @@ class TrainConfig(Section):
         default_factory=lambda: ["students003"], min_length=1, max_length=MAX_LIST,
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
-                                                        "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext"],
+                                                        "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "bc_risk",
+                                                        "gail_risk", "airl_risk"],
                                min_length=1, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
@@ -406,8 +457,9 @@ class TrainConfig(Section):
     num_threads: int = Field(1, ge=1, le=1024, description="torch threads per process, 1 .. 1024 (part of the run "
                              "fingerprint: another number gives other checkpoint bytes)")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
-        "svf_diff", description="checkpoint kept per seed: smallest SVF difference (paper Sec. V-B) or highest "
-        "training goal rate of the greedy SVF rollout (ties: smaller SVF difference)")
+        "svf_diff", description="checkpoint kept per seed of irl_* and rl_risk: smallest SVF difference (paper Sec. "
+        "V-B) or highest training goal rate of the greedy SVF rollout (ties: smaller SVF difference); bc_*, gail_* "
+        "and airl_* keep theirs (socialnav.methods: lowest held-out loss, highest training goal rate)")
 
 
 class RunnerConfig(Section):
@@ -528,6 +580,9 @@ class Params(Section):
     features: FeaturesConfig = Field(default_factory=FeaturesConfig)
     irl: IrlConfig = Field(default_factory=IrlConfig)
     rl: RlConfig = Field(default_factory=RlConfig)
+    bc: BcConfig = Field(default_factory=BcConfig)
+    gail: GailConfig = Field(default_factory=GailConfig)
+    airl: AirlConfig = Field(default_factory=AirlConfig)
     train: TrainConfig = Field(default_factory=TrainConfig)
     baselines: BaselinesConfig = Field(default_factory=BaselinesConfig)
     eval: EvalConfig = Field(default_factory=EvalConfig)
@@ -744,15 +799,35 @@ RUN_LAYOUT = 2
 TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
 
 
+# The params section of each trainer (socialnav.methods.MethodSpec.trainer) and its budget key: the number of
+# iterations (epochs for bc) that train runs, left out of the fingerprint so that raising it extends a run.
+TRAINER_SECTIONS = {"medirl": ("irl", "iterations"), "rl": ("irl", "iterations"), "bc": ("bc", "epochs"),
+                    "gail": ("gail", "iterations"), "airl": ("airl", "iterations")}
+
+
+def trainer_section(method: str) -> tuple[str, str]:
+    """``(section, budget key)`` of a learned method's trainer: ``("irl", "iterations")`` for irl_* and rl_risk."""
+    return TRAINER_SECTIONS[method_spec(method).trainer]
+
+
+def iterations_of(params: Params, method: str) -> int:
+    """The last iteration that `train` runs for ``method`` (irl.iterations, bc.epochs, gail.iterations, ...)."""
+    section, key = trainer_section(method)
+    return int(getattr(getattr(params, section), key))
+
+
 def run_fingerprint(params: Params, method: str, seed: int) -> str:
-    """Hash of everything that determines a training run's results, except irl.iterations (so a run can be
-    extended): the method, the seed and the env, features, irl, rl sections and the train.* keys of
+    """Hash of everything that determines a training run's results, except its number of iterations (so a run
+    can be extended): the method, the seed, the env, features and rl sections, the trainer's own section (irl
+    for irl_* and rl_risk; bc, gail, airl for the imitation learners) and the train.* keys of
     :data:`TRAIN_RUN_KEYS`. ``train.num_threads`` is one: torch sums gradients in another order on another
     number of threads, so the checkpoints differ (a resume with another value starts afresh, never mixes)."""
+    section, budget = trainer_section(method)
     used = {
         "method": method, "seed": seed, "layout": RUN_LAYOUT,
         "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-        "irl": params.irl.model_dump(mode="json", exclude={"iterations"}), "rl": params.rl.model_dump(mode="json"),
+        section: getattr(params, section).model_dump(mode="json", exclude={budget}),
+        "rl": params.rl.model_dump(mode="json"),
         "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
     }
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]

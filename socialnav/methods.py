@@ -7,7 +7,10 @@ can validate names with it.
 
 - Learned methods (``learned``): trained by the `train` stage per seed, evaluated from the
   checkpoint that `select` picks. ``irl_<feature set>`` is deterministic MEDIRL on that feature
-  set (docs/method.md §4); ``rl_risk`` is the same policy solver with the hand-made reward.
+  set (docs/method.md §4); ``rl_risk`` is the same policy solver with the hand-made reward. The
+  imitation learners on the same features and policy net (``socialnav.il``): ``bc_<feature set>``
+  (behaviour cloning), ``gail_risk`` (Ho & Ermon 2016) and ``airl_risk`` (Fu et al. 2018, whose
+  learned reward g(s) is recorded like MEDIRL's).
 - Baselines: the hand-made controllers of docs/method.md §5, deciding every frame, and the same
   velocity controllers deciding on the learned policies' schedule, ``<controller>_k<N>``: a
   decision every N frames (and at the events of ``env.decide_on``), the action held in between,
@@ -36,10 +39,15 @@ class MethodSpec:
         name: the name in params.yaml.
         learned: trained by the `train` stage (per seed) and evaluated from a checkpoint.
         feature_set: the feature set a learned policy reads (None for baselines).
-        trainer: ``medirl`` (a learned reward, docs/method.md §4) or ``rl`` (the hand-made reward); None for baselines.
+        trainer: ``medirl`` (a learned reward, docs/method.md §4), ``rl`` (the hand-made reward), ``bc``, ``gail``
+            or ``airl`` (``socialnav.il``); None for baselines.
         controller: the hand-made controller of a baseline (None for learned methods).
         decide_every: frames per decision of a scheduled baseline (None: it decides every frame; a learned
             policy decides every ``env.control_every`` frames).
+        select_by: the method's own checkpoint-selection rule (``socialnav.irl.selection``), None: ``train.select_by``.
+            bc: the lowest held-out loss (behaviour cloning's early stopping); gail, airl: the highest training
+            goal rate (their papers keep the final policy; adversarial training is not monotone, so the last
+            iteration is a draw of the oscillation, and the goal rate is this project's alternative rule).
     """
 
     name: str
@@ -48,16 +56,21 @@ class MethodSpec:
     trainer: str | None = None
     controller: str | None = None
     decide_every: int | None = None
+    select_by: str | None = None
 
     @property
     def learns_reward(self) -> bool:
-        """Its checkpoints carry a learned reward net (recorded in the recordings)."""
-        return self.trainer == "medirl"
+        """Its checkpoints carry a learned reward net (recorded in the recordings): MEDIRL's R, AIRL's g."""
+        return self.trainer in ("medirl", "airl")
 
 
 LEARNED: dict[str, MethodSpec] = {
     **{f"irl_{fs}": MethodSpec(f"irl_{fs}", True, feature_set=fs, trainer="medirl") for fs in FEATURE_SETS},
     "rl_risk": MethodSpec("rl_risk", True, feature_set="risk", trainer="rl"),
+    **{f"bc_{fs}": MethodSpec(f"bc_{fs}", True, feature_set=fs, trainer="bc", select_by="bc_val_loss")
+       for fs in ("risk", "risk_ext")},
+    "gail_risk": MethodSpec("gail_risk", True, feature_set="risk", trainer="gail", select_by="goal_rate"),
+    "airl_risk": MethodSpec("airl_risk", True, feature_set="risk", trainer="airl", select_by="goal_rate"),
 }
 BASELINES: dict[str, MethodSpec] = {c: MethodSpec(c, False, controller=c) for c in CONTROLLERS}
 # Known names in the order of tables and colours: learned methods, then the baselines.

@@ -11,7 +11,11 @@ through here, so a method means the same run wherever it is trained:
   run folder (``socialnav.artifacts.RunFolder``), then its ``run.json``.
 
 A trainer (:class:`Trainer`) is what :func:`socialnav.irl.medirl.train` drives: MEDIRL and the RL
-baseline are :class:`socialnav.irl.medirl.Medirl`.
+baseline are :class:`socialnav.irl.medirl.Medirl`; the imitation learners (issue 24) are
+:class:`socialnav.il.bc.BehaviourCloning`, :class:`socialnav.il.adversarial.Gail` and
+:class:`socialnav.il.adversarial.Airl` (``MethodSpec.trainer``: medirl, rl, bc, gail, airl), each trained
+for its own budget (:func:`socialnav.config.iterations_of`: irl.iterations, bc.epochs, gail.iterations,
+airl.iterations) with the params of its own section.
 """
 
 from __future__ import annotations
@@ -24,11 +28,13 @@ import numpy as np
 import torch
 
 from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
-from socialnav.config import TRAIN_RUN_KEYS, Params, run_fingerprint
+from socialnav.config import TRAIN_RUN_KEYS, Params, iterations_of, run_fingerprint, trainer_section
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet, make_feature_set
+from socialnav.il.adversarial import Airl, Gail
+from socialnav.il.bc import BehaviourCloning
 from socialnav.irl.expert import ExpertData, load_expert, training_set
 from socialnav.irl.medirl import Medirl, train
 from socialnav.methods import method_spec
@@ -41,7 +47,7 @@ class Trainer(Protocol):
     features: FeatureSet
     expert: ExpertData        # the demonstrations (training columns: ``expert.cols``)
     policy: PolicyNet
-    reward_net: RewardNet | None
+    reward_net: RewardNet | None   # the learned reward (MEDIRL's R, AIRL's g; the checkpoint's ``reward``)
     iteration: int            # the last completed iteration (−1 before the first)
 
     @property
@@ -49,6 +55,10 @@ class Trainer(Protocol):
 
     @property
     def hidden(self) -> dict: ...
+
+    @property
+    def stopped(self) -> bool:
+        """The run ends before its budget (behaviour cloning's early stopping); False for the others."""
 
     def run_iteration(self) -> dict:
         """The next iteration; its history row (``socialnav.artifacts.HISTORY_COLUMNS``, then its own)."""
@@ -103,20 +113,28 @@ def load_training_data(params: Params, method: str, scenes: Path, features: Path
 
 
 def build_trainer(params: Params, method: str, scene: Scene, expert: ExpertData, seed: int) -> Trainer:
-    """The trainer of ``method`` on ``scene`` and ``expert``, its randomness from ``seed`` only."""
-    spec = method_spec(method)
+    """The trainer of ``method`` on ``scene`` and ``expert`` (``method_spec(method).trainer``), its randomness
+    from ``seed`` only: MEDIRL or the RL baseline, behaviour cloning, GAIL or AIRL."""
+    kind = method_spec(method).trainer
     fs_name = feature_set_name(method)
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(fs_name, params.features, env)
-    return Medirl(scene, expert, env, features, params.irl, params.rl, learn_reward=spec.learns_reward,
-                  rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
+    seeded = dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
                   device=params.train.device)
+    if kind == "bc":
+        return BehaviourCloning(scene, expert, env, features, params.bc, params.rl, **seeded)
+    if kind == "gail":
+        return Gail(scene, expert, env, features, params.gail, params.rl, **seeded)
+    if kind == "airl":
+        return Airl(scene, expert, env, features, params.airl, params.rl, **seeded)
+    return Medirl(scene, expert, env, features, params.irl, params.rl, learn_reward=kind == "medirl", **seeded)
 
 
 def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: RunFolder, *,
               progress: Callable[[dict], None] | None = None,
               timings: dict[int, float] | None = None) -> tuple[list[dict], int | None, dict]:
-    """Train (or resume) ``run`` to ``irl.iterations`` and write its ``run.json``.
+    """Train (or resume) ``run`` to the method's budget (:func:`~socialnav.config.iterations_of`) and write its
+    ``run.json``.
 
     Returns the history rows, the iteration resumed from (None: a fresh run) and the summary
     (``run.json``: only what the run computed, so identical runs write identical bytes). The
@@ -124,8 +142,9 @@ def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: Run
     """
     fp = run_fingerprint(params, method, seed)
     run.summary_path.unlink(missing_ok=True)   # run.json says the run is complete (select refuses one without it)
-    rows, resumed_from = train(trainer, params.irl.iterations, run, method=method, seed=seed, fingerprint=fp,
+    rows, resumed_from = train(trainer, iterations_of(params, method), run, method=method, seed=seed, fingerprint=fp,
                                progress=progress, timings=timings)
+    section, _ = trainer_section(method)
     # Which iteration is kept is the `select` stage's business (train.select_by, selected.json), not the run's.
     summary = {
         "method": method, "seed": seed, "feature_set": trainer.features.name, "scenes": list(params.train.scenes),
@@ -133,7 +152,7 @@ def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: Run
         "iterations": len(rows) - 1,
         "params": {
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-            "irl": params.irl.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
+            section: getattr(params, section).model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
             "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
         },
         "fingerprint": fp,

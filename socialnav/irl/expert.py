@@ -69,7 +69,8 @@ class ExpertData:
         end = int(tr.offsets[n])
         sub = StateTrajectories(states=tr.states[:end], weights=tr.weights[:end], episode=tr.episode[:end],
                                 t=tr.t[:end], offsets=tr.offsets[: n + 1], horizon=tr.horizon[:n],
-                                reason=tr.reason[:n], steps=tr.steps[:n])
+                                reason=tr.reason[:n], steps=tr.steps[:n],
+                                actions=None if tr.actions is None else tr.actions[:end])
         return ExpertData(scene=self.scene, feature_set=self.feature_set, dim=self.dim, ped_ids=self.ped_ids[:n],
                           cols=self.cols[:n], trajectories=sub, svf=sub.svf(), scene_sha256=self.scene_sha256)
 
@@ -91,7 +92,8 @@ def pool(experts: list[ExpertData], scene: str, col_offsets: np.ndarray, id_offs
         t=np.concatenate([t.t for t in trs]),
         offsets=np.concatenate([[0]] + [t.offsets[1:] + s for t, s in zip(trs, starts)]).astype(trs[0].offsets.dtype),
         horizon=np.concatenate([t.horizon for t in trs]), reason=np.concatenate([t.reason for t in trs]),
-        steps=np.concatenate([t.steps for t in trs]))
+        steps=np.concatenate([t.steps for t in trs]),
+        actions=None if any(t.actions is None for t in trs) else np.concatenate([t.actions for t in trs]))
     e0 = experts[0]
     return ExpertData(scene=scene, feature_set=e0.feature_set, dim=e0.dim,
                       ped_ids=np.concatenate([e.ped_ids + o for e, o in zip(experts, id_offsets)]),

@@ -29,6 +29,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
@@ -46,6 +47,9 @@ from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, ve
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
 from socialnav.rl.solver import make_solver
+
+if TYPE_CHECKING:  # pragma: no cover - socialnav.runs imports this module
+    from socialnav.runs import Trainer
 
 
 def reward_loss(reward_net: RewardNet, states: torch.Tensor, mu_agent: torch.Tensor,
@@ -105,6 +109,11 @@ class Medirl:
         return {"features": self.features.dim, "state": self.features.dim + 2}
 
     @property
+    def stopped(self) -> bool:
+        """MEDIRL runs all its iterations."""
+        return False
+
+    @property
     def hidden(self) -> dict:
         learned = self.reward_net is not None
         return {"policy": self.rl.hidden, "reward": self.irl.reward_hidden if learned else None,
@@ -158,10 +167,10 @@ class Medirl:
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
             checked |= {"policy loss": losses[0], "value loss": losses[1], "entropy": losses[2]}
-        _finite(k, checked, self.policy, "policy", "rl.lr")
+        check_finite(k, checked, self.policy, "policy", "rl.lr")
         if k > 0 and self.reward_net is not None:
             self.reward_update(states, mu_pi, mu_d)
-            _finite(k, {}, self.reward_net, "reward net", "irl.reward_lr")
+            check_finite(k, {}, self.reward_net, "reward net", "irl.reward_lr")
         self.iteration = k
         return row
 
@@ -195,7 +204,7 @@ class Diverged(InputError):
     """Training produced a non-finite loss, return or weight (too large a learning rate, usually)."""
 
 
-def _finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
+def check_finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
     """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``."""
     bad = [name for name, v in values.items() if not np.isfinite(v)]
     bad += [f"{what} weight {name}" for name, p in net.named_parameters() if not torch.isfinite(p).all()]
@@ -204,13 +213,14 @@ def _finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what
                        f"iteration's checkpoint (lower {lr_key}?)")
 
 
-def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
+def train(trainer: Trainer, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
           progress: Callable[[dict], None] | None = None,
           timings: dict[int, float] | None = None) -> tuple[list[dict], int | None]:
     """Run iterations 0 … ``iterations`` writing a checkpoint and ``history.tsv`` into the run folder after each.
 
     If ``run`` already has checkpoints, the run continues from the last one (its history rows
-    after it are dropped) and ends with the same results as an uninterrupted run. Checkpoints
+    after it are dropped) and ends with the same results as an uninterrupted run. A trainer that is
+    ``stopped`` (early stopping) ends the run before ``iterations``. Checkpoints
     of a different configuration (``fingerprint``: everything that determines the results
     except the number of iterations, so raising it extends a run) are deleted with a warning
     and the run starts afresh. ``progress(row)`` is called
@@ -250,7 +260,7 @@ def train(trainer: Medirl, iterations: int, run: RunFolder, *, method: str, seed
         if progress is not None:
             for r in rows:
                 progress(r)
-    while trainer.iteration < iterations:
+    while trainer.iteration < iterations and not trainer.stopped:
         start = time.perf_counter()
         row = trainer.run_iteration()
         if timings is not None:

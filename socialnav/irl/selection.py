@@ -3,8 +3,9 @@
 ``by = "svf_diff"`` (the default): the smallest SVF difference. ``"goal_rate"``: the highest
 goal rate of the greedy SVF rollout on the *training* pedestrians (collisions end those
 episodes), ties to the smaller SVF difference — docs/results.md ("What the default run finds") measures why: the
-SVF difference is nearly flat between standing and walking policies. Ties go to the earliest
-iteration; the best seed is the best of the seeds' choices, ties to the smallest seed.
+SVF difference is nearly flat between standing and walking policies. ``"bc_val_loss"``: the lowest
+held-out cross-entropy of behaviour cloning (its own early-stopping rule, ``socialnav.il.bc``). Ties go
+to the earliest iteration; the best seed is the best of the seeds' choices, ties to the smallest seed.
 
 Nothing damaged or mismatched is used (issue 23). A run is selected from only when it is complete
 and of one piece (:func:`checked_run`): its ``run.json`` is there (train writes it last) and names
@@ -14,6 +15,9 @@ one of them stores this method, seed, its own iteration and ``run.json``'s finge
 checkpoints. The seeds of a method must have been trained with the same params. ``selected.json``
 records each chosen checkpoint's sha256 and run fingerprint, and :func:`verified_checkpoints`
 (evaluate, record) refuses a checkpoint that is not the one selected.
+
+Which rule a method uses is :func:`rule`: the method's own (``MethodSpec.select_by``: bc, gail, airl)
+or else ``train.select_by`` (irl_*, rl_risk).
 """
 
 from __future__ import annotations
@@ -24,15 +28,24 @@ from pathlib import Path
 
 from socialnav.artifacts import RunFolder, SeedChoice, Selection, read_json, run_folder
 from socialnav.errors import InputError
+from socialnav.methods import method_spec
 from socialnav.rl.checkpoint import check_identity, read_checkpoint, verify_checkpoint
 
 RETRAIN = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
+
+
+def rule(method: str, default: str) -> str:
+    """The selection rule of ``method``: its registry rule (``MethodSpec.select_by``) or ``default``
+    (``train.select_by``)."""
+    return method_spec(method).select_by or default
 
 
 def _key(row: dict, by: str) -> tuple:
     """Sort key of a history row: smaller is better; ties go to the earliest iteration."""
     if by == "goal_rate":
         return (-row["goal_rate"], row["svf_diff"], row["iteration"])
+    if by == "bc_val_loss":
+        return (row["bc_val_loss"], row["iteration"])
     return (row["svf_diff"], row["iteration"])
 
 
@@ -41,6 +54,12 @@ def best_row(rows: list[dict], by: str) -> dict:
     rows = [r for r in rows if not math.isnan(r["svf_diff"])]
     if not rows:
         raise ValueError("no iteration with an SVF difference")
+    if by == "bc_val_loss":
+        if any("bc_val_loss" not in r for r in rows):
+            raise ValueError("no column bc_val_loss (selection rule bc_val_loss is for bc_* runs)")
+        rows = [r for r in rows if not math.isnan(r["bc_val_loss"])]
+        if not rows:
+            raise ValueError("no iteration with a held-out loss")
     return min(rows, key=lambda r: _key(r, by))
 
 
@@ -145,8 +164,10 @@ def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
             raise InputError(f"{runs[seed].summary_path}: trained with other params.{diff[0]} than seed {first} "
                              f"({runs[first].summary_path}): a mixed method; rerun `socialnav train` for the stale "
                              "seeds")
+    # Seeds hold out different pedestrians, so their held-out losses do not compare: bc's best seed is by goal rate.
+    across = "goal_rate" if by == "bc_val_loss" else by
     best = min(chosen, key=lambda k: (*_key({"svf_diff": chosen[k].svf_diff, "goal_rate": chosen[k].goal_rate,
-                                             "iteration": 0}, by), k))
+                                             "iteration": 0}, across), k))
     return Selection(method=method, select_by=by, seeds=chosen, best_seed=best)
 
 

@@ -22,6 +22,8 @@ from socialnav.env.replay import (
     EnvParams,
     Observation,
     Reason,
+    action_for_motion,
+    check_actions,
     decision_horizons,
     decisions_taken,
     reset,
@@ -47,6 +49,13 @@ def unique_rows(x: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.nd
     w = np.ones(x.shape[0]) if weights is None else np.asarray(weights, np.float64)
     sums = np.bincount(inverse.ravel(), weights=w, minlength=first.size)
     return x[first], sums
+
+
+def unique_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a 2-D uint8 array (sorted, as :func:`unique_rows`) and the index of each row of ``x``
+    among them (``[N]``): ``x == unique[index]``."""
+    u, _ = unique_rows(x)
+    return u, np.searchsorted(_row_view(u), _row_view(x))
 
 
 @dataclass(frozen=True)
@@ -103,6 +112,12 @@ class StateTrajectories:
     ``t [N]`` decision index, ``offsets [B + 1]`` (episode b's rows are offsets[b]:offsets[b+1]),
     ``horizon [B]`` counted decisions D_p = ceil(H_p / k) (H_p itself when every frame is a
     decision), ``reason [B]`` why each episode ended, ``steps [B]`` frames taken.
+
+    ``actions [N]`` int64 (optional, :func:`collect_states` fills it): the action taken at each counted
+    decision, −1 where none was (a terminal state, or the last counted decision). For a replayed
+    demonstration it is the expert's action, :func:`~socialnav.env.replay.action_for_motion` of the
+    state at the decision and the expert's heading and speed at the next one (docs/method.md §5's
+    adapter); row i + 1 is then the state that the step from row i reached (same episode).
     """
 
     states: np.ndarray
@@ -113,6 +128,7 @@ class StateTrajectories:
     horizon: np.ndarray
     reason: np.ndarray
     steps: np.ndarray
+    actions: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not (isinstance(self.states, np.ndarray) and self.states.ndim == 2 and self.states.dtype == np.uint8):
@@ -130,6 +146,11 @@ class StateTrajectories:
                 got = f"{value.shape} {value.dtype}" if isinstance(value, np.ndarray) else type(value).__name__
                 raise ValueError(f"StateTrajectories.{name}: expected {what} shape {shape} "
                                  f"(N = {N} states, B = {B} episodes), got {got}")
+        if self.actions is not None and (not isinstance(self.actions, np.ndarray) or self.actions.shape != (N,)
+                                         or self.actions.dtype.kind not in "iu"):
+            got = (f"{self.actions.shape} {self.actions.dtype}" if isinstance(self.actions, np.ndarray)
+                   else type(self.actions).__name__)
+            raise ValueError(f"StateTrajectories.actions: expected integer shape ({N},), got {got}")
         if self.offsets[0] != 0 or self.offsets[-1] != N or (np.diff(self.offsets) < 0).any():
             raise ValueError(f"StateTrajectories.offsets: expected non-decreasing from 0 to N = {N}, "
                              f"got {self.offsets[:3].tolist()}...{self.offsets[-1:].tolist()}")
@@ -157,7 +178,8 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
     ``env.decide_on`` events a decision can fall between those instants, and counts the same way).
     The first terminal state carries the weight of the decision instants left, D_p − ceil(t / k)
     (absorbing padding). Counted per decision instant, so without events each episode's weights
-    sum to D_p.
+    sum to D_p. ``actions`` holds the action of every counted decision that was stepped (−1 otherwise;
+    for the demonstrations the expert's action, see :class:`StateTrajectories`).
     """
     k = params.control_every
     state, obs = reset(scene, cols, params)
@@ -169,6 +191,7 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
     final_reason = np.zeros(B, np.int8)
     final_steps = np.zeros(B, np.int64)
     chunks_s, chunks_w, chunks_e, chunks_t = [], [], [], []
+    stepped_e, stepped_d, stepped_a = [], [], []
     d = 0
     while True:
         phi = features(obs)
@@ -194,9 +217,16 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
             state, obs = take(scene, state, keep)
             alive, phi = alive[keep], phi[keep]
         if act is None:
+            before = state
             state, obs = step_ground_truth_decision(scene, state, params, features.events)
+            actions = action_for_motion(before, state.heading, state.speed, params)
         else:
-            state, obs = step_decision(scene, state, act(obs, phi), params, terminate_on_collision, features.events)
+            actions = check_actions(act(obs, phi), state.batch).astype(np.int64)
+            state, obs = step_decision(scene, state, actions, params, terminate_on_collision, features.events)
+        # Every stepped episode was counted at this decision (it is alive, so its decision is counted).
+        stepped_e.append(alive)
+        stepped_d.append(np.full(alive.size, d))
+        stepped_a.append(actions)
         d += 1
     states = np.concatenate(chunks_s)
     weights = np.concatenate(chunks_w).astype(np.float64)
@@ -205,5 +235,10 @@ def collect_states(scene: Scene, cols: np.ndarray, params: EnvParams, features: 
     order = np.lexsort((t_idx, episode))
     episode = episode[order]
     offsets = np.searchsorted(episode, np.arange(B + 1))
+    # Episode e's rows are its decisions 0, 1, … in order, so decision d of e is row offsets[e] + d.
+    actions = np.full(states.shape[0], -1, np.int64)
+    if stepped_e:
+        e, dd = np.concatenate(stepped_e), np.concatenate(stepped_d)
+        actions[offsets[e] + dd] = np.concatenate(stepped_a)
     return StateTrajectories(states=states[order], weights=weights[order], episode=episode, t=t_idx[order],
-                             offsets=offsets, horizon=H, reason=final_reason, steps=final_steps)
+                             offsets=offsets, horizon=H, reason=final_reason, steps=final_steps, actions=actions)

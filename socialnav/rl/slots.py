@@ -45,11 +45,18 @@ from socialnav.features.core import FeatureSet
 
 @dataclass(frozen=True)
 class Transition:
-    """One lock-step transition of all B episodes: what a reward function may look at besides the state vectors."""
+    """One lock-step transition of all B episodes: what a reward function may look at besides the state vectors.
+
+    ``actions`` and ``prev_features`` (set by :meth:`EpisodeSlots.step`) are what a reward of
+    (s, a, s') needs beyond the reached state, e.g. AIRL's log D − log(1 − D) = f(s, s') − log π(a|s)
+    (``socialnav.il.adversarial``).
+    """
 
     prev: EnvState    # before the step
     state: EnvState   # after the step (the reached state)
     obs: Observation  # observation of ``state``
+    actions: np.ndarray | None = None        # int64 [B]: the actions taken
+    prev_features: np.ndarray | None = None  # uint8 [B, F]: the features of ``prev`` (the policy's input)
 
 
 RewardFn = Callable[[np.ndarray, Transition], np.ndarray]
@@ -178,7 +185,8 @@ class EpisodeSlots:
         if self.reward_fn is None:
             reward = np.zeros(self.batch, np.float32)
         else:
-            r = self.reward_fn(self.features.states(phi, obs), Transition(prev, self.state, obs))
+            r = self.reward_fn(self.features.states(phi, obs),
+                               Transition(prev, self.state, obs, actions, self.phi))
             r = r * transition_weight(self.state, self.gamma, self.params.control_every)
             reward = np.where(prev.done, 0.0, r).astype(np.float32)
         reason = np.where(prev.done, Reason.RUNNING, self.state.reason).astype(np.int8)

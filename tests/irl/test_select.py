@@ -77,3 +77,38 @@ def test_missing_run_folders_and_bad_names_fail_before_writing(tmp_path):
     with pytest.raises(ValueError, match="select_by"):
         Params.model_validate({"train": {"select_by": "best"}})
     assert not out.exists()
+
+
+def _bc_run_folder(root, val_loss, goal):
+    run = RunFolder(root)
+    rows = []
+    for k, (v, g) in enumerate(zip(val_loss, goal)):
+        row = dict.fromkeys(HISTORY_COLUMNS, math.nan)
+        row.update(iteration=k, svf_diff=1.5, goal_rate=g, bc_val_loss=v)
+        rows.append(row)
+        run.checkpoint(k).parent.mkdir(parents=True, exist_ok=True)
+        zipfile.ZipFile(run.checkpoint(k), "w").close()
+    run.write_history(rows)
+    return run
+
+
+def test_each_method_selects_by_its_own_rule(tmp_path):
+    from socialnav.irl.selection import rule
+
+    assert rule("irl_risk", "svf_diff") == "svf_diff" and rule("irl_risk", "goal_rate") == "goal_rate"
+    assert rule("rl_risk", "goal_rate") == "goal_rate"
+    assert rule("bc_risk", "svf_diff") == rule("bc_risk_ext", "goal_rate") == "bc_val_loss"
+    assert rule("gail_risk", "svf_diff") == rule("airl_risk", "svf_diff") == "goal_rate"
+    # bc: the lowest held-out loss, not the goal rate; the history column written by the trainer is read back.
+    runs = tmp_path / "models" / "bc_risk" / "seeds"
+    _bc_run_folder(runs / "seed_0", val_loss=[3.5, 1.4, 1.3, 1.35], goal=[0.0, 0.2, 0.06, 0.5])
+    _bc_run_folder(runs / "seed_1", val_loss=[3.5, 1.2, 1.25], goal=[0.0, 0.1, 0.3])
+    assert choose(RunFolder(runs / "seed_0"), "bc_val_loss").iteration == 2
+    sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "bc_risk", runs, tmp_path / "s.json")
+    assert sel.select_by == "bc_val_loss" and {k: c.iteration for k, c in sel.seeds.items()} == {0: 2, 1: 1}
+    assert sel.best_seed == 1                  # held-out losses of different splits do not compare: by goal rate
+    assert Selection.read(tmp_path / "s.json", "bc_risk") == sel
+    # An irl history has no held-out loss: the rule names the column it needs.
+    irl = _run_folder(tmp_path / "irl", svf=[1.5, 1.2], goal=[0.3, 0.1])
+    with pytest.raises(InputError, match="no column bc_val_loss"):
+        choose(irl, "bc_val_loss")
