@@ -29,7 +29,15 @@ import numpy as np
 import pandas as pd
 from pydantic import ValidationError
 
-from socialnav.config import ConfigError, Params, iterations_of, load_params, parse_yaml, run_fingerprint, validation_message
+from socialnav.config import (
+    ConfigError,
+    Params,
+    iterations_of,
+    load_params,
+    parse_yaml,
+    run_fingerprint,
+    validation_message,
+)
 from socialnav.errors import InputError
 from socialnav.io import ignore_sigint, sigint_blocked
 

@@ -66,13 +66,16 @@ def error_line(result) -> str:
 
 
 def write_trained_run(runs: Path, method: str, seed: int, svf_diff: list[float], fingerprint: str = "test-run",
-                      hidden: int = 16, goal_rate: list[float] | None = None) -> RunFolder:
+                      hidden: int = 16, goal_rate: list[float] | None = None,
+                      columns: dict[str, list[float]] | None = None) -> RunFolder:
     """A finished run folder as `socialnav train` leaves it, of small untrained nets (for the stages after training):
-    ``run.json``, checkpoints ``0 .. len(svf_diff) - 1`` with their history rows, ``history.tsv``."""
+    ``run.json``, checkpoints ``0 .. len(svf_diff) - 1`` with their history rows, ``history.tsv``. ``columns``: a
+    trainer's own history columns (``bc_val_loss``, ...), one value per iteration."""
     import torch
 
     from socialnav.artifacts import run_folder
     from socialnav.config import feature_set_of
+    from socialnav.methods import method_spec
     from socialnav.rl.checkpoint import FORMAT, save_checkpoint
     from socialnav.rl.networks import PolicyNet, RewardNet
 
@@ -85,13 +88,16 @@ def write_trained_run(runs: Path, method: str, seed: int, svf_diff: list[float],
     rows = [{"iteration": k, "svf_diff": float(v), "mean_return": -float(v), "goal_rate": float(g),
              "collision_rate": 0.1, "timeout_rate": 0.5, "solver_policy_loss": 0.1, "solver_value_loss": 0.2,
              "solver_entropy": 3.5} for k, (v, g) in enumerate(zip(svf_diff, goals))]
+    for name, values in (columns or {}).items():
+        for row, value in zip(rows, values, strict=True):
+            row[name] = float(value)
     for row in rows:
         save_checkpoint(run.checkpoint(row["iteration"]), {
             "format": FORMAT, "method": method, "seed": seed, "feature_set": fs,
             "dims": {"features": dim, "state": dim + 2},
             "hidden": {"policy": hidden, "reward": hidden // 2, "reward_output": "tanh"},
             "fingerprint": fingerprint, "row": row, "iteration": row["iteration"], "policy": policy.state_dict(),
-            "reward": None if method == "rl_risk" else reward.state_dict()})
+            "reward": reward.state_dict() if method_spec(method).learns_reward else None})
     run.write_history(rows)
     run.write_summary({"method": method, "seed": seed, "iterations": len(rows) - 1, "fingerprint": fingerprint,
                        "params": {}})

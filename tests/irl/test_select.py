@@ -80,16 +80,10 @@ def test_missing_run_folders_and_bad_names_fail_before_writing(tmp_path):
 
 
 def _bc_run_folder(root, val_loss, goal):
-    run = RunFolder(root)
-    rows = []
-    for k, (v, g) in enumerate(zip(val_loss, goal)):
-        row = dict.fromkeys(HISTORY_COLUMNS, math.nan)
-        row.update(iteration=k, svf_diff=1.5, goal_rate=g, bc_val_loss=v)
-        rows.append(row)
-        run.checkpoint(k).parent.mkdir(parents=True, exist_ok=True)
-        zipfile.ZipFile(run.checkpoint(k), "w").close()
-    run.write_history(rows)
-    return run
+    """A finished bc_risk run of seed ``root``'s ``seed_<k>`` with these held-out losses and goal rates."""
+    seed = int(root.name.removeprefix("seed_"))
+    return write_trained_run(root.parent, "bc_risk", seed, [1.5] * len(goal), goal_rate=goal,
+                             columns={"bc_val_loss": val_loss})
 
 
 def test_each_method_selects_by_its_own_rule(tmp_path):
@@ -103,7 +97,7 @@ def test_each_method_selects_by_its_own_rule(tmp_path):
     runs = tmp_path / "models" / "bc_risk" / "seeds"
     _bc_run_folder(runs / "seed_0", val_loss=[3.5, 1.4, 1.3, 1.35], goal=[0.0, 0.2, 0.06, 0.5])
     _bc_run_folder(runs / "seed_1", val_loss=[3.5, 1.2, 1.25], goal=[0.0, 0.1, 0.3])
-    assert choose(RunFolder(runs / "seed_0"), "bc_val_loss").iteration == 2
+    assert choose(RunFolder(runs / "seed_0"), "bc_val_loss", "bc_risk", 0).iteration == 2
     sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "bc_risk", runs, tmp_path / "s.json")
     assert sel.select_by == "bc_val_loss" and {k: c.iteration for k, c in sel.seeds.items()} == {0: 2, 1: 1}
     assert sel.best_seed == 1                  # held-out losses of different splits do not compare: by goal rate
@@ -111,4 +105,4 @@ def test_each_method_selects_by_its_own_rule(tmp_path):
     # An irl history has no held-out loss: the rule names the column it needs.
     irl = _run_folder(tmp_path / "irl", svf=[1.5, 1.2], goal=[0.3, 0.1])
     with pytest.raises(InputError, match="no column bc_val_loss"):
-        choose(irl, "bc_val_loss")
+        choose(irl, "bc_val_loss", "irl_risk", 0)
