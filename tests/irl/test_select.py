@@ -77,3 +77,32 @@ def test_missing_run_folders_and_bad_names_fail_before_writing(tmp_path):
     with pytest.raises(ValueError, match="select_by"):
         Params.model_validate({"train": {"select_by": "best"}})
     assert not out.exists()
+
+
+def _bc_run_folder(root, val_loss, goal):
+    """A finished bc_risk run of seed ``root``'s ``seed_<k>`` with these held-out losses and goal rates."""
+    seed = int(root.name.removeprefix("seed_"))
+    return write_trained_run(root.parent, "bc_risk", seed, [1.5] * len(goal), goal_rate=goal,
+                             columns={"bc_val_loss": val_loss})
+
+
+def test_each_method_selects_by_its_own_rule(tmp_path):
+    from socialnav.irl.selection import rule
+
+    assert rule("irl_risk", "svf_diff") == "svf_diff" and rule("irl_risk", "goal_rate") == "goal_rate"
+    assert rule("rl_risk", "goal_rate") == "goal_rate"
+    assert rule("bc_risk", "svf_diff") == rule("bc_risk_ext", "goal_rate") == "bc_val_loss"
+    assert rule("gail_risk", "svf_diff") == rule("airl_risk", "svf_diff") == "goal_rate"
+    # bc: the lowest held-out loss, not the goal rate; the history column written by the trainer is read back.
+    runs = tmp_path / "models" / "bc_risk" / "seeds"
+    _bc_run_folder(runs / "seed_0", val_loss=[3.5, 1.4, 1.3, 1.35], goal=[0.0, 0.2, 0.06, 0.5])
+    _bc_run_folder(runs / "seed_1", val_loss=[3.5, 1.2, 1.25], goal=[0.0, 0.1, 0.3])
+    assert choose(RunFolder(runs / "seed_0"), "bc_val_loss", "bc_risk", 0).iteration == 2
+    sel = run(Params.model_validate({"train": {"seeds": [0, 1]}}), "bc_risk", runs, tmp_path / "s.json")
+    assert sel.select_by == "bc_val_loss" and {k: c.iteration for k, c in sel.seeds.items()} == {0: 2, 1: 1}
+    assert sel.best_seed == 1                  # held-out losses of different splits do not compare: by goal rate
+    assert Selection.read(tmp_path / "s.json", "bc_risk") == sel
+    # An irl history has no held-out loss: the rule names the column it needs.
+    irl = _run_folder(tmp_path / "irl", svf=[1.5, 1.2], goal=[0.3, 0.1])
+    with pytest.raises(InputError, match="no column bc_val_loss"):
+        choose(irl, "bc_val_loss", "irl_risk", 0)
