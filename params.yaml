@@ -63,7 +63,7 @@ env:
   init_motion: pedestrian    # pedestrian (its initial heading and speed) | rest (speed 0)
   terminate_on_collision: true  # end *training* episodes at a collision (evaluation never does)
   control_every: 10          # frames per decision of a learned policy, held in between (10 = 2.5 Hz; 1 = the paper's 25 Hz)
-  decide_on: interval        # also decide at once when the risk changes: interval (never) | new_high (a risk bin becomes high) | any_change (a bin changes level); training, SVFs, evaluation and the _k<N> baselines
+  decide_on: any_change      # also decide at once when the risk changes: interval (never) | new_high (a risk bin becomes high) | any_change (a bin changes level); training, SVFs, evaluation and the _k<N> baselines (docs/results.md: any_change won on 3 seeds)
 
 features:
   sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc]  # feature sets to precompute

@@ -257,7 +257,7 @@ class EnvConfig(Section):
     control_every: int = Field(10, ge=1, le=250, description="frames per decision of a learned policy: the action "
                                "is held for this many frames (10 = 2.5 Hz; 1 = the paper's 25 Hz)")
     decide_on: Literal["interval", "new_high", "any_change"] = Field(
-        "interval", description="when a policy also decides before control_every frames have passed: interval "
+        "any_change", description="when a policy also decides before control_every frames have passed: interval "
         "(never), new_high (at once when a risk bin becomes high compared with the last decision), any_change (when "
         "any risk bin changes level); training, both SVFs and evaluation use it, and so do the <controller>_k<N> "
         "baselines (socialnav.features.events)")
