@@ -32,7 +32,9 @@ def mirror() -> Path:
 
 @pytest.fixture(scope="session")
 def params() -> Params:
-    return Params()
+    """The defaults on the fixed decision schedule (``env.decide_on: interval``): the known answers count
+    decisions every ``env.control_every`` frames. The event rule (the default) has tests of its own."""
+    return Params.model_validate({"env": {"decide_on": "interval"}})
 
 
 @pytest.fixture(scope="session")

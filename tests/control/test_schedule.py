@@ -64,7 +64,7 @@ def test_evaluation_decides_at_the_frames_and_positions_of_training(zara, decide
 
 
 def test_a_scheduled_baseline_holds_its_controllers_action_between_decisions(zara):
-    params = Params()
+    params = _params("interval")
     env = EnvParams.from_config(params.env, fps=zara.fps)
     ctrl = make_controller("potential_field_k10", env, params.baselines, params.features)
     assert isinstance(ctrl, Scheduled) and ctrl.name == "potential_field_k10" and ctrl.feature_set is None

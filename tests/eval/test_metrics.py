@@ -180,7 +180,8 @@ def test_drift_skips_the_held_frames_of_a_scheduled_controller_with_the_same_num
     from socialnav.rl.networks import PolicyNet
 
     scene = real_scene_factory("crowds_zara02")
-    env = EnvParams.from_config(PARAMS.env, fps=scene.fps)
+    # The fixed schedule (env.decide_on: interval): with risk events the held frames are not known in advance.
+    env = EnvParams.from_config(PARAMS.env.model_copy(update={"decide_on": "interval"}), fps=scene.fps)
     cols = np.arange(0, scene.n_peds, 3)
 
     def controller(per_frame: bool):

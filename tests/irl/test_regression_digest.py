@@ -25,10 +25,13 @@ PARAMS = {
 # move with its reason; the trained weights, rows and draws were bit-identical through all of them):
 # - a24a8a1b / 6372005e: first pinned;
 # - issue 22: the history's solver_* column names and the fingerprint's layout version;
-# - issue 23: the run fingerprint each checkpoint stores also holds train.num_threads.
+# - issue 23: the run fingerprint each checkpoint stores also holds train.num_threads;
+# - issue 21: env.decide_on became any_change by default; these two runs pin interval (their digests did not
+#   move) and a third, irl_risk on the event rule, is pinned beside them.
 DIGESTS = {
-    "irl_risk": "601ae2632b80562464e748c74c3d1f043a912a781b21009d657ff9884191fb33",
-    "rl_risk": "37cc727cc00ccdb3a532f1f34889b2f0abb55f7cabfdc6f502854ede2ee3e73d",
+    ("irl_risk", "interval"): "601ae2632b80562464e748c74c3d1f043a912a781b21009d657ff9884191fb33",
+    ("rl_risk", "interval"): "37cc727cc00ccdb3a532f1f34889b2f0abb55f7cabfdc6f502854ede2ee3e73d",
+    ("irl_risk", "any_change"): "df81dad2e460b4325217b6d163889d3f14a2af0054084c581161ad5b12643337",
 }
 
 
@@ -39,12 +42,12 @@ def run_digest(run: RunFolder) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("method", sorted(DIGESTS))
-def test_a_tiny_training_run_is_bit_for_bit_what_it_was(tmp_path, mirror, method):
+@pytest.mark.parametrize(("method", "decide_on"), sorted(DIGESTS))
+def test_a_tiny_training_run_is_bit_for_bit_what_it_was(tmp_path, mirror, method, decide_on):
     from socialnav.data.vsp import load_vsp_scene
 
-    params = Params.model_validate(PARAMS)
+    params = Params.model_validate({**PARAMS, "env": {"decide_on": decide_on}})
     write_stage_inputs(tmp_path, load_vsp_scene(mirror / "students003.vsp", "students003", params.data).scene,
                        params, 24)
     stage.run(params, method, 0, tmp_path / "scenes", tmp_path / "features", tmp_path / "run")
-    assert run_digest(RunFolder(tmp_path / "run")) == DIGESTS[method]
+    assert run_digest(RunFolder(tmp_path / "run")) == DIGESTS[method, decide_on]
