@@ -5,8 +5,9 @@ key is null when its group was not run; ``socialnav bench --against old.json`` p
 each to an earlier file, measured on the same machine):
 
 - ``decision_step_per_s`` (group ``env``): decisions per second of ``step_decision`` + the risk
-  features at ``env.control_every`` frames per decision, every pedestrian of the scene in
-  lock-step (B = 430 for students003), random actions, collisions not terminating;
+  features at ``env.control_every`` frames per decision on the fixed schedule (``env.decide_on:
+  interval``; ``details`` has the event rules), every pedestrian of the scene in lock-step (B = 430
+  for students003), random actions, collisions not terminating;
 - ``a2c_decisions_per_s`` (``a2c``): ``rl.n_steps`` × B decisions / the seconds of one A2C update
   (rollout with policy inference and the learned reward, then the gradient step) of irl_risk;
 - ``ppo_decisions_per_s`` (``gym``, with the sb3 extra): the same for one SB3 PPO update;
@@ -87,14 +88,18 @@ def bench_env(scene: Scene, params: Params, steps: int) -> dict:
 
         out["step" if name is None else f"step+{name}"] = steps * cols.size / _best_of(once)
     out["step_decision+risk"] = bench_decisions(scene, params, steps)
+    for rule in ("new_high", "any_change"):   # the decision step with env.decide_on's event rule (training's)
+        out[f"step_decision+risk+{rule}"] = bench_decisions(scene, params, steps, decide_on=rule)
     return out
 
 
-def bench_decisions(scene: Scene, params: Params, steps: int) -> float:
-    """Decisions/s of ``step_decision`` + risk features at ``env.control_every``, all pedestrians in lock-step."""
+def bench_decisions(scene: Scene, params: Params, steps: int, decide_on: str = "interval") -> float:
+    """Decisions/s of ``step_decision`` + risk features at ``env.control_every``, all pedestrians in lock-step,
+    on the fixed schedule (``decide_on: interval``, the stable key) or with an event rule (decisions end
+    early at the rule's events, so there are more of them per frame)."""
     from socialnav.env.replay import step_decision
 
-    env = EnvParams.from_config(params.env, fps=scene.fps)
+    env = EnvParams.from_config(params.env.model_copy(update={"decide_on": decide_on}), fps=scene.fps)
     fs = make_feature_set("risk", params.features, env)
     cols = np.arange(scene.n_peds)
     actions = np.random.default_rng(0).integers(0, 35, (max(steps // env.control_every, 10), cols.size))
@@ -103,7 +108,7 @@ def bench_decisions(scene: Scene, params: Params, steps: int) -> float:
         s, _ = reset(scene, cols, env)
         t0 = time.perf_counter()
         for a in actions:
-            s, obs = step_decision(scene, s, a, env, terminate_on_collision=False)
+            s, obs = step_decision(scene, s, a, env, terminate_on_collision=False, events=fs.events)
             fs(obs)
         return time.perf_counter() - t0
 
