@@ -292,6 +292,14 @@ def test_the_summary_table_is_what_readme_shows(report, tmp_path):
                                                        f"({s['per_seed']['0']:.3f} / {s['per_seed']['1']:.3f})")
     pf = json.loads((report.eval / "potential_field" / "zara" / "metrics.json").read_text())["metrics"]
     assert rows["potential_field"]["zara collided"] == f"{pf['collided']['mean']:.3f}"
+    # Under the table, the comparisons with the same numbers: those whose methods ran (no GAIL / AIRL / BC here).
+    rl = json.loads((report.eval / "rl_risk" / "students001" / "metrics.json").read_text())["metrics"]
+    bullets = [ln for ln in summary.splitlines() if ln.startswith("- ")]
+    assert len(bullets) == 2 and "gail" not in summary
+    assert bullets[0].startswith("- the learned reward against a hand-made one, all else equal (`irl_risk` / `rl_risk`): "
+                                 f"students001 {s['mean']:.3f} / {rl['success']['mean']:.3f} (collided "
+                                 f"{metrics['collided']['mean']:.3f} / {rl['collided']['mean']:.3f}); zara ")
+    assert "(`irl_risk` / `potential_field`)" in bullets[1]
     # socialnav readme puts it between README's markers, and --check says whether they agree.
     from typer.testing import CliRunner
 
@@ -319,3 +327,25 @@ def test_the_learned_rewards_at_high_and_low_risk_are_tabled(report):
     assert set(rows) == {"irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc"}   # learned rewards only
     metrics = json.loads((report.eval / "irl_risk" / "students001" / "metrics.json").read_text())["metrics"]
     assert rows["irl_risk"]["Reward, high-risk states"].startswith(f"{metrics['reward_high_risk']['mean']:.3f} [")
+
+
+def test_the_comparisons_find_the_scheduled_potential_field_and_skip_what_did_not_run():
+    from types import SimpleNamespace
+
+    from socialnav.report.summary import comparisons
+
+    def result(success, collided):
+        stats = {"success": SimpleNamespace(mean=success), "collided": SimpleNamespace(mean=collided)}
+        return SimpleNamespace(stat=stats.get)
+
+    results = {("irl_risk", "a"): result(0.5, 0.25), ("potential_field_k10", "a"): result(0.75, 0.125),
+               ("potential_field", "a"): result(1.0, 0.0), ("bc_risk", "a"): result(0.0625, 0.5)}
+    inp = SimpleNamespace(methods=["irl_risk", "bc_risk", "potential_field", "potential_field_k10", "orca_k10",
+                                   "potential_field_kx"], result=lambda m, d: results.get((m, d)))
+    assert comparisons(inp, ["a", "b"]) == [
+        "- learning from the same demonstrations: MEDIRL, GAIL, AIRL, behaviour cloning (`irl_risk` / `bc_risk`): "
+        "a 0.500 / 0.062 (collided 0.250 / 0.500); b — / — (collided — / —)",
+        "- the paper's method against the potential field on the same schedule, and deciding every frame "
+        "(`irl_risk` / `potential_field_k10` / `potential_field`): a 0.500 / 0.750 / 1.000 (collided 0.250 / 0.125 / "
+        "0.000); b — / — / — (collided — / — / —)"]
+    assert comparisons(SimpleNamespace(methods=["irl_risk"], result=lambda m, d: None), ["a"]) == []
