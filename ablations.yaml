@@ -147,3 +147,13 @@ gail_logit:            # GAIL's policy reward log D - log(1 - D) instead of -log
 il_goal_rate:          # irl_risk kept by the training goal rate, the rule gail_risk and airl_risk use (the same runs as il)
   - env.decide_on=interval
   - train.select_by=goal_rate
+
+# On today's defaults (env.decide_on: any_change): the levers that helped one at a time above, combined with
+# the events. events_defaults and events_select_goal_rate share their runs.
+events_defaults: []
+events_select_goal_rate:
+  - train.select_by=goal_rate
+events_steps_100x6_lr005:
+  - irl.iterations=100
+  - irl.rl_updates_per_iter=6
+  - irl.reward_lr=0.005
