@@ -389,43 +389,42 @@ class BcConfig(Section):
     patience: int = Field(5, ge=1, description="stop after this many epochs without a lower held-out loss")
 
 
-class GailConfig(Section):
-    """GAIL, ``gail_*`` (socialnav.il.adversarial, Ho & Ermon 2016): a state-only discriminator D(s)."""
+class AdversarialConfig(Section):
+    """What GAIL and AIRL share (socialnav.il.adversarial): the budget, the discriminator's steps, the samples."""
 
     iterations: int = Field(10, ge=1, description="iterations: solver updates, then agent rollouts, then "
                             "discriminator steps")
     rl_updates_per_iter: int = Field(60, ge=0, description="policy-solver updates (rl.solver) per iteration")
-    disc_hidden: int = Field(256, ge=1, description="discriminator hidden units")
-    disc_lr: float = Field(0.01, gt=0, description="Adam learning rate of the discriminator")
     disc_steps: int = Field(10, ge=1, description="discriminator gradient steps per iteration (full batch)")
     disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the discriminator's weights")
-    reward: Literal["positive", "logit"] = Field(
-        "positive", description="policy reward of a reached state: positive = -log(1 - D) (>= 0; states only the "
-        "agent visits pay ~0); logit = log D - log(1 - D) (they pay < 0, which can trap the agent before the states "
-        "between its start and the expert's, socialnav.il.adversarial)")
     agent_rollouts: int = Field(1, ge=1, description="sampled lock-step rollouts of every training pedestrian per "
                                 "iteration: the agent's samples for the discriminator")
 
 
-class AirlConfig(Section):
-    """AIRL, ``airl_*`` (socialnav.il.adversarial, Fu et al. 2018): f = g(s) + gamma h(s') - h(s)."""
+class GailConfig(AdversarialConfig):
+    """GAIL, ``gail_*`` (socialnav.il.adversarial, Ho & Ermon 2016): a state-only discriminator D(s)."""
 
-    iterations: int = Field(10, ge=1, description="iterations: solver updates, then agent rollouts, then "
-                            "discriminator steps")
-    rl_updates_per_iter: int = Field(60, ge=0, description="policy-solver updates (rl.solver) per iteration")
+    disc_hidden: int = Field(256, ge=1, description="discriminator hidden units")
+    disc_lr: float = Field(0.01, gt=0, description="Adam learning rate of the discriminator")
+    reward: Literal["positive", "logit"] = Field(
+        "positive", description="policy reward of a reached state: positive = -log(1 - D) (>= 0; states only the "
+        "agent visits pay ~0); logit = log D - log(1 - D) (they pay < 0, which can trap the agent before the states "
+        "between its start and the expert's, socialnav.il.adversarial)")
+
+
+class AirlConfig(AdversarialConfig):
+    """AIRL, ``airl_*`` (socialnav.il.adversarial, Fu et al. 2018): f = g(s) + gamma h(s') - h(s); its
+    discriminator is g and h."""
+
     reward_hidden: int = Field(256, ge=1, description="hidden units of g(s), the learned reward")
     shaping_hidden: int = Field(256, ge=1, description="hidden units of the shaping term h(s)")
     reward_output: Literal["tanh", "linear"] = Field(
         "tanh", description="output of g and h: tanh (bounded in (-1, 1) like MEDIRL's reward, docs/method.md §4) or "
         "linear (unbounded, Fu et al.)")
     disc_lr: float = Field(1e-3, gt=0, description="Adam learning rate of g and h")
-    disc_steps: int = Field(10, ge=1, description="discriminator gradient steps per iteration (full batch)")
-    disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the weights of g and h")
     entropy_weight: float = Field(0.1, ge=0, description="weight of -log pi(a|s) in the policy's reward "
                                   "f(s, s') - w log pi(a|s): 1 = Fu et al.'s log D - log(1 - D); 0 = f alone (the "
                                   "solver's rl.entropy_coef applies either way)")
-    agent_rollouts: int = Field(1, ge=1, description="sampled lock-step rollouts of every training pedestrian per "
-                                "iteration: the agent's transitions for the discriminator")
 
 
 class TrainConfig(Section):

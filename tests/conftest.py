@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
+import torch
 
 from socialnav.config import Params
 
@@ -50,3 +52,22 @@ def real_scene_factory(mirror, params):
         return cache[name]
 
     return get
+
+
+@pytest.fixture(autouse=True, scope="session")
+def one_torch_thread():
+    """Like the train stage (train.num_threads: 1): 2 threads collapse when another process holds a core."""
+    torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="session")
+def tiny(real_scene_factory, params):
+    """A tiny real training setup: students003, its first 8 pedestrians, risk features (``tests.support.Setup``)."""
+    from socialnav.env.replay import EnvParams
+    from socialnav.features.core import make_feature_set
+    from tests.support import Setup, expert_of
+
+    scene = real_scene_factory("students003")
+    env = EnvParams.from_config(params.env, scene.fps)
+    features = make_feature_set("risk", params.features, env)
+    return Setup(scene, env, features, expert_of(scene, env, features, np.arange(8)))

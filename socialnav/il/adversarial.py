@@ -81,7 +81,7 @@ from socialnav.irl.medirl import check_finite
 from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, unique_index
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.slots import RewardFn, Transition, transition_weight
-from socialnav.rl.solver import make_solver
+from socialnav.rl.solver import load_rng_state, make_solver, rng_state
 
 
 def _tensor(x: np.ndarray, device: torch.device) -> torch.Tensor:
@@ -220,7 +220,7 @@ class Adversarial:
             "policy_optimizer": solver.pop("optimizer"),
             "discriminator_optimizer": copy.deepcopy(self.disc_optimizer.state_dict()),
             "a2c": solver,
-            "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
+            "rng": rng_state(self.rng, self.generator),
         }
 
     def reward_state(self) -> dict | None:
@@ -233,8 +233,7 @@ class Adversarial:
             net.load_state_dict(sd["discriminator"][name])
         self.disc_optimizer.load_state_dict(sd["discriminator_optimizer"])
         self.solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
-        self.rng.bit_generator.state = sd["rng"]["numpy"]
-        self.generator.set_state(sd["rng"]["torch"])
+        load_rng_state(self.rng, self.generator, sd["rng"])
         self.iteration = int(sd["iteration"])
 
 

@@ -31,6 +31,7 @@ from socialnav.il.demos import check_expert, demonstrations, greedy_rollout, out
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.medirl import check_finite
 from socialnav.rl.networks import PolicyNet
+from socialnav.rl.solver import load_rng_state, rng_state
 
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -138,14 +139,13 @@ class BehaviourCloning:
             "reward": None,
             "policy_optimizer": copy.deepcopy(self.optimizer.state_dict()),   # Adam updates it in place
             "bc": {"best_loss": float(self.best_loss), "best_iteration": int(self.best_iteration)},
-            "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
+            "rng": rng_state(self.rng, self.generator),
         }
 
     def load_state_dict(self, sd: dict) -> None:
         self.policy.load_state_dict(sd["policy"])
         self.optimizer.load_state_dict(sd["policy_optimizer"])
         self.best_loss, self.best_iteration = float(sd["bc"]["best_loss"]), int(sd["bc"]["best_iteration"])
-        self.rng.bit_generator.state = sd["rng"]["numpy"]
-        self.generator.set_state(sd["rng"]["torch"])
+        load_rng_state(self.rng, self.generator, sd["rng"])
         self.iteration = int(sd["iteration"])
 

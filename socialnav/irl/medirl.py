@@ -46,7 +46,7 @@ from socialnav.rl.a2c import greedy_actor
 from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, verify_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
-from socialnav.rl.solver import make_solver
+from socialnav.rl.solver import load_rng_state, make_solver, rng_state
 
 if TYPE_CHECKING:  # pragma: no cover - socialnav.runs imports this module
     from socialnav.runs import Trainer
@@ -184,7 +184,7 @@ class Medirl:
             "policy_optimizer": solver.pop("optimizer"),
             "reward_optimizer": None if self.reward_optimizer is None else self.reward_optimizer.state_dict(),
             "a2c": solver,
-            "rng": {"numpy": self.rng.bit_generator.state, "torch": self.generator.get_state()},
+            "rng": rng_state(self.rng, self.generator),
         }
 
     def load_state_dict(self, sd: dict) -> None:
@@ -195,8 +195,7 @@ class Medirl:
             self.reward_net.load_state_dict(sd["reward"])
             self.reward_optimizer.load_state_dict(sd["reward_optimizer"])
         self.solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
-        self.rng.bit_generator.state = sd["rng"]["numpy"]
-        self.generator.set_state(sd["rng"]["torch"])
+        load_rng_state(self.rng, self.generator, sd["rng"])
         self.iteration = int(sd["iteration"])
 
 

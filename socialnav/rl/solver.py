@@ -65,3 +65,14 @@ def make_solver(scene: Scene, cols: np.ndarray, params: EnvParams, features: Fea
     from socialnav.rl.a2c import A2C
 
     return A2C(scene, cols, params, features, policy, cfg, reward_fn, rng, device=device)
+
+
+def rng_state(rng: np.random.Generator, generator: torch.Generator) -> dict:
+    """The ``rng`` entry of every trainer's checkpoint: the numpy and torch generators' states."""
+    return {"numpy": rng.bit_generator.state, "torch": generator.get_state()}
+
+
+def load_rng_state(rng: np.random.Generator, generator: torch.Generator, state: dict) -> None:
+    """Restore what :func:`rng_state` saved, so a resumed run draws what the uninterrupted one would."""
+    rng.bit_generator.state = state["numpy"]
+    generator.set_state(state["torch"])

@@ -8,19 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import torch
 
 from socialnav.data.scene import Scene
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import make_feature_set
 from tests.support import Setup, expert_of
-
-
-@pytest.fixture(autouse=True, scope="session")
-def one_torch_thread():
-    """Like the train stage (train.num_threads: 1): 2 threads collapse when another process holds a core."""
-    torch.set_num_threads(1)
 
 
 @pytest.fixture(scope="session")
@@ -39,7 +32,8 @@ def outcomes_scene() -> Scene:
 
 @pytest.fixture(scope="session")
 def tiny(real_scene_factory, params) -> Setup:
-    """students003, its first 6 pedestrians, risk features (as the train stage would see them)."""
+    """students003, its first 6 pedestrians, risk features (as the train stage would see them); overrides the
+    shared 8-pedestrian one."""
     scene = real_scene_factory("students003")
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set("risk", params.features, env)

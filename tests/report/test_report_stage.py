@@ -296,7 +296,8 @@ def test_the_summary_table_is_what_readme_shows(report, tmp_path):
     rl = json.loads((report.eval / "rl_risk" / "students001" / "metrics.json").read_text())["metrics"]
     bullets = [ln for ln in summary.splitlines() if ln.startswith("- ")]
     assert len(bullets) == 2 and "gail" not in summary
-    assert bullets[0].startswith("- the learned reward against a hand-made one, all else equal (`irl_risk` / `rl_risk`): "
+    assert bullets[0].startswith("- the learned reward against a hand-made one, all else equal "
+                                 "(`irl_risk` / `rl_risk`): "
                                  f"students001 {s['mean']:.3f} / {rl['success']['mean']:.3f} (collided "
                                  f"{metrics['collided']['mean']:.3f} / {rl['collided']['mean']:.3f}); zara ")
     assert "(`irl_risk` / `potential_field`)" in bullets[1]
