@@ -354,7 +354,7 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
                                            progress=False)
         out[f"evaluate_{method}_s"] = time.perf_counter() - t0
     out["evaluate_episodes_per_s"] = scene.n_peds / out["evaluate_potential_field_s"]
-    from socialnav.viz.recording import write_recordings
+    from socialnav.viz.writer import write_recordings
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

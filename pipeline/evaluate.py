@@ -15,7 +15,7 @@ disk for the recordings, say) leaves every output as it was, and names the file 
 
 - ``<recordings>/``: when a folder is given, one Rerun recording per episode chosen by params.record
   (``all``, the default: every episode of every seed, written by a writer process while the
-  evaluation goes on) and ``index.parquet`` (``socialnav.viz.recording``); the crowd is in the scene layer,
+  evaluation goes on) and ``index.parquet`` (``socialnav.viz.writer``); the crowd is in the scene layer,
   written once per scene by ``socialnav record --scene-layer``.
 
 Learned methods (irl_*, rl_risk) evaluate, for each seed of train.seeds, the iteration that
@@ -103,12 +103,12 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
 
 
 def _recordings_writer(folder: Path, scenes, params: Params):
-    from socialnav.viz.recording import RecordingsWriter  # rerun: imported only when recordings are written
+    from socialnav.viz.writer import RecordingsWriter  # rerun: imported only when recordings are written
 
     return RecordingsWriter(folder, scenes, params.env, params.features)
 
 
 def _record(folder: Path, traces, scenes, episodes, params: Params) -> None:
-    from socialnav.viz.recording import write_recordings  # rerun: imported only when recordings are written
+    from socialnav.viz.writer import write_recordings  # rerun: imported only when recordings are written
 
     write_recordings(folder, traces, scenes, episodes, params.env, params.features)

@@ -62,7 +62,7 @@ def scene_layers(params: Params, dataset: str, scenes: Path, out: Path) -> dict[
 def run(params: Params, method: str, dataset: str, ped: int, seed: int, scene: str | None, scenes: Path,
         models: Path, out: Path) -> Path:
     """Write the recording of one episode into ``out``; return its path."""
-    from socialnav.viz.recording import recording_name, write_recording
+    from socialnav.viz.episode import recording_name, write_recording
 
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")

@@ -9,7 +9,7 @@ each stage its exact folders)::
         checkpoints/iter_<i>.pt, history.tsv, run.json
     <models>/<method>/selected.json                        Selection         (select)
     <eval>/<method>/<dataset>/episodes.parquet, metrics.json   EvalFolder    (evaluate)
-    <recordings>/<method>/<dataset>/index.parquet, *.rrd   RecordingsFolder  (evaluate, record)
+    <recordings>/<method>/<dataset>/index.parquet, *.rrd   RecordingsFolder, build_recordings_index (evaluate, record)
     <recordings>/scenes/<dataset>/<scene>.rrd              scene_layer_path  (record --scene-layer)
 
 Readers validate what they read and raise :class:`~socialnav.errors.InputError` naming the
@@ -510,15 +510,58 @@ def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:
     return EvalFolder(Path(eval_root) / method / dataset)
 
 
+# ----------------------------------------------------------------------------- recordings
+# One episode, in the episodes table and in the recordings index (the join's keys).
+EPISODE_KEYS = ("method", "dataset", "seed", "scene", "ped_id")
+# What `socialnav view` needs to lay several files out: time span, area, which plots have data.
+RECORDINGS_INDEX_EXTRA = ("first_frame", "last_frame", "x_min", "y_min", "x_max", "y_max", "has_actions",
+                          "has_reward")
+# A recordings-index row as written (socialnav.viz.episode.index_row; the writer adds ``bytes``).
+RECORDINGS_INDEX_COLUMNS = ("file", *EPISODE_KEYS, "outcome", "collided", "contact_events", "n_steps",
+                            *RECORDINGS_INDEX_EXTRA)
+
+
+def build_recordings_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame:
+    """The recordings index: ``rows`` (columns :data:`RECORDINGS_INDEX_COLUMNS`, then any more, as in the first
+    row) joined on :data:`EPISODE_KEYS` with the matching rows of ``episodes``, whose values win for the columns
+    it has; collisions, then failures first."""
+    index = pd.DataFrame(rows, columns=list(rows[0]) if rows else list(RECORDINGS_INDEX_COLUMNS))
+    if episodes is not None and len(episodes) and len(index):
+        keys = [k for k in EPISODE_KEYS if k in episodes.columns]
+        # The episodes table is authoritative for what it has (its ``outcome`` is the same word).
+        extra = [c for c in episodes.columns if c not in keys and c not in ("file", "bytes")]
+        if keys and extra:
+            index = index.drop(columns=[c for c in extra if c in index.columns])
+            ep = episodes[keys + extra].copy()
+            for k in keys:
+                ep[k] = ep[k].astype(index[k].dtype)
+            if ep.duplicated(keys).any():
+                raise ValueError(f"episodes table has duplicate rows for keys {keys}")
+            index = index.merge(ep, on=keys, how="left", validate="one_to_one")
+    if len(index):
+        index["_fail"] = index["outcome"] != "success"
+        index["collided"] = index["collided"].astype(bool)
+        index = index.sort_values(["collided", "_fail", "contact_events", "method", "dataset", "seed", "scene",
+                                   "ped_id"], ascending=[False, False, False, True, True, True, True, True],
+                                  kind="stable").drop(columns="_fail").reset_index(drop=True)
+    return index
+
+
 @dataclass(frozen=True)
 class RecordingsFolder:
-    """Rerun recordings of one method on one dataset: ``*.rrd`` and ``index.parquet`` (column ``file``)."""
+    """Rerun recordings of one method on one dataset: ``*.rrd`` and ``index.parquet`` (column ``file``; the rest:
+    :data:`RECORDINGS_INDEX_COLUMNS`, :func:`build_recordings_index`)."""
 
     path: Path
 
     @property
     def index_path(self) -> Path:
         return Path(self.path) / RECORDINGS_INDEX
+
+    def write_index(self, index: pd.DataFrame) -> None:
+        """``index.parquet`` (a :func:`build_recordings_index`), atomically."""
+        with atomic_path(self.index_path) as p:
+            index.to_parquet(p, index=False)
 
     def read_index(self) -> pd.DataFrame | None:
         """The index with ``path`` (each recording's file) added, or None where there is no index."""

@@ -1,7 +1,7 @@
 """The scene layer: one .rrd per scene with the replayed crowd, shared by every episode of the scene.
 
 The pedestrians are the same for every method, seed and episode of a scene, so they are written
-once, here, and the episode files (:mod:`socialnav.viz.recording`) hold only what is specific to
+once, here, and the episode files (:mod:`socialnav.viz.episode`) hold only what is specific to
 each episode. The file shares the episodes' application and recording id
 (:func:`socialnav.viz.layout.scene_recording_id`): opened together, Rerun pools them into one
 recording. It carries no blueprint: rerun 0.41 lays a pooled recording out with the default

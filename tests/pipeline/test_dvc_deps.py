@@ -104,7 +104,7 @@ def test_lazy_imports_inside_functions_are_found():
     # The learned controller (torch) is imported inside make_controller; rerun inside the recorder.
     files = closure(ROOT / "pipeline" / "evaluate.py")
     assert Path("socialnav/control/learned.py") in files and Path("socialnav/rl/checkpoint.py") in files
-    assert Path("socialnav/viz/recording.py") in files
+    assert {Path("socialnav/viz/writer.py"), Path("socialnav/viz/episode.py"), Path("socialnav/viz/arrow.py")} <= files
     assert not any(f.parts[0] == "pipeline" and f.name != "evaluate.py" for f in files)
 
 

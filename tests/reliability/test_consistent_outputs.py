@@ -80,16 +80,16 @@ def evaluated(tree) -> dict[str, str]:
 
 
 def test_a_full_recordings_disk_publishes_nothing_and_names_the_recording(tree, evaluated, monkeypatch):
-    from socialnav.viz import recording
+    from socialnav.viz import episode
 
-    real = recording.EpisodeWriter.write
+    real = episode.EpisodeWriter.write
 
     def full(self, path, *args, **kwargs):
         if "ped3" in Path(path).name:
             raise OSError(errno.ENOSPC, "No space left on device", str(path))
         return real(self, path, *args, **kwargs)
 
-    monkeypatch.setattr(recording.EpisodeWriter, "write", full)
+    monkeypatch.setattr(episode.EpisodeWriter, "write", full)
     line = error_line(_evaluate(tree))
     target = tree / "rec" / "social_force" / "tiny" / f"social_force__tiny__seed0__{SCENE}__ped3.rrd"
     assert line == f"error: {target}: No space left on device", line

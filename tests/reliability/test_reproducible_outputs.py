@@ -35,7 +35,7 @@ from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.env.replay import EnvParams
 from socialnav.eval.rollout import rollout_scene
-from socialnav.viz.recording import EpisodeWriter, recording_name
+from socialnav.viz.episode import EpisodeWriter, recording_name
 from socialnav.viz.scene_layer import write_scene_layer
 
 out = Path(sys.argv[1])

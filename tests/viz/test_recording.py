@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from socialnav.artifacts import ScenesFolder
+from socialnav.artifacts import RECORDINGS_INDEX_COLUMNS, ScenesFolder
 from socialnav.config import Params
 from socialnav.control.registry import make_controller
 from socialnav.data.synthetic import scene_from_tracks, straight_track
@@ -20,10 +20,11 @@ from socialnav.env.replay import EnvParams, Reason
 from socialnav.eval.metrics import OUTCOMES, episode_metrics
 from socialnav.eval.rollout import rollout_scene
 from socialnav.eval.trace import EpisodeTrace
-from socialnav.viz import recording as rec_mod
+from socialnav.viz import episode as episode_mod
+from socialnav.viz.episode import EpisodeWriter, recording_name, write_recording
 from socialnav.viz.layout import agent_path, plot_path
-from socialnav.viz.recording import EpisodeWriter, recording_name, write_recording, write_recordings
 from socialnav.viz.scene_layer import write_scene_layer, write_scene_layers
+from socialnav.viz.writer import write_recordings
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -135,23 +136,23 @@ def test_same_episode_same_content(tmp_path, scene, params):
 def test_collision_course_is_recorded(scene, params):
     (tr,) = traces_for(scene, params, "keep_course", cols=(0,))
     assert tr.in_contact.any()       # ped 2 walks into the agent
-    levels = rec_mod.trace_risk_levels(scene, EpisodeTrace(**{**tr.__dict__, "risk_levels": None}), params.features)
+    levels = episode_mod.trace_risk_levels(scene, EpisodeTrace(**{**tr.__dict__, "risk_levels": None}), params.features)
     np.testing.assert_array_equal(levels, tr.risk_levels)   # recomputed = the rollout's own
     assert (levels == 0).any()
 
 
 def test_failure_leaves_no_partial_file_and_nothing_for_the_next(tmp_path, scene, params, monkeypatch):
-    real = rec_mod.log_plots
+    real = episode_mod.log_plots
 
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")
 
     with EpisodeWriter(params.env, params.features) as writer:
-        monkeypatch.setattr(rec_mod, "log_plots", boom)
+        monkeypatch.setattr(episode_mod, "log_plots", boom)
         with pytest.raises(RuntimeError):
             writer.write(tmp_path / "x.rrd", scene, hand_trace())
         assert list(tmp_path.iterdir()) == []
-        monkeypatch.setattr(rec_mod, "log_plots", real)
+        monkeypatch.setattr(episode_mod, "log_plots", real)
         (tr,) = traces_for(scene, params, "keep_course", cols=(2,))
         writer.write(tmp_path / "y.rrd", scene, tr)
     # The failed episode's rows (ped 1, irl_risk) never reach the next file.
@@ -182,7 +183,8 @@ def test_index_outcome_is_the_episodes_tables(tmp_path, scene, params):
     traces = traces_for(scene, params, "keep_course", cols=(0, 1, 2)) + [hand_trace()]
     env = EnvParams.from_config(params.env, fps=scene.fps)
     episodes = episode_metrics(traces, env.dt, params.eval.intimate, params.eval.personal)
-    rows = pd.DataFrame([rec_mod.index_row(t, recording_name(t)) for t in traces])
+    rows = pd.DataFrame([episode_mod.index_row(t, recording_name(t)) for t in traces])
+    assert tuple(rows.columns) == RECORDINGS_INDEX_COLUMNS      # the contract's columns, in its order
     assert rows["outcome"].tolist() == episodes["outcome"].tolist()
     assert rows["contact_events"].tolist() == episodes["collisions"].tolist()
     assert rows["outcome"].tolist() == ["goal_after_collision", "goal_after_collision", "success", "timeout"]

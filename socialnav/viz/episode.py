@@ -8,12 +8,17 @@ scene in the scene layer (:mod:`socialnav.viz.scene_layer`); both share the scen
 opened together, and files of several methods for one pedestrian overlay. An episode file still
 opens on its own: agent, path, goal, ground truth, risk sectors, plots and events, no crowd.
 
-This package is the only place in the project that imports ``rerun``. One function per stream;
-every per-frame stream goes out as columns (``send_columns``) for the whole episode at once.
-Every call is strict, so bad data raises instead of being dropped with a warning. The same episode
-gives the same bytes: chunk and row ids come from the file name and the footer is written in one
-order (:mod:`socialnav.viz.rrd`), so an evaluation rerun leaves the recordings (and the report) as
-they were.
+This module draws one episode (:class:`EpisodeWriter`, :func:`write_recording`) and gives its
+recordings-index row (:func:`index_row`; the index's columns and its join with the episodes table are
+an on-disk contract: :mod:`socialnav.artifacts`). Many episodes into one folder, in a writer process
+beside the evaluation: :mod:`socialnav.viz.writer`. The columns' arrow encoding:
+:mod:`socialnav.viz.arrow`.
+
+One function per stream; every per-frame stream goes out as columns (``send_columns``) for the whole
+episode at once. Every call is strict, so bad data raises instead of being dropped with a warning. The
+same episode gives the same bytes: chunk and row ids come from the file name and the footer is written
+in one order (:mod:`socialnav.viz.rrd`), so an evaluation rerun leaves the recordings (and the report)
+as they were.
 
 Size and time (rerun 0.41, measured). An entity costs ~2 KB and ~0.3 ms whatever it holds (its
 chunk's schema, its columns in the file's footer, encoding), a row ~10-20 B (row id, frame), so an
@@ -28,30 +33,23 @@ directly, not through the archetype helpers (~0.5 ms a call).
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import re
-from collections import Counter
 from collections.abc import Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor
-from contextlib import ExitStack, contextmanager
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import rerun as rr
-import rerun.components as rrc
 
-from socialnav.artifacts import RecordingsFolder
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, Reason, contact_starts, make_observation, neighbours, wrap_angle
 from socialnav.eval.outcome import outcome
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.features.core import N_RISK_BINS, risk_levels
-from socialnav.io import atomic_dir, atomic_path, ignore_sigint, sigint_blocked
-from socialnav.viz import rrd
+from socialnav.io import atomic_path
+from socialnav.viz import arrow, rrd
 from socialnav.viz.layout import (
     CONTACT_COLOUR,
     GOAL_COLOUR,
@@ -67,9 +65,6 @@ from socialnav.viz.layout import (
 from socialnav.viz.rrd import StableRecording
 
 DISTANCE_SERIES = ("to goal", "nearest pedestrian")
-
-WRITER_PROCESSES = 1              # episode files are written by 1 process beside the evaluation (RecordingsWriter)
-WRITER_NICE = 10                  # ... at a lower priority: it has until the end of the stage, the evaluation has not
 AGENT_STRIDE = 2                  # the agent's pose is drawn every 2nd frame (12.5 Hz), and at contact changes
 PLOT_STRIDE = 10                  # plots are sampled every 10th frame (2.5 Hz), and at the last state
 PATH_STRIDE = 5                   # static paths (agent, ground truth) keep every 5th point, and the last
@@ -81,10 +76,6 @@ SECTOR_INSET = (np.deg2rad(2.0), 0.025)   # (rad, m) gap between neighbouring se
 # Metrics of the episodes table quoted in the events log (when the row is given).
 EVENT_METRICS = ("path_length_ratio", "time_to_goal_s", "min_ped_distance", "orientation_change_deg",
                  "intimate_fraction", "personal_fraction")
-
-KEYS = ("method", "dataset", "seed", "scene", "ped_id")
-INDEX_EXTRA = ("first_frame", "last_frame", "x_min", "y_min", "x_max", "y_max", "has_actions", "has_reward")
-
 
 # ------------------------------------------------------------------ helpers
 def _changed_rows(values: np.ndarray) -> np.ndarray:
@@ -160,82 +151,8 @@ def _decimated_path(points: np.ndarray) -> np.ndarray:
     return _quantise(points[_every(points.shape[0], PATH_STRIDE)], PATH_QUANTUM)
 
 
-# ------------------------------------------------------------------ arrow
-# The archetype helpers (``rr.Transform3D.columns``, ``rr.LineStrips2D(...)``) cost ~0.5 ms a call in
-# Python, about what all the rest of an episode costs; the arrow arrays built here cost microseconds.
-# Same components, descriptors and arrow types, so the files are what the archetypes would write.
-class _Arrow:
-    """A component batch around a ready arrow array."""
-
-    def __init__(self, descriptor: rr.ComponentDescriptor, array: pa.Array) -> None:
-        self._descriptor = descriptor
-        self._array = array
-
-    def component_descriptor(self) -> rr.ComponentDescriptor:
-        return self._descriptor
-
-    def as_arrow_array(self) -> pa.Array:
-        return self._array
-
-
-_STRIPS_TYPE = rrc.LineStrip2DBatch([np.zeros((2, 2), np.float32)]).as_arrow_array().type
-_VEC3_TYPE = rrc.Translation3DBatch(np.zeros((1, 3), np.float32)).as_arrow_array().type
-_QUAT_TYPE = rrc.RotationQuatBatch(np.zeros((1, 4), np.float32)).as_arrow_array().type
-
-
-def _strips(descriptor: rr.ComponentDescriptor, strips: Sequence[np.ndarray]) -> _Arrow:
-    """``LineStrip2D`` batch of ``strips`` (each ``[m, 2]``)."""
-    lengths = np.array([len(x) for x in strips], np.int64)
-    offsets = pa.array(np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32))
-    flat = pa.array(np.concatenate(strips).astype(np.float32).reshape(-1), pa.float32())
-    points = pa.FixedSizeListArray.from_arrays(flat, type=_STRIPS_TYPE.value_type)
-    return _Arrow(descriptor, pa.ListArray.from_arrays(offsets, points, type=_STRIPS_TYPE))
-
-
-def _fixed(values: np.ndarray, typ: pa.DataType) -> pa.Array:
-    """``[n, k]`` float32 values as a fixed-size-list array of ``typ`` (vectors, quaternions)."""
-    return pa.FixedSizeListArray.from_arrays(pa.array(np.ascontiguousarray(values, np.float32).reshape(-1)), type=typ)
-
-
-def _rows(descriptor: rr.ComponentDescriptor, values: pa.Array, lengths: np.ndarray | None = None) -> _Arrow:
-    """A component column: one value per row, or ``lengths[i]`` values on row ``i``."""
-    if lengths is None:
-        offsets = np.arange(len(values) + 1, dtype=np.int32)
-    else:
-        offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int32)
-    return _Arrow(descriptor, pa.ListArray.from_arrays(pa.array(offsets), values))
-
-
-def _static(rec: StableRecording, path: str, *batches: _Arrow) -> None:
-    """One static chunk: every batch is one row's value."""
-    rec.send_columns(path, [], [_rows(b.component_descriptor(), b.as_arrow_array(), [len(b.as_arrow_array())])
-                                for b in batches], strict=True)
-
-
-def _sparse(batch: _Arrow, present: np.ndarray, lengths: np.ndarray | None = None) -> _Arrow:
-    """A column with the batch's values on the rows where ``present`` (all of them on the first such row,
-    unless ``lengths`` splits them) and null elsewhere: "not logged at this row", which latest-at skips."""
-    values = batch.as_arrow_array()
-    if lengths is None:
-        lengths = np.zeros(len(present), np.int64)
-        lengths[np.flatnonzero(present)[0]] = len(values)
-    offsets = np.concatenate([[0], np.cumsum(np.where(present, lengths, 0))]).astype(np.int32)
-    mask = np.concatenate([~np.asarray(present, bool), [False]])
-    return _Arrow(batch.component_descriptor(), pa.ListArray.from_arrays(pa.array(offsets, mask=mask), values))
-
-
 # ------------------------------------------------------------------ streams
-def _rgba(colour: Sequence[int]) -> int:
-    r, g, b, a = colour
-    return (int(r) << 24) | (int(g) << 16) | (int(b) << 8) | int(a)
-
-
-RISK_RGBA = np.array([_rgba(RISK_COLOURS[k][1]) for k in sorted(RISK_COLOURS)], np.uint32)
-_D_STRIPS, _D_STRIP_COLOURS, _D_STRIP_RADII = (rr.LineStrips2D.descriptor_strips(), rr.LineStrips2D.descriptor_colors(),
-                                               rr.LineStrips2D.descriptor_radii())
-_D_TRANSLATION, _D_QUATERNION = rr.Transform3D.descriptor_translation(), rr.Transform3D.descriptor_quaternion()
-_D_SCALARS, _D_NAMES, _D_TEXT = (rr.Scalars.descriptor_scalars(), rr.SeriesLines.descriptor_names(),
-                                 rr.TextLog.descriptor_text())
+RISK_RGBA = np.array([arrow.rgba(RISK_COLOURS[k][1]) for k in sorted(RISK_COLOURS)], np.uint32)
 
 
 def circle(radius: float, points: int = CIRCLE_POINTS) -> np.ndarray:
@@ -265,11 +182,11 @@ def log_paths(rec: StableRecording, scene: Scene, trace: EpisodeTrace, env: EnvP
     gt = scene.positions[scene.first[c]:scene.last[c] + 1, c]
     goal = circle(env.goal_radius) + np.asarray(trace.goal, np.float32)
     colour = method_colour(trace.method)
-    _static(rec, agent_path(trace.method, trace.seed, trace.ped_id),
-            _strips(_D_STRIPS, [_decimated_path(trace.pos), _decimated_path(gt), goal]),
-            _Arrow(_D_STRIP_RADII, pa.array(np.array([0.025, 0.02, 0.03], np.float32))),
-            _Arrow(_D_STRIP_COLOURS, pa.array(np.array([_rgba(colour[:3] + (150,)), _rgba(GROUND_TRUTH_COLOUR),
-                                                        _rgba(GOAL_COLOUR)], np.uint32))))
+    colours = [arrow.rgba(colour[:3] + (150,)), arrow.rgba(GROUND_TRUTH_COLOUR), arrow.rgba(GOAL_COLOUR)]
+    arrow.static(rec, agent_path(trace.method, trace.seed, trace.ped_id),
+                 arrow.strips(arrow.D_STRIPS, [_decimated_path(trace.pos), _decimated_path(gt), goal]),
+                 arrow.Arrow(arrow.D_STRIP_RADII, pa.array(np.array([0.025, 0.02, 0.03], np.float32))),
+                 arrow.Arrow(arrow.D_STRIP_COLOURS, pa.array(np.array(colours, np.uint32))))
 
 
 def episode_events(trace: EpisodeTrace, metrics: dict | None = None) -> list[tuple[int, str]]:
@@ -286,7 +203,7 @@ def episode_events(trace: EpisodeTrace, metrics: dict | None = None) -> list[tup
     return events + [(trace.frames.size - 1, end)]
 
 
-def log_agent(rec: StableRecording, trace: EpisodeTrace, levels: np.ndarray, strips: list[_Arrow],
+def log_agent(rec: StableRecording, trace: EpisodeTrace, levels: np.ndarray, strips: list[arrow.Arrow],
               metrics: dict | None = None) -> None:
     """The agent, one chunk: its pose per frame and, in its own frame, the risk sectors coloured by level, the
     body outline (red while in contact) and the heading arrow; the events log (:func:`episode_events`).
@@ -309,19 +226,21 @@ def log_agent(rec: StableRecording, trace: EpisodeTrace, levels: np.ndarray, str
     quaternion[:, 3] = np.cos(half)
     lines = np.empty((n, N_RISK_BINS + 2), np.uint32)
     lines[:, :N_RISK_BINS] = RISK_RGBA[np.asarray(levels, np.int64)[rows]]
-    lines[:, AGENT_STRIP_BODY] = np.where(contact[rows], np.uint32(_rgba(CONTACT_COLOUR)), np.uint32(_rgba(colour)))
-    lines[:, AGENT_STRIP_HEADING] = _rgba(colour)
+    lines[:, AGENT_STRIP_BODY] = np.where(contact[rows], np.uint32(arrow.rgba(CONTACT_COLOUR)),
+                                          np.uint32(arrow.rgba(colour)))
+    lines[:, AGENT_STRIP_HEADING] = arrow.rgba(colour)
     first = np.zeros(n, bool)
     first[0] = True
     at = np.searchsorted(rows, [r for r, _ in events])
     per_row = np.bincount(at, minlength=n)
     rec.send_columns(base + "/agent", _frames(trace, rows), [
-        _rows(_D_TRANSLATION, _fixed(translation, _VEC3_TYPE)),
-        _rows(_D_QUATERNION, _fixed(quaternion, _QUAT_TYPE)),
-        _rows(_D_STRIP_COLOURS, pa.array(lines.reshape(-1)), np.full(n, lines.shape[1])),
-        *[_sparse(b, first) for b in strips],
-        _sparse(_Arrow(_D_TEXT, pa.array([text for _, text in sorted(events, key=lambda e: e[0])], pa.utf8())),
-                per_row > 0, per_row)], strict=True)
+        arrow.rows(arrow.D_TRANSLATION, arrow.fixed(translation, arrow.VEC3_TYPE)),
+        arrow.rows(arrow.D_QUATERNION, arrow.fixed(quaternion, arrow.QUAT_TYPE)),
+        arrow.rows(arrow.D_STRIP_COLOURS, pa.array(lines.reshape(-1)), np.full(n, lines.shape[1])),
+        *[arrow.sparse(b, first) for b in strips],
+        arrow.sparse(arrow.Arrow(arrow.D_TEXT, pa.array([text for _, text in sorted(events, key=lambda e: e[0])],
+                                                        pa.utf8())),
+                     per_row > 0, per_row)], strict=True)
 
 
 def _series(rec: StableRecording, path: str, values: np.ndarray, index: list[rr.TimeColumn],
@@ -332,9 +251,9 @@ def _series(rec: StableRecording, path: str, values: np.ndarray, index: list[rr.
     values = np.asarray(values, np.float64).reshape(values.shape[0], -1)
     rows, k = values.shape
     parts = np.full(rows, k)
-    columns = [_rows(_D_SCALARS, pa.array(values.reshape(-1)), parts)]
+    columns = [arrow.rows(arrow.D_SCALARS, pa.array(values.reshape(-1)), parts)]
     if names is not None:
-        columns.append(_rows(_D_NAMES, pa.array(list(names) * rows, pa.utf8()), parts))
+        columns.append(arrow.rows(arrow.D_NAMES, pa.array(list(names) * rows, pa.utf8()), parts))
     rec.send_columns(path, index, columns, strict=True)
 
 
@@ -382,7 +301,8 @@ class EpisodeWriter:
         self.features = features
         self._streams: dict[str, rr.RecordingStream] = {}
         strips, radii = agent_strips(features.r1, features.r2, env.agent_radius)
-        self._strips = [_strips(_D_STRIPS, strips), _Arrow(_D_STRIP_RADII, pa.array(radii.astype(np.float32)))]
+        self._strips = [arrow.strips(arrow.D_STRIPS, strips),
+                        arrow.Arrow(arrow.D_STRIP_RADII, pa.array(radii.astype(np.float32)))]
 
     def __enter__(self) -> EpisodeWriter:
         return self
@@ -457,7 +377,8 @@ def write_recording(path: Path, scene: Scene, trace: EpisodeTrace, env: EnvConfi
 
 
 def index_row(trace: EpisodeTrace, file: str) -> dict:
-    """The recordings-index row of a trace; ``outcome`` in the episodes table's vocabulary (:func:`trace_outcome`)."""
+    """The recordings-index row of a trace, its columns :data:`socialnav.artifacts.RECORDINGS_INDEX_COLUMNS` in their
+    order (``bytes`` is added by the writer); ``outcome`` in the episodes table's vocabulary (:func:`trace_outcome`)."""
     starts = contact_starts(trace.in_contact)
     lo = np.minimum(trace.pos.min(axis=0), trace.goal)      # the agent's path and its goal, m
     hi = np.maximum(trace.pos.max(axis=0), trace.goal)
@@ -476,168 +397,3 @@ def index_row(trace: EpisodeTrace, file: str) -> dict:
         "has_reward": trace.reward is not None,
     }
 
-
-def build_index(rows: list[dict], episodes: pd.DataFrame | None) -> pd.DataFrame:
-    """The recordings index joined with the matching rows of ``episodes``; collisions, then failures first."""
-    index = pd.DataFrame(rows, columns=list(rows[0]) if rows else
-                         ["file", *KEYS, "outcome", "collided", "contact_events", "n_steps", *INDEX_EXTRA])
-    if episodes is not None and len(episodes) and len(index):
-        keys = [k for k in KEYS if k in episodes.columns]
-        # The episodes table is authoritative for what it has (its ``outcome`` is the same word).
-        extra = [c for c in episodes.columns if c not in keys and c not in ("file", "bytes")]
-        if keys and extra:
-            index = index.drop(columns=[c for c in extra if c in index.columns])
-            ep = episodes[keys + extra].copy()
-            for k in keys:
-                ep[k] = ep[k].astype(index[k].dtype)
-            if ep.duplicated(keys).any():
-                raise ValueError(f"episodes table has duplicate rows for keys {keys}")
-            index = index.merge(ep, on=keys, how="left", validate="one_to_one")
-    if len(index):
-        index["_fail"] = index["outcome"] != "success"
-        index["collided"] = index["collided"].astype(bool)
-        index = index.sort_values(["collided", "_fail", "contact_events", "method", "dataset", "seed", "scene",
-                                   "ped_id"], ascending=[False, False, False, True, True, True, True, True],
-                                  kind="stable").drop(columns="_fail").reset_index(drop=True)
-    return index
-
-
-def _metrics_rows(traces: list[EpisodeTrace], episodes: pd.DataFrame | None) -> list[dict | None]:
-    """Each trace's row of ``episodes`` as a dict (None where it has none)."""
-    if episodes is None or not len(episodes) or not set(KEYS) <= set(episodes.columns):
-        return [None] * len(traces)
-    by_key = {tuple(r[k] for k in KEYS): r for r in episodes.to_dict("records")}
-    return [by_key.get((t.method, t.dataset, t.seed, t.scene, t.ped_id)) for t in traces]
-
-
-# The writer process's state (set by _start_writer in the child).
-_CHILD: dict = {}
-
-
-def _start_writer(scenes: dict[str, Scene], env: EnvConfig, features: FeaturesConfig, nice: int = 0) -> None:
-    if multiprocessing.parent_process() is not None:
-        # A worker: Ctrl-C reaches the whole process group, but the evaluation (the parent) handles it, stops
-        # this process when its batch is written, and prints the one line; a worker never prints a traceback.
-        # It was forked with SIGINT blocked (submit), so none arrived before this.
-        ignore_sigint()
-    if nice:
-        os.nice(nice)      # the writer process: the evaluation comes first when the cores are busy
-    _CHILD.update(writer=EpisodeWriter(env, features), scenes=scenes)
-
-
-def _write_batch(folder: Path, items: list[tuple[EpisodeTrace, str, dict | None]]) -> list[dict]:
-    """Write ``(trace, file name, metrics)`` items into ``folder``; their index rows (with ``bytes``)."""
-    writer, scenes = _CHILD["writer"], _CHILD["scenes"]
-    rows = []
-    for trace, name, metrics in items:
-        size = writer.write(folder / name, scenes[trace.scene], trace, metrics, atomic=False)
-        rows.append({**index_row(trace, name), "bytes": size})
-    return rows
-
-
-def _stop_writer() -> None:
-    writer = _CHILD.pop("writer", None)
-    if writer is not None:
-        writer.close()
-
-
-class RecordingsWriter:
-    """Writes the recordings of many episodes into one folder, atomically, in a writer process.
-
-    ``submit`` episodes as they are evaluated: the caller goes on evaluating while they are written,
-    so on a spare core recording costs the evaluation almost nothing (threads would not do: half the
-    work is Python, and they would share the evaluation's GIL). ``finish`` with the episodes table
-    writes ``index.parquet``. The folder is built beside ``out_dir`` and renamed into place when the
-    ``with`` block ends without an error, so a failure leaves ``out_dir`` as it was.
-
-    The writer process is forked when the first batch comes (scenes and the writer's state are
-    inherited, not sent; each batch's traces are pickled to it). ``processes=0`` writes in the
-    calling process instead (the default on a single core).
-
-    Args:
-        out_dir: the recordings folder (``<recordings>/<method>/<dataset>``).
-        scenes: every scene a submitted trace may come from, by name.
-        env, features: the params sections :class:`EpisodeWriter` reads.
-        processes: writer processes (0: none).
-    """
-
-    def __init__(self, out_dir: Path, scenes: dict[str, Scene], env: EnvConfig, features: FeaturesConfig,
-                 processes: int | None = None) -> None:
-        self.out_dir = Path(out_dir)
-        self.scenes = scenes
-        self.env, self.features = env, features
-        self.processes = (WRITER_PROCESSES if (os.cpu_count() or 1) > 1 else 0) if processes is None else processes
-        self._names: set[str] = set()
-        self._batches: list = []
-        self.index: pd.DataFrame | None = None
-
-    def __enter__(self) -> RecordingsWriter:
-        self._stack = ExitStack()
-        self.tmp = self._stack.enter_context(atomic_dir(self.out_dir))
-        if self.processes:
-            self._pool = ProcessPoolExecutor(self.processes, mp_context=multiprocessing.get_context("fork"),
-                                             initializer=_start_writer,
-                                             initargs=(self.scenes, self.env, self.features, WRITER_NICE))
-        else:
-            _start_writer(self.scenes, self.env, self.features)
-        return self
-
-    def __exit__(self, kind, value, tb) -> None:
-        try:
-            self._close(failed=kind is not None)
-            if kind is None and self.index is None:
-                raise RuntimeError("RecordingsWriter: finish() was not called: no index")
-        except BaseException as e:
-            if kind is None:
-                kind, value, tb = type(e), e, e.__traceback__
-            self._stack.__exit__(kind, value, tb)     # removes the temporary folder
-            raise
-        self._stack.__exit__(kind, value, tb)
-
-    def _close(self, failed: bool) -> None:
-        if not self.processes:
-            _stop_writer()
-            return
-        try:
-            if not failed:
-                self._pool.submit(_stop_writer).result()
-        finally:
-            # Waits for a batch in progress, so the temporary folder is not removed under it.
-            self._pool.shutdown(wait=True, cancel_futures=failed)
-
-    def submit(self, traces: list[EpisodeTrace], episodes: pd.DataFrame | None = None) -> None:
-        """Queue ``traces`` (``episodes``: their rows of the episodes table, for the events log)."""
-        names = [recording_name(t) for t in traces]
-        dup = sorted({n for n, k in Counter(names).items() if k > 1} | (set(names) & self._names))
-        if dup:
-            raise ValueError(f"two traces map to the same recording: {dup[:3]}")
-        missing = sorted({t.scene for t in traces} - set(self.scenes))
-        if missing:
-            raise ValueError(f"no scene given for {missing}")
-        self._names.update(names)
-        items = list(zip(traces, names, _metrics_rows(traces, episodes)))
-        if self.processes:
-            with sigint_blocked():        # the first submit forks the writer: it starts with SIGINT blocked
-                self._batches.append(self._pool.submit(_write_batch, self.tmp, items))
-        else:
-            self._batches.append(_write_batch(self.tmp, items))
-
-    def finish(self, episodes: pd.DataFrame | None) -> pd.DataFrame:
-        """Wait for every file, then write and return the index (joined with ``episodes``)."""
-        rows = [row for b in self._batches for row in (b.result() if self.processes else b)]
-        self.index = build_index(rows, episodes)
-        with atomic_path(RecordingsFolder(self.tmp).index_path) as p:
-            self.index.to_parquet(p, index=False)
-        return self.index
-
-
-def write_recordings(out_dir: Path, traces: list[EpisodeTrace], scenes: dict[str, Scene],
-                     episodes: pd.DataFrame | None, env: EnvConfig, features: FeaturesConfig) -> pd.DataFrame:
-    """One .rrd per trace in ``out_dir`` plus ``out_dir/index.parquet``; returns the index.
-
-    ``env`` and ``features`` are the params sections :class:`EpisodeWriter` reads. Atomic: see
-    :class:`RecordingsWriter`.
-    """
-    with RecordingsWriter(out_dir, scenes, env, features) as writer:
-        writer.submit(traces, episodes)
-        return writer.finish(episodes)
