@@ -13,12 +13,15 @@ each stage its exact folders)::
     <recordings>/scenes/<dataset>/<scene>.rrd              scene_layer_path  (record --scene-layer)
 
 Readers validate what they read and raise :class:`~socialnav.errors.InputError` naming the
-file (and line or key) and what was expected; writers are atomic (``socialnav.io``). This module
-imports no torch and nothing above ``socialnav.data``: any layer may use it.
+file (and line or key) and what was expected; writers are atomic (``socialnav.io``). A JSON
+artifact is validated by pydantic (as the params are, ``socialnav.config``): its dataclass's field
+types say what each key must be (:func:`validate_json`). This module imports no torch and nothing
+above ``socialnav.data``: any layer may use it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import errno
 import fcntl
 import json
@@ -28,10 +31,22 @@ import re
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar, get_args, get_origin, get_type_hints
 
 import pandas as pd
+from pydantic import (
+    AfterValidator,
+    BeforeValidator,
+    Field,
+    StrictFloat,
+    StrictInt,
+    StrictStr,
+    TypeAdapter,
+    ValidationError,
+)
+from pydantic_core import PydanticCustomError
 
 from socialnav.errors import InputError
 from socialnav.io import Staged, atomic_path, read_verified_zip, sha256_file, write_json
@@ -77,14 +92,81 @@ def read_json(path: str | Path) -> dict:
     return obj
 
 
-def _field(obj: dict, key: str, kind: type | tuple[type, ...], path: Path, where: str = "") -> object:
-    """``obj[key]`` if it is of ``kind`` (a bool is not an int here); InputError naming file and key otherwise."""
-    kinds = kind if isinstance(kind, tuple) else (kind,)
-    value = obj.get(key)
-    if not isinstance(value, kinds) or (isinstance(value, bool) and bool not in kinds):
-        names = "/".join(k.__name__ for k in kinds)
-        raise InputError(f"{path}: key {where}{key!r}: expected {names}, got {value!r}")
+# ----------------------------------------------------------------------------- JSON validation
+# The field types of a JSON artifact's dataclass: strict (a bool is not an int, "3" is not 3), an int is a float.
+Number = StrictFloat
+T = TypeVar("T")
+
+
+def expected(text: str) -> PydanticCustomError:
+    """A validation error whose message is ``text`` (``expected ...``), for an ``Annotated`` validator to raise."""
+    return PydanticCustomError("socialnav", "{text}", {"text": text})
+
+
+def _sha256(value: str) -> str:
+    if len(value) != 64 or any(c not in "0123456789abcdef" for c in value):
+        raise expected(f"expected a sha256 (64 hex digits), got {value[:80]!r}")
     return value
+
+
+Sha256 = Annotated[StrictStr, AfterValidator(_sha256)]
+
+
+@cache
+def _adapter(kind: type) -> TypeAdapter:
+    return TypeAdapter(kind)
+
+
+def validate_json(kind: type[T], obj: dict, path: Path) -> T:
+    """``obj`` (a JSON object read from ``path``) as the dataclass ``kind``, validated by pydantic against its field
+    types (and its ``__post_init__``); InputError naming the file, the first bad key and what was expected."""
+    try:
+        return _adapter(kind).validate_python(obj)
+    except ValidationError as e:
+        raise InputError(f"{path}: {_describe(kind, e.errors()[0])}") from None
+
+
+def _plain(kind: Any) -> Any:
+    while get_origin(kind) is Annotated:
+        kind = get_args(kind)[0]
+    return kind
+
+
+def _describe(kind: type, error: dict) -> str:
+    """``key <where>: expected <what>, got <value>`` of one pydantic error, ``<where>`` as ``seeds['0'].'iteration'``
+    (JSON keys as written), ``<what>`` from the error or else from the type the key has in ``kind``."""
+    loc = [part for part in error["loc"] if part != "[key]"]     # a bad dict key: named by the key itself
+    where, here = [], kind
+    for part in loc:
+        here = _plain(here)
+        if dataclasses.is_dataclass(here):
+            where.append(repr(part) if not where else f".{part!r}")
+            here = get_type_hints(here, include_extras=True)[part]
+        else:   # a dict (its value type) or a list/tuple (its item type)
+            where.append(f"[{part!r}]")
+            args = get_args(here)
+            here = args[-1] if get_origin(here) is dict else (args[0] if args else Any)
+    if len(where) > 1 and where[0].startswith("'"):
+        where[0] = where[0][1:-1]          # seeds['0'], not 'seeds'['0']
+    key = f"key {''.join(where)}: " if where else ""
+    kind_, ctx, got = error["type"], error.get("ctx") or {}, repr(error.get("input"))[:80]
+    if kind_ == "socialnav":
+        return key + ctx["text"]
+    if kind_ == "value_error":      # __post_init__: its message names the key
+        return key + str(ctx["error"])
+    if kind_ == "greater_than_equal":
+        return f"{key}expected >= {ctx['ge']}, got {got}"
+    what = _type_name(here)
+    return f"{key}expected {what}, got nothing (missing)" if kind_ == "missing" else f"{key}expected {what}, got {got}"
+
+
+def _type_name(kind: Any) -> str:
+    kind = _plain(kind)
+    if dataclasses.is_dataclass(kind):
+        return f"an object {{{', '.join(f.name for f in dataclasses.fields(kind))}}}"
+    kind = get_origin(kind) or kind
+    return {int: "int", float: "int/float", str: "str", bool: "bool", dict: "dict", list: "list",
+            tuple: "list"}.get(kind, getattr(kind, "__name__", str(kind)))
 
 
 # ----------------------------------------------------------------------------- scenes
@@ -309,13 +391,6 @@ class TrainTimings:
         return obj
 
 
-def _digest(entry: dict, key: str, path: Path, seed: object) -> str:
-    value = _field(entry, key, str, path, f"seeds[{seed!r}].")
-    if len(value) != 64 or any(c not in "0123456789abcdef" for c in value):
-        raise InputError(f"{path}: key seeds[{seed!r}].{key!r}: expected a sha256 (64 hex digits), got {value[:80]!r}")
-    return value
-
-
 def _fmt(value: object) -> str:
     if isinstance(value, float):
         return "nan" if math.isnan(value) else repr(value)
@@ -355,31 +430,39 @@ def run_folder(runs: str | Path, seed: int) -> RunFolder:
 @dataclass(frozen=True)
 class SeedChoice:
     """The iteration kept for one seed, with the history values it was chosen by, the sha256 of its checkpoint
-    and the fingerprint of its run (``evaluate`` uses nothing else: socialnav.irl.selection.verified_checkpoints)."""
+    and the fingerprint of its run (``evaluate`` uses nothing else: socialnav.irl.selection.verified_checkpoints).
+    The field types are what ``selected.json`` must hold (:func:`validate_json`)."""
 
-    iteration: int
-    svf_diff: float
-    goal_rate: float
-    checkpoint_sha256: str
-    fingerprint: str
+    iteration: Annotated[StrictInt, Field(ge=0)]
+    svf_diff: Number
+    goal_rate: Number
+    checkpoint_sha256: Sha256
+    fingerprint: StrictStr
+
+
+def _seed_key(key: object) -> object:
+    """A seed as a key of ``selected.json``'s ``seeds``: an integer written as a string ("0", "-1")."""
+    if isinstance(key, bool) or not (isinstance(key, int) or isinstance(key, str) and key.lstrip("-").isdigit()):
+        raise expected("expected an integer seed -> {iteration, svf_diff, goal_rate, checkpoint_sha256, fingerprint}")
+    return int(key)
 
 
 @dataclass(frozen=True)
 class Selection:
     """``selected.json``: per seed the iteration to evaluate (not a path: the run folder is given apart)."""
 
-    method: str
-    select_by: str
-    seeds: dict[int, SeedChoice]
-    best_seed: int
+    method: StrictStr
+    select_by: StrictStr
+    seeds: dict[Annotated[int, BeforeValidator(_seed_key)], SeedChoice]
+    best_seed: StrictInt
 
     def __post_init__(self) -> None:
         if self.select_by not in SELECT_BY:
-            raise ValueError(f"select_by {self.select_by!r}: expected one of {list(SELECT_BY)}")
+            raise ValueError(f"key 'select_by': expected one of {list(SELECT_BY)}, got {self.select_by!r}")
         if not self.seeds:
-            raise ValueError("a selection needs at least one seed")
+            raise ValueError("key 'seeds': expected at least one seed")
         if self.best_seed not in self.seeds:
-            raise ValueError(f"best_seed {self.best_seed} is not one of the seeds {sorted(self.seeds)}")
+            raise ValueError(f"key 'best_seed': {self.best_seed} is not one of the seeds {sorted(self.seeds)}")
 
     def to_json(self) -> dict:
         return {"method": self.method, "select_by": self.select_by,
@@ -398,35 +481,10 @@ class Selection:
         if not path.is_file():
             hint = f"; run `socialnav select --method {method}` first" if method else ""
             raise InputError(f"{path}: selection not found{hint}")
-        obj = read_json(path)
-        name = _field(obj, "method", str, path)
-        if method is not None and name != method:
-            raise InputError(f"{path}: selection of method {name!r}, expected {method!r}")
-        by = _field(obj, "select_by", str, path)
-        if by not in SELECT_BY:
-            raise InputError(f"{path}: key 'select_by': expected one of {list(SELECT_BY)}, got {by!r}")
-        raw = _field(obj, "seeds", dict, path)
-        seeds = {}
-        for key, entry in raw.items():
-            if not str(key).lstrip("-").isdigit() or not isinstance(entry, dict):
-                raise InputError(f"{path}: seeds[{key!r}]: expected an integer seed -> {{iteration, svf_diff, "
-                                 "goal_rate, checkpoint_sha256, fingerprint}}")
-            it = _field(entry, "iteration", int, path, f"seeds[{key!r}].")
-            if it < 0:
-                raise InputError(f"{path}: key seeds[{key!r}].'iteration': expected >= 0, got {it}")
-            seeds[int(key)] = SeedChoice(iteration=it,
-                                         svf_diff=float(_field(entry, "svf_diff", (int, float), path,
-                                                               f"seeds[{key!r}].")),
-                                         goal_rate=float(_field(entry, "goal_rate", (int, float), path,
-                                                                f"seeds[{key!r}].")),
-                                         checkpoint_sha256=_digest(entry, "checkpoint_sha256", path, key),
-                                         fingerprint=_field(entry, "fingerprint", str, path, f"seeds[{key!r}]."))
-        if not seeds:
-            raise InputError(f"{path}: key 'seeds': expected at least one seed")
-        best = _field(obj, "best_seed", int, path)
-        if best not in seeds:
-            raise InputError(f"{path}: key 'best_seed': {best} is not one of the seeds {sorted(seeds)}")
-        return cls(method=name, select_by=by, seeds=seeds, best_seed=best)
+        selection = validate_json(cls, read_json(path), path)
+        if method is not None and selection.method != method:
+            raise InputError(f"{path}: selection of method {selection.method!r}, expected {method!r}")
+        return selection
 
     def checkpoints(self, runs: str | Path, seeds: Iterable[int]) -> dict[int, Path]:
         """``{seed: checkpoint}`` for ``seeds`` in the folder of runs ``runs`` (present, CRC-checked); InputError naming
@@ -440,16 +498,30 @@ class Selection:
 
 
 # ----------------------------------------------------------------------------- evaluation
+def _metric_stats(stats: object) -> object:
+    if not isinstance(stats, dict) or "mean" not in stats:
+        raise expected(f"expected an object with {list(METRIC_STATS)}")
+    return stats
+
+
+def _seed_list(seeds: object) -> object:
+    if not isinstance(seeds, (list, tuple)) or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise expected(f"expected a list of integers, got {seeds!r}"[:200])
+    return seeds
+
+
 @dataclass(frozen=True)
 class EvalMetrics:
-    """``metrics.json`` of one method on one dataset."""
+    """``metrics.json`` of one method on one dataset (the field types: what the file must hold,
+    :func:`validate_json`)."""
 
-    method: str
-    dataset: str
-    n_episodes: int                  # per seed
-    n_rows: int                      # all seeds
-    seeds: tuple[int, ...]
-    metrics: dict[str, dict]         # name -> {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds, per_seed}
+    method: StrictStr
+    dataset: StrictStr
+    n_episodes: StrictInt            # per seed
+    n_rows: StrictInt                # all seeds
+    seeds: Annotated[tuple[int, ...], BeforeValidator(_seed_list)]
+    # name -> {mean, boot_lo, boot_hi, seed_lo, seed_hi, n_seeds, per_seed}
+    metrics: dict[str, Annotated[dict, BeforeValidator(_metric_stats)]]
 
     def to_json(self) -> dict:
         return {"method": self.method, "dataset": self.dataset, "n_episodes": self.n_episodes,
@@ -457,16 +529,8 @@ class EvalMetrics:
 
     @classmethod
     def from_json(cls, obj: dict, path: Path) -> EvalMetrics:
-        metrics = _field(obj, "metrics", dict, path)
-        for name, stats in metrics.items():
-            if not isinstance(stats, dict) or "mean" not in stats:
-                raise InputError(f"{path}: metrics[{name!r}]: expected an object with {list(METRIC_STATS)}")
-        seeds = _field(obj, "seeds", list, path)
-        if not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
-            raise InputError(f"{path}: key 'seeds': expected a list of integers, got {seeds!r}")
-        return cls(method=_field(obj, "method", str, path), dataset=_field(obj, "dataset", str, path),
-                   n_episodes=_field(obj, "n_episodes", int, path), n_rows=_field(obj, "n_rows", int, path),
-                   seeds=tuple(seeds), metrics=metrics)
+        """``metrics.json``'s object, validated; InputError naming ``path`` and the key."""
+        return validate_json(cls, obj, path)
 
 
 @dataclass(frozen=True)

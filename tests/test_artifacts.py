@@ -114,6 +114,8 @@ def test_selection_round_trip_names_iterations_only(tmp_path):
     (lambda o: o["seeds"]["0"].pop("checkpoint_sha256"), r"seeds\['0'\]\.'checkpoint_sha256'"),
     (lambda o: o["seeds"]["0"].update(checkpoint_sha256="abc"), "expected a sha256"),
     (lambda o: o["seeds"]["1"].pop("fingerprint"), r"seeds\['1'\]\.'fingerprint'"),
+    (lambda o: o["seeds"].update({"2": 5}), r"key seeds\['2'\]: expected an object \{iteration, .*\}, got 5"),
+    (lambda o: o["seeds"]["0"].update(svf_diff=True), r"key seeds\['0'\]\.'svf_diff': expected int/float, got True"),
 ])
 def test_bad_selection_names_the_file_and_key(tmp_path, edit, match):
     obj = _selection().to_json()
@@ -167,6 +169,14 @@ def test_eval_folder_round_trip_and_bad_metrics(tmp_path):
     obj["metrics"], obj["seeds"] = {}, ["0"]
     folder.metrics_path.write_text(json.dumps(obj))
     with pytest.raises(InputError, match="'seeds': expected a list of integers"):
+        folder.read_metrics()
+    obj["seeds"], obj["n_rows"] = [0], True
+    folder.metrics_path.write_text(json.dumps(obj))
+    with pytest.raises(InputError, match=r"metrics.json: key 'n_rows': expected int, got True"):
+        folder.read_metrics()
+    del obj["n_rows"]
+    folder.metrics_path.write_text(json.dumps(obj))
+    with pytest.raises(InputError, match=r"metrics.json: key 'n_rows': expected int, got nothing \(missing\)"):
         folder.read_metrics()
     folder.episodes_path.write_bytes(b"PAR1 truncated")
     with pytest.raises(InputError, match="episodes.parquet: cannot read"):
