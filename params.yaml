@@ -81,9 +81,9 @@ features:
   terminal_features: last    # absorbing terminal state = last features + its bit (zero: all-zero canonical state; see docs/results.md)
 
 irl:
-  iterations: 10             # IRL iterations (one reward update each)
-  rl_updates_per_iter: 60    # A2C updates per IRL iteration
-  reward_lr: 0.05            # SGD learning rate of the reward net (paper 5e-4 over 72 h; see docs/results.md)
+  iterations: 100            # IRL iterations (one reward update each): many small steps, reward and policy interleaved (docs/results.md)
+  rl_updates_per_iter: 6     # A2C updates per IRL iteration (100 x 6: the same A2C budget as 10 x 60)
+  reward_lr: 0.005           # SGD learning rate of the reward net (paper 5e-4 over 72 h; see docs/results.md)
   reward_hidden: 256         # reward net hidden units
   reward_output: tanh        # tanh (bounded, docs/method.md §4) | linear (scale held by reward_l2)
   reward_optimizer: sgd      # sgd | adam

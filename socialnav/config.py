@@ -311,11 +311,11 @@ class FeaturesConfig(Section):
 class IrlConfig(Section):
     """Deterministic MEDIRL (docs/method.md §4)."""
 
-    iterations: int = Field(10, ge=1, le=10_000, description="IRL iterations (reward updates), 1 .. 10000 "
+    iterations: int = Field(100, ge=1, le=10_000, description="IRL iterations (reward updates), 1 .. 10000 "
                             "(a checkpoint each)")
-    rl_updates_per_iter: int = Field(60, ge=0, le=100_000, description="A2C updates before each SVF rollout, "
+    rl_updates_per_iter: int = Field(6, ge=0, le=100_000, description="A2C updates before each SVF rollout, "
                                      "0 .. 100000")
-    reward_lr: float = Field(0.05, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
+    reward_lr: float = Field(0.005, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
                              "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
     reward_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="reward net hidden units, 1 .. 4096")
     reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "

@@ -18,7 +18,7 @@ from tests.support import write_stage_inputs
 
 PARAMS = {
     "train": {"max_peds": 24, "seeds": [0]},
-    "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32},
+    "irl": {"iterations": 2, "rl_updates_per_iter": 3, "reward_hidden": 32, "reward_lr": 0.05},
     "rl": {"hidden": 32, "n_steps": 4},
 }
 # sha256 of history.tsv and every checkpoint (in iteration order) of each tiny run. History of these digests (each
