@@ -31,11 +31,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     read-only file system) raises :class:`~socialnav.errors.OutputError` naming ``path``.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(path.parent, path.name)
-    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = new_temp(path)
     try:
         yield tmp_path
         os.chmod(tmp_path, 0o644)  # mkstemp creates 0600; artifacts are meant to be shared
@@ -87,11 +83,7 @@ class Staged:
     def write(self, path: str | Path, writer: Callable[[Path], None]) -> None:
         """Write ``path``'s content (``writer(tmp)``) to a temporary beside it."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        remove_stale_temps(path.parent, path.name)
-        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent)
-        os.close(fd)
-        tmp_path = Path(tmp)
+        tmp_path = new_temp(path)
         try:
             writer(tmp_path)
             os.chmod(tmp_path, 0o644)
@@ -157,6 +149,16 @@ LEGACY_TEMP_AGE_S = 24 * 3600      # temporaries named before the PID was in the
 _TEMP = re.compile(r"\.(?P<name>.+)\.(?P<pid>[0-9]+)\.[A-Za-z0-9_]+\.tmp")
 _REPORT_TEMP = re.compile(r"\.report-(?:new|old)\.(?P<pid>[0-9]+)\.[A-Za-z0-9_]+")
 _LEGACY_TEMP = re.compile(r"\.(?P<name>.+)\.[a-z0-9_]{8}\.tmp|\.report-(?:new|old)\.[a-z0-9_]{8}")
+
+
+def new_temp(path: Path) -> Path:
+    """An empty temporary file beside ``path`` (its folder created, dead writers' temporaries of ``path``
+    removed first), named so that :func:`artifact_of_temp` and :func:`remove_stale_temps` know it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(path.parent, path.name)
+    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path.name), suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
 
 
 def temp_prefix(name: str) -> str:

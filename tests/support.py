@@ -113,3 +113,28 @@ def select_runs(runs: Path, method: str, seeds: list[int], out: Path | None = No
     if out is not None:
         selection.write(out)
     return selection
+
+
+def write_recorded_run(root: Path) -> Path:
+    """``root``: a tiny dataset ``tiny`` (three straight walkers in scene students003) evaluated with social_force,
+    its episode recordings under ``rec/social_force/tiny`` and its scene layer under ``rec/scenes/tiny``;
+    ``params.yaml`` beside them. Through the CLI, as a user would."""
+    import yaml
+    from typer.testing import CliRunner
+
+    from pipeline.cli import app
+    from socialnav.data.synthetic import scene_from_tracks, straight_track
+
+    tracks = [straight_track((0, 0), (1, 0), 60), straight_track((4, 0.1), (-1, 0), 60),
+              straight_track((0, 2), (0.9, 0.0), 50)]
+    ScenesFolder(root / "scenes").save(scene_from_tracks(tracks, name="students003"))
+    (root / "params.yaml").write_text(yaml.safe_dump({"eval": {"datasets": {"tiny": ["students003"]},
+                                                              "bootstrap": 20, "drift_segments": [10]}}))
+    for args in (["evaluate", "--method", "social_force", "--dataset", "tiny", "--scenes", root / "scenes", "--out",
+                  root / "eval", "--recordings", root / "rec" / "social_force" / "tiny"],
+                 ["record", "--scene-layer", "--dataset", "tiny", "--scenes", root / "scenes", "--out",
+                  root / "rec" / "scenes" / "tiny"]):
+        r = CliRunner().invoke(app, [str(a) for a in [*args, "--params", root / "params.yaml"]],
+                               env={"NO_COLOR": "1"})
+        assert r.exit_code == 0, r.output
+    return root

@@ -22,8 +22,7 @@ from typer.testing import CliRunner
 
 from pipeline.cli import app
 from socialnav.artifacts import RunFolder, ScenesFolder
-from socialnav.data.synthetic import scene_from_tracks, straight_track
-from tests.support import error_line, write_stage_inputs
+from tests.support import error_line, write_recorded_run, write_stage_inputs
 
 ROOT = Path(__file__).resolve().parents[2]
 HINT = "apt-get install mesa-vulkan-drivers"
@@ -37,19 +36,7 @@ def _cli(*args, env=None):
 @pytest.fixture(scope="module")
 def recordings(tmp_path_factory) -> Path:
     """rec/ of a tiny dataset: social_force's episode files and the scene layer; params.yaml beside it."""
-    root = tmp_path_factory.mktemp("recorded")
-    tracks = [straight_track((0, 0), (1, 0), 60), straight_track((4, 0.1), (-1, 0), 60),
-              straight_track((0, 2), (0.9, 0.0), 50)]
-    ScenesFolder(root / "scenes").save(scene_from_tracks(tracks, name="students003"))
-    (root / "params.yaml").write_text(yaml.safe_dump({"eval": {"datasets": {"tiny": ["students003"]},
-                                                              "bootstrap": 20, "drift_segments": [10]}}))
-    for args in (["evaluate", "--method", "social_force", "--dataset", "tiny", "--scenes", root / "scenes", "--out",
-                  root / "eval", "--recordings", root / "rec" / "social_force" / "tiny"],
-                 ["record", "--scene-layer", "--dataset", "tiny", "--scenes", root / "scenes", "--out",
-                  root / "rec" / "scenes" / "tiny"]):
-        r = _cli(*args, "--params", root / "params.yaml")
-        assert r.exit_code == 0, r.output
-    return root
+    return write_recorded_run(tmp_path_factory.mktemp("recorded"))
 
 
 def _view(root: Path, *extra, env=None):
