@@ -9,6 +9,8 @@ stages:
     cmd: socialnav validate --out data/params.valid
     deps:
       - pipeline/validate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
@@ -23,6 +25,8 @@ stages:
     deps:
       - data/params.valid
       - pipeline/fetch.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/config.py
       - socialnav/errors.py
       - socialnav/io.py
@@ -39,6 +43,8 @@ stages:
     deps:
       - data/raw
       - pipeline/parse.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
       - socialnav/errors.py
@@ -57,6 +63,8 @@ stages:
       deps:
         - data/scenes
         - pipeline/dataset.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
         - socialnav/errors.py
@@ -75,6 +83,8 @@ stages:
       deps:
         - data/scenes
         - pipeline/features.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
         - socialnav/errors.py
@@ -102,6 +112,8 @@ stages:
     deps:
       - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
       - socialnav/errors.py
@@ -156,6 +168,8 @@ stages:
       deps:
         - data/models/${item}/seeds
         - pipeline/select.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
         - socialnav/errors.py
@@ -185,6 +199,8 @@ stages:
       - data/models/${item.method}/selected.json
       - data/models/${item.method}/seeds
       - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
       - socialnav/errors.py
@@ -238,6 +254,8 @@ stages:
     deps:
       - data/datasets/${item.dataset}
       - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
       - socialnav/errors.py
@@ -289,6 +307,8 @@ stages:
       deps:
         - data/datasets/${key}
         - pipeline/record.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
         - socialnav/errors.py
@@ -319,6 +339,8 @@ stages:
       - data/recordings
       - data/scenes
       - pipeline/report.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
       - socialnav/errors.py

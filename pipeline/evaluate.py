@@ -66,6 +66,9 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         ensure_writable_dir(Path(recordings).parent, "the recordings")
     import torch
 
+    from socialnav import floatpath
+
+    floatpath.check()   # the float path asked for is the one in force (socialnav.floatpath)
     torch.set_num_threads(params.train.num_threads)
     # All or nothing: the episodes and metrics are written beside their places, then the recordings are
     # finished and put in place, and only then the episodes and metrics; a failure anywhere publishes none.

@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from socialnav.artifacts import RunFolder, TrainTimings
 from socialnav.config import Params, iterations_of
+from socialnav import floatpath
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, remove_stale_temps
 from socialnav.runs import build_trainer, load_training_data, train_run
@@ -36,6 +37,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     cfg = params.train
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
+    floatpath.check()   # the float path asked for is the one in force (socialnav.floatpath)
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
     scene, expert = load_training_data(params, method, Path(scenes), Path(features))
     ensure_writable_dir(out, "the run folder")   # inputs good: check the output before minutes of work

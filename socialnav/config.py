@@ -19,6 +19,7 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from socialnav import floatpath
 from socialnav.methods import BASELINES, FEATURE_SETS, KNOWN, LEARNED, SCHEDULED_FORM, is_learned, method_spec
 
 # The six UCY scenes of the default scene registry (docs/method.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
@@ -829,6 +830,8 @@ def run_fingerprint(params: Params, method: str, seed: int) -> str:
         "rl": params.rl.model_dump(mode="json"),
         "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
     }
+    if floatpath.mode() != "portable":   # another CPU float path gives other bytes: never resume across them
+        used["float_path"] = floatpath.mode()
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -1,6 +1,12 @@
-"""Shared fixtures: the data mirror (real UCY files) and parsed real scenes."""
+"""Shared fixtures: the data mirror (real UCY files) and parsed real scenes.
+
+``socialnav`` is imported before numpy and torch: it pins the portable CPU float path
+(``socialnav.floatpath``), so the tests' bytes and tolerances are those of every x86-64 machine with AVX2.
+"""
 
 from __future__ import annotations
+
+import socialnav  # noqa: I001  (first: pins the float path before numpy and torch are imported)
 
 import os
 from pathlib import Path
@@ -9,7 +15,10 @@ import numpy as np
 import pytest
 import torch
 
+from socialnav import floatpath
 from socialnav.config import Params
+
+FLOAT_PATH = floatpath.check()   # fails the run at once if numpy or torch was imported before socialnav
 
 REPO = Path(__file__).resolve().parents[1]
 

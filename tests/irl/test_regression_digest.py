@@ -12,6 +12,7 @@ import hashlib
 import pytest
 
 from pipeline import train as stage
+from socialnav import floatpath
 from socialnav.artifacts import RunFolder
 from socialnav.config import Params
 from tests.support import write_stage_inputs
@@ -27,11 +28,15 @@ PARAMS = {
 # - issue 22: the history's solver_* column names and the fingerprint's layout version;
 # - issue 23: the run fingerprint each checkpoint stores also holds train.num_threads;
 # - issue 21: env.decide_on became any_change by default; these two runs pin interval (their digests did not
-#   move) and a third, irl_risk on the event rule, is pinned beside them.
+#   move) and a third, irl_risk on the event rule, is pinned beside them;
+# - issue 27: the portable CPU float path (socialnav.floatpath: ATen avx2, MKL COMPATIBLE, numpy's AVX2 loops) is
+#   the default. The earlier digests were this machine's native AVX-512 kernels, and another AVX-512 machine (an
+#   AMD EPYC) gave others; these hold on every x86-64 machine with AVX2. Native digests are not pinned (the test
+#   skips under SOCIALNAV_FLOAT_PATH=native).
 DIGESTS = {
-    ("irl_risk", "interval"): "601ae2632b80562464e748c74c3d1f043a912a781b21009d657ff9884191fb33",
-    ("rl_risk", "interval"): "37cc727cc00ccdb3a532f1f34889b2f0abb55f7cabfdc6f502854ede2ee3e73d",
-    ("irl_risk", "any_change"): "df81dad2e460b4325217b6d163889d3f14a2af0054084c581161ad5b12643337",
+    ("irl_risk", "interval"): "0d1ea41eb9253f386d0b005af0818bfcf0e414debd2d1aa40df88ff0ae47ab1c",
+    ("rl_risk", "interval"): "2c056c94676f83c59f13072df8f029072b9a517e9a08739befdddd1c364e040a",
+    ("irl_risk", "any_change"): "bfb8f355ab95cd767ffffc30fca81bfdc98b3ea2c96d585b7c966d7fbb67a457",
 }
 
 
@@ -42,6 +47,8 @@ def run_digest(run: RunFolder) -> str:
     return h.hexdigest()
 
 
+@pytest.mark.skipif(floatpath.mode() != "portable" or not floatpath.applies(),
+                    reason="the digests are the portable float path's (x86-64 with AVX2)")
 @pytest.mark.parametrize(("method", "decide_on"), sorted(DIGESTS))
 def test_a_tiny_training_run_is_bit_for_bit_what_it_was(tmp_path, mirror, method, decide_on):
     from socialnav.data.vsp import load_vsp_scene
