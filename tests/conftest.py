@@ -19,6 +19,9 @@ from socialnav import floatpath
 from socialnav.config import Params
 
 FLOAT_PATH = floatpath.check()   # fails the run at once if numpy or torch was imported before socialnav
+# `dvc init` in a test's temporary repository starts DVC's analytics daemon before `core.analytics false` can be
+# set there; the variable stops it, so no test process reaches for the network.
+os.environ["DVC_NO_ANALYTICS"] = "1"
 
 REPO = Path(__file__).resolve().parents[1]
 

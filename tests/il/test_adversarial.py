@@ -45,14 +45,27 @@ def _randomise_outputs(nets, seed=3) -> None:
 
 # ----------------------------------------------------------------------------- discriminators
 def test_gail_discriminator_fed_identical_expert_and_agent_batches_outputs_one_half(tiny):
-    t = _gail(tiny, cfg=GAIL.model_copy(update={"disc_steps": 1500}))
-    _randomise_outputs(t.nets)
+    # With the same batch as expert and agent samples, the loss Σ μ(s)[−log D(s) − log(1 − D(s))] has its minimum
+    # at D = 1/2 in every state. Adam with a constant step approaches it but does not settle there: it hovers in a
+    # band whose phase depends on the last bit of every float (after 1500 steps, max |D − 1/2| was 0.006 on one
+    # CPU float path and 0.013 / 0.021 on others: issue 27). So the test asserts what the maths gives exactly.
     x = torch.tensor(tiny.expert.svf.states, dtype=torch.float32)
-    assert (torch.sigmoid(t.disc(x)) - 0.5).abs().max() > 0.2            # it does not start at the answer
+    # 1. D = 1/2 is a fixed point: with a zero output layer every logit is exactly 0, the loss's gradient
+    #    0.5 μ_agent − 0.5 μ_expert is exactly 0 (the same μ), so no Adam step moves anything, on any CPU.
+    t = _gail(tiny, cfg=GAIL.model_copy(update={"disc_steps": 50}))
+    row = t.discriminator_update([tiny.expert.trajectories])
+    assert torch.equal(torch.sigmoid(t.disc(x)).detach(), torch.full((len(x),), 0.5))
+    assert row["disc_expert"] == row["disc_agent"] == pytest.approx(0.5, abs=1e-6)   # 0.5 Σμ, Σμ = 1 in float32
+    # 2. From random outputs it goes there: 300 steps (before the hovering) shrink the largest deviation from
+    #    above 0.2 to under a tenth of where it started, and the μ-weighted mean of D, what the loss sees, to 1/2.
+    t = _gail(tiny, cfg=GAIL.model_copy(update={"disc_steps": 300}))
+    _randomise_outputs(t.nets)
+    start = (torch.sigmoid(t.disc(x)) - 0.5).abs().max().item()
+    assert start > 0.2                                                 # it does not start at the answer
     row = t.discriminator_update([tiny.expert.trajectories])           # agent samples = the demonstrations
-    d = torch.sigmoid(t.disc(x)).detach()
-    assert (d - 0.5).abs().max() < 0.01
-    assert row["disc_expert"] == pytest.approx(0.5, abs=0.01) and row["disc_agent"] == pytest.approx(0.5, abs=0.01)
+    assert (torch.sigmoid(t.disc(x)) - 0.5).abs().max().item() < start / 10
+    assert row["disc_expert"] == pytest.approx(row["disc_agent"], abs=1e-12)
+    assert row["disc_expert"] == pytest.approx(0.5, abs=1e-3)
 
 
 def test_gail_discriminator_tells_the_expert_from_another_agent(tiny):
