@@ -28,7 +28,7 @@ def summary_markdown(inp, datasets: list[str]) -> str:
     header = ["method"]
     for d in datasets:
         header += [f"{d} {label}" for _, label, _ in COLUMNS]
-    rows = []
+    rows, flagged = [], False
     for method in inp.methods:
         row, any_result = [f"`{method}`"], False
         for d in datasets:
@@ -44,6 +44,9 @@ def summary_markdown(inp, datasets: list[str]) -> str:
                     text += f" [{fmt(st.lo, digits)}, {fmt(st.hi, digits)}]"
                 if r.learned and key == "success" and len(r.per_seed(key)) > 1:
                     text += " (" + " / ".join(fmt(v, digits) for _, v in sorted(r.per_seed(key).items())) + ")"
+                    if seeds_disagree(st.lo, st.hi, r.per_seed(key).values()):
+                        text += f" {SPREAD_MARK}"
+                        flagged = True
                 row.append(text)
         if any_result:
             rows.append(row)
@@ -53,11 +56,27 @@ def summary_markdown(inp, datasets: list[str]) -> str:
             f"{', '.join(map(str, inp.seeds))} [{conf} interval across seeds and episodes] (each seed's success); "
             "baselines are deterministic. success = goal reached with no collision; `_k<N>` baselines decide "
             "on the learned policies' schedule (every N frames and at the env.decide_on risk events).")
+    if flagged:
+        note += (f" {SPREAD_MARK} the seeds' success spans more than the interval is wide: the run's result depends "
+                 "on the seed (and on the last bit of a float) more than on its episodes, so read that row as a few "
+                 "draws, each seed's value, not as a mean (docs/results.md#when-the-seeds-disagree).")
     text = markdown_table(header, rows) + "\n\n" + note + "\n"
     if lines:
         text += "\nThe comparisons that say which part limits the paper's method (success, then collided):\n\n"
         text += "\n".join(lines) + "\n"
     return text
+
+
+SPREAD_MARK = "‡"
+
+
+def seeds_disagree(lo: float, hi: float, per_seed) -> bool:
+    """Whether the seeds' values span more than the interval ``[lo, hi]`` is wide: the seed, not the episodes,
+    then decides the result (GAIL and AIRL on the default run), and the interval undersells that."""
+    values = [v for v in per_seed if math.isfinite(v)]
+    if len(values) < 2 or not (math.isfinite(lo) and math.isfinite(hi)):
+        return False
+    return max(values) - min(values) > hi - lo
 
 
 # (what the rows compare, their methods; "potential_field_k*" is the potential field on the learned schedule)

@@ -20,6 +20,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from socialnav import floatpath
 from socialnav.config import Params, ucy_registry
 
 REPO = Path(__file__).resolve().parents[2]
@@ -35,6 +36,12 @@ TINY = {
              "max_peds": 4, "bootstrap": 50, "drift_segments": [10, 25]},
     "record": {"episodes": "sample", "per_dataset": 2},
 }
+
+
+# The results table of the tiny run's reports/summary.md (what `socialnav readme` copies into README): a fresh clone
+# gives these rows byte for byte on every x86-64 machine with AVX2 (the portable float path, socialnav.floatpath).
+# They move when training, selection or evaluation move: re-pin them with the regression digests, saying why.
+TINY_TABLE = ["PLACEHOLDER"]
 
 
 def _tiny_params() -> dict:
@@ -88,6 +95,10 @@ def test_full_dag_tiny(tiny_repo: Path):
                   "evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
                   "evaluate_baseline@ground_truth-students001", "report"):
         assert stage in ran, f"stage {stage} did not run; ran {sorted(ran)}"
+
+    table = [ln for ln in (root / "reports/summary.md").read_text().splitlines() if ln.startswith("| `")]
+    if floatpath.mode() == "portable" and floatpath.applies():
+        assert table == TINY_TABLE, "\n".join(table)
 
     # Every stage's outputs exist and are consistent.
     assert sorted(p.name for p in (root / "data/raw").iterdir()) == ["students001.vsp", "students003.vsp"]
