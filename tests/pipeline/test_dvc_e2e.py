@@ -41,7 +41,11 @@ TINY = {
 # The results table of the tiny run's reports/summary.md (what `socialnav readme` copies into README): a fresh clone
 # gives these rows byte for byte on every x86-64 machine with AVX2 (the portable float path, socialnav.floatpath).
 # They move when training, selection or evaluation move: re-pin them with the regression digests, saying why.
-TINY_TABLE = ["PLACEHOLDER"]
+TINY_TABLE = [
+    "| `irl_risk` | 0.000 [0.000, 0.000] | 0.750 [0.500, 1.000] | 3.90 [2.30, 5.44] |",
+    "| `potential_field` | 0.750 | 0.250 | 4.39 |",
+    "| `ground_truth` | 1.000 | 0.000 | 0.22 |",
+]
 
 
 def _tiny_params() -> dict:
