@@ -6,7 +6,7 @@
 
 from __future__ import annotations
 
-import socialnav  # noqa: I001  (first: pins the float path before numpy and torch are imported)
+import socialnav  # noqa: F401, I001  (first: pins the float path before numpy and torch are imported)
 
 import os
 from pathlib import Path
