@@ -116,6 +116,7 @@ stages:
       - socialnav/irl/svf.py
       - socialnav/rl
       - socialnav/runs.py
+      - socialnav/training.py
     params:   # features.* but sets and scenes (they choose what is computed, not how)
       - env
       - features.r1

@@ -50,11 +50,12 @@ from pydantic_core import PydanticCustomError
 
 from socialnav.errors import InputError
 from socialnav.io import Staged, atomic_path, read_verified_zip, sha256_file, write_json
+from socialnav.methods import SELECTION_RULES
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
 
-SELECT_BY = ("svf_diff", "goal_rate", "bc_val_loss")   # socialnav.irl.selection
+SELECT_BY = tuple(SELECTION_RULES)   # the selection rules (socialnav.methods, socialnav.irl.selection)
 # The columns every trainer writes (the policy solver's losses under neutral names: A2C's or PPO's); a trainer may
 # add its own after them (the same in every row). No timings: same run, same bytes.
 HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",

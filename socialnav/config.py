@@ -19,7 +19,17 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from socialnav.methods import BASELINES, FEATURE_SETS, KNOWN, LEARNED, SCHEDULED_FORM, is_learned, method_spec
+from socialnav.methods import (
+    BASELINES,
+    FEATURE_SETS,
+    KNOWN,
+    LEARNED,
+    SCHEDULED_FORM,
+    TrainerSpec,
+    is_learned,
+    learned_spec,
+    method_spec,
+)
 
 # The six UCY scenes of the default scene registry (docs/method.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
 UCY_PINS = {
@@ -798,15 +808,18 @@ RUN_LAYOUT = 2
 TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
 
 
-# The params section of each trainer (socialnav.methods.MethodSpec.trainer) and its budget key: the number of
-# iterations (epochs for bc) that train runs, left out of the fingerprint so that raising it extends a run.
-TRAINER_SECTIONS = {"medirl": ("irl", "iterations"), "rl": ("irl", "iterations"), "bc": ("bc", "epochs"),
-                    "gail": ("gail", "iterations"), "airl": ("airl", "iterations")}
+def trainer_of(method: str) -> TrainerSpec:
+    """The trainer of a learned method (``socialnav.methods.MethodSpec.trainer``: its params section, budget key,
+    factory); ValueError naming the learned methods otherwise."""
+    if not is_learned(method):
+        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
+    return learned_spec(method).trainer
 
 
 def trainer_section(method: str) -> tuple[str, str]:
     """``(section, budget key)`` of a learned method's trainer: ``("irl", "iterations")`` for irl_* and rl_risk."""
-    return TRAINER_SECTIONS[method_spec(method).trainer]
+    trainer = trainer_of(method)
+    return trainer.section, trainer.budget
 
 
 def iterations_of(params: Params, method: str) -> int:

@@ -19,7 +19,10 @@ can validate names with it.
 
 from __future__ import annotations
 
+import importlib
+import math
 import re
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
@@ -29,50 +32,160 @@ SCHEDULABLE = ("potential_field", "social_force", "orca", "straight_to_goal")
 SCHEDULED_FORM = (f"<controller>_k<N> (a decision every N frames, 1 <= N <= 999; a controller of "
                   f"{list(SCHEDULABLE)})")
 _SCHEDULED = re.compile(r"(?P<controller>[a-z_]+)_k(?P<every>[1-9][0-9]{0,2})")
+Colour = tuple[int, int, int, int]   # RGBA, 0 .. 255
+# The report's groups of methods, in the order of its tables (MethodSpec.group).
+GROUPS = ("learned reward", "hand-made reward", "imitation", "baseline")
+
+
+@dataclass(frozen=True)
+class SelectionRule:
+    """A checkpoint-selection rule (``socialnav.irl.selection``): which history row of a run is kept.
+
+    Calling it on a run's history rows returns the best one: among the rows with an SVF difference (and, when
+    ``needs`` is set, a finite value of that column), the smallest ``key(row)`` (smaller is better; every key
+    ends with the iteration, so ties go to the earliest). ValueError if no row qualifies.
+
+    Attributes:
+        name: the rule's name (``train.select_by``, ``selected.json``'s ``select_by``).
+        key: the sort key of a history row.
+        needs: a column the rule reads beyond the common ones (``HISTORY_COLUMNS``), or None.
+        across: the rule that picks the best seed among the seeds' choices (None: this one). Behaviour
+            cloning's held-out pedestrians differ per seed, so its losses do not compare across seeds.
+    """
+
+    name: str
+    key: Callable[[Mapping[str, float]], tuple]
+    needs: str | None = None
+    across: str | None = None
+
+    def __call__(self, rows: Sequence[Mapping[str, float]]) -> Mapping[str, float]:
+        rows = [r for r in rows if not math.isnan(r["svf_diff"])]
+        if not rows:
+            raise ValueError("no iteration with an SVF difference")
+        if self.needs is not None:
+            if any(self.needs not in r for r in rows):
+                raise ValueError(f"no column {self.needs} (selection rule {self.name} is for runs that log it)")
+            rows = [r for r in rows if not math.isnan(r[self.needs])]
+            if not rows:
+                raise ValueError(f"no iteration with a {self.needs}")
+        return min(rows, key=self.key)
+
+
+SELECTION_RULES: dict[str, SelectionRule] = {r.name: r for r in (
+    # The smallest SVF difference (paper Sec. V-B).
+    SelectionRule("svf_diff", lambda r: (r["svf_diff"], r["iteration"])),
+    # The highest goal rate of the greedy rollout of the training pedestrians, ties to the smaller SVF difference.
+    SelectionRule("goal_rate", lambda r: (-r["goal_rate"], r["svf_diff"], r["iteration"])),
+    # The lowest held-out cross-entropy (behaviour cloning's early stopping); seeds compared by goal rate.
+    SelectionRule("bc_val_loss", lambda r: (r["bc_val_loss"], r["iteration"]), needs="bc_val_loss",
+                  across="goal_rate"),
+)}
+
+
+@dataclass(frozen=True)
+class TrainerSpec:
+    """How the `train` stage builds and budgets a learned method's trainer (``socialnav.runs``).
+
+    Attributes:
+        name: the trainer's name (``medirl``, ``rl``, ``bc``, ``gail``, ``airl``).
+        factory: ``"module:attribute"`` of the trainer class (the ``socialnav.training.Trainer`` protocol), imported
+            only when a trainer is built (this module stays free of torch). It is called as
+            ``factory(scene, expert, env, features, <section>, rl, rng=, generator=, device=, **options)``.
+        section: its params section (``irl``, ``bc``, ...): part of the run fingerprint and of ``run.json``, and
+            the train stages' params in dvc.yaml.
+        budget: the key of ``section`` that counts the iterations `train` runs (left out of the fingerprint, so
+            raising it extends a run).
+        learns_reward: its checkpoints carry a learned reward net (``reward``), recorded along the evaluation
+            episodes: MEDIRL's R, AIRL's g.
+        options: keyword arguments of ``factory`` beyond the common ones, as ``(name, value)`` pairs.
+    """
+
+    name: str
+    factory: str
+    section: str
+    budget: str
+    learns_reward: bool
+    options: tuple[tuple[str, object], ...] = ()
+
+    def load(self) -> Callable:
+        """The trainer class named by ``factory``."""
+        module, _, attr = self.factory.partition(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+TRAINERS: dict[str, TrainerSpec] = {t.name: t for t in (
+    TrainerSpec("medirl", "socialnav.irl.medirl:Medirl", "irl", "iterations", True, (("learn_reward", True),)),
+    TrainerSpec("rl", "socialnav.irl.medirl:Medirl", "irl", "iterations", False, (("learn_reward", False),)),
+    TrainerSpec("bc", "socialnav.il.bc:BehaviourCloning", "bc", "epochs", False),
+    TrainerSpec("gail", "socialnav.il.adversarial:Gail", "gail", "iterations", False),
+    TrainerSpec("airl", "socialnav.il.adversarial:Airl", "airl", "iterations", True),
+)}
+_GREY: Colour = (250, 250, 250, 255)   # a name that is no method
 
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """What a method is: how it is trained (if at all) and how it decides.
+    """What a method is: how it is trained (if at all), how it decides, how it is shown.
 
     Attributes:
         name: the name in params.yaml.
         learned: trained by the `train` stage (per seed) and evaluated from a checkpoint.
         feature_set: the feature set a learned policy reads (None for baselines).
-        trainer: ``medirl`` (a learned reward, docs/method.md §4), ``rl`` (the hand-made reward), ``bc``, ``gail``
-            or ``airl`` (``socialnav.il``); None for baselines.
+        trainer: how it is trained (:class:`TrainerSpec`: medirl, a learned reward, docs/method.md §4; rl, the
+            hand-made reward; bc, gail, airl, ``socialnav.il``); None for baselines.
         controller: the hand-made controller of a baseline (None for learned methods).
         decide_every: frames per decision of a scheduled baseline (None: it decides every frame; a learned
             policy decides every ``env.control_every`` frames).
-        select_by: the method's own checkpoint-selection rule (``socialnav.irl.selection``), None: ``train.select_by``.
+        select_by: the method's own checkpoint-selection rule (:class:`SelectionRule`), None: ``train.select_by``.
             bc: the lowest held-out loss (behaviour cloning's early stopping); gail, airl: the highest training
             goal rate (their papers keep the final policy; adversarial training is not monotone, so the last
             iteration is a draw of the oscillation, and the goal rate is this project's alternative rule).
+        colour: its RGBA colour in recordings and the viewer (each registry method its own).
+        group: its group in the report (:data:`GROUPS`).
     """
 
     name: str
     learned: bool
     feature_set: str | None = None
-    trainer: str | None = None
+    trainer: TrainerSpec | None = None
     controller: str | None = None
     decide_every: int | None = None
-    select_by: str | None = None
+    select_by: SelectionRule | None = None
+    colour: Colour = _GREY
+    group: str = "baseline"
 
     @property
     def learns_reward(self) -> bool:
         """Its checkpoints carry a learned reward net (recorded in the recordings): MEDIRL's R, AIRL's g."""
-        return self.trainer in ("medirl", "airl")
+        return self.trainer is not None and self.trainer.learns_reward
+
+    def rule(self, default: str) -> SelectionRule:
+        """Its selection rule: its own (``select_by``) or the rule named ``default`` (``train.select_by``)."""
+        return self.select_by or SELECTION_RULES[default]
 
 
-LEARNED: dict[str, MethodSpec] = {
-    **{f"irl_{fs}": MethodSpec(f"irl_{fs}", True, feature_set=fs, trainer="medirl") for fs in FEATURE_SETS},
-    "rl_risk": MethodSpec("rl_risk", True, feature_set="risk", trainer="rl"),
-    **{f"bc_{fs}": MethodSpec(f"bc_{fs}", True, feature_set=fs, trainer="bc", select_by="bc_val_loss")
-       for fs in ("risk", "risk_ext")},
-    "gail_risk": MethodSpec("gail_risk", True, feature_set="risk", trainer="gail", select_by="goal_rate"),
-    "airl_risk": MethodSpec("airl_risk", True, feature_set="risk", trainer="airl", select_by="goal_rate"),
-}
-BASELINES: dict[str, MethodSpec] = {c: MethodSpec(c, False, controller=c) for c in CONTROLLERS}
+def _learned(name: str, feature_set: str, trainer: str, colour: Colour, group: str,
+             select_by: str | None = None) -> MethodSpec:
+    return MethodSpec(name, True, feature_set=feature_set, trainer=TRAINERS[trainer], colour=colour, group=group,
+                      select_by=None if select_by is None else SELECTION_RULES[select_by])
+
+
+LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
+    _learned("irl_risk", "risk", "medirl", (250, 220, 80, 255), "learned reward"),
+    _learned("irl_risk_ext", "risk_ext", "medirl", (255, 120, 200, 255), "learned reward"),
+    _learned("irl_sam_gc", "sam_gc", "medirl", (120, 230, 230, 255), "learned reward"),
+    _learned("irl_vasquez_f1_gc", "vasquez_f1_gc", "medirl", (200, 160, 255, 255), "learned reward"),
+    _learned("irl_vasquez_f3_gc", "vasquez_f3_gc", "medirl", (255, 170, 90, 255), "learned reward"),
+    _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward"),
+    _learned("bc_risk", "risk", "bc", (140, 220, 110, 255), "imitation", "bc_val_loss"),
+    _learned("bc_risk_ext", "risk_ext", "bc", (100, 170, 255, 255), "imitation", "bc_val_loss"),
+    _learned("gail_risk", "risk", "gail", (240, 90, 90, 255), "imitation", "goal_rate"),
+    _learned("airl_risk", "risk", "airl", (190, 190, 120, 255), "learned reward", "goal_rate"),
+)}
+_BASELINE_COLOURS = dict(zip(CONTROLLERS, [(170, 120, 80, 255), (160, 160, 160, 255), (90, 200, 170, 255),
+                                            (230, 140, 60, 255), (150, 110, 200, 255), (210, 210, 210, 255)]))
+BASELINES: dict[str, MethodSpec] = {c: MethodSpec(c, False, controller=c, colour=_BASELINE_COLOURS[c])
+                                    for c in CONTROLLERS}
 # Known names in the order of tables and colours: learned methods, then the baselines.
 KNOWN = (*LEARNED, *BASELINES)
 
@@ -90,7 +203,9 @@ def method_spec(name: str) -> MethodSpec:
         return BASELINES[name]
     m = _SCHEDULED.fullmatch(str(name))
     if m and m["controller"] in SCHEDULABLE:
-        return MethodSpec(name, False, controller=m["controller"], decide_every=int(m["every"]))
+        base = BASELINES[m["controller"]].colour     # a darker shade of its controller's
+        return MethodSpec(name, False, controller=m["controller"], decide_every=int(m["every"]),
+                          colour=(*(int(0.6 * v) for v in base[:3]), 255))
     raise ValueError(f"unknown method {name!r}; expected one of {list(KNOWN)} or {SCHEDULED_FORM}")
 
 
@@ -105,6 +220,20 @@ def is_method(name: str) -> bool:
 def is_learned(name: str) -> bool:
     """A known learned method (False for baselines and unknown names)."""
     return name in LEARNED
+
+
+def learned_spec(name: str) -> MethodSpec:
+    """The spec of a learned method; ValueError naming the learned methods otherwise (a baseline: it is
+    evaluated, not trained)."""
+    spec = method_spec(name)
+    if not spec.learned:
+        raise ValueError(f"{name} is a baseline: it is evaluated, not trained")
+    return spec
+
+
+def method_colour(name: str) -> Colour:
+    """A method's colour (:attr:`MethodSpec.colour`); a light grey for a name that is no method."""
+    return method_spec(name).colour if is_method(name) else _GREY
 
 
 def method_order(name: str) -> tuple[int, int]:

@@ -10,19 +10,18 @@ through here, so a method means the same run wherever it is trained:
 - :func:`train_run`: iterations with a checkpoint and a history row after each, resumable, into a
   run folder (``socialnav.artifacts.RunFolder``), then its ``run.json``.
 
-A trainer (:class:`Trainer`) is what :func:`socialnav.irl.medirl.train` drives: MEDIRL and the RL
-baseline are :class:`socialnav.irl.medirl.Medirl`; the imitation learners (issue 24) are
-:class:`socialnav.il.bc.BehaviourCloning`, :class:`socialnav.il.adversarial.Gail` and
-:class:`socialnav.il.adversarial.Airl` (``MethodSpec.trainer``: medirl, rl, bc, gail, airl), each trained
-for its own budget (:func:`socialnav.config.iterations_of`: irl.iterations, bc.epochs, gail.iterations,
-airl.iterations) with the params of its own section.
+A trainer (:class:`socialnav.training.Trainer`) is what :func:`socialnav.training.train` drives; the registry
+entry of a method names its class (``socialnav.methods.TrainerSpec.factory``: MEDIRL and the RL baseline are
+:class:`socialnav.irl.medirl.Medirl`, the imitation learners :class:`socialnav.il.bc.BehaviourCloning`,
+:class:`socialnav.il.adversarial.Gail` and :class:`socialnav.il.adversarial.Airl`), its params section and its
+budget key (``irl.iterations``, ``bc.epochs``, ``gail.iterations``, ``airl.iterations``), so this module names
+no trainer.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
 import torch
@@ -32,51 +31,24 @@ from socialnav.config import TRAIN_RUN_KEYS, Params, iterations_of, run_fingerpr
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
-from socialnav.features.core import FeatureSet, make_feature_set
-from socialnav.il.adversarial import Airl, Gail
-from socialnav.il.bc import BehaviourCloning
+from socialnav.features.core import make_feature_set
 from socialnav.irl.expert import ExpertData, load_expert, training_set
-from socialnav.irl.medirl import Medirl, train
-from socialnav.methods import method_spec
-from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.methods import MethodSpec, learned_spec
+from socialnav.training import Trainer, train
 
 
-class Trainer(Protocol):
-    """One training run in memory (``socialnav.irl.medirl.train`` checkpoints and resumes it)."""
-
-    features: FeatureSet
-    expert: ExpertData        # the demonstrations (training columns: ``expert.cols``)
-    policy: PolicyNet
-    reward_net: RewardNet | None   # the learned reward (MEDIRL's R, AIRL's g; the checkpoint's ``reward``)
-    iteration: int            # the last completed iteration (−1 before the first)
-
-    @property
-    def dims(self) -> dict: ...
-
-    @property
-    def hidden(self) -> dict: ...
-
-    @property
-    def stopped(self) -> bool:
-        """The run ends before its budget (behaviour cloning's early stopping); False for the others."""
-
-    def run_iteration(self) -> dict:
-        """The next iteration; its history row (``socialnav.artifacts.HISTORY_COLUMNS``, then its own)."""
-
-    def state_dict(self) -> dict: ...
-
-    def load_state_dict(self, sd: dict) -> None: ...
+def learned_spec_of(method: str) -> MethodSpec:
+    """The registry spec of a learned method; InputError naming the learned methods (or saying it is a
+    baseline) otherwise."""
+    try:
+        return learned_spec(method)
+    except ValueError as e:
+        raise InputError(str(e)) from None
 
 
 def feature_set_name(method: str) -> str:
     """The feature set a learned method reads; InputError naming the learned methods otherwise."""
-    try:
-        spec = method_spec(method)
-    except ValueError as e:
-        raise InputError(str(e)) from None
-    if not spec.learned:
-        raise InputError(f"{method} is a baseline: it is evaluated, not trained")
-    return spec.feature_set
+    return learned_spec_of(method).feature_set
 
 
 def load_training_data(params: Params, method: str, scenes: Path, features: Path) -> tuple[Scene, ExpertData]:
@@ -115,19 +87,14 @@ def load_training_data(params: Params, method: str, scenes: Path, features: Path
 def build_trainer(params: Params, method: str, scene: Scene, expert: ExpertData, seed: int) -> Trainer:
     """The trainer of ``method`` on ``scene`` and ``expert`` (``method_spec(method).trainer``), its randomness
     from ``seed`` only: MEDIRL or the RL baseline, behaviour cloning, GAIL or AIRL."""
-    kind = method_spec(method).trainer
+    trainer = learned_spec_of(method).trainer
     fs_name = feature_set_name(method)
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(fs_name, params.features, env)
     seeded = dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
                   device=params.train.device)
-    if kind == "bc":
-        return BehaviourCloning(scene, expert, env, features, params.bc, params.rl, **seeded)
-    if kind == "gail":
-        return Gail(scene, expert, env, features, params.gail, params.rl, **seeded)
-    if kind == "airl":
-        return Airl(scene, expert, env, features, params.airl, params.rl, **seeded)
-    return Medirl(scene, expert, env, features, params.irl, params.rl, learn_reward=kind == "medirl", **seeded)
+    return trainer.load()(scene, expert, env, features, getattr(params, trainer.section), params.rl, **seeded,
+                          **dict(trainer.options))
 
 
 def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: RunFolder, *,

@@ -67,21 +67,13 @@ from socialnav.config import AirlConfig, GailConfig, RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.features.core import FeatureSet
-from socialnav.il.demos import (
-    Transitions,
-    check_expert,
-    demonstrations,
-    greedy_rollout,
-    outcome_row,
-    sampling_actor,
-    transitions,
-)
+from socialnav.il.demos import Transitions, demonstrations, sampling_actor, transitions
 from socialnav.irl.expert import ExpertData
-from socialnav.irl.medirl import check_finite
 from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, unique_index
-from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition, transition_weight
-from socialnav.rl.solver import load_rng_state, make_solver, rng_state
+from socialnav.rl.solver import make_solver
+from socialnav.training import TrainerBase, check_finite, load_solver_state, outcome_row, solver_state
 
 
 def _tensor(x: np.ndarray, device: torch.device) -> torch.Tensor:
@@ -113,7 +105,7 @@ def airl_loss(logits_expert: torch.Tensor, w_expert: torch.Tensor, logits_agent:
 
 
 # ----------------------------------------------------------------------------- the shared trainer
-class Adversarial:
+class Adversarial(TrainerBase):
     """The loop of the module docstring; :class:`Gail` and :class:`Airl` supply the discriminator.
 
     Args:
@@ -130,19 +122,14 @@ class Adversarial:
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet,
                  cfg: GailConfig | AirlConfig, rl: RlConfig, *, rng: np.random.Generator,
                  generator: torch.Generator, device: str | torch.device = "cpu") -> None:
-        check_expert(expert, features)
-        self.scene, self.expert, self.params, self.features = scene, expert, params, features
-        self.cfg, self.rl, self.rng, self.generator = cfg, rl, rng, generator
-        self.device = torch.device(device)
-        self.cols = np.asarray(expert.cols, np.int64)
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+        self.cfg = cfg
         self.gamma = rl.discount(params.dt * params.control_every)
-        self.policy = PolicyNet(features.dim, rl.hidden, generator=generator).to(self.device)
         self.nets = self.build(features.dim + 2, generator)
         params_ = [p for net in self.nets for p in net.parameters()]
         self.disc_optimizer = torch.optim.Adam(params_, lr=cfg.disc_lr)
         self.solver = make_solver(scene, self.cols, params, features, self.policy, rl, self.reward_fn(), rng,
                                   device=self.device)
-        self.iteration = -1
 
     # what a subclass supplies
     def build(self, state_dim: int, generator: torch.Generator) -> list[RewardNet]:
@@ -158,15 +145,6 @@ class Adversarial:
     def discriminator_update(self, samples: list[StateTrajectories]) -> dict:
         raise NotImplementedError
 
-    # the protocol
-    @property
-    def dims(self) -> dict:
-        return {"features": self.features.dim, "state": self.features.dim + 2}
-
-    @property
-    def stopped(self) -> bool:
-        return False
-
     def agent_samples(self) -> list[StateTrajectories]:
         """``agent_rollouts`` sampled rollouts from every training pedestrian's start (module docstring, step 3)."""
         act = sampling_actor(self.policy, self.rng, self.device)
@@ -174,14 +152,14 @@ class Adversarial:
                 for _ in range(self.cfg.agent_rollouts)]
 
     def run_iteration(self) -> dict:
-        """The next iteration (module docstring) and its history row; :class:`~socialnav.irl.medirl.Diverged`
+        """The next iteration (module docstring) and its history row; :class:`~socialnav.training.Diverged`
         the first time a loss, the return or a weight is not finite (no NaN model is written)."""
         k = self.iteration + 1
         losses = (math.nan,) * 3
         if k > 0:
             stats = self.solver.train(self.cfg.rl_updates_per_iter)
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
-        tr = greedy_rollout(self.scene, self.cols, self.params, self.features, self.policy, self.device)
+        tr = self.greedy_rollout()
         row = outcome_row(k, tr, self.expert, self.state_reward, losses)
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.cfg.rl_updates_per_iter > 0:
@@ -210,31 +188,18 @@ class Adversarial:
         return total / self.cfg.disc_steps
 
     # ------------------------------------------------------------------ checkpoint
-    def state_dict(self) -> dict:
-        solver = self.solver.state_dict()
-        return {
-            "iteration": self.iteration,
-            "policy": self.policy.state_dict(),
-            "reward": self.reward_state(),
-            "discriminator": {name: net.state_dict() for name, net in zip(self.net_names, self.nets)},
-            "policy_optimizer": solver.pop("optimizer"),
-            "discriminator_optimizer": copy.deepcopy(self.disc_optimizer.state_dict()),
-            "a2c": solver,
-            "rng": rng_state(self.rng, self.generator),
-        }
+    def own_state(self) -> dict:
+        solver = solver_state(self.solver)
+        return {"discriminator": {name: net.state_dict() for name, net in zip(self.net_names, self.nets)},
+                "policy_optimizer": solver["policy_optimizer"],
+                "discriminator_optimizer": copy.deepcopy(self.disc_optimizer.state_dict()),
+                "a2c": solver["a2c"]}
 
-    def reward_state(self) -> dict | None:
-        """The checkpoint's ``reward``: the method's learned reward net (AIRL's g), None for GAIL."""
-        return None
-
-    def load_state_dict(self, sd: dict) -> None:
-        self.policy.load_state_dict(sd["policy"])
+    def load_own_state(self, sd: dict) -> None:
         for name, net in zip(self.net_names, self.nets):
             net.load_state_dict(sd["discriminator"][name])
         self.disc_optimizer.load_state_dict(sd["discriminator_optimizer"])
-        self.solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
-        load_rng_state(self.rng, self.generator, sd["rng"])
-        self.iteration = int(sd["iteration"])
+        load_solver_state(self.solver, sd)
 
 
 # ----------------------------------------------------------------------------- GAIL
@@ -304,9 +269,6 @@ class Airl(Adversarial):
     def hidden(self) -> dict:
         return {"policy": self.rl.hidden, "reward": self.cfg.reward_hidden, "reward_output": self.cfg.reward_output,
                 "shaping": self.cfg.shaping_hidden}
-
-    def reward_state(self) -> dict:
-        return self.g.state_dict()
 
     @torch.no_grad()
     def state_reward(self, vectors: np.ndarray) -> np.ndarray:

@@ -27,11 +27,9 @@ from socialnav.config import BcConfig, RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import FeatureSet
-from socialnav.il.demos import check_expert, demonstrations, greedy_rollout, outcome_row
+from socialnav.il.demos import demonstrations
 from socialnav.irl.expert import ExpertData
-from socialnav.irl.medirl import check_finite
-from socialnav.rl.networks import PolicyNet
-from socialnav.rl.solver import load_rng_state, rng_state
+from socialnav.training import TrainerBase, check_finite, outcome_row
 
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -45,8 +43,8 @@ def split_pedestrians(n: int, holdout: float, rng: np.random.Generator) -> np.nd
     return held
 
 
-class BehaviourCloning:
-    """Behaviour cloning on one training scene (the :class:`~socialnav.irl.medirl.Trainer` protocol).
+class BehaviourCloning(TrainerBase):
+    """Behaviour cloning on one training scene (the :class:`~socialnav.training.Trainer` protocol).
 
     Args:
         scene: the training scene; ``expert`` its demonstrations (training columns = ``expert.cols``).
@@ -58,13 +56,8 @@ class BehaviourCloning:
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet, bc: BcConfig,
                  rl: RlConfig, *, rng: np.random.Generator, generator: torch.Generator,
                  device: str | torch.device = "cpu") -> None:
-        check_expert(expert, features)
-        self.scene, self.expert, self.params, self.features = scene, expert, params, features
-        self.bc, self.rl, self.rng, self.generator = bc, rl, rng, generator
-        self.device = torch.device(device)
-        self.cols = np.asarray(expert.cols, np.int64)
-        self.policy = PolicyNet(features.dim, rl.hidden, generator=generator).to(self.device)
-        self.reward_net = None    # behaviour cloning learns no reward
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+        self.bc = bc              # behaviour cloning learns no reward: reward_net stays None
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=bc.lr)
         self.demos = demonstrations(scene, expert, params, features)
         held = split_pedestrians(self.cols.size, bc.holdout, rng)
@@ -77,15 +70,6 @@ class BehaviourCloning:
         self.val_x, self.val_y = x[torch.from_numpy(val)], y[torch.from_numpy(val)]
         self.held_out = held
         self.best_loss, self.best_iteration = math.inf, -1
-        self.iteration = -1
-
-    @property
-    def dims(self) -> dict:
-        return {"features": self.features.dim, "state": self.features.dim + 2}
-
-    @property
-    def hidden(self) -> dict:
-        return {"policy": self.rl.hidden, "reward": None, "reward_output": None}
 
     @property
     def stopped(self) -> bool:
@@ -113,14 +97,14 @@ class BehaviourCloning:
             self.optimizer.step()
 
     def run_iteration(self) -> dict:
-        """The next epoch (0: the untrained policy) and its history row; :class:`~socialnav.irl.medirl.Diverged`
+        """The next epoch (0: the untrained policy) and its history row; :class:`~socialnav.training.Diverged`
         the first time a loss or weight is not finite."""
         k = self.iteration + 1
         if k > 0:
             self.epoch()
         fit_loss, fit_acc = self._loss(self.fit_x, self.fit_y)
         val_loss, val_acc = self._loss(self.val_x, self.val_y)
-        tr = greedy_rollout(self.scene, self.cols, self.params, self.features, self.policy, self.device)
+        tr = self.greedy_rollout()
         row = outcome_row(k, tr, self.expert, None, NAN3)
         row |= {"bc_train_loss": fit_loss, "bc_val_loss": val_loss, "bc_train_accuracy": fit_acc,
                 "bc_val_accuracy": val_acc}
@@ -132,20 +116,10 @@ class BehaviourCloning:
         return row
 
     # ------------------------------------------------------------------ checkpoint
-    def state_dict(self) -> dict:
-        return {
-            "iteration": self.iteration,
-            "policy": self.policy.state_dict(),
-            "reward": None,
-            "policy_optimizer": copy.deepcopy(self.optimizer.state_dict()),   # Adam updates it in place
-            "bc": {"best_loss": float(self.best_loss), "best_iteration": int(self.best_iteration)},
-            "rng": rng_state(self.rng, self.generator),
-        }
+    def own_state(self) -> dict:
+        return {"policy_optimizer": copy.deepcopy(self.optimizer.state_dict()),   # Adam updates it in place
+                "bc": {"best_loss": float(self.best_loss), "best_iteration": int(self.best_iteration)}}
 
-    def load_state_dict(self, sd: dict) -> None:
-        self.policy.load_state_dict(sd["policy"])
+    def load_own_state(self, sd: dict) -> None:
         self.optimizer.load_state_dict(sd["policy_optimizer"])
         self.best_loss, self.best_iteration = float(sd["bc"]["best_loss"]), int(sd["bc"]["best_iteration"])
-        load_rng_state(self.rng, self.generator, sd["rng"])
-        self.iteration = int(sd["iteration"])
-

@@ -16,7 +16,6 @@ chooses (``action`` −1): AIRL's discriminator sees them like the SVF does.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,13 +23,12 @@ import torch
 
 from socialnav.data.scene import Scene
 from socialnav.env.actions import N_ACTIONS
-from socialnav.env.replay import EnvParams, Reason
+from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
-from socialnav.irl.medirl import return_per_episode
-from socialnav.irl.svf import ActFn, StateTrajectories, align, collect_states, svf_difference
-from socialnav.rl.a2c import greedy_actor, sample_actions
+from socialnav.irl.svf import ActFn, StateTrajectories, collect_states
+from socialnav.rl.a2c import sample_actions
 from socialnav.rl.networks import PolicyNet
 
 
@@ -113,34 +111,3 @@ def sampling_actor(policy: PolicyNet, rng: np.random.Generator, device: str | to
         return sample_actions(probs, rng)
 
     return act
-
-
-def greedy_rollout(scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
-                   device: str | torch.device = "cpu") -> StateTrajectories:
-    """The greedy (argmax) lock-step rollout from every training pedestrian: MEDIRL's agent SVF rollout (Eq. 5)."""
-    return collect_states(scene, cols, params, features, act=greedy_actor(policy, device))
-
-
-def outcome_row(iteration: int, tr: StateTrajectories, expert: ExpertData,
-                state_reward: Callable[[np.ndarray], np.ndarray] | None,
-                solver_losses: tuple[float, float, float]) -> dict:
-    """The history columns every trainer writes (:data:`socialnav.artifacts.HISTORY_COLUMNS`), from the greedy
-    rollout ``tr``: SVF difference to the expert, mean undiscounted return of ``state_reward`` over the counted
-    states (NaN without a reward), the outcome rates and the solver's three losses (NaN without a solver)."""
-    _, mu_pi, mu_d = align(tr.svf(), expert.svf)
-    ret = float("nan") if state_reward is None else return_per_episode(tr, state_reward)
-    return {
-        "iteration": iteration, "svf_diff": svf_difference(mu_d, mu_pi), "mean_return": ret,
-        "goal_rate": float(np.mean(tr.reason == Reason.GOAL)),
-        "collision_rate": float(np.mean(tr.reason == Reason.COLLISION)),
-        "timeout_rate": float(np.mean(tr.reason == Reason.TIMEOUT)),
-        "solver_policy_loss": solver_losses[0], "solver_value_loss": solver_losses[1],
-        "solver_entropy": solver_losses[2],
-    }
-
-
-def check_expert(expert: ExpertData, features: FeatureSet) -> None:
-    """InputError unless ``expert`` holds demonstrations in ``features``."""
-    if expert.feature_set != features.name or expert.dim != features.dim:
-        raise InputError(f"expert features are {expert.feature_set} (dim {expert.dim}), but training uses "
-                         f"{features.name} (dim {features.dim})")

@@ -26,30 +26,29 @@ no reward update; its SVF difference is still logged, so selection works the sam
 
 from __future__ import annotations
 
-import time
-import warnings
-from collections.abc import Callable
-from typing import TYPE_CHECKING
-
 import numpy as np
 import torch
 
-from socialnav.artifacts import RunFolder
 from socialnav.config import IrlConfig, RlConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, Reason
+from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
-from socialnav.rl.a2c import greedy_actor
-from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, verify_checkpoint
-from socialnav.rl.networks import PolicyNet, RewardNet
+from socialnav.irl.svf import StateTrajectories, align
+from socialnav.rl.networks import RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
-from socialnav.rl.solver import load_rng_state, make_solver, rng_state
-
-if TYPE_CHECKING:  # pragma: no cover - socialnav.runs imports this module
-    from socialnav.runs import Trainer
+from socialnav.rl.solver import make_solver
+from socialnav.training import (  # noqa: F401 - Diverged, check_finite, return_per_episode, train: importable here
+    Diverged,
+    TrainerBase,
+    check_finite,
+    load_solver_state,
+    outcome_row,
+    return_per_episode,
+    solver_state,
+    train,
+)
 
 
 def reward_loss(reward_net: RewardNet, states: torch.Tensor, mu_agent: torch.Tensor,
@@ -58,13 +57,7 @@ def reward_loss(reward_net: RewardNet, states: torch.Tensor, mu_agent: torch.Ten
     return (reward_net(states) * (mu_agent - mu_expert)).sum()
 
 
-def return_per_episode(trajectories: StateTrajectories, state_reward: Callable[[np.ndarray], np.ndarray]) -> float:
-    """Mean over episodes of Σ_t R(s_t) over the H_p counted steps (absorbing padding included, undiscounted)."""
-    r = state_reward(trajectories.states).astype(np.float64)
-    return float((trajectories.weights * r).sum() / trajectories.horizon.size)
-
-
-class Medirl:
+class Medirl(TrainerBase):
     """One MEDIRL (or RL-baseline) run on one scene: reward net + SGD, policy + A2C (Adam), RNG state.
 
     Args:
@@ -78,15 +71,9 @@ class Medirl:
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet, irl: IrlConfig,
                  rl: RlConfig, *, learn_reward: bool, rng: np.random.Generator, generator: torch.Generator,
                  device: str | torch.device = "cpu") -> None:
-        if expert.feature_set != features.name or expert.dim != features.dim:
-            raise InputError(f"expert features are {expert.feature_set} (dim {expert.dim}), but training uses "
-                             f"{features.name} (dim {features.dim})")
-        self.scene, self.expert, self.params, self.features = scene, expert, params, features
-        self.irl, self.rl, self.rng, self.generator = irl, rl, rng, generator
-        self.device = torch.device(device)
-        self.cols = np.asarray(expert.cols, np.int64)
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+        self.irl = irl
         dim = features.dim
-        self.policy = PolicyNet(dim, rl.hidden, generator=generator).to(self.device)
         self.reward_net: RewardNet | None = None
         self.reward_optimizer: torch.optim.Optimizer | None = None
         if learn_reward:
@@ -102,16 +89,6 @@ class Medirl:
         # The policy solver (rl.solver): A2C or SB3 PPO, one interface (socialnav.rl.solver.PolicySolver).
         self.solver = make_solver(scene, self.cols, params, features, self.policy, rl, reward_fn, rng,
                                   device=self.device)
-        self.iteration = -1  # the last completed iteration
-
-    @property
-    def dims(self) -> dict:
-        return {"features": self.features.dim, "state": self.features.dim + 2}
-
-    @property
-    def stopped(self) -> bool:
-        """MEDIRL runs all its iterations."""
-        return False
 
     @property
     def hidden(self) -> dict:
@@ -121,8 +98,7 @@ class Medirl:
 
     def agent_trajectories(self) -> StateTrajectories:
         """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5)."""
-        act = greedy_actor(self.policy, self.device)
-        return collect_states(self.scene, self.cols, self.params, self.features, act=act)
+        return self.greedy_rollout()
 
     def reward_update(self, states: np.ndarray, mu_pi: np.ndarray, mu_d: np.ndarray) -> None:
         """``irl.reward_steps`` steps of the reward optimiser on :func:`reward_loss` (+ ``irl.reward_l2`` · ‖W‖²).
@@ -155,15 +131,7 @@ class Medirl:
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
         tr = self.agent_trajectories()
         states, mu_pi, mu_d = align(tr.svf(), self.expert.svf)      # once per iteration: the row and the update
-        row = {
-            "iteration": k,
-            "svf_diff": svf_difference(mu_d, mu_pi),
-            "mean_return": return_per_episode(tr, self.state_reward),
-            "goal_rate": float(np.mean(tr.reason == Reason.GOAL)),
-            "collision_rate": float(np.mean(tr.reason == Reason.COLLISION)),
-            "timeout_rate": float(np.mean(tr.reason == Reason.TIMEOUT)),
-            "solver_policy_loss": losses[0], "solver_value_loss": losses[1], "solver_entropy": losses[2],
-        }
+        row = outcome_row(k, tr, self.expert, self.state_reward, losses, aligned=(states, mu_pi, mu_d))
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
             checked |= {"policy loss": losses[0], "value loss": losses[1], "entropy": losses[2]}
@@ -175,103 +143,16 @@ class Medirl:
         return row
 
     # ------------------------------------------------------------------ checkpoint
-    def state_dict(self) -> dict:
-        solver = self.solver.state_dict()   # stored under "a2c" (the checkpoint format predates PPO)
-        return {
-            "iteration": self.iteration,
-            "policy": self.policy.state_dict(),
-            "reward": None if self.reward_net is None else self.reward_net.state_dict(),
-            "policy_optimizer": solver.pop("optimizer"),
-            "reward_optimizer": None if self.reward_optimizer is None else self.reward_optimizer.state_dict(),
-            "a2c": solver,
-            "rng": rng_state(self.rng, self.generator),
-        }
+    def own_state(self) -> dict:
+        solver = solver_state(self.solver)
+        return {"policy_optimizer": solver["policy_optimizer"],
+                "reward_optimizer": None if self.reward_optimizer is None else self.reward_optimizer.state_dict(),
+                "a2c": solver["a2c"]}
 
-    def load_state_dict(self, sd: dict) -> None:
+    def load_own_state(self, sd: dict) -> None:
         if (sd["reward"] is None) != (self.reward_net is None):
             raise InputError("checkpoint and run disagree on whether the reward is learned")
-        self.policy.load_state_dict(sd["policy"])
         if self.reward_net is not None:
             self.reward_net.load_state_dict(sd["reward"])
             self.reward_optimizer.load_state_dict(sd["reward_optimizer"])
-        self.solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
-        load_rng_state(self.rng, self.generator, sd["rng"])
-        self.iteration = int(sd["iteration"])
-
-
-class Diverged(InputError):
-    """Training produced a non-finite loss, return or weight (too large a learning rate, usually)."""
-
-
-def check_finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
-    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``."""
-    bad = [name for name, v in values.items() if not np.isfinite(v)]
-    bad += [f"{what} weight {name}" for name, p in net.named_parameters() if not torch.isfinite(p).all()]
-    if bad:
-        raise Diverged(f"iteration {iteration}: {bad[0]} is not finite; training stopped before writing this "
-                       f"iteration's checkpoint (lower {lr_key}?)")
-
-
-def train(trainer: Trainer, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
-          progress: Callable[[dict], None] | None = None,
-          timings: dict[int, float] | None = None) -> tuple[list[dict], int | None]:
-    """Run iterations 0 … ``iterations`` writing a checkpoint and ``history.tsv`` into the run folder after each.
-
-    If ``run`` already has checkpoints, the run continues from the last one (its history rows
-    after it are dropped) and ends with the same results as an uninterrupted run. A trainer that is
-    ``stopped`` (early stopping) ends the run before ``iterations``. Checkpoints
-    of a different configuration (``fingerprint``: everything that determines the results
-    except the number of iterations, so raising it extends a run) are deleted with a warning
-    and the run starts afresh. ``progress(row)`` is called
-    after every iteration (also for the rows restored on resume). Returns the rows of
-    iterations 0 … max(iterations, last) and the iteration resumed from (None: fresh run).
-    ``timings`` (when given) receives the wall time of every iteration run by this call, s: rows
-    and checkpoints hold no timings, so identical runs (and a resumed run) write identical bytes.
-    """
-    out = run.path
-    found = run.checkpoints()
-    rows: list[dict] = []
-    resumed_from = None
-    if found:
-        for path in found.values():      # every one, not only the last: select and evaluate read them
-            verify_checkpoint(path)
-        ck = load_checkpoint(found[max(found)])
-        if ck.get("fingerprint") != fingerprint or ck.get("method") != method or ck.get("seed") != seed:
-            # Stale checkpoints of another configuration (dvc.yaml persists the checkpoints folder across
-            # parameter changes): they cannot be continued, so the run starts afresh.
-            warnings.warn(f"{out}: checkpoints of a different run configuration (method {ck.get('method')}, "
-                          f"seed {ck.get('seed')}) are discarded; training starts from iteration 0", stacklevel=2)
-            for path in found.values():
-                path.unlink()
-            found = {}
-    if found:
-        resumed_from = max(found)
-        trainer.load_state_dict(ck)
-        old = run.read_history() if run.history_path.exists() else []
-        rows = [r for r in old if r["iteration"] <= resumed_from]
-        if [r["iteration"] for r in rows] != list(range(resumed_from + 1)):
-            # History lost or out of step with the checkpoints: every checkpoint carries its row.
-            missing = [k for k in range(resumed_from + 1) if k not in found]
-            if missing:
-                raise InputError(f"{out}: history.tsv is incomplete and checkpoint(s) {missing} are missing")
-            rows = [load_checkpoint(found[k])["row"] for k in range(resumed_from + 1)]
-        run.write_history(rows)
-        if progress is not None:
-            for r in rows:
-                progress(r)
-    while trainer.iteration < iterations and not trainer.stopped:
-        start = time.perf_counter()
-        row = trainer.run_iteration()
-        if timings is not None:
-            timings[row["iteration"]] = time.perf_counter() - start
-        checkpoint = {
-            "format": FORMAT, "method": method, "seed": seed, "feature_set": trainer.features.name,
-            "dims": trainer.dims, "hidden": trainer.hidden, "fingerprint": fingerprint, "row": row,
-            **trainer.state_dict(),
-        }
-        save_checkpoint(run.checkpoint(row["iteration"]), checkpoint)
-        rows.append(row)
-        run.write_history(rows)
-        if progress is not None:
-            progress(row)
-    return rows, resumed_from
+        load_solver_state(self.solver, sd)

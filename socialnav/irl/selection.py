@@ -28,39 +28,30 @@ from pathlib import Path
 
 from socialnav.artifacts import RunFolder, SeedChoice, Selection, read_json, run_folder
 from socialnav.errors import InputError
-from socialnav.methods import method_spec
+from socialnav.methods import SELECTION_RULES, SelectionRule, method_spec
 from socialnav.rl.checkpoint import check_identity, read_checkpoint, verify_checkpoint
 
 RETRAIN = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
 
 
 def rule(method: str, default: str) -> str:
-    """The selection rule of ``method``: its registry rule (``MethodSpec.select_by``) or ``default``
+    """The name of ``method``'s selection rule: its registry rule (``MethodSpec.select_by``) or ``default``
     (``train.select_by``)."""
-    return method_spec(method).select_by or default
+    return method_spec(method).rule(default).name
 
 
-def _key(row: dict, by: str) -> tuple:
-    """Sort key of a history row: smaller is better; ties go to the earliest iteration."""
-    if by == "goal_rate":
-        return (-row["goal_rate"], row["svf_diff"], row["iteration"])
-    if by == "bc_val_loss":
-        return (row["bc_val_loss"], row["iteration"])
-    return (row["svf_diff"], row["iteration"])
+def _rule(by: str | SelectionRule) -> SelectionRule:
+    if isinstance(by, SelectionRule):
+        return by
+    if by not in SELECTION_RULES:
+        raise ValueError(f"unknown selection rule {by!r}; expected one of {list(SELECTION_RULES)}")
+    return SELECTION_RULES[by]
 
 
-def best_row(rows: list[dict], by: str) -> dict:
-    """The best history row by ``by`` among those with an SVF difference; ValueError if there is none."""
-    rows = [r for r in rows if not math.isnan(r["svf_diff"])]
-    if not rows:
-        raise ValueError("no iteration with an SVF difference")
-    if by == "bc_val_loss":
-        if any("bc_val_loss" not in r for r in rows):
-            raise ValueError("no column bc_val_loss (selection rule bc_val_loss is for bc_* runs)")
-        rows = [r for r in rows if not math.isnan(r["bc_val_loss"])]
-        if not rows:
-            raise ValueError("no iteration with a held-out loss")
-    return min(rows, key=lambda r: _key(r, by))
+def best_row(rows: list[dict], by: str | SelectionRule) -> dict:
+    """The best history row by the rule ``by`` (``socialnav.methods.SelectionRule``, or its name) among those
+    with an SVF difference; ValueError if there is none."""
+    return _rule(by)(rows)
 
 
 @dataclass(frozen=True)
@@ -164,10 +155,12 @@ def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
             raise InputError(f"{runs[seed].summary_path}: trained with other params.{diff[0]} than seed {first} "
                              f"({runs[first].summary_path}): a mixed method; rerun `socialnav train` for the stale "
                              "seeds")
-    # Seeds hold out different pedestrians, so their held-out losses do not compare: bc's best seed is by goal rate.
-    across = "goal_rate" if by == "bc_val_loss" else by
-    best = min(chosen, key=lambda k: (*_key({"svf_diff": chosen[k].svf_diff, "goal_rate": chosen[k].goal_rate,
-                                             "iteration": 0}, across), k))
+    # The best seed by the rule's `across` (bc: its seeds hold out different pedestrians, so their held-out losses
+    # do not compare: by goal rate).
+    chooser = _rule(by)
+    across = _rule(chooser.across or chooser.name)
+    best = min(chosen, key=lambda k: (*across.key({"svf_diff": chosen[k].svf_diff, "goal_rate": chosen[k].goal_rate,
+                                                   "iteration": 0}), k))
     return Selection(method=method, select_by=by, seeds=chosen, best_seed=best)
 
 

@@ -26,7 +26,8 @@ import rerun.blueprint as rrb
 from rerun.blueprint.components import AbsoluteTimeRange
 
 from socialnav.config import METHODS
-from socialnav.methods import is_method, method_spec
+from socialnav.methods import method_colour as registry_colour
+from socialnav.methods import method_spec
 
 APPLICATION_ID = "socialnav"
 TIMELINE = "frame"
@@ -48,11 +49,8 @@ GOAL_COLOUR = (60, 200, 90, 160)
 GROUND_TRUTH_COLOUR = (170, 170, 170, 200)
 BOUNDS_COLOUR = (120, 120, 120, 255)
 RISK_COLOURS = {0: ("high", (235, 40, 40, 255)), 1: ("medium", (245, 150, 30, 255)), 2: ("low", (60, 190, 80, 110))}
-# One colour per method (METHODS order), so overlaid agents and their plot lines tell apart.
-METHOD_COLOURS = {m: c for m, c in zip(METHODS, [
-    (250, 220, 80, 255), (255, 120, 200, 255), (120, 230, 230, 255), (200, 160, 255, 255), (255, 170, 90, 255),
-    (255, 255, 255, 255), (140, 220, 110, 255), (100, 170, 255, 255), (240, 90, 90, 255), (190, 190, 120, 255),
-    (170, 120, 80, 255), (160, 160, 160, 255)])}
+# One colour per method, so overlaid agents and their plot lines tell apart: the registry's (MethodSpec.colour).
+METHOD_COLOURS = {m: method_spec(m).colour for m in METHODS}
 
 
 def scene_recording_id(scene: str) -> str:
@@ -84,11 +82,9 @@ def agent_label(method: str, seed: int) -> str:
 
 
 def method_colour(method: str) -> tuple[int, int, int, int]:
-    """A method's colour; a scheduled baseline (``<controller>_k<N>``) has a darker shade of its controller's."""
-    if method in METHOD_COLOURS or not is_method(method):
-        return METHOD_COLOURS.get(method, (250, 250, 250, 255))
-    base = METHOD_COLOURS.get(method_spec(method).controller, (250, 250, 250, 255))
-    return tuple(int(0.6 * v) for v in base[:3]) + (255,)
+    """A method's colour (``socialnav.methods.MethodSpec.colour``); a scheduled baseline (``<controller>_k<N>``) has
+    a darker shade of its controller's."""
+    return registry_colour(method)
 
 
 def _series_style(panel: str, method: str, seed: int) -> rr.SeriesLines:

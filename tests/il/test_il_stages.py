@@ -54,7 +54,7 @@ def test_train_then_select_by_the_methods_own_rule(stage_inputs, method):
         assert list(run.checkpoints()) == list(range(n + 1))
         summary = run.read_summary()
         assert summary["iterations"] == n and summary["fingerprint"] == run_fingerprint(params, method, seed)
-        assert method_spec(method).trainer in summary["params"]        # the trainer's own section
+        assert method_spec(method).trainer.section in summary["params"]        # the trainer's own section
     r = _invoke("select", "--method", method, "--runs", trained.runs, "--out", trained.selection,
                 "--params", root / "params.yaml")
     assert r.exit_code == 0, r.output

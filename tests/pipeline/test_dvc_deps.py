@@ -38,6 +38,10 @@ def _imports(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             out.add(node.module)
             out.update(f"{node.module}.{a.name}" for a in node.names)    # `from pkg import submodule`
+    if path == ROOT / "socialnav" / "runs.py":    # build_trainer imports the registry's trainers by name
+        from socialnav.methods import TRAINERS
+
+        out.update(t.factory.partition(":")[0] for t in TRAINERS.values())
     return {n for n in out if n.split(".")[0] in PACKAGES}
 
 
