@@ -57,7 +57,12 @@ MAX_SEGMENTS = 32              # eval.drift_segments: one drift rollout of every
 MAX_SEGMENT_FRAMES = 10_000    # a drift segment of 400 s at 25 fps
 MAX_FPS = 1000.0               # data.fps, video_fps: frames per second
 MAX_PEDS = 1_000_000           # train.max_peds, eval.max_peds
-MAX_LIST = 1000                # scenes in a list, registered scenes, evaluation datasets
+MAX_LIST = 1000                # scenes in a list, registered scenes, evaluation datasets, methods in a list
+MAX_ITERATIONS = 10_000        # irl.iterations, bc.epochs, gail.iterations, airl.iterations: a checkpoint each
+MAX_UPDATES = 100_000          # policy-solver updates per iteration (irl, gail, airl.rl_updates_per_iter)
+MAX_STEPS = 10_000             # gradient steps per iteration on the same batch (irl.reward_steps, disc_steps)
+MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory: batch x features floats)
+MAX_ROLLOUTS = 100             # gail, airl.agent_rollouts: each a lock-step rollout of every training pedestrian
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
 LEARNED_METHODS = tuple(LEARNED)
@@ -321,9 +326,9 @@ class FeaturesConfig(Section):
 class IrlConfig(Section):
     """Deterministic MEDIRL (docs/method.md §4)."""
 
-    iterations: int = Field(100, ge=1, le=10_000, description="IRL iterations (reward updates), 1 .. 10000 "
+    iterations: int = Field(100, ge=1, le=MAX_ITERATIONS, description="IRL iterations (reward updates), 1 .. 10000 "
                             "(a checkpoint each)")
-    rl_updates_per_iter: int = Field(6, ge=0, le=100_000, description="A2C updates before each SVF rollout, "
+    rl_updates_per_iter: int = Field(6, ge=0, le=MAX_UPDATES, description="A2C updates before each SVF rollout, "
                                      "0 .. 100000")
     reward_lr: float = Field(0.005, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
                              "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
@@ -331,7 +336,7 @@ class IrlConfig(Section):
     reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "
                                                      "docs/method.md §4) or linear (scale held by reward_l2)")
     reward_optimizer: Literal["sgd", "adam"] = Field("sgd", description="optimiser of the reward net")
-    reward_steps: int = Field(1, ge=1, le=10_000, description="reward-net gradient steps per IRL iteration (same "
+    reward_steps: int = Field(1, ge=1, le=MAX_STEPS, description="reward-net gradient steps per IRL iteration (same "
                               "SVFs), 1 .. 10000")
     reward_l2: float = Field(0.0, ge=0, description="L2 penalty on the reward net's weights (added to Eq. 3's loss)")
 
@@ -391,30 +396,35 @@ class RlConfig(Section):
 class BcConfig(Section):
     """Behaviour cloning, ``bc_*`` (socialnav.il.bc): cross-entropy on the policy's action head."""
 
-    epochs: int = Field(30, ge=1, description="most training epochs over the demonstrations (one checkpoint each)")
-    batch_size: int = Field(256, ge=1, description="decisions per minibatch")
+    epochs: int = Field(30, ge=1, le=MAX_ITERATIONS, description="most training epochs over the demonstrations (one "
+                        "checkpoint each), 1 .. 10000")
+    batch_size: int = Field(256, ge=1, le=MAX_BATCH, description="decisions per minibatch, 1 .. 1e6")
     lr: float = Field(1e-3, gt=0, description="Adam learning rate")
     holdout: float = Field(0.2, ge=0, lt=1, description="fraction of the training pedestrians held out (drawn by "
                            "the seed) for the early-stopping loss; 0: no held-out set (the training loss instead)")
-    patience: int = Field(5, ge=1, description="stop after this many epochs without a lower held-out loss")
+    patience: int = Field(5, ge=1, le=MAX_ITERATIONS, description="stop after this many epochs without a lower "
+                          "held-out loss, 1 .. 10000")
 
 
 class AdversarialConfig(Section):
     """What GAIL and AIRL share (socialnav.il.adversarial): the budget, the discriminator's steps, the samples."""
 
-    iterations: int = Field(10, ge=1, description="iterations: solver updates, then agent rollouts, then "
-                            "discriminator steps")
-    rl_updates_per_iter: int = Field(60, ge=0, description="policy-solver updates (rl.solver) per iteration")
-    disc_steps: int = Field(10, ge=1, description="discriminator gradient steps per iteration (full batch)")
+    iterations: int = Field(10, ge=1, le=MAX_ITERATIONS, description="iterations: solver updates, then agent "
+                            "rollouts, then discriminator steps, 1 .. 10000 (a checkpoint each)")
+    rl_updates_per_iter: int = Field(60, ge=0, le=MAX_UPDATES, description="policy-solver updates (rl.solver) per "
+                                     "iteration, 0 .. 100000")
+    disc_steps: int = Field(10, ge=1, le=MAX_STEPS, description="discriminator gradient steps per iteration (full "
+                            "batch), 1 .. 10000")
     disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the discriminator's weights")
-    agent_rollouts: int = Field(1, ge=1, description="sampled lock-step rollouts of every training pedestrian per "
-                                "iteration: the agent's samples for the discriminator")
+    agent_rollouts: int = Field(1, ge=1, le=MAX_ROLLOUTS, description="sampled lock-step rollouts of every "
+                                "training pedestrian per iteration: the agent's samples for the discriminator, "
+                                "1 .. 100 (each as long as MEDIRL's SVF rollout; their states are kept)")
 
 
 class GailConfig(AdversarialConfig):
     """GAIL, ``gail_*`` (socialnav.il.adversarial, Ho & Ermon 2016): a state-only discriminator D(s)."""
 
-    disc_hidden: int = Field(256, ge=1, description="discriminator hidden units")
+    disc_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="discriminator hidden units, 1 .. 4096")
     disc_lr: float = Field(0.01, gt=0, description="Adam learning rate of the discriminator")
     reward: Literal["positive", "logit"] = Field(
         "positive", description="policy reward of a reached state: positive = -log(1 - D) (>= 0; states only the "
@@ -426,8 +436,10 @@ class AirlConfig(AdversarialConfig):
     """AIRL, ``airl_*`` (socialnav.il.adversarial, Fu et al. 2018): f = g(s) + gamma h(s') - h(s); its
     discriminator is g and h."""
 
-    reward_hidden: int = Field(256, ge=1, description="hidden units of g(s), the learned reward")
-    shaping_hidden: int = Field(256, ge=1, description="hidden units of the shaping term h(s)")
+    reward_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="hidden units of g(s), the learned reward, "
+                               "1 .. 4096")
+    shaping_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="hidden units of the shaping term h(s), "
+                                "1 .. 4096")
     reward_output: Literal["tanh", "linear"] = Field(
         "tanh", description="output of g and h: tanh (bounded in (-1, 1) like MEDIRL's reward, docs/method.md §4) or "
         "linear (unbounded, Fu et al.)")
@@ -455,7 +467,7 @@ class TrainConfig(Section):
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "bc_risk",
                                                         "gail_risk", "airl_risk"],
-                               min_length=1, description="learned methods to train")
+                               min_length=1, max_length=MAX_LIST, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
         description="seeds to train, 1 .. 64 distinct, each 0 .. 2**32 - 1 (>= 3 for intervals across seeds; "
@@ -535,6 +547,7 @@ class EvalConfig(Section):
                                                           "straight_to_goal", "keep_course", "ground_truth",
                                                           "potential_field_k10", "social_force_k10", "orca_k10",
                                                           "straight_to_goal_k10"],
+                                 max_length=MAX_LIST,
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
     drift_segments: Annotated[list[Annotated[int, Field(ge=1, le=MAX_SEGMENT_FRAMES)]],
                               AfterValidator(_unique("drift segment"))] = Field(
@@ -568,7 +581,7 @@ class RecordConfig(Section):
     per_dataset: int = Field(20, ge=0, le=MAX_PEDS, description="episodes recorded per method and dataset with "
                              "'sample', 0 .. 1e6")
     methods: Annotated[list[Annotated[str, _name("method")]], _methods("method", learned=None)] | None = Field(
-        None, description="record only these methods (null: all evaluated)")
+        None, max_length=MAX_LIST, description="record only these methods (null: all evaluated)")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] | None = Field(
         None, max_length=MAX_SEEDS, description="with all: record the episodes of only these seeds of the learned "
         "methods (null: every seed; baselines have seed 0 and are always recorded). For many seeds: every "
