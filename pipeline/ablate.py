@@ -25,7 +25,6 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 from pydantic import ValidationError
 
@@ -83,12 +82,9 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     import torch
 
     from socialnav.artifacts import MethodModels, ScenesFolder, TrainTimings
-    from socialnav.env.replay import EnvParams
     from socialnav.eval.evaluate import evaluate_method
-    from socialnav.features.core import make_feature_set
-    from socialnav.irl.expert import ExpertData, training_set
+    from socialnav.irl.expert import expert_demonstrations, training_set
     from socialnav.irl.selection import best_row, rule
-    from socialnav.irl.svf import collect_states
     from socialnav.methods import method_spec
     from socialnav.runs import build_trainer, feature_set_name, train_run
 
@@ -98,16 +94,9 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     folder = ScenesFolder(Path(scenes), fps=params.data.fps)
     # The demonstrations are computed here, not read from the features stage: a variant may change what
     # they depend on (env.control_every, env.decide_on, features.tau, ...).
-    parts, experts = [], []
-    for name in params.train.scenes:
-        part = folder.load(name)
-        env = EnvParams.from_config(params.env, part.fps)
-        fs = make_feature_set(fs_name, params.features, env)
-        cols = np.arange(part.n_peds)
-        tr = collect_states(part, cols, env, fs)
-        parts.append(part)
-        experts.append(ExpertData(scene=name, feature_set=fs_name, dim=fs.dim, ped_ids=part.ped_ids[cols], cols=cols,
-                                  trajectories=tr, svf=tr.svf()).first(params.train.max_peds))
+    parts = [folder.load(name) for name in params.train.scenes]
+    experts = [expert_demonstrations(part, fs_name, params.env, params.features).first(params.train.max_peds)
+               for part in parts]
     scene, expert = training_set(parts, experts, params.env.horizon_factor)
     t0 = time.perf_counter()
     trainer = build_trainer(params, method, scene, expert, seed)

@@ -307,16 +307,11 @@ def bench_sb3_ppo(scene: Scene, params: Params) -> dict:
 def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
     """One A2C update and one IRL iteration of irl_risk at the params' budget, all pedestrians of the scene
     (A2C whatever ``rl.solver`` says: PPO has its own figure, ``bench_sb3_ppo``)."""
-    from socialnav.irl.expert import ExpertData
+    from socialnav.irl.expert import expert_demonstrations
     from socialnav.runs import build_trainer
 
     params = params.model_copy(update={"rl": params.rl.model_copy(update={"solver": "a2c"})})
-    env = EnvParams.from_config(params.env, fps=scene.fps)
-    fs = make_feature_set("risk", params.features, env)
-    cols = np.arange(scene.n_peds)
-    tr = collect_states(scene, cols, env, fs)
-    expert = ExpertData(scene=scene.name, feature_set="risk", dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
-                        trajectories=tr, svf=tr.svf())
+    expert = expert_demonstrations(scene, "risk", params.env, params.features)
     trainer = build_trainer(params, "irl_risk", scene, expert, seed=0)
     out: dict = {}
     if a2c:

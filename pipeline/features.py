@@ -11,17 +11,13 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
 from socialnav.artifacts import FeatureSetFolder, ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
-from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
-from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
-from socialnav.irl.expert import save_expert
-from socialnav.irl.svf import collect_states
+from socialnav.irl.expert import expert_demonstrations, save_expert
 
 
 def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
@@ -34,18 +30,16 @@ def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:
     summary = {}
     for name in tqdm(params.features.scenes, desc=f"features {feature_set}", unit="scene"):
         scene = loaded[name]
-        env = EnvParams.from_config(params.env, fps=scene.fps)
-        fs = make_feature_set(feature_set, params.features, env)
-        cols = np.arange(scene.n_peds)
         t0 = time.perf_counter()
-        tr = collect_states(scene, cols, env, fs)
-        svf = save_expert(folder.expert(name), scene=name, feature_set=feature_set, dim=fs.dim,
+        expert = expert_demonstrations(scene, feature_set, params.env, params.features)
+        tr, cols = expert.trajectories, expert.cols
+        svf = save_expert(folder.expert(name), scene=name, feature_set=feature_set, dim=expert.dim,
                           scene_sha256=scene_folder.sha256(name),
-                          ped_ids=scene.ped_ids, cols=cols, tr=tr)
+                          ped_ids=scene.ped_ids, cols=cols, tr=tr, svf=expert.svf)
         # No timings in the file: identical inputs give identical bytes, so DVC reruns nothing downstream.
         summary[name] = {"pedestrians": int(cols.size), "counted_states": int(tr.states.shape[0]),
                          "distinct_states": int(svf.states.shape[0]), "total_horizon": int(tr.horizon.sum())}
         tqdm.write(f"{feature_set}/{name}: {cols.size} pedestrians, {svf.states.shape[0]} distinct states "
                    f"({time.perf_counter() - t0:.2f} s)")
-    write_json(folder.summary_path, {"feature_set": feature_set, "dim": fs.dim, "scenes": summary})
+    write_json(folder.summary_path, {"feature_set": feature_set, "dim": expert.dim, "scenes": summary})
     return summary

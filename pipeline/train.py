@@ -18,10 +18,10 @@ import torch
 from tqdm import tqdm
 
 from socialnav.artifacts import RunFolder, TrainTimings
-from socialnav.config import Params, iterations_of
+from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, remove_stale_temps
-from socialnav.runs import build_trainer, load_training_data, train_run
+from socialnav.runs import build_trainer, load_training_data, resolve_run, train_run
 
 
 def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path,
@@ -37,14 +37,15 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
     torch.set_num_threads(cfg.num_threads)   # the entry point is the only place that touches torch globals
-    scene, expert = load_training_data(params, method, Path(scenes), Path(features))
+    spec = resolve_run(params, method, seed)   # the run, resolved once: passed down from here
+    scene, expert = load_training_data(params, spec, Path(scenes), Path(features))
     ensure_writable_dir(out, "the run folder")   # inputs good: check the output before minutes of work
     remove_stale_temps(RunFolder(Path(out)).checkpoints_dir)   # checkpoints half-written by a killed run
     if timings is not None:
         ensure_writable_dir(Path(timings).parent, "the training timings")
-    trainer = build_trainer(params, method, scene, expert, seed)
+    trainer = build_trainer(params, spec, scene, expert)
     run_dir = RunFolder(Path(out))
-    bar = tqdm(total=iterations_of(params, method) + 1, desc=f"{method} seed {seed}", unit="iter")
+    bar = tqdm(total=spec.budget + 1, desc=f"{method} seed {seed}", unit="iter")
 
     def progress(row: dict) -> None:
         bar.update(1)
@@ -53,7 +54,7 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     wall: dict[int, float] = {}
     try:
         with run_dir.lock():   # one writer per run folder: a second run fails at once
-            _, resumed_from, summary = train_run(params, method, seed, trainer, run_dir, progress=progress,
+            _, resumed_from, summary = train_run(params, spec, None, trainer, run_dir, progress=progress,
                                                  timings=wall)
     finally:
         bar.close()

@@ -329,8 +329,9 @@ class RunFolder:
             rows.append(row)
         return rows
 
-    def write_summary(self, summary: dict) -> None:
-        write_json(self.summary_path, summary)
+    def write_summary(self, summary: RunSummary | dict) -> None:
+        """``run.json`` (a :class:`RunSummary`; a dict is written as it is, for tests of damaged files)."""
+        write_json(self.summary_path, summary.to_json() if isinstance(summary, RunSummary) else summary)
 
     @contextmanager
     def lock(self) -> Iterator[None]:
@@ -359,6 +360,50 @@ class RunFolder:
 
     def read_summary(self) -> dict:
         return read_json(self.summary_path)
+
+
+RUN_REMEDY = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """``run.json``: what a finished training run computed (written last by `train`: no run.json, no finished run).
+
+    Only what the run determines, so identical runs write identical bytes: no timings. ``params`` holds the
+    sections the run read (env, features, rl, the trainer's own, the train.* keys of the fingerprint), so the
+    seeds of one method can be checked to be of one configuration; ``fingerprint`` is each checkpoint's.
+    """
+
+    method: StrictStr
+    seed: StrictInt
+    feature_set: StrictStr
+    scenes: list[StrictStr]
+    dims: dict[StrictStr, StrictInt]
+    hidden: dict[StrictStr, StrictInt | StrictStr | None]
+    n_pedestrians: Annotated[StrictInt, Field(ge=0)]
+    iterations: Annotated[StrictInt, Field(ge=0)]
+    params: dict[StrictStr, dict]
+    fingerprint: StrictStr
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def read(cls, path: str | Path, method: str, seed: int) -> RunSummary:
+        """``run.json`` of a finished run of ``method`` and ``seed``; InputError naming the file, the key and what
+        was expected otherwise (not found: the run did not finish)."""
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"{path}: not found: the training run did not finish (interrupted?); {RUN_REMEDY}")
+        obj = read_json(path)
+        for key, want in (("method", method), ("seed", seed)):
+            if obj.get(key) != want:
+                raise InputError(f"{path}: a run of {key} {repr(obj.get(key))[:40]}, expected {want!r} (its folder); "
+                                 f"copied from another run? {RUN_REMEDY}")
+        try:
+            return validate_json(cls, obj, path)
+        except InputError as e:
+            raise InputError(f"{e}; {RUN_REMEDY}") from None
 
 
 @dataclass(frozen=True)

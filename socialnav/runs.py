@@ -21,19 +21,20 @@ no trainer.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from socialnav.artifacts import FeaturesFolder, RunFolder, ScenesFolder
-from socialnav.config import TRAIN_RUN_KEYS, Params, iterations_of, run_fingerprint, trainer_section
+from socialnav.artifacts import FeaturesFolder, RunFolder, RunSummary, ScenesFolder
+from socialnav.config import TRAIN_RUN_KEYS, Params, Section, run_fingerprint
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, decision_horizons, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.irl.expert import ExpertData, load_expert, training_set
-from socialnav.methods import MethodSpec, learned_spec
+from socialnav.methods import MethodSpec, TrainerSpec, learned_spec
 from socialnav.training import Trainer, train
 
 
@@ -51,13 +52,57 @@ def feature_set_name(method: str) -> str:
     return learned_spec_of(method).feature_set
 
 
-def load_training_data(params: Params, method: str, scenes: Path, features: Path) -> tuple[Scene, ExpertData]:
-    """The training scene (``train.scenes`` pooled) and its demonstrations in ``method``'s feature set.
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run resolved once from the params (:func:`resolve_run`), for the stage to pass down.
+
+    Attributes:
+        method, seed: what is trained; ``spec`` its registry entry (``trainer``: its TrainerSpec).
+        feature_set: the feature set its policy reads.
+        section: the trainer's params section (``params.irl``, ``params.bc``, ...).
+        budget: the last iteration `train` runs (``<section>.<TrainerSpec.budget>``).
+        fingerprint: :func:`~socialnav.config.run_fingerprint` of the run (each checkpoint stores it).
+    """
+
+    method: str
+    seed: int
+    spec: MethodSpec
+    trainer: TrainerSpec
+    feature_set: str
+    section: Section
+    budget: int
+    fingerprint: str
+
+
+def resolve_run(params: Params, method: str, seed: int) -> RunSpec:
+    """The :class:`RunSpec` of ``method`` and ``seed`` under ``params``; InputError for a name that is no learned
+    method."""
+    spec = learned_spec_of(method)
+    trainer = spec.trainer
+    section = getattr(params, trainer.section)
+    return RunSpec(method=method, seed=seed, spec=spec, trainer=trainer, feature_set=spec.feature_set,
+                   section=section, budget=int(getattr(section, trainer.budget)),
+                   fingerprint=run_fingerprint(params, method, seed))
+
+
+def _resolved(params: Params, method: str | RunSpec, seed: int | None) -> RunSpec:
+    if isinstance(method, RunSpec):
+        if seed is not None and seed != method.seed:
+            raise ValueError(f"seed {seed} given with the run of seed {method.seed}")
+        return method
+    if seed is None:
+        raise ValueError("a method name needs its seed")
+    return resolve_run(params, method, seed)
+
+
+def load_training_data(params: Params, method: str | RunSpec, scenes: Path, features: Path) -> tuple[Scene, ExpertData]:
+    """The training scene (``train.scenes`` pooled) and its demonstrations in ``method``'s feature set (a method
+    name, or its :class:`RunSpec`).
 
     Each scene's expert file must be of that scene (same parquet, by sha256), of ``env.horizon_factor``
     and ``env.control_every``: stale features are refused with the command that renews them.
     """
-    fs_name = feature_set_name(method)
+    fs_name = method.feature_set if isinstance(method, RunSpec) else feature_set_name(method)
     cfg = params.train
     scene_folder, feature_folder = ScenesFolder(Path(scenes), fps=params.data.fps), FeaturesFolder(Path(features))
     parts, experts = [], []
@@ -84,45 +129,46 @@ def load_training_data(params: Params, method: str, scenes: Path, features: Path
     return training_set(parts, experts, params.env.horizon_factor)
 
 
-def build_trainer(params: Params, method: str, scene: Scene, expert: ExpertData, seed: int) -> Trainer:
-    """The trainer of ``method`` on ``scene`` and ``expert`` (``method_spec(method).trainer``), its randomness
-    from ``seed`` only: MEDIRL or the RL baseline, behaviour cloning, GAIL or AIRL."""
-    trainer = learned_spec_of(method).trainer
-    fs_name = feature_set_name(method)
+def build_trainer(params: Params, method: str | RunSpec, scene: Scene, expert: ExpertData,
+                  seed: int | None = None) -> Trainer:
+    """The trainer of ``method`` (a name and ``seed``, or its :class:`RunSpec`) on ``scene`` and ``expert``: the class
+    its registry entry names (``TrainerSpec.factory``) with its params section, its randomness from the seed only."""
+    run = _resolved(params, method, seed)
+    trainer, fs_name, seed = run.trainer, run.feature_set, run.seed
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(fs_name, params.features, env)
     seeded = dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
                   device=params.train.device)
-    return trainer.load()(scene, expert, env, features, getattr(params, trainer.section), params.rl, **seeded,
-                          **dict(trainer.options))
+    return trainer.load()(scene, expert, env, features, run.section, params.rl, **seeded, **dict(trainer.options))
 
 
-def train_run(params: Params, method: str, seed: int, trainer: Trainer, run: RunFolder, *,
+def train_run(params: Params, method: str | RunSpec, seed: int | None, trainer: Trainer, run: RunFolder, *,
               progress: Callable[[dict], None] | None = None,
               timings: dict[int, float] | None = None) -> tuple[list[dict], int | None, dict]:
-    """Train (or resume) ``run`` to the method's budget (:func:`~socialnav.config.iterations_of`) and write its
-    ``run.json``.
+    """Train (or resume) ``run`` to the method's budget (``RunSpec.budget``) and write its ``run.json``; ``method``
+    is a name and ``seed``, or its :class:`RunSpec` (``seed`` None).
 
     Returns the history rows, the iteration resumed from (None: a fresh run) and the summary
     (``run.json``: only what the run computed, so identical runs write identical bytes). The
     caller holds the run folder's lock.
     """
-    fp = run_fingerprint(params, method, seed)
+    spec = _resolved(params, method, seed)
+    method, seed, fp = spec.method, spec.seed, spec.fingerprint
     run.summary_path.unlink(missing_ok=True)   # run.json says the run is complete (select refuses one without it)
-    rows, resumed_from = train(trainer, iterations_of(params, method), run, method=method, seed=seed, fingerprint=fp,
+    rows, resumed_from = train(trainer, spec.budget, run, method=method, seed=seed, fingerprint=fp,
                                progress=progress, timings=timings)
-    section, _ = trainer_section(method)
+    section = spec.trainer.section
     # Which iteration is kept is the `select` stage's business (train.select_by, selected.json), not the run's.
-    summary = {
-        "method": method, "seed": seed, "feature_set": trainer.features.name, "scenes": list(params.train.scenes),
-        "dims": trainer.dims, "hidden": trainer.hidden, "n_pedestrians": int(trainer.expert.cols.size),
-        "iterations": len(rows) - 1,
-        "params": {
+    summary = RunSummary(
+        method=method, seed=seed, feature_set=trainer.features.name, scenes=list(params.train.scenes),
+        dims=trainer.dims, hidden=trainer.hidden, n_pedestrians=int(trainer.expert.cols.size),
+        iterations=len(rows) - 1,
+        params={
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-            section: getattr(params, section).model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
+            section: spec.section.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
             "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
         },
-        "fingerprint": fp,
-    }
+        fingerprint=fp,
+    )
     run.write_summary(summary)
-    return rows, resumed_from, summary
+    return rows, resumed_from, summary.to_json()

@@ -99,9 +99,19 @@ def write_trained_run(runs: Path, method: str, seed: int, svf_diff: list[float],
             "fingerprint": fingerprint, "row": row, "iteration": row["iteration"], "policy": policy.state_dict(),
             "reward": reward.state_dict() if method_spec(method).learns_reward else None})
     run.write_history(rows)
-    run.write_summary({"method": method, "seed": seed, "iterations": len(rows) - 1, "fingerprint": fingerprint,
-                       "params": {}})
+    run.write_summary(summary_json(method, seed, len(rows) - 1, fingerprint, dims={"features": dim, "state": dim + 2},
+                                   hidden={"policy": hidden, "reward": hidden // 2, "reward_output": "tanh"}))
     return run
+
+
+def summary_json(method: str, seed: int, iterations: int, fingerprint: str, **fields) -> dict:
+    """A ``run.json`` (``socialnav.artifacts.RunSummary``) of a run of ``method`` made by hand; ``fields`` replace
+    its defaults (no params: every seed of a test method has the same)."""
+    from socialnav.config import feature_set_of
+
+    return {"method": method, "seed": seed, "feature_set": feature_set_of(method), "scenes": ["students003"],
+            "dims": {}, "hidden": {}, "n_pedestrians": 0, "iterations": iterations, "params": {},
+            "fingerprint": fingerprint, **fields}
 
 
 def select_runs(runs: Path, method: str, seeds: list[int], out: Path | None = None):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import zipfile
@@ -204,3 +205,44 @@ def test_scenes_folder_round_trip_and_missing_scene(tmp_path):
     assert folder.metadata("toy")["n_pedestrians"] == 2 and folder.metadata("other") is None
     with pytest.raises(InputError, match="other.parquet: scene file not found"):
         folder.load_all(["toy", "other"])
+
+
+def _run_json(**over) -> dict:
+    return {"method": "irl_risk", "seed": 2, "feature_set": "risk", "scenes": ["students003"],
+            "dims": {"features": 66, "state": 68}, "hidden": {"policy": 32, "reward": 16, "reward_output": "tanh"},
+            "n_pedestrians": 12, "iterations": 3, "params": {"rl": {"lr": 0.001}}, "fingerprint": "abc", **over}
+
+
+def test_run_json_is_a_checked_record_that_round_trips(tmp_path):
+    from socialnav.artifacts import RunFolder, RunSummary
+
+    run = RunFolder(tmp_path)
+    run.write_summary(_run_json())
+    summary = RunSummary.read(run.summary_path, "irl_risk", 2)
+    assert (summary.iterations, summary.fingerprint, summary.hidden["reward_output"]) == (3, "abc", "tanh")
+    assert summary.to_json() == _run_json()
+    run.write_summary(summary)
+    assert json.loads(run.summary_path.read_text()) == _run_json()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        summary.iterations = 4
+
+
+@pytest.mark.parametrize(("edit", "match"), [
+    ({"iterations": -1}, "key 'iterations': expected >= 0, got -1"),
+    ({"iterations": True}, "key 'iterations': expected int, got True"),
+    ({"fingerprint": 7}, "key 'fingerprint': expected str, got 7"),
+    ({"dims": {"features": "66"}}, r"key dims\['features'\]: expected int"),
+    ({"seed": 3}, "a run of seed 3, expected 2"),
+    ({"method": "rl_risk"}, "a run of method 'rl_risk', expected 'irl_risk'"),
+])
+def test_a_bad_run_json_names_the_file_the_key_and_the_remedy(tmp_path, edit, match):
+    from socialnav.artifacts import RunFolder, RunSummary
+
+    run = RunFolder(tmp_path)
+    run.write_summary(_run_json(**edit))
+    with pytest.raises(InputError, match=match) as e:
+        RunSummary.read(run.summary_path, "irl_risk", 2)
+    assert str(e.value).startswith(str(run.summary_path)) and "rerun `socialnav train`" in str(e.value)
+    run.write_summary({k: v for k, v in _run_json().items() if k != "params"})
+    with pytest.raises(InputError, match="key 'params': expected dict, got nothing"):
+        RunSummary.read(run.summary_path, "irl_risk", 2)

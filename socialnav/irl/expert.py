@@ -17,11 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import horizons
+from socialnav.env.replay import EnvParams, horizons
 from socialnav.errors import InputError
+from socialnav.features.core import make_feature_set
 from socialnav.io import read_npz, write_npz
-from socialnav.irl.svf import SVF, StateTrajectories
+from socialnav.irl.svf import SVF, StateTrajectories, collect_states
 
 REQUIRED = ("states", "weights", "t", "offsets", "ped_ids", "cols", "horizon", "reason", "steps", "svf_states",
             "svf_mass", "feature_set", "dim", "scene")
@@ -119,13 +121,29 @@ def training_set(scenes: list[Scene], experts: list[ExpertData], horizon_factor:
     return pooled, pool(experts, pooled.name, col_off, id_off)
 
 
+def expert_demonstrations(scene: Scene, feature_set: str, env: EnvConfig, features: FeaturesConfig) -> ExpertData:
+    """The demonstrations of every pedestrian of ``scene`` in ``feature_set``: each ground-truth episode replayed
+    through the feature extractor, counted with absorbing padding to H_p (docs/method.md §4), and their SVF.
+
+    The one computation of the `features` stage (which saves it), ``socialnav ablate`` (whose variants may change
+    what it depends on) and ``socialnav bench``.
+    """
+    params = EnvParams.from_config(env, fps=scene.fps)
+    fs = make_feature_set(feature_set, features, params)
+    cols = np.arange(scene.n_peds)
+    tr = collect_states(scene, cols, params, fs)
+    return ExpertData(scene=scene.name, feature_set=feature_set, dim=fs.dim, ped_ids=scene.ped_ids[cols], cols=cols,
+                      trajectories=tr, svf=tr.svf())
+
+
 def save_expert(path: str | Path, scene: str, feature_set: str, dim: int, ped_ids: np.ndarray, cols: np.ndarray,
-                tr: StateTrajectories, scene_sha256: str | None = None) -> SVF:
+                tr: StateTrajectories, scene_sha256: str | None = None, svf: SVF | None = None) -> SVF:
     """Write the demonstrations (byte-identical for identical inputs, so DVC sees an unchanged output).
 
-    ``scene_sha256``: digest of the ``<scene>.parquet`` they were computed from (train checks it).
+    ``scene_sha256``: digest of the ``<scene>.parquet`` they were computed from (train checks it). ``svf``:
+    ``tr.svf()`` when the caller has it (:func:`expert_demonstrations`).
     """
-    svf = tr.svf()
+    svf = tr.svf() if svf is None else svf
     arrays = dict(states=tr.states, weights=tr.weights, t=tr.t, offsets=tr.offsets, ped_ids=ped_ids, cols=cols,
                   horizon=tr.horizon, reason=tr.reason, steps=tr.steps, svf_states=svf.states, svf_mass=svf.mass,
                   feature_set=np.array(feature_set), dim=np.array(dim), scene=np.array(scene))

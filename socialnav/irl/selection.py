@@ -26,12 +26,12 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from socialnav.artifacts import RunFolder, SeedChoice, Selection, read_json, run_folder
+from socialnav.artifacts import RUN_REMEDY, RunFolder, RunSummary, SeedChoice, Selection, read_json, run_folder
 from socialnav.errors import InputError
 from socialnav.methods import SELECTION_RULES, SelectionRule, method_spec
 from socialnav.rl.checkpoint import check_identity, read_checkpoint, verify_checkpoint
 
-RETRAIN = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
+RETRAIN = RUN_REMEDY
 
 
 def rule(method: str, default: str) -> str:
@@ -58,27 +58,14 @@ def best_row(rows: list[dict], by: str | SelectionRule) -> dict:
 class CheckedRun:
     """A complete run of one method and seed: ``run.json``, the history rows and sha256 of its checkpoints."""
 
-    summary: dict
+    summary: RunSummary
     rows: list[dict]
     digests: dict[int, str]
 
 
-def run_summary(run: RunFolder, method: str, seed: int) -> dict:
+def run_summary(run: RunFolder, method: str, seed: int) -> RunSummary:
     """``run.json`` of a finished run of ``method`` and ``seed``; InputError naming the file otherwise."""
-    path = run.summary_path
-    if not path.is_file():
-        raise InputError(f"{path}: not found: the training run did not finish (interrupted?); {RETRAIN}")
-    summary = read_json(path)
-    for key, want in (("method", method), ("seed", seed)):
-        if summary.get(key) != want:
-            got = summary.get(key)
-            raise InputError(f"{path}: a run of {key} {repr(got)[:40]}, expected {want!r} (its folder); "
-                             f"copied from another run? {RETRAIN}")
-    its, fp = summary.get("iterations"), summary.get("fingerprint")
-    if isinstance(its, bool) or not isinstance(its, int) or its < 0 or not isinstance(fp, str):
-        raise InputError(f"{path}: expected keys 'iterations' (an integer >= 0) and 'fingerprint' (a string); "
-                         f"{RETRAIN}")
-    return summary
+    return RunSummary.read(run.summary_path, method, seed)
 
 
 def _same(a: object, b: object) -> bool:
@@ -93,17 +80,17 @@ def checked_run(run: RunFolder, method: str, seed: int) -> CheckedRun:
     for path in found.values():        # a damaged file is named first, whatever else is wrong
         verify_checkpoint(path)
     summary = run_summary(run, method, seed)
-    want = list(range(summary["iterations"] + 1))
+    want = list(range(summary.iterations + 1))
     if list(found) != want:
         have = list(found)
         shown = f"{have[:3]}...{have[-2:]}" if len(have) > 6 else str(have)
         raise InputError(f"{run.checkpoints_dir}: checkpoints of iterations {shown} ({len(have)}), but "
-                         f"{run.summary_path.name} says iterations 0..{summary['iterations']}: an interrupted or "
+                         f"{run.summary_path.name} says iterations 0..{summary.iterations}: an interrupted or "
                          f"mixed run; {RETRAIN}")
     rows, digests = [], {}
     for k, path in found.items():
         ck, digests[k] = read_checkpoint(path)
-        check_identity(path, ck, method=method, seed=seed, iteration=k, fingerprint=summary["fingerprint"])
+        check_identity(path, ck, method=method, seed=seed, iteration=k, fingerprint=summary.fingerprint)
         rows.append(ck["row"])
     history = run.read_history()
     if len(history) != len(rows):
@@ -124,7 +111,7 @@ def choose(run: RunFolder, by: str, method: str | None = None, seed: int | None 
     return _choose(run, by, method, seed)[0]
 
 
-def _choose(run: RunFolder, by: str, method: str | None, seed: int | None) -> tuple[SeedChoice, dict]:
+def _choose(run: RunFolder, by: str, method: str | None, seed: int | None) -> tuple[SeedChoice, RunSummary]:
     if method is None or seed is None:
         summary = read_json(run.summary_path) if run.summary_path.is_file() else {}
         method = summary.get("method") if method is None else method
@@ -136,7 +123,7 @@ def _choose(run: RunFolder, by: str, method: str | None, seed: int | None) -> tu
         raise InputError(f"{run.path}: {e}") from None
     k = int(row["iteration"])
     return SeedChoice(iteration=k, svf_diff=float(row["svf_diff"]), goal_rate=float(row["goal_rate"]),
-                      checkpoint_sha256=checked.digests[k], fingerprint=checked.summary["fingerprint"]), checked.summary
+                      checkpoint_sha256=checked.digests[k], fingerprint=checked.summary.fingerprint), checked.summary
 
 
 def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
@@ -149,8 +136,8 @@ def select(method: str, runs: dict[int, RunFolder], by: str) -> Selection:
         chosen[seed], summaries[seed] = _choose(run, by, method, seed)
     first = next(iter(runs))
     for seed, summary in summaries.items():      # one configuration for every seed (a t interval across them)
-        diff = [k for k in sorted(set(summary.get("params", {})) | set(summaries[first].get("params", {})))
-                if summary.get("params", {}).get(k) != summaries[first].get("params", {}).get(k)]
+        diff = [k for k in sorted(set(summary.params) | set(summaries[first].params))
+                if summary.params.get(k) != summaries[first].params.get(k)]
         if diff:
             raise InputError(f"{runs[seed].summary_path}: trained with other params.{diff[0]} than seed {first} "
                              f"({runs[first].summary_path}): a mixed method; rerun `socialnav train` for the stale "
@@ -177,9 +164,9 @@ def verified_checkpoints(selection: Selection, runs: str | Path, seeds: list[int
         choice = selection.seeds[seed]
         run = run_folder(runs, seed)
         summary = run_summary(run, selection.method, seed)
-        if summary["fingerprint"] != choice.fingerprint:
+        if summary.fingerprint != choice.fingerprint:
             raise InputError(f"{run.summary_path}: a run of another configuration (fingerprint "
-                             f"{summary['fingerprint']}) than selected.json chose from ({choice.fingerprint}): "
+                             f"{summary.fingerprint}) than selected.json chose from ({choice.fingerprint}): "
                              "trained again since `socialnav select`? rerun `socialnav select`")
         ck, digest = read_checkpoint(path)
         if digest != choice.checkpoint_sha256:

@@ -29,6 +29,7 @@ from socialnav.rl.checkpoint import load_policy  # noqa: E402
 from socialnav.rl.networks import PolicyNet  # noqa: E402
 from socialnav.rl.rewards import handcrafted_reward, learned_reward  # noqa: E402
 from socialnav.rl.slots import EpisodeSlots  # noqa: E402
+from tests.support import summary_json  # noqa: E402
 
 KEEP, BRAKE = 17, 3          # keep course and speed; keep course, speed −0.225 m/s
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
@@ -215,7 +216,7 @@ def test_learned_reward_from_a_run_folder(tiny, tmp_path):
         trainer = Medirl(tiny.scene, tiny.expert, tiny.env, tiny.features, irl, rl, learn_reward=learn,
                          rng=np.random.default_rng(0), generator=torch.Generator().manual_seed(0))
         train(trainer, 1, RunFolder(tmp_path / method), method=method, seed=0, fingerprint="f")
-        RunFolder(tmp_path / method).write_summary({"method": method, "seed": 0, "iterations": 1, "fingerprint": "f"})
+        RunFolder(tmp_path / method).write_summary(summary_json(method, 0, 1, "f"))
     run = RunFolder(tmp_path / "irl_risk")
     _, net, _ = load_policy(run.checkpoint(choose(run, "svf_diff").iteration))
     envs = ReplayVectorEnv(scene=tiny.scene, cols=tiny.expert.cols, reward="learned", reward_from=run.path)

@@ -34,3 +34,27 @@ def test_expert_data_is_validated(tiny, change, message):
     with pytest.raises(ValueError, match=f"ExpertData.{message}"):
         replace(tiny.expert, **change)
     assert isinstance(replace(tiny.expert), ExpertData)
+
+
+def test_expert_demonstrations_are_every_pedestrians_replay_and_what_the_file_holds(params, tmp_path):
+    from socialnav.data.synthetic import scene_from_tracks, straight_track
+    from socialnav.env.replay import EnvParams
+    from socialnav.features.core import make_feature_set
+    from socialnav.irl.expert import expert_demonstrations
+    from tests.support import expert_of
+
+    scene = scene_from_tracks([straight_track([0.0, 0.0], [1.0, 0.0], 60), straight_track([6.0, 0.5], [-1.0, 0.0], 60),
+                               straight_track([3.0, -3.0], [0.0, 1.0], 40)], [0, 5, 10])
+    env = EnvParams.from_config(params.env, scene.fps)
+    want = expert_of(scene, env, make_feature_set("risk", params.features, env), np.arange(3))
+    ex = expert_demonstrations(scene, "risk", params.env, params.features)
+    assert (ex.scene, ex.feature_set, ex.dim) == (want.scene, "risk", want.dim)
+    for name in ("cols", "ped_ids"):
+        np.testing.assert_array_equal(getattr(ex, name), getattr(want, name))
+    for name in ("states", "weights", "horizon", "reason"):
+        np.testing.assert_array_equal(getattr(ex.trajectories, name), getattr(want.trajectories, name))
+    np.testing.assert_array_equal(ex.svf.mass, want.svf.mass)
+    svf = save_expert(tmp_path / "x.npz", ex.scene, ex.feature_set, ex.dim, ex.ped_ids, ex.cols, ex.trajectories,
+                      svf=ex.svf)
+    assert svf is ex.svf
+    np.testing.assert_array_equal(load_expert(tmp_path / "x.npz").svf.states, want.svf.states)
