@@ -10,6 +10,8 @@ stages:
     deps:
       - pipeline/validate.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -24,6 +26,8 @@ stages:
       - data/params.valid
       - pipeline/fetch.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -41,6 +45,8 @@ stages:
       - pipeline/parse.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -59,6 +65,8 @@ stages:
         - pipeline/dataset.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -77,6 +85,8 @@ stages:
         - pipeline/features.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -104,6 +114,8 @@ stages:
       - pipeline/train.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -159,6 +171,8 @@ stages:
         - pipeline/select.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -188,6 +202,8 @@ stages:
       - pipeline/evaluate.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -241,6 +257,8 @@ stages:
       - pipeline/evaluate.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -292,6 +310,8 @@ stages:
         - pipeline/record.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -322,6 +342,8 @@ stages:
       - pipeline/report.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py

@@ -1,4 +1,7 @@
-"""Typed configuration: one pydantic model per params.yaml section.
+"""Typed configuration: one pydantic model per params.yaml section (the schema).
+
+The hardened YAML reader and ``load_params`` are :mod:`socialnav.params_yaml`, the run identity (budget,
+fingerprint, params hash) :mod:`socialnav.run_identity`; both are importable from here as before.
 
 This module is the single source of truth for every default (their meaning: docs/method.md).
 Every model forbids unknown keys, so a misspelt key in params.yaml fails with its
@@ -8,16 +11,11 @@ Angles are degrees here (as in params.yaml) and radians everywhere in the code.
 
 from __future__ import annotations
 
-import hashlib
-import io
-import json
 import re
 import warnings
-from pathlib import Path
 from typing import Annotated, Literal
 
-import yaml
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from socialnav.methods import (
     BASELINES,
@@ -25,11 +23,25 @@ from socialnav.methods import (
     KNOWN,
     LEARNED,
     SCHEDULED_FORM,
-    TrainerSpec,
     is_learned,
-    learned_spec,
     method_spec,
 )
+from socialnav.params_yaml import MAX_ERRORS as MAX_ERRORS
+from socialnav.params_yaml import MAX_LINE as MAX_LINE
+from socialnav.params_yaml import MAX_PARAMS_BYTES as MAX_PARAMS_BYTES
+from socialnav.params_yaml import MAX_YAML_VALUES as MAX_YAML_VALUES
+from socialnav.params_yaml import ConfigError as ConfigError
+from socialnav.params_yaml import load_params as load_params
+from socialnav.params_yaml import parse_yaml as parse_yaml
+from socialnav.params_yaml import read_yaml as read_yaml
+from socialnav.params_yaml import validation_message as validation_message
+from socialnav.run_identity import RUN_LAYOUT as RUN_LAYOUT
+from socialnav.run_identity import TRAIN_RUN_KEYS as TRAIN_RUN_KEYS
+from socialnav.run_identity import iterations_of as iterations_of
+from socialnav.run_identity import params_hash as params_hash
+from socialnav.run_identity import run_fingerprint as run_fingerprint
+from socialnav.run_identity import trainer_of as trainer_of
+from socialnav.run_identity import trainer_section as trainer_section
 
 # The six UCY scenes of the default scene registry (docs/method.md §1): name -> (OpenTraj folder, sha256 of the .vsp).
 UCY_PINS = {
@@ -632,233 +644,3 @@ class Params(Section):
             raise ValueError(f"train.methods: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
                              f"that features.sets ({self.features.sets}) does not compute")
         return self
-
-
-class ConfigError(ValueError):
-    """A params file that does not validate; the message names every bad key."""
-
-
-MAX_ERRORS = 20                 # error lines printed for one params file (the rest are counted)
-MAX_LINE = 400                  # characters of one error line
-MAX_PARAMS_BYTES = 1 << 20      # a params file is a few kilobytes; more is not a params file
-MAX_YAML_VALUES = 100_000       # values of a params file once its aliases are expanded (the default: ~400)
-
-
-def _loc(parts: tuple) -> str:
-    """A pydantic error location as a key path: ``eval.datasets['a b']``; a dict key's own error ends in '(key)'."""
-    out = ""
-    for part in parts:
-        if part == "[key]":
-            out += " (key)"
-        elif isinstance(part, int) or (isinstance(part, str) and re.fullmatch(r"[A-Za-z0-9_]+", part)):
-            out += f".{part}" if out else str(part)
-        else:
-            out += f"[{_short(part, 80)}]"
-    return out
-
-
-def _cut(line: str) -> str:
-    line = " ".join(line.split())       # one line, whatever the input held
-    return line if len(line) <= MAX_LINE else line[:MAX_LINE - 3] + "..."
-
-
-def _format_errors(path: Path, err: ValidationError) -> str:
-    lines = [f"{path}: invalid parameters"]
-    errors = err.errors()
-    for e in errors[:MAX_ERRORS]:
-        key = _loc(tuple(e["loc"]))
-        if e["type"] == "extra_forbidden":
-            line = f"{key}: unknown key (misspelt?)"
-        elif not key:   # a check across sections: its message names the keys
-            line = e["msg"].removeprefix("Value error, ")
-        else:
-            line = f"{key}: {e['msg'].removeprefix('Value error, ')} (got {_short(e.get('input'), 120)})"
-        lines.append("  " + _cut(line))
-    if len(errors) > MAX_ERRORS:
-        lines.append(f"  ... and {len(errors) - MAX_ERRORS} more errors")
-    return "\n".join(lines)
-
-
-def _expanded_size(root: yaml.Node, limit: int) -> int:
-    """Values (scalars, lists, mappings) of a composed YAML document once every alias is expanded.
-
-    Counted on the node graph, where an alias is a second reference to its node: nothing is
-    expanded. Raises ComposerError where the count passes ``limit`` (an alias bomb) or an alias
-    refers to a node that contains it (a recursive alias).
-    """
-    sizes: dict[int, int] = {}
-    open_nodes: set[int] = set()
-
-    def size(node: yaml.Node) -> int:
-        key = id(node)
-        if key in sizes:
-            return sizes[key]
-        if key in open_nodes:
-            raise yaml.composer.ComposerError(None, None, "a recursive alias (it refers to a value that holds it); "
-                                              "expected a params file of plain values", node.start_mark)
-        open_nodes.add(key)
-        if isinstance(node, yaml.SequenceNode):
-            n = 1 + sum(size(child) for child in node.value)
-        elif isinstance(node, yaml.MappingNode):
-            n = 1 + sum(size(k) + size(v) for k, v in node.value)
-        else:
-            n = 1
-        open_nodes.discard(key)
-        sizes[key] = n
-        if n > limit:
-            raise yaml.composer.ComposerError(
-                None, None, f"its aliases would expand it to more than {limit} values (an alias bomb?); expected "
-                "a params file of a few hundred values", node.start_mark)
-        return n
-
-    return size(root)
-
-
-class _ParamsLoader(yaml.SafeLoader):
-    """YAML's safe loader for params files.
-
-    - aliases are counted before anything is built: more than :data:`MAX_YAML_VALUES` values once
-      expanded, or a recursive alias, is an error (an alias bomb never reaches pydantic or a message);
-    - merge keys (``<<: *base``) work, and a key given after them overrides the merged one;
-    - a key given twice in one mapping is an error (DVC refuses such a file too);
-    - a key must be a plain value (a name or a number), not a list or a mapping (``? [1, 2]``).
-    """
-
-    def compose_document(self) -> yaml.Node:
-        node = super().compose_document()
-        if node is not None:
-            _expanded_size(node, MAX_YAML_VALUES)
-        return node
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        if isinstance(node, yaml.MappingNode):
-            seen: dict[object, int] = {}
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue                  # `<<:` merges; flatten_mapping (below) checks its value
-                if not isinstance(key_node, yaml.ScalarNode):
-                    kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
-                    raise yaml.constructor.ConstructorError(
-                        None, None, f"a key that is a {kind}; expected a plain key (a name or a number)",
-                        key_node.start_mark)
-                key = self.construct_object(key_node, deep=True)
-                line = key_node.start_mark.line + 1
-                if key in seen:
-                    raise yaml.constructor.ConstructorError(
-                        None, None, f"key {_short(key, 80)} given twice (lines {seen[key]} and {line}); the second "
-                        "would silently replace the first", key_node.start_mark)
-                seen[key] = line
-        return super().construct_mapping(node, deep=deep)
-
-
-def read_yaml(path: str | Path) -> object:
-    """A YAML file's content (:class:`_ParamsLoader`'s rules); ConfigError naming the file otherwise."""
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: params file not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, expected a params file") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read: {e.strerror or e}") from None
-    if len(data) > MAX_PARAMS_BYTES:
-        raise ConfigError(f"{path}: {len(data)} bytes, larger than {MAX_PARAMS_BYTES} (1 MiB); expected a params file "
-                          "of a few kilobytes")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
-    return parse_yaml(text, str(path))
-
-
-def parse_yaml(text: str, name: str) -> object:
-    """YAML ``text`` read with :class:`_ParamsLoader`'s rules; ConfigError starting with ``name`` otherwise."""
-    stream = io.StringIO(text)
-    stream.name = name                                 # YAML's messages name the file
-    try:
-        return yaml.load(stream, Loader=_ParamsLoader)   # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as e:
-        raise ConfigError(f"{name}: not valid YAML: {_cut_yaml(e)}") from None
-    except RecursionError:
-        raise ConfigError(f"{name}: not valid YAML: nested too deeply; expected a params file of sections and "
-                          "keys") from None
-    except (ValueError, TypeError, OverflowError) as e:   # an integer of > 4300 digits, say
-        raise ConfigError(f"{name}: not valid YAML: {_cut(str(e))}") from None
-
-
-def validation_message(where: str, err: ValidationError) -> str:
-    """The lines of a ValidationError as :func:`load_params` prints them (keys named, input cut)."""
-    return _format_errors(Path(where), err)
-
-
-def _cut_yaml(err: yaml.YAMLError) -> str:
-    """A YAML error's message, every line cut to :data:`MAX_LINE` characters."""
-    return "\n".join(_cut(line) for line in str(err).splitlines() if line.strip())
-
-
-def load_params(path: str | Path = "params.yaml") -> Params:
-    """Read and validate a params file; raise ConfigError naming the bad keys.
-
-    An empty file is an error, not "all defaults": a truncated or wiped params.yaml must not
-    run the pipeline silently (write ``{}`` for every default).
-    """
-    path = Path(path)
-    raw = read_yaml(path)
-    if raw is None:
-        raise ConfigError(f"{path}: empty params file (expected a mapping of sections; `{{}}` for all defaults)")
-    if not isinstance(raw, dict):
-        raise ConfigError(f"{path}: expected a mapping of sections, got {type(raw).__name__}")
-    try:
-        return Params.model_validate(raw)
-    except ValidationError as e:
-        raise ConfigError(_format_errors(path, e)) from None
-
-
-# The version of what a run folder holds (checkpoint keys, history columns): part of the fingerprint, so a run of
-# an older layout is started afresh rather than resumed (2: the solver's losses are solver_*, not a2c_*).
-RUN_LAYOUT = 2
-TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
-
-
-def trainer_of(method: str) -> TrainerSpec:
-    """The trainer of a learned method (``socialnav.methods.MethodSpec.trainer``: its params section, budget key,
-    factory); ValueError naming the learned methods otherwise."""
-    if not is_learned(method):
-        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
-    return learned_spec(method).trainer
-
-
-def trainer_section(method: str) -> tuple[str, str]:
-    """``(section, budget key)`` of a learned method's trainer: ``("irl", "iterations")`` for irl_* and rl_risk."""
-    trainer = trainer_of(method)
-    return trainer.section, trainer.budget
-
-
-def iterations_of(params: Params, method: str) -> int:
-    """The last iteration that `train` runs for ``method`` (irl.iterations, bc.epochs, gail.iterations, ...)."""
-    section, key = trainer_section(method)
-    return int(getattr(getattr(params, section), key))
-
-
-def run_fingerprint(params: Params, method: str, seed: int) -> str:
-    """Hash of everything that determines a training run's results, except its number of iterations (so a run
-    can be extended): the method, the seed, the env, features and rl sections, the trainer's own section (irl
-    for irl_* and rl_risk; bc, gail, airl for the imitation learners) and the train.* keys of
-    :data:`TRAIN_RUN_KEYS`. ``train.num_threads`` is one: torch sums gradients in another order on another
-    number of threads, so the checkpoints differ (a resume with another value starts afresh, never mixes)."""
-    section, budget = trainer_section(method)
-    used = {
-        "method": method, "seed": seed, "layout": RUN_LAYOUT,
-        "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
-        section: getattr(params, section).model_dump(mode="json", exclude={budget}),
-        "rl": params.rl.model_dump(mode="json"),
-        "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
-    }
-    return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
-
-
-def params_hash(params: Params) -> str:
-    """A short stable hash of the resolved parameters (for reports)."""
-    blob = json.dumps(params.model_dump(mode="json", by_alias=True), sort_keys=True).encode()
-    return hashlib.sha256(blob).hexdigest()[:12]

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # Bottom up: a module may import its own layer and the ones below. A prefix names a module or a package.
 LAYERS = [
     ("socialnav", "socialnav.errors", "socialnav.io", "socialnav.methods"),   # pure data, no numpy / torch
-    ("socialnav.config",),
+    ("socialnav.config", "socialnav.params_yaml", "socialnav.run_identity"),   # the schema, its reader, run ids
     ("socialnav.data",),
     ("socialnav.artifacts",),
     ("socialnav.env",),

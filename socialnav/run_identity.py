@@ -1,0 +1,66 @@
+"""A training run's identity: its budget, its fingerprint (what determines its results) and the params hash.
+
+A learned method's trainer (``socialnav.methods.TrainerSpec``) names its params section and budget key; the
+fingerprint is the hash of everything else the run reads, so a run is resumed only by the same configuration and
+raising its budget extends it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import TYPE_CHECKING
+
+from socialnav.methods import LEARNED, TrainerSpec, is_learned, learned_spec
+
+if TYPE_CHECKING:  # pragma: no cover
+    from socialnav.config import Params
+
+
+# The version of what a run folder holds (checkpoint keys, history columns): part of the fingerprint, so a run of
+# an older layout is started afresh rather than resumed (2: the solver's losses are solver_*, not a2c_*).
+RUN_LAYOUT = 2
+TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
+
+
+def trainer_of(method: str) -> TrainerSpec:
+    """The trainer of a learned method (``socialnav.methods.MethodSpec.trainer``: its params section, budget key,
+    factory); ValueError naming the learned methods otherwise."""
+    if not is_learned(method):
+        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED)}")
+    return learned_spec(method).trainer
+
+
+def trainer_section(method: str) -> tuple[str, str]:
+    """``(section, budget key)`` of a learned method's trainer: ``("irl", "iterations")`` for irl_* and rl_risk."""
+    trainer = trainer_of(method)
+    return trainer.section, trainer.budget
+
+
+def iterations_of(params: Params, method: str) -> int:
+    """The last iteration that `train` runs for ``method`` (irl.iterations, bc.epochs, gail.iterations, ...)."""
+    section, key = trainer_section(method)
+    return int(getattr(getattr(params, section), key))
+
+
+def run_fingerprint(params: Params, method: str, seed: int) -> str:
+    """Hash of everything that determines a training run's results, except its number of iterations (so a run
+    can be extended): the method, the seed, the env, features and rl sections, the trainer's own section (irl
+    for irl_* and rl_risk; bc, gail, airl for the imitation learners) and the train.* keys of
+    :data:`TRAIN_RUN_KEYS`. ``train.num_threads`` is one: torch sums gradients in another order on another
+    number of threads, so the checkpoints differ (a resume with another value starts afresh, never mixes)."""
+    section, budget = trainer_section(method)
+    used = {
+        "method": method, "seed": seed, "layout": RUN_LAYOUT,
+        "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
+        section: getattr(params, section).model_dump(mode="json", exclude={budget}),
+        "rl": params.rl.model_dump(mode="json"),
+        "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
+    }
+    return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def params_hash(params: Params) -> str:
+    """A short stable hash of the resolved parameters (for reports)."""
+    blob = json.dumps(params.model_dump(mode="json", by_alias=True), sort_keys=True).encode()
+    return hashlib.sha256(blob).hexdigest()[:12]
