@@ -46,9 +46,13 @@ repro: setup
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav readme
 
-# Two workers (the CI machine has 2 cores), each test file on one of them: module fixtures are built once.
+# The guards first (seconds): ruff over the code and the tests, mypy over the typed core ([tool.mypy] in
+# pyproject.toml: the registry, the training layer and its protocols). Then two workers (the CI machine has
+# 2 cores), each test file on one of them: module fixtures are built once.
 TEST_WORKERS ?= 2
 test: setup
+	$(BIN)/ruff check socialnav pipeline tests
+	$(BIN)/python -m mypy
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 # The multi-node test: a 2-node Ray cluster on 127.0.0.1, inside a network namespace (Ray binds to
@@ -59,6 +63,7 @@ test-ray: setup
 
 lint: setup
 	$(BIN)/ruff check socialnav pipeline tests
+	$(BIN)/python -m mypy
 
 bench: setup
 	$(BIN)/socialnav bench

@@ -58,7 +58,7 @@ class SelectionRule:
     needs: str | None = None
     across: str | None = None
 
-    def __call__(self, rows: Sequence[Mapping[str, float]]) -> Mapping[str, float]:
+    def __call__(self, rows: Sequence[dict]) -> dict:
         rows = [r for r in rows if not math.isnan(r["svf_diff"])]
         if not rows:
             raise ValueError("no iteration with an SVF difference")
@@ -159,6 +159,18 @@ class MethodSpec:
         """Its checkpoints carry a learned reward net (recorded in the recordings): MEDIRL's R, AIRL's g."""
         return self.trainer is not None and self.trainer.learns_reward
 
+    def trained_by(self) -> TrainerSpec:
+        """Its trainer; ValueError for a baseline (it is evaluated, not trained)."""
+        if self.trainer is None:
+            raise ValueError(f"{self.name} is a baseline: it is evaluated, not trained")
+        return self.trainer
+
+    def policy_features(self) -> str:
+        """The feature set its policy reads; ValueError for a baseline."""
+        if self.feature_set is None:
+            raise ValueError(f"{self.name} is a baseline: it reads no feature set")
+        return self.feature_set
+
     def rule(self, default: str) -> SelectionRule:
         """Its selection rule: its own (``select_by``) or the rule named ``default`` (``train.select_by``)."""
         return self.select_by or SELECTION_RULES[default]
@@ -205,7 +217,7 @@ def method_spec(name: str) -> MethodSpec:
     if m and m["controller"] in SCHEDULABLE:
         base = BASELINES[m["controller"]].colour     # a darker shade of its controller's
         return MethodSpec(name, False, controller=m["controller"], decide_every=int(m["every"]),
-                          colour=(*(int(0.6 * v) for v in base[:3]), 255))
+                          colour=(int(0.6 * base[0]), int(0.6 * base[1]), int(0.6 * base[2]), 255))
     raise ValueError(f"unknown method {name!r}; expected one of {list(KNOWN)} or {SCHEDULED_FORM}")
 
 

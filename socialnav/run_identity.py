@@ -28,7 +28,7 @@ def trainer_of(method: str) -> TrainerSpec:
     factory); ValueError naming the learned methods otherwise."""
     if not is_learned(method):
         raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED)}")
-    return learned_spec(method).trainer
+    return learned_spec(method).trained_by()
 
 
 def trainer_section(method: str) -> tuple[str, str]:

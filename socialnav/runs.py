@@ -49,7 +49,7 @@ def learned_spec_of(method: str) -> MethodSpec:
 
 def feature_set_name(method: str) -> str:
     """The feature set a learned method reads; InputError naming the learned methods otherwise."""
-    return learned_spec_of(method).feature_set
+    return learned_spec_of(method).policy_features()
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,9 @@ def resolve_run(params: Params, method: str, seed: int) -> RunSpec:
     """The :class:`RunSpec` of ``method`` and ``seed`` under ``params``; InputError for a name that is no learned
     method."""
     spec = learned_spec_of(method)
-    trainer = spec.trainer
+    trainer = spec.trained_by()
     section = getattr(params, trainer.section)
-    return RunSpec(method=method, seed=seed, spec=spec, trainer=trainer, feature_set=spec.feature_set,
+    return RunSpec(method=method, seed=seed, spec=spec, trainer=trainer, feature_set=spec.policy_features(),
                    section=section, budget=int(getattr(section, trainer.budget)),
                    fingerprint=run_fingerprint(params, method, seed))
 

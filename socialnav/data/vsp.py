@@ -197,18 +197,6 @@ def read_vsp(path: str | Path) -> tuple[list[Spline], str]:
     return parse_vsp_text(path, data), hashlib.sha256(data).hexdigest()
 
 
-def splines_to_scene(name: str, splines: list[Spline], config: DataConfig,
-                     pixel_to_metre: PixelToMetre | None = None,
-                     source: Path | None = None) -> tuple[Scene, list[dict]]:
-    """Drop short splines, convert to metres and interpolate to ``config.fps`` (docs/method.md §1).
-
-    Returns the Scene and the dropped splines (``{"ped_id", "line", "control_points", "reason"}``);
-    ``source`` (the file) names the errors. :func:`splines_to_tracks` has the splits and fast motion.
-    """
-    scene, dropped, _, _, _ = _splines_to_scene(name, splines, config, pixel_to_metre, source)
-    return scene, dropped
-
-
 def _splines_to_scene(name: str, splines: list[Spline], config: DataConfig, pixel_to_metre: PixelToMetre | None,
                       source: Path | None) -> tuple[Scene, list[dict], list[dict], list[dict], float]:
     """The scene, dropped splines, splits at gaps (``data.max_gap_s``), fast motion (``data.max_speed``) and the

@@ -76,7 +76,8 @@ def load_reward_net(path: str | Path, feature_set: str, select_by: str = "svf_di
     checkpoint = RunFolder(path).checkpoint(choose(RunFolder(path), select_by).iteration) if path.is_dir() else path
     _, reward, meta = load_policy(checkpoint)
     if reward is None:
-        raise InputError(f"{checkpoint}: an RL-baseline checkpoint has no learned reward (train an irl_* method)")
+        raise InputError(f"{checkpoint}: this checkpoint has no learned reward (rl_risk, bc_*, gail_*; train an "
+                         "irl_* method or airl_risk)")
     if meta["feature_set"] != feature_set:
         raise InputError(f"{checkpoint}: reward net of feature set {meta['feature_set']!r}, the environment "
                          f"observes {feature_set!r}")
@@ -125,7 +126,8 @@ def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Param
         reward_fn = handcrafted_reward(params.rl)
     elif reward == "learned":
         if reward_from is None:
-            raise InputError("reward 'learned' needs reward_from: a run folder or a checkpoint of an irl_* method")
+            raise InputError("reward 'learned' needs reward_from: a run folder or a checkpoint of a method that "
+                             "learns a reward (irl_*, airl_risk)")
         reward_fn = learned_reward(load_reward_net(reward_from, feature_set, params.train.select_by))
     elif reward == "none":
         reward_fn = None

@@ -116,6 +116,11 @@ def _choose(run: RunFolder, by: str, method: str | None, seed: int | None) -> tu
         summary = read_json(run.summary_path) if run.summary_path.is_file() else {}
         method = summary.get("method") if method is None else method
         seed = summary.get("seed") if seed is None else seed
+    if not isinstance(method, str) or not isinstance(seed, int):   # no run.json, or one that names neither
+        if not run.summary_path.is_file():
+            raise InputError(f"{run.summary_path}: not found: the training run did not finish (interrupted?); "
+                             f"{RETRAIN}")
+        raise InputError(f"{run.summary_path}: expected keys 'method' (a string) and 'seed' (an integer); {RETRAIN}")
     checked = checked_run(run, method, seed)
     try:
         row = best_row(checked.rows, by)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from socialnav.report.results import SEED_INTERVAL, EvalResult, Stat
+from socialnav.report.results import EvalResult, Stat
 
 
 @dataclass(frozen=True)
@@ -101,7 +101,3 @@ def result_table(results: dict[str, EvalResult | None], metrics: tuple[Metric, .
                   interval_kind(r, metrics)] if with_counts else []
         rows.append([method] + counts + [fmt_stat(r.stat(m.key), m.digits) for m in present])
     return markdown_table(header, rows)
-
-
-def uses_seed_intervals(results: list[EvalResult], keys: list[str]) -> bool:
-    return any(r.stat(k) is not None and r.stat(k).interval == SEED_INTERVAL for r in results for k in keys)
