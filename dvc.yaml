@@ -12,6 +12,8 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -28,6 +30,8 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -47,6 +51,8 @@ stages:
       - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -67,6 +73,8 @@ stages:
         - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -87,6 +95,8 @@ stages:
         - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -116,6 +126,8 @@ stages:
       - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -128,6 +140,7 @@ stages:
       - socialnav/irl/svf.py
       - socialnav/rl
       - socialnav/runs.py
+      - socialnav/training.py
     params:   # features.* but sets and scenes (they choose what is computed, not how)
       - env
       - features.r1
@@ -172,6 +185,8 @@ stages:
         - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -203,6 +218,8 @@ stages:
       - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -258,6 +275,8 @@ stages:
       - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
@@ -311,6 +330,8 @@ stages:
         - socialnav/floatpath.py
         - socialnav/artifacts.py
         - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
@@ -343,6 +364,8 @@ stages:
       - socialnav/floatpath.py
       - socialnav/artifacts.py
       - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
       - socialnav/errors.py
       - socialnav/io.py
       - socialnav/methods.py
