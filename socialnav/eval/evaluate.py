@@ -29,6 +29,7 @@ from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
 from socialnav.eval.metrics import METRIC_COLUMNS, add_drift, drift_columns, episode_metrics
 from socialnav.eval.rollout import drift, rollout_scene
+from socialnav.eval.shared import SHARED_COLUMNS, shared_metrics
 from socialnav.eval.stats import summarize
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.methods import is_learned
@@ -44,7 +45,8 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
                     ) -> tuple[pd.DataFrame, list[EpisodeTrace]]:
     """Episodes table (with drift) and traces of every (seed, scene, pedestrian), in that order.
 
-    ``runs``: ``{seed: checkpoint}`` (a learned method) or ``{0: None}`` (a baseline).
+    ``runs``: ``{seed: checkpoint}`` (a learned method) or ``{0: None}`` (a baseline). The table's columns:
+    ``socialnav.eval.metrics``' (with drift), then ``socialnav.eval.shared.SHARED_COLUMNS``.
     ``drift_segments`` defaults to ``cfg.drift_segments``; ``[]`` skips drift (``ablate``).
     ``on_job(traces, table)`` is called after each (seed, scene)'s rollout, before its drift, with
     its traces and episodes rows without drift (the evaluate stage writes their recordings meanwhile,
@@ -65,15 +67,20 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
         if on_job is not None:
             on_job(tr, table)      # before drift: its segments take most of the time, recordings are written meanwhile
         drifts = [drift(scene, cols, controller, env_params, s) for s in segments]
-        tables.append(add_drift(table, drifts))
+        # The shared metrics after drift: the earlier columns (and metrics.json's draws) stay as they were.
+        tables.append(pd.concat([add_drift(table, drifts), shared_metrics(tr, scene, env_params)], axis=1))
         traces.extend(tr)
     return pd.concat(tables, ignore_index=True), traces
 
 
 def summarize_episodes(method: str, dataset: str, episodes: pd.DataFrame, seeds: list[int],
                        cfg: EvalConfig) -> EvalMetrics:
-    """``metrics.json`` of an episodes table: every metric's mean, bootstrap and across-seed intervals."""
-    columns = list(METRIC_COLUMNS) + drift_columns(cfg.drift_segments)
+    """``metrics.json`` of an episodes table: every metric's mean, bootstrap and across-seed intervals.
+
+    The shared metrics come last: one Generator draws every interval in column order, so adding them left
+    every earlier metric's interval as it was.
+    """
+    columns = list(METRIC_COLUMNS) + drift_columns(cfg.drift_segments) + list(SHARED_COLUMNS)
     return EvalMetrics(
         method=method, dataset=dataset, n_episodes=int(len(episodes) // max(len(seeds), 1)),
         n_rows=int(len(episodes)), seeds=tuple(int(s) for s in sorted(seeds)),
