@@ -30,7 +30,9 @@ from socialnav.report.tables import (
     MOTION_METRICS,
     OUTCOME_METRICS,
     REWARD_METRICS,
+    SHARED_METRICS,
     Metric,
+    blame_table,
     drift_metrics,
     result_table,
 )
@@ -129,8 +131,21 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
             out += ["", f"Not run on {dataset}: {', '.join(missing)}."]
         out += ["", "**Outcomes** (rates are fractions of episodes)", "",
                 result_table(rows, OUTCOME_METRICS, with_counts=True),
-                "", "**Motion and comfort**", "", result_table(rows, MOTION_METRICS),
-                "", "**Drift** (Eq. 7: mean over segments of the mean agent–ground-truth distance)", "",
+                "", "**Motion and comfort**", "", result_table(rows, MOTION_METRICS)]
+        blame = blame_table(rows)
+        if blame is not None:
+            out += ["", "**Who caused the collisions** (docs/method.md §6): the episodes with at least one contact "
+                    "the agent caused (it moved at ≥ 0.1 m/s and closed on the pedestrian at least as fast as the "
+                    "pedestrian closed on it, at the contact's first frame), and those with one a pedestrian "
+                    "caused; an episode can have both. The replayed pedestrians cannot see the agent, so the "
+                    "pedestrians' part is what the replay does to any method; `ground_truth`'s is the floor the "
+                    "data sets.", "", blame]
+        if any(r is not None and r.stat("spl") is not None for r in rows.values()):
+            out += ["", "**Shared metrics** (docs/method.md §6; SPL: Anderson et al. 2018; Col-II: TrajNet++, "
+                    "centre distance ≤ 0.2 m to a replayed neighbour; time to collision at constant velocities, "
+                    "over the episodes ever on a collision course; jerk: Francis et al. 2023)", "",
+                    result_table(rows, SHARED_METRICS)]
+        out += ["", "**Drift** (Eq. 7: mean over segments of the mean agent–ground-truth distance)", "",
                 result_table(rows, drift_cols),
                 "", "**Accumulated drift** (sum over segments of Eq. 7)", "", result_table(rows, drift_acc_cols)]
         rewarded = {m: r for m, r in rows.items() if r is not None and r.stat("reward_high_risk") is not None}

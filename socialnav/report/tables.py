@@ -37,6 +37,21 @@ MOTION_METRICS = (
     Metric("personal_fraction", "Personal fraction"),
 )
 
+# Who caused the collisions (docs/method.md §6 "Who caused a collision"); the agent's part is a ratio of means.
+BLAME_METRICS = (
+    Metric("collided", "Collision rate"),
+    Metric("collided_by_agent", "Caused by the agent"),
+    Metric("collided_by_pedestrian", "Caused by a pedestrian"),
+)
+# The metrics the field shares (docs/method.md §6 "Shared metrics").
+SHARED_METRICS = (
+    Metric("spl", "SPL"),
+    Metric("col_ii", "Col-II (0.2 m)"),
+    Metric("min_ttc_s", "Min. time to collision", "s", 2),
+    Metric("jerk_mean", "Mean jerk", "m/s³", 1),
+    Metric("timeout", "Timeout rate"),
+)
+
 
 REWARD_METRICS = (
     Metric("reward_high_risk", "Reward, high-risk states"),
@@ -101,6 +116,21 @@ def result_table(results: dict[str, EvalResult | None], metrics: tuple[Metric, .
                   interval_kind(r, metrics)] if with_counts else []
         rows.append([method] + counts + [fmt_stat(r.stat(m.key), m.digits) for m in present])
     return markdown_table(header, rows)
+
+
+def blame_table(results: dict[str, EvalResult | None]) -> str | None:
+    """Collision rate, the episodes with a contact the agent / a pedestrian caused, and the agent's part of the
+    collision rate (mean of collided_by_agent / mean of collided); None when no method has the blame columns."""
+    rows = {m: r for m, r in results.items() if r is not None and r.stat("collided_by_agent") is not None}
+    if not rows:
+        return None
+    header = ["Method"] + [m.header for m in BLAME_METRICS] + ["Agent's part of the collision rate"]
+    body = []
+    for method, r in rows.items():
+        collided, by_agent = r.mean("collided"), r.mean("collided_by_agent")
+        part = by_agent / collided if collided and by_agent is not None else None
+        body.append([method] + [fmt_stat(r.stat(m.key), m.digits) for m in BLAME_METRICS] + [fmt(part, 2)])
+    return markdown_table(header, body)
 
 
 def uses_seed_intervals(results: list[EvalResult], keys: list[str]) -> bool:

@@ -59,6 +59,13 @@ def metric_means(method: str, dataset: str, table: dict) -> dict[str, float]:
         "min_ped_distance": 0.4 + 0.1 * success,
         "intimate_fraction": 0.05 * collided,
         "personal_fraction": 0.2 + collided,
+        # The shared metrics and the blame columns (socialnav.eval.shared).
+        "collided_by_agent": 0.6 * collided,
+        "collided_by_pedestrian": 0.5 * collided,
+        "spl": 0.9 * success,
+        "col_ii": 0.5 * collided,
+        "min_ttc_s": 2.0 + success,
+        "jerk_mean": 10.0 + orient,
     }
     if method in LEARNED and method != "rl_risk":     # a learned reward: lower at high risk the better it avoids
         means["reward_high_risk"], means["reward_low_risk"] = -collided, 0.2

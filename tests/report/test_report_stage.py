@@ -6,6 +6,7 @@ import json
 import os
 import re
 from pathlib import Path
+from types import SimpleNamespace
 
 import pandas as pd
 import pytest
@@ -350,3 +351,29 @@ def test_the_comparisons_find_the_scheduled_potential_field_and_skip_what_did_no
         "(`irl_risk` / `potential_field_k10` / `potential_field`): a 0.500 / 0.750 / 1.000 (collided 0.250 / 0.125 / "
         "0.000); b — / — / — (collided — / — / —)"]
     assert comparisons(SimpleNamespace(methods=["irl_risk"], result=lambda m, d: None), ["a"]) == []
+
+
+def test_the_blame_and_shared_metrics_are_tabled(report):
+    md = (report.out / "report.md").read_text()
+    tables = tables_under(md, "### students001")
+    (blame,) = [t for t in tables if t and "Caused by the agent" in t[0]]
+    (shared,) = [t for t in tables if t and "SPL" in t[0]]
+    assert {r["Method"] for r in blame} == {r["Method"] for r in shared} == set(LEARNED + BASELINES)
+    for method in ("irl_risk", "ground_truth"):
+        m = json.loads((report.eval / method / "students001" / "metrics.json").read_text())["metrics"]
+        row = next(r for r in blame if r["Method"] == method)
+        assert row["Caused by the agent"].startswith(f"{m['collided_by_agent']['mean']:.3f} [")
+        assert row["Caused by a pedestrian"].startswith(f"{m['collided_by_pedestrian']['mean']:.3f} [")
+        assert row["Agent's part of the collision rate"] == "0.60"          # 0.6 · collided / collided
+        row = next(r for r in shared if r["Method"] == method)
+        for header, key, digits in (("SPL", "spl", 3), ("Col-II (0.2 m)", "col_ii", 3),
+                                    ("Min. time to collision (s)", "min_ttc_s", 2),
+                                    ("Mean jerk (m/s³)", "jerk_mean", 1), ("Timeout rate", "timeout", 3)):
+            assert row[header].startswith(f"{m[key]['mean']:.{digits}f} ["), (method, header)
+
+
+def test_runs_without_the_shared_metrics_leave_their_tables_out():
+    from socialnav.report.tables import blame_table
+
+    old = SimpleNamespace(stat=lambda key: None, mean=lambda key: None)
+    assert blame_table({"orca": old, "irl_risk": None}) is None
