@@ -28,31 +28,36 @@ from socialnav.control.registry import make_controller
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams
 from socialnav.eval.metrics import METRIC_COLUMNS, add_drift, drift_columns, episode_metrics
-from socialnav.eval.rollout import drift, rollout_scene
+from socialnav.eval.rollout import drift, forecast, rollout_scene
 from socialnav.eval.shared import SHARED_COLUMNS, shared_metrics
 from socialnav.eval.stats import summarize
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.methods import is_learned
 
 BOOTSTRAP_SEED = 0   # the bootstrap's Generator seed: intervals are reproducible
+FORECAST_COLUMNS = ("ade", "fde")   # at 4.8 s against the replaced human (m; socialnav.eval.rollout.forecast)
 
 
 def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: dict[int, Path | None], *,
                     env: EnvConfig, features: FeaturesConfig, baselines: BaselinesConfig, cfg: EvalConfig,
                     device: str = "cpu", drift_segments: list[int] | None = None,
-                    record_risk: bool = True, progress: bool = True,
+                    with_forecast: bool | None = None, record_risk: bool = True, progress: bool = True,
                     on_job: Callable[[list[EpisodeTrace], pd.DataFrame], None] | None = None,
                     ) -> tuple[pd.DataFrame, list[EpisodeTrace]]:
     """Episodes table (with drift) and traces of every (seed, scene, pedestrian), in that order.
 
     ``runs``: ``{seed: checkpoint}`` (a learned method) or ``{0: None}`` (a baseline). The table's columns:
-    ``socialnav.eval.metrics``' (with drift), then ``socialnav.eval.shared.SHARED_COLUMNS``.
+    ``socialnav.eval.metrics``' (with drift), ``socialnav.eval.shared.SHARED_COLUMNS``, then
+    :data:`FORECAST_COLUMNS` (with the forecast).
     ``drift_segments`` defaults to ``cfg.drift_segments``; ``[]`` skips drift (``ablate``).
+    ``with_forecast``: add ADE/FDE at 4.8 s (:data:`FORECAST_COLUMNS`, ``socialnav.eval.rollout.forecast``); by
+    default with drift (the two short-horizon evaluations), not without.
     ``on_job(traces, table)`` is called after each (seed, scene)'s rollout, before its drift, with
     its traces and episodes rows without drift (the evaluate stage writes their recordings meanwhile,
     in another process).
     """
     segments = cfg.drift_segments if drift_segments is None else drift_segments
+    with_forecast = bool(segments) if with_forecast is None else with_forecast
     tables, traces = [], []
     jobs = [(seed, name) for seed in runs for name in scenes]
     for seed, name in tqdm(jobs, desc=f"evaluate {method} {dataset}", unit="scene", disable=not progress):
@@ -68,7 +73,11 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
             on_job(tr, table)      # before drift: its segments take most of the time, recordings are written meanwhile
         drifts = [drift(scene, cols, controller, env_params, s) for s in segments]
         # The shared metrics after drift: the earlier columns (and metrics.json's draws) stay as they were.
-        tables.append(pd.concat([add_drift(table, drifts), shared_metrics(tr, scene, env_params)], axis=1))
+        parts = [add_drift(table, drifts), shared_metrics(tr, scene, env_params)]
+        if with_forecast:
+            f = forecast(scene, cols, controller, env_params)
+            parts.append(pd.DataFrame({"ade": f.ade, "fde": f.fde}))
+        tables.append(pd.concat(parts, axis=1))
         traces.extend(tr)
     return pd.concat(tables, ignore_index=True), traces
 
@@ -81,6 +90,7 @@ def summarize_episodes(method: str, dataset: str, episodes: pd.DataFrame, seeds:
     every earlier metric's interval as it was.
     """
     columns = list(METRIC_COLUMNS) + drift_columns(cfg.drift_segments) + list(SHARED_COLUMNS)
+    columns += [c for c in FORECAST_COLUMNS if c in episodes.columns]
     return EvalMetrics(
         method=method, dataset=dataset, n_episodes=int(len(episodes) // max(len(seeds), 1)),
         n_rows=int(len(episodes)), seeds=tuple(int(s) for s in sorted(seeds)),

@@ -143,6 +143,42 @@ def segment_starts(scene: Scene, cols: np.ndarray, segment: int) -> tuple[np.nda
     return episode, scene.first[cols][episode] + j * segment
 
 
+def _follow(scene: Scene, seg_cols: np.ndarray, start: np.ndarray, controller: Controller, env: EnvParams,
+            length: int):
+    """Run the controller from the ground truth of ``seg_cols`` at frames ``start`` for exactly ``length`` frames,
+    towards the ground-truth position ``length`` frames later; yields ``(j, pos [M, 2], gt [M, 2])`` for
+    j = 1 … length: the agent's and the ground truth's positions j frames after the start.
+
+    The agent is reset to the ground-truth position, heading and speed (speed capped at v_max), the
+    horizon is ``length`` and the goal radius 0, so neither the goal nor a collision ends a segment.
+    A controller that decides every k frames and holds in between is stepped decision by decision
+    (the held frames' positions in closed form, one observation at the next decision: the same
+    numbers as frame by frame).
+    """
+    denv = replace(env, goal_radius=0.0)
+    _, _, gt_speed = ground_truth_motion(scene, seg_cols, start)
+    goal, _, _ = ground_truth_motion(scene, seg_cols, start + length)
+    state, obs = reset(scene, seg_cols, denv, frame=start, goal=goal, speed=np.minimum(gt_speed, env.v_max),
+                       horizon=np.full(seg_cols.size, length, np.int64))
+    controller.reset(scene, state)
+    every = controller.hold_frames
+    t = 0
+    while t < length:
+        if every is None or controller.replays_ground_truth:
+            state, obs, _ = _advance(scene, controller, state, obs, denv, None)
+            moved = state.pos[None]
+        else:
+            n = min(every, length - t)
+            actions = controller.act(obs, state)
+            moved = held_motion(scene, state, actions, denv, n).pos
+            state, obs = step_decision(scene, state, actions, replace(denv, control_every=n),
+                                       terminate_on_collision=False)
+        for j, pos in enumerate(moved, start=1):
+            gt, _, _ = ground_truth_motion(scene, seg_cols, start + t + j)
+            yield t + j, pos, gt
+        t += len(moved)
+
+
 def drift(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams, segment: int) -> Drift:
     """Drift(S_T) of every episode (docs/method.md §6, Eq. 7), all segments of all episodes in one lock-step batch.
 
@@ -158,34 +194,74 @@ def drift(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams
     if episode.size == 0:
         nan = np.full(B, np.nan)
         return Drift(segment, nan, nan.copy(), np.zeros(B, np.int64))
-    seg_cols = cols[episode]
-    denv = replace(env, goal_radius=0.0)
-    _, _, gt_speed = ground_truth_motion(scene, seg_cols, start)
-    goal, _, _ = ground_truth_motion(scene, seg_cols, start + segment)
-    state, obs = reset(scene, seg_cols, denv, frame=start, goal=goal, speed=np.minimum(gt_speed, env.v_max),
-                       horizon=np.full(seg_cols.size, segment, np.int64))
-    controller.reset(scene, state)
-    total = np.zeros(seg_cols.size)
-    every = controller.hold_frames
-    t = 0
-    while t < segment:
-        if every is None or controller.replays_ground_truth:
-            state, obs, _ = _advance(scene, controller, state, obs, denv, None)
-            moved = state.pos[None]
-        else:
-            # A controller that decides every k frames and holds in between: the held frames' positions in
-            # closed form and one observation at the next decision (the same numbers as frame by frame).
-            n = min(every, segment - t)
-            actions = controller.act(obs, state)
-            moved = held_motion(scene, state, actions, denv, n).pos
-            state, obs = step_decision(scene, state, actions, replace(denv, control_every=n),
-                                       terminate_on_collision=False)
-        for j, pos in enumerate(moved, start=1):
-            gt, _, _ = ground_truth_motion(scene, seg_cols, start + t + j)
-            total += np.hypot(*(pos - gt).T)
-        t += len(moved)
+    total = np.zeros(episode.size)
+    for _, pos, gt in _follow(scene, cols[episode], start, controller, env, segment):
+        total += np.hypot(*(pos - gt).T)
     per_segment = total / segment
     n = np.bincount(episode, minlength=B)
     acc = np.bincount(episode, weights=per_segment, minlength=B)
     mean = np.where(n > 0, acc / np.maximum(n, 1), np.nan)
     return Drift(segment, mean, np.where(n > 0, acc, np.nan), n.astype(np.int64))
+
+
+FORECAST_STEPS = 12        # predicted samples: the prediction literature's 4.8 s (TrajNet++, Social-GAN, Trajectron++)
+FORECAST_OBSERVED = 8      # samples those predictors observe first (3.2 s): a window starts after them
+FORECAST_HZ = 2.5          # their sample rate (ETH/UCY annotations)
+
+
+@dataclass(frozen=True)
+class Forecast:
+    """ADE and FDE at 4.8 s against the replaced human, per episode ``[B]`` (m; NaN where it has no window).
+
+    ``windows [B]`` counts each pedestrian's windows.
+    """
+
+    ade: np.ndarray
+    fde: np.ndarray
+    windows: np.ndarray
+
+
+def forecast_windows(scene: Scene, cols: np.ndarray, every: int, steps: int = FORECAST_STEPS,
+                     observed: int = FORECAST_OBSERVED) -> tuple[np.ndarray, np.ndarray]:
+    """Disjoint windows of ``steps`` samples, ``every`` frames apart, of each pedestrian's ground truth, after its
+    first ``observed`` samples: ``(episode [M], start_frame [M])``, window j of episode b starting at
+    ``first + observed·every + j·steps·every`` and ending at ``start + steps·every ≤ last``."""
+    span = steps * every
+    begin = scene.first[cols] + observed * every
+    n = np.maximum(scene.last[cols] - begin, 0) // span
+    episode = np.repeat(np.arange(cols.size), n)
+    j = np.arange(episode.size) - np.repeat(np.cumsum(n) - n, n)
+    return episode, begin[episode] + j * span
+
+
+def forecast(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams,
+             steps: int = FORECAST_STEPS, observed: int = FORECAST_OBSERVED, hz: float = FORECAST_HZ) -> Forecast:
+    """ADE/FDE of every episode (docs/method.md §6 "ADE/FDE at 4.8 s"), all windows in one lock-step batch.
+
+    Each window (:func:`forecast_windows`, samples ``every = fps / hz`` frames apart) runs the controller from
+    the human's state at its start towards the human's position ``steps`` samples later, as a drift segment
+    (:func:`_follow`). ADE: mean over the samples k = 1 … steps of ‖p − p^GT‖ at k·every frames; FDE: at
+    the last one. Per episode: the mean over its windows.
+    """
+    cols = np.asarray(cols, np.int64)
+    every = int(round(scene.fps / hz))
+    if abs(every * hz - scene.fps) > 1e-6 * scene.fps:
+        raise ValueError(f"forecast: scene {scene.name} at {scene.fps} fps has no whole number of frames per "
+                         f"{hz} Hz sample")
+    episode, start = forecast_windows(scene, cols, every, steps, observed)
+    B = cols.size
+    n = np.bincount(episode, minlength=B)
+    if episode.size == 0:
+        nan = np.full(B, np.nan)
+        return Forecast(nan, nan.copy(), n.astype(np.int64))
+    total = np.zeros(episode.size)
+    final = np.zeros(episode.size)
+    for j, pos, gt in _follow(scene, cols[episode], start, controller, env, steps * every):
+        if j % every == 0:
+            final = np.hypot(*(pos - gt).T)
+            total += final
+    ade = np.bincount(episode, weights=total / steps, minlength=B)
+    fde = np.bincount(episode, weights=final, minlength=B)
+    ok = n > 0
+    return Forecast(np.where(ok, ade / np.maximum(n, 1), np.nan), np.where(ok, fde / np.maximum(n, 1), np.nan),
+                    n.astype(np.int64))

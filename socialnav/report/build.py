@@ -143,7 +143,9 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
         if any(r is not None and r.stat("spl") is not None for r in rows.values()):
             out += ["", "**Shared metrics** (docs/method.md §6; SPL: Anderson et al. 2018; Col-II: TrajNet++, "
                     "centre distance ≤ 0.2 m to a replayed neighbour; time to collision at constant velocities, "
-                    "over the episodes ever on a collision course; jerk: Francis et al. 2023)", "",
+                    "over the episodes ever on a collision course; jerk: Francis et al. 2023; ADE/FDE over "
+                    "windows of 12 samples at 2.5 Hz against the replaced human, who is the agent's goal 4.8 s "
+                    "ahead, so not a forecaster's figure)", "",
                     result_table(rows, SHARED_METRICS)]
         out += ["", "**Drift** (Eq. 7: mean over segments of the mean agent–ground-truth distance)", "",
                 result_table(rows, drift_cols),

@@ -50,6 +50,8 @@ SHARED_METRICS = (
     Metric("min_ttc_s", "Min. time to collision", "s", 2),
     Metric("jerk_mean", "Mean jerk", "m/s³", 1),
     Metric("timeout", "Timeout rate"),
+    Metric("ade", "ADE 4.8 s", "m"),
+    Metric("fde", "FDE 4.8 s", "m"),
 )
 
 

@@ -41,13 +41,15 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
     # Every contact is blamed on one party: an episode collided exactly when the agent or a pedestrian caused one.
     assert (ep["collided"] == (ep["collided_by_agent"] | ep["collided_by_pedestrian"])).all()
     assert (ep["spl"] <= 1.0).all() and (ep["spl"][~ep["success"]] == 0.0).all()
+    assert np.nan_to_num(ep[["ade", "fde"]].to_numpy()).max() == pytest.approx(0.0, abs=1e-6)   # it is the human
+    assert ep["ade"].notna().any()
     assert ep["goal_reached"].all() and set(ep["outcome"]) <= set(OUTCOMES)
     for s in params.eval.drift_segments:
         assert np.nan_to_num(ep[f"drift_{s}"]).max() == pytest.approx(0.0, abs=1e-6)
     on_disk = json.loads((tmp_path / "out" / "metrics.json").read_text())
     assert on_disk == json.loads(json.dumps(m))
     assert on_disk["seeds"] == [0] and on_disk["n_episodes"] == 12
-    assert set(SHARED_COLUMNS) <= set(on_disk["metrics"])
+    assert set(SHARED_COLUMNS) | {"ade", "fde"} <= set(on_disk["metrics"])
     g = on_disk["metrics"]["goal_reached"]
     assert g["mean"] == 1.0 and g["boot_lo"] == g["boot_hi"] == 1.0 and g["seed_lo"] is None and g["n_seeds"] == 1
 

@@ -66,6 +66,8 @@ def metric_means(method: str, dataset: str, table: dict) -> dict[str, float]:
         "col_ii": 0.5 * collided,
         "min_ttc_s": 2.0 + success,
         "jerk_mean": 10.0 + orient,
+        "ade": 0.3 * drift,
+        "fde": 0.5 * drift,
     }
     if method in LEARNED and method != "rl_risk":     # a learned reward: lower at high risk the better it avoids
         means["reward_high_risk"], means["reward_low_risk"] = -collided, 0.2

@@ -359,7 +359,7 @@ def test_the_blame_and_shared_metrics_are_tabled(report):
     (blame,) = [t for t in tables if t and "Caused by the agent" in t[0]]
     (shared,) = [t for t in tables if t and "SPL" in t[0]]
     assert {r["Method"] for r in blame} == {r["Method"] for r in shared} == set(LEARNED + BASELINES)
-    for method in ("irl_risk", "ground_truth"):
+    for method in ("irl_risk", "potential_field"):
         m = json.loads((report.eval / method / "students001" / "metrics.json").read_text())["metrics"]
         row = next(r for r in blame if r["Method"] == method)
         assert row["Caused by the agent"].startswith(f"{m['collided_by_agent']['mean']:.3f} [")
@@ -368,7 +368,8 @@ def test_the_blame_and_shared_metrics_are_tabled(report):
         row = next(r for r in shared if r["Method"] == method)
         for header, key, digits in (("SPL", "spl", 3), ("Col-II (0.2 m)", "col_ii", 3),
                                     ("Min. time to collision (s)", "min_ttc_s", 2),
-                                    ("Mean jerk (m/s³)", "jerk_mean", 1), ("Timeout rate", "timeout", 3)):
+                                    ("Mean jerk (m/s³)", "jerk_mean", 1), ("Timeout rate", "timeout", 3),
+                                    ("ADE 4.8 s (m)", "ade", 3)):
             assert row[header].startswith(f"{m[key]['mean']:.{digits}f} ["), (method, header)
 
 
