@@ -1,5 +1,5 @@
-"""A reactive crowd (issue 30 item 3, a building block not yet wired into the evaluation): replayed pedestrians
-that step around the agent and rejoin their recorded paths.
+"""A reactive crowd (issue 30 item 3): replayed pedestrians that step around the agent and rejoin their recorded
+paths (``socialnav.eval.rollout.rollout_scene(crowd=…)``).
 
 In replay (:mod:`socialnav.env.replay`) every pedestrian is where the data puts it. Here each pedestrian of
 each episode carries an offset Δ from its recorded position; what the agent would see is the recording plus
@@ -70,33 +70,42 @@ def react(offset: np.ndarray, ped_pos: np.ndarray, ped_vel: np.ndarray, mask: np
 
 @dataclass
 class ReactiveCrowd:
-    """The offsets of every pedestrian column of every episode, ``offset [B, P, 2]`` (m, float64)."""
+    """The offset of every pedestrian column of every episode from its recording, ``offset [B, P, 2]`` (m), and the
+    velocity of that offset over the last frame, ``dodge [B, P, 2]`` (m/s; what the agent sees a pedestrian walk
+    at is its recorded velocity plus it). float64."""
 
     offset: np.ndarray
+    dodge: np.ndarray
 
     @classmethod
     def start(cls, scene: Scene, batch: int) -> ReactiveCrowd:
-        return cls(np.zeros((batch, scene.n_peds, 2)))
+        return cls(np.zeros((batch, scene.n_peds, 2)), np.zeros((batch, scene.n_peds, 2)))
 
-    def on_screen(self, scene: Scene, frame: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                                               np.ndarray]:
-        """``(ped_pos, ped_vel, mask, offset)`` of the pedestrians on screen at each episode's frame: recorded
-        positions and velocities ``[B, K, 2]`` (float64), the mask ``[B, K]`` (without the replaced one) and
-        their offsets ``[B, K, 2]``; where the agent sees them is ``ped_pos + offset``."""
+    def take(self, idx: np.ndarray) -> ReactiveCrowd:
+        """The episodes ``idx`` (as ``socialnav.env.replay.take``)."""
+        return ReactiveCrowd(self.offset[idx], self.dodge[idx])
+
+    def on_screen(self, scene: Scene, frame: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``(ped_pos, ped_vel, mask, offset, dodge)`` of the pedestrians on screen at each episode's frame: recorded
+        positions and velocities ``[B, K, 2]`` (float64), the mask ``[B, K]`` (without the replaced one), their
+        offsets and the offsets' velocities ``[B, K, 2]``; the agent sees them at ``ped_pos + offset`` walking at
+        ``ped_vel + dodge``."""
         fr = np.minimum(frame, scene.n_frames)
         slots = scene.frame_slots_padded[fr]
         mask = (slots >= 0) & (slots != col[:, None])
         rows = np.arange(len(fr))[:, None]
-        offset = np.where(mask[..., None], self.offset[rows, np.maximum(slots, 0)], 0.0)
-        return scene.frame_pos[fr].astype(np.float64), scene.frame_vel[fr].astype(np.float64), mask, offset
+        safe = np.maximum(slots, 0)
+        offset = np.where(mask[..., None], self.offset[rows, safe], 0.0)
+        dodge = np.where(mask[..., None], self.dodge[rows, safe], 0.0)
+        return scene.frame_pos[fr].astype(np.float64), scene.frame_vel[fr].astype(np.float64), mask, offset, dodge
 
     def step(self, scene: Scene, frame: np.ndarray, col: np.ndarray, agent_pos: np.ndarray, dt: float,
              radius: float, p: CrowdParams) -> None:
         """Advance the offsets of the pedestrians on screen at ``frame [B]`` by one frame (in place); the agent of
         episode b is at ``agent_pos[b]``. Pedestrians off screen keep their offsets (they are not seen)."""
-        ped_pos, ped_vel, mask, offset = self.on_screen(scene, frame, col)
+        ped_pos, ped_vel, mask, offset, _ = self.on_screen(scene, frame, col)
         new = react(offset, ped_pos, ped_vel, mask, agent_pos, dt, radius, p)
-        fr = np.minimum(frame, scene.n_frames)
-        slots = scene.frame_slots_padded[fr]
+        slots = scene.frame_slots_padded[np.minimum(frame, scene.n_frames)]
         b, k = np.nonzero(mask)
+        self.dodge[b, slots[b, k]] = (new[b, k] - offset[b, k]) / dt
         self.offset[b, slots[b, k]] = new[b, k]

@@ -26,6 +26,7 @@ from socialnav.artifacts import EvalMetrics
 from socialnav.config import BaselinesConfig, EnvConfig, EvalConfig, FeaturesConfig, RecordConfig
 from socialnav.control.registry import make_controller
 from socialnav.data.scene import Scene
+from socialnav.env.crowd import CrowdParams
 from socialnav.env.replay import EnvParams
 from socialnav.eval.metrics import METRIC_COLUMNS, add_drift, drift_columns, episode_metrics
 from socialnav.eval.rollout import drift, forecast, rollout_scene
@@ -41,7 +42,8 @@ FORECAST_COLUMNS = ("ade", "fde")   # at 4.8 s against the replaced human (m; so
 def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: dict[int, Path | None], *,
                     env: EnvConfig, features: FeaturesConfig, baselines: BaselinesConfig, cfg: EvalConfig,
                     device: str = "cpu", drift_segments: list[int] | None = None,
-                    with_forecast: bool | None = None, record_risk: bool = True, progress: bool = True,
+                    with_forecast: bool | None = None, crowd: CrowdParams | None = None,
+                    record_risk: bool = True, progress: bool = True,
                     on_job: Callable[[list[EpisodeTrace], pd.DataFrame], None] | None = None,
                     ) -> tuple[pd.DataFrame, list[EpisodeTrace]]:
     """Episodes table (with drift) and traces of every (seed, scene, pedestrian), in that order.
@@ -52,6 +54,8 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
     ``drift_segments`` defaults to ``cfg.drift_segments``; ``[]`` skips drift (``ablate``).
     ``with_forecast``: add ADE/FDE at 4.8 s (:data:`FORECAST_COLUMNS`, ``socialnav.eval.rollout.forecast``); by
     default with drift (the two short-horizon evaluations), not without.
+    ``crowd``: None replays the pedestrians (the protocol of the paper); otherwise the episodes run in a
+    reactive crowd (``socialnav.env.crowd``). Drift and the forecast replay them either way.
     ``on_job(traces, table)`` is called after each (seed, scene)'s rollout, before its drift, with
     its traces and episodes rows without drift (the evaluate stage writes their recordings meanwhile,
     in another process).
@@ -67,7 +71,7 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
         n = scene.n_peds if cfg.max_peds is None else min(cfg.max_peds, scene.n_peds)
         cols = np.arange(n)
         tr = rollout_scene(scene, cols, controller, env_params, features, method=method, seed=seed,
-                           dataset=dataset, record_risk=record_risk)
+                           dataset=dataset, record_risk=record_risk, crowd=crowd)
         table = episode_metrics(tr, env_params.dt, cfg.intimate, cfg.personal)
         if on_job is not None:
             on_job(tr, table)      # before drift: its segments take most of the time, recordings are written meanwhile

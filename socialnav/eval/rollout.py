@@ -17,19 +17,24 @@ from tqdm import tqdm
 from socialnav.config import FeaturesConfig
 from socialnav.control.base import Controller
 from socialnav.data.scene import Scene
+from socialnav.env.crowd import CrowdParams, ReactiveCrowd
 from socialnav.env.replay import (
     EnvParams,
     EnvState,
     Observation,
+    contact_starts,
     ground_truth_motion,
     held_motion,
     horizons,
+    in_contact,
+    make_observation,
     reset,
     step,
     step_decision,
     step_ground_truth,
     take,
 )
+from socialnav.eval.shared import blame, time_to_collision
 from socialnav.eval.trace import EpisodeTrace
 from socialnav.features.core import N_RISK_BINS, risk_levels
 
@@ -45,11 +50,39 @@ def _advance(scene: Scene, controller: Controller, state: EnvState, obs: Observa
     return new, new_obs, actions
 
 
+def _seen(scene: Scene, crowd: ReactiveCrowd, s: EnvState) -> Observation:
+    """The observation of ``s`` with the pedestrians where the reactive crowd has them (recording + offset)."""
+    ped_pos, ped_vel, mask, offset, dodge = crowd.on_screen(scene, s.frame, s.col)
+    return make_observation(s.pos, s.heading, s.prev_heading, s.speed, s.goal, ped_pos + offset, ped_vel + dodge,
+                            mask, s.at_goal, s.collided, s.done)
+
+
+def _recount(s: EnvState, before: EnvState | None, obs: Observation, env: EnvParams) -> EnvState:
+    """``s`` with its contacts counted against the pedestrians of ``obs`` (the environment counted the replayed
+    ones); ``before``: the state it was stepped from (None at the reset). Contacts end no evaluation episode."""
+    contact = in_contact(obs, env)
+    if before is None:
+        return replace(s, in_contact=contact, contacts=contact.astype(np.int64), ever_collided=contact)
+    return replace(s, in_contact=contact, contacts=before.contacts + contact_starts(contact, before.in_contact),
+                   ever_collided=before.ever_collided | contact)
+
+
 def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: EnvParams, cfg: FeaturesConfig,
                   *, method: str, seed: int, dataset: str, record_risk: bool = True,
-                  progress: bool = False) -> list[EpisodeTrace]:
-    """Evaluate ``controller`` on one episode per pedestrian column; one trace per column (same order)."""
+                  progress: bool = False, crowd: CrowdParams | None = None) -> list[EpisodeTrace]:
+    """Evaluate ``controller`` on one episode per pedestrian column; one trace per column (same order).
+
+    ``crowd``: None replays the pedestrians (the default); otherwise they react to the agent
+    (:mod:`socialnav.env.crowd`, one frame at a time): the controller, the contacts and the trace see
+    them where the crowd has them, and each trace's ``extras`` carry what the shared metrics need of
+    them (``ttc [n + 1]`` s, the smallest time to collision of each state, and ``agent_caused [n + 1]``,
+    the blame of a contact starting there; :func:`socialnav.eval.shared.shared_metrics`).
+    """
     state, obs = reset(scene, np.asarray(cols), env)
+    reactive = None if crowd is None else ReactiveCrowd.start(scene, state.batch)
+    if reactive is not None:
+        obs = _seen(scene, reactive, state)
+        state = _recount(state, None, obs, env)
     controller.reset(scene, state)
     fs = controller.feature_set
     B = state.batch
@@ -66,6 +99,9 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     steps = np.zeros(B, np.int64)
     reason = np.zeros(B, np.int8)
     alive = np.arange(B)
+    radius = env.agent_radius + env.ped_radius
+    ttc = np.full((T + 1, B), np.inf) if reactive is not None else None
+    caused = np.zeros((T + 1, B), bool) if reactive is not None else None
 
     def record(t: int, s: EnvState, o: Observation) -> np.ndarray | None:
         phi = fs(o) if fs is not None else None
@@ -79,12 +115,24 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
             risk[t, alive] = risk_levels(o, cfg, phi, fs)
         if reward is not None:
             reward[t, alive] = controller.reward(fs.states(phi, o))
+        if ttc is not None:          # the crowd's positions are the trace's only: the shared metrics' inputs now
+            vel = s.velocity
+            t_all = time_to_collision(o.ped_pos.astype(np.float64) - s.pos[:, None],
+                                      o.ped_vel.astype(np.float64) - vel[:, None], radius)
+            ttc[t, alive] = np.where(o.ped_mask, t_all, np.inf).min(axis=1, initial=np.inf)
+            caused[t, alive] = blame(s.pos, vel, o.ped_pos, o.ped_vel, o.ped_mask)[0]
         return phi
 
     phi = record(0, state, obs)
     bar = tqdm(total=T, desc=f"{method} {scene.name}", unit="step", disable=not progress, leave=False)
     for t in range(T):
+        before = state
+        if reactive is not None:     # the pedestrians react to where the agent is, as it moves
+            reactive.step(scene, state.frame, state.col, state.pos, env.dt, radius, crowd)
         state, obs, a = _advance(scene, controller, state, obs, env, phi)
+        if reactive is not None:
+            obs = _seen(scene, reactive, state)
+            state = _recount(state, before, obs, env)
         actions[t, alive] = a
         phi = record(t + 1, state, obs)
         bar.update(1)
@@ -96,6 +144,9 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
             if keep.size == 0:
                 break
             state, obs = take(scene, state, keep)
+            if reactive is not None:
+                reactive = reactive.take(keep)
+                obs = _seen(scene, reactive, state)
             controller.take(keep)
             alive = alive[keep]
             phi = None if phi is None else phi[keep]
@@ -114,6 +165,7 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
             reason=int(reason[b]), horizon=int(horizon[b]),
             risk_levels=None if risk is None else risk[:n + 1, b].copy(),
             reward=None if reward is None else reward[:n + 1, b].copy(),
+            extras={} if ttc is None else {"ttc": ttc[:n + 1, b].copy(), "agent_caused": caused[:n + 1, b].copy()},
         ))
     return traces
 

@@ -13,7 +13,8 @@ in one gather, in blocks of bounded memory):
 
 The timeout rate is :data:`socialnav.eval.metrics.METRIC_COLUMNS`' ``timeout`` already.
 Neighbours are the replayed pedestrians on screen at each state's frame, without the replaced one
-(``socialnav.env.replay.neighbours``); their velocities are the scene's (backward differences,
+(``socialnav.env.replay.neighbours``; in a reactive crowd, where the crowd had them: the rollout measured
+blame and TTC there and left them in the traces' ``extras``); their velocities are the scene's (backward differences,
 docs/method.md §1), the agent's is ``speed · (cos h, sin h)`` of its state: both are the motion of
 the frame that led into the state.
 """
@@ -118,8 +119,15 @@ def shared_metrics(traces: list[EpisodeTrace], scene: Scene, env: EnvParams) -> 
 
     # Blame: at the first state of every contact event (the rising edges the collision count counts).
     first = np.flatnonzero(contact_starts(contact, np.roll(contact, 1) & cont))
-    ppos, pvel, mask = _neighbours(scene, frame[first], col[first])
-    by_agent, _ = blame(pos[first], vel[first], ppos, pvel, mask)
+    reacted = [("ttc" in tr.extras) for tr in traces]
+    if any(reacted) and not all(reacted):
+        raise ValueError("shared_metrics: traces of a reactive crowd (extras 'ttc', 'agent_caused') and of the "
+                         "replay cannot be mixed")
+    if all(reacted):     # the pedestrians were where the crowd had them: the rollout measured them there
+        by_agent = np.concatenate([tr.extras["agent_caused"] for tr in traces])[first]
+    else:
+        ppos, pvel, mask = _neighbours(scene, frame[first], col[first])
+        by_agent, _ = blame(pos[first], vel[first], ppos, pvel, mask)
     agent_events = np.bincount(ep[first], weights=by_agent, minlength=N)
     ped_events = np.bincount(ep[first], weights=~by_agent, minlength=N)
 
@@ -129,7 +137,9 @@ def shared_metrics(traces: list[EpisodeTrace], scene: Scene, env: EnvParams) -> 
     ttc = np.full(pos.shape[0], np.inf)
     step = max(1, _BLOCK_CELLS // max(K, 1))
     flat_pos, flat_vel = scene.frame_pos.reshape(-1, 2), scene.frame_vel.reshape(-1, 2)
-    for lo in range(0, pos.shape[0], step):       # blocks bound the memory; each is one vectorised gather
+    if all(reacted):
+        ttc = np.concatenate([tr.extras["ttc"] for tr in traces])
+    for lo in range(0, 0 if all(reacted) else pos.shape[0], step):   # blocks bound the memory: one gather each
         sl = slice(lo, lo + step)
         fr = np.minimum(frame[sl], scene.n_frames)
         slots = scene.frame_slots_padded[fr]                                          # [M, K]

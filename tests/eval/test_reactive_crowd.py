@@ -20,7 +20,7 @@ def walk_past(scene, agents: np.ndarray, p: CrowdParams, frames: int):
     replay, react, offset = [], [], []
     for f in range(frames):
         frame = np.full(len(agents), f)
-        pos, _, mask, off = crowd.on_screen(scene, frame, col)
+        pos, _, mask, off, _ = crowd.on_screen(scene, frame, col)
         for out, seen in ((replay, pos), (react, pos + off)):
             d = np.hypot(*(seen - agents[:, None]).transpose(2, 0, 1))
             out.append(np.where(mask, d, np.inf).min(axis=1))
@@ -50,3 +50,48 @@ def test_a_crowd_that_never_meets_the_agent_is_the_replay_and_episodes_are_indep
     far = CrowdParams(reaction_distance=0.1)         # reacting only inside contact distance is too late
     _, late, _ = walk_past(scene, agents[:1], far, n)
     assert late.min() < R
+
+
+def _standing_agent_scene(walker: np.ndarray):
+    """Column 0, the replaced pedestrian, walks away south (its goal is far); an agent that cannot move stands at
+    the origin instead. Column 1 is the walker of the test."""
+    n = len(walker)
+    return scene_from_tracks([straight_track((0, 0), (0, -1.0), n), walker])
+
+
+def _rollout(scene, crowd):
+    from socialnav.config import Params
+    from socialnav.control.registry import make_controller
+    from socialnav.env.replay import EnvParams
+    from socialnav.eval.rollout import rollout_scene
+
+    p = Params()
+    env = EnvParams.from_config(p.env, fps=25.0, v_max=1e-9)      # the agent cannot move
+    ctrl = make_controller("keep_course", env, p.baselines, p.features)
+    return rollout_scene(scene, np.array([0]), ctrl, env, p.features, method="keep_course", seed=0, dataset="d",
+                         record_risk=False, crowd=crowd), env
+
+
+def test_in_the_evaluation_rollout_the_walker_goes_round_a_standing_agent_only_when_the_crowd_reacts():
+    from socialnav.eval.shared import shared_metrics
+
+    scene = _standing_agent_scene(straight_track((3, 0), (-1.2, 0), 150))
+    (replay,), env = _rollout(scene, None)
+    (react,), _ = _rollout(scene, CrowdParams())
+    assert np.abs(replay.pos).max() < 1e-6 and np.abs(react.pos).max() < 1e-6      # the agent stood still
+    assert replay.in_contact.any() and replay.min_ped_dist.min() < R
+    assert not react.in_contact.any() and react.min_ped_dist.min() > R
+    m_replay = shared_metrics([replay], scene, env).iloc[0]
+    m_react = shared_metrics([react], scene, env).iloc[0]
+    assert m_replay["collided_by_pedestrian"] and not m_replay["collided_by_agent"]   # walked into, standing
+    assert not m_react["collided_by_pedestrian"] and not m_react["collided_by_agent"]
+    assert m_replay["min_ttc_s"] == 0.0 and m_react["min_ttc_s"] > 0.0
+
+
+def test_a_reactive_crowd_nobody_meets_gives_the_replay_trace():
+    scene = _standing_agent_scene(straight_track((3, 10), (-1.2, 0), 150))           # 10 m away throughout
+    (replay,), _ = _rollout(scene, None)
+    (react,), _ = _rollout(scene, CrowdParams())
+    for field in ("frames", "pos", "heading", "speed", "in_contact", "min_ped_dist", "actions"):
+        assert np.array_equal(getattr(replay, field), getattr(react, field)), field
+    assert set(react.extras) == {"ttc", "agent_caused"} and replay.extras == {}
