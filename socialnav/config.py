@@ -538,6 +538,13 @@ class EvalConfig(Section):
     confidence: float = Field(0.95, gt=0, lt=1)
     max_peds: int | None = Field(None, ge=1, le=MAX_PEDS, description="evaluate only the first N pedestrians per "
                                  "scene, 1 .. 1e6")
+    # The crowd of the evaluation episodes (docs/method.md §6 "Reactive crowd"; socialnav.env.crowd). Training replays.
+    crowd: Literal["replay", "reactive"] = Field("replay", description="replay: the pedestrians follow the data "
+                                                 "(the paper's protocol); reactive: they step round the agent")
+    crowd_reaction_distance: float = Field(2.0, gt=0, le=100.0, description="reactive: a pedestrian farther than "
+                                           "this from the agent follows its recording, m (<= 100)")
+    crowd_rejoin_time: float = Field(1.0, gt=0, le=100.0, description="reactive: time constant of a pedestrian's "
+                                     "return to its recorded path, s (<= 100)")
 
     @field_validator("datasets")
     @classmethod

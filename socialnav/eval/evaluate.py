@@ -54,13 +54,15 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
     ``drift_segments`` defaults to ``cfg.drift_segments``; ``[]`` skips drift (``ablate``).
     ``with_forecast``: add ADE/FDE at 4.8 s (:data:`FORECAST_COLUMNS`, ``socialnav.eval.rollout.forecast``); by
     default with drift (the two short-horizon evaluations), not without.
-    ``crowd``: None replays the pedestrians (the protocol of the paper); otherwise the episodes run in a
-    reactive crowd (``socialnav.env.crowd``). Drift and the forecast replay them either way.
+    ``crowd``: the reactive crowd's constants (``socialnav.env.crowd``); None: ``cfg.crowd``'s
+    (:func:`crowd_params`: None, the replay, unless ``eval.crowd: reactive``). Drift and the forecast
+    replay the pedestrians either way.
     ``on_job(traces, table)`` is called after each (seed, scene)'s rollout, before its drift, with
     its traces and episodes rows without drift (the evaluate stage writes their recordings meanwhile,
     in another process).
     """
     segments = cfg.drift_segments if drift_segments is None else drift_segments
+    crowd = crowd_params(cfg) if crowd is None else crowd
     with_forecast = bool(segments) if with_forecast is None else with_forecast
     tables, traces = [], []
     jobs = [(seed, name) for seed in runs for name in scenes]
@@ -84,6 +86,13 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
         tables.append(pd.concat(parts, axis=1))
         traces.extend(tr)
     return pd.concat(tables, ignore_index=True), traces
+
+
+def crowd_params(cfg: EvalConfig) -> CrowdParams | None:
+    """The reactive crowd of ``eval.crowd: reactive`` (its reaction distance and rejoin time), None for replay."""
+    if cfg.crowd == "replay":
+        return None
+    return CrowdParams(reaction_distance=cfg.crowd_reaction_distance, rejoin_time=cfg.crowd_rejoin_time)
 
 
 def summarize_episodes(method: str, dataset: str, episodes: pd.DataFrame, seeds: list[int],

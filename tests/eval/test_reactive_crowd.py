@@ -95,3 +95,12 @@ def test_a_reactive_crowd_nobody_meets_gives_the_replay_trace():
     for field in ("frames", "pos", "heading", "speed", "in_contact", "min_ped_dist", "actions"):
         assert np.array_equal(getattr(replay, field), getattr(react, field)), field
     assert set(react.extras) == {"ttc", "agent_caused"} and replay.extras == {}
+
+
+def test_the_crowd_of_the_params():
+    from socialnav.config import EvalConfig
+    from socialnav.eval.evaluate import crowd_params
+
+    assert crowd_params(EvalConfig()) is None                                    # replay is the default
+    c = crowd_params(EvalConfig(crowd="reactive", crowd_reaction_distance=3.0, crowd_rejoin_time=0.5))
+    assert (c.reaction_distance, c.rejoin_time) == (3.0, 0.5)
