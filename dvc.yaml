@@ -1,5 +1,8 @@
 # socialnav pipeline: fetch → parse → features → train → select → evaluate → report.
 # Every path lives here and reaches the code as an argument (the layout: socialnav/artifacts.py).
+# No value of params.yaml is pasted into a cmd (a shell runs it, and `dvc repro -s` skips validate): a stage
+# of a foreach / matrix spells its key as '{dataset}', '{method}', '{seed}', '{feature_set}', which the
+# socialnav CLI fills in from $DVC_STAGE (the stage's address) after checking it against the name rule.
 # Each stage declares the package code it can execute (tests/pipeline/test_dvc_deps.py derives it
 # from the imports of pipeline/<command>.py and fails when a dep is missing) and exactly the
 # params it reads, so a change reruns what it must. Every output is cached, so `dvc push` / `dvc pull`
@@ -53,7 +56,7 @@ stages:
   dataset:
     foreach: ${eval.datasets}
     do:
-      cmd: socialnav dataset --name ${key} --scenes data/scenes --out data/datasets/${key}
+      cmd: socialnav dataset --name '{dataset}' --scenes data/scenes --out 'data/datasets/{dataset}'
       deps:
         - data/scenes
         - pipeline/dataset.py
@@ -71,7 +74,7 @@ stages:
   features:
     foreach: ${features.sets}
     do:
-      cmd: socialnav features --feature-set ${item} --scenes data/scenes --out data/features/${item}
+      cmd: socialnav features --feature-set '{feature_set}' --scenes data/scenes --out 'data/features/{feature_set}'
       deps:
         - data/scenes
         - pipeline/features.py
@@ -96,9 +99,9 @@ stages:
       method: ${train.methods}
       seed: ${train.seeds}
     cmd: >-
-      socialnav train --method ${item.method} --seed ${item.seed} --scenes data/scenes
-      --features data/features --out data/models/${item.method}/seeds/seed_${item.seed}
-      --timings data/timings/train/${item.method}/seed_${item.seed}.json
+      socialnav train --method '{method}' --seed '{seed}' --scenes data/scenes
+      --features data/features --out 'data/models/{method}/seeds/seed_{seed}'
+      --timings 'data/timings/train/{method}/seed_{seed}.json'
     deps:
       - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
@@ -152,7 +155,9 @@ stages:
   select:
     foreach: ${train.methods}
     do:
-      cmd: socialnav select --method ${item} --runs data/models/${item}/seeds --out data/models/${item}/selected.json
+      cmd: >-
+        socialnav select --method '{method}' --runs 'data/models/{method}/seeds'
+        --out 'data/models/{method}/selected.json'
       deps:
         - data/models/${item}/seeds
         - pipeline/select.py
@@ -177,9 +182,9 @@ stages:
       method: ${train.methods}
       dataset: ${eval.datasets}
     cmd: >-
-      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/datasets/${item.dataset}
-      --selection data/models/${item.method}/selected.json --runs data/models/${item.method}/seeds
-      --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
+      socialnav evaluate --method '{method}' --dataset '{dataset}' --scenes 'data/datasets/{dataset}'
+      --selection 'data/models/{method}/selected.json' --runs 'data/models/{method}/seeds'
+      --out 'data/eval/{method}/{dataset}' --recordings 'data/recordings/{method}/{dataset}'
     deps:
       - data/datasets/${item.dataset}
       - data/models/${item.method}/selected.json
@@ -233,8 +238,8 @@ stages:
       method: ${eval.baselines}
       dataset: ${eval.datasets}
     cmd: >-
-      socialnav evaluate --method ${item.method} --dataset ${item.dataset} --scenes data/datasets/${item.dataset}
-      --out data/eval/${item.method}/${item.dataset} --recordings data/recordings/${item.method}/${item.dataset}
+      socialnav evaluate --method '{method}' --dataset '{dataset}' --scenes 'data/datasets/{dataset}'
+      --out 'data/eval/{method}/{dataset}' --recordings 'data/recordings/{method}/{dataset}'
     deps:
       - data/datasets/${item.dataset}
       - pipeline/evaluate.py
@@ -284,8 +289,8 @@ stages:
     foreach: ${eval.datasets}
     do:
       cmd: >-
-        socialnav record --scene-layer --dataset ${key} --scenes data/datasets/${key}
-        --out data/recordings/scenes/${key}
+        socialnav record --scene-layer --dataset '{dataset}' --scenes 'data/datasets/{dataset}'
+        --out 'data/recordings/scenes/{dataset}'
       deps:
         - data/datasets/${key}
         - pipeline/record.py

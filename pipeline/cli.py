@@ -3,16 +3,24 @@
 Each command loads params.yaml, calls one stage function in `pipeline.<stage>` and
 returns. Heavy imports happen inside the commands so `--help` stays instant.
 Paths are arguments (dvc.yaml holds them); defaults match dvc.yaml for hand use.
+
+No value of params.yaml is pasted into a dvc.yaml command: a foreach or matrix stage's command
+spells its own key as a placeholder (``'{dataset}'``, ``'{method}'``, ...), which this CLI fills in
+from ``$DVC_STAGE`` (the stage's address, set by ``dvc repro`` and ``socialnav repro``) after
+checking it against the name rule (:func:`stage_arguments`). By hand, give the value itself.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import signal
 import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperGroup
 
 INTERRUPTED = 130   # the shell's code for a command ended by SIGINT (128 + 2)
 
@@ -46,7 +54,98 @@ class _App(typer.Typer):
             signal.signal(signal.SIGINT, previous)
 
 
+# The fields of each foreach / matrix stage's address (``<stage>@<key>``; a matrix joins its values with '-'),
+# in dvc.yaml's order. A method name never holds a '-' (socialnav.methods), so `<method>-<dataset>` splits at
+# the first one and `<method>-<seed>` at the last.
+STAGE_FIELDS = {
+    "dataset": ("dataset",),
+    "features": ("feature_set",),
+    "train": ("method", "seed"),
+    "select": ("method",),
+    "evaluate_learned": ("method", "dataset"),
+    "evaluate_baseline": ("method", "dataset"),
+    "record_scenes": ("dataset",),
+}
+_FIELD = re.compile(r"\{(dataset|feature_set|method|seed)\}")
+_STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record"}
+
+
+class StageAddressError(ValueError):
+    """$DVC_STAGE is missing, of another stage, or holds a value outside the name rule."""
+
+
+def stage_values(address: str) -> dict[str, str]:
+    """``{field: value}`` of a foreach / matrix stage's DVC address, every value checked (StageAddressError).
+
+    >>> stage_values("evaluate_learned@irl_risk-students001")
+    {'method': 'irl_risk', 'dataset': 'students001'}
+    """
+    from socialnav.config import MAX_SEED, check_name
+    from socialnav.errors import shown
+
+    stage, at, key = address.partition("@")
+    if not at or stage not in STAGE_FIELDS:
+        raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: not a stage of dvc.yaml with a key "
+                                f"(expected <stage>@<key>, stage one of {sorted(STAGE_FIELDS)})")
+    fields = STAGE_FIELDS[stage]
+    if len(fields) == 1:
+        parts = [key]
+    else:
+        head, dash, tail = key.rpartition("-") if fields[1] == "seed" else key.partition("-")
+        if not dash:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: expected {stage}@<{fields[0]}>-<{fields[1]}>")
+        parts = [head, tail]
+    values = dict(zip(fields, parts))
+    for name, value in values.items():
+        if name == "seed":
+            if not re.fullmatch(r"[0-9]{1,10}", value) or int(value) > MAX_SEED:
+                raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: seed {shown(value, 40)}: expected an "
+                                        f"integer 0..{MAX_SEED}")
+            continue
+        try:
+            check_name(value, name.replace("_", " "))
+        except ValueError as e:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: {e}") from None
+        if name == "method" and "-" in value:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: method {shown(value, 80)}: a method name "
+                                    "holds no '-'")
+    return values
+
+
+def stage_arguments(args: list[str], environ=os.environ) -> list[str]:
+    """``args`` with each placeholder ``{dataset}``, ``{feature_set}``, ``{method}``, ``{seed}`` replaced by the
+    value in ``$DVC_STAGE`` (:func:`stage_values`); unchanged when there is none. StageAddressError when a
+    placeholder has no checked value to take."""
+    wanted = {m.group(1) for a in args for m in _FIELD.finditer(a)}
+    if not wanted:
+        return args
+    address = environ.get("DVC_STAGE")
+    shown_fields = ", ".join("{" + w + "}" for w in sorted(wanted))
+    if not address:
+        raise StageAddressError(f"{shown_fields} in the arguments is filled in from $DVC_STAGE, which `dvc repro` "
+                                "and `socialnav repro` set; by hand, give the value itself")
+    values = stage_values(address)
+    missing = sorted(wanted - set(values))
+    if missing:
+        raise StageAddressError(f"$DVC_STAGE {address!r} has no {', '.join(missing)} for the arguments")
+    return [_FIELD.sub(lambda m: values[m.group(1)], a) for a in args]
+
+
+class _Group(TyperGroup):
+    """The command group: a stage command's placeholders are filled in from $DVC_STAGE before it parses them."""
+
+    def resolve_command(self, ctx, args):
+        name, cmd, rest = super().resolve_command(ctx, args)
+        if name in _STAGE_COMMANDS:
+            try:
+                rest = stage_arguments(rest)
+            except StageAddressError as e:
+                _fail(f"{name}: {e}")
+        return name, cmd, rest
+
+
 app = _App(
+    cls=_Group,
     help="socialnav: learn socially compliant navigation from UCY pedestrian demonstrations "
     "(deterministic MEDIRL with risk-based features). Each command is one pipeline stage.",
     no_args_is_help=True,

@@ -109,7 +109,9 @@ _RUNNING_LOCK = threading.Lock()
 
 def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int, float]:
     """Run one stage's command; returns its exit code and seconds. Output goes to ``<log_dir>/<stage>.log``."""
-    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
+    # DVC_STAGE and DVC_ROOT as `dvc repro` sets them: a stage command reads its own key from DVC_STAGE.
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads),
+           "DVC_STAGE": job.stage, "DVC_ROOT": str(repo_dir)}
     t0 = time.perf_counter()
     with open(_log(log_dir, job), "ab") as out:
         proc = subprocess.Popen(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out, stderr=subprocess.STDOUT)

@@ -4,7 +4,7 @@ Each stage runs ``socialnav <command>``, which calls ``pipeline/<command>.py``. 
 can execute are that file plus the transitive closure of its ``import`` statements inside
 ``socialnav`` and ``pipeline`` — found statically, so imports inside functions (torch, rerun and
 the learned controller are imported lazily) count too. ``pipeline/cli.py`` is not a dep: it only
-parses arguments, and dvc.yaml passes every argument explicitly. Docstring-only ``__init__.py``
+parses arguments (and fills a stage's own key, from $DVC_STAGE, into dvc.yaml's placeholders). Docstring-only ``__init__.py``
 files execute nothing and are skipped.
 """
 
