@@ -14,11 +14,15 @@ Not a DVC stage: a research tool for choosing defaults (docs/results.md, "Ablati
 4. the selected policy is evaluated on the chosen evaluation datasets (no drift, no
    recordings): goal-reaching rate, collision rate, orientation change (deg/step).
 
-Rows are appended to a TSV as jobs finish, so an interrupted sweep keeps what it measured.
+Rows are appended to a TSV as jobs finish, so an interrupted sweep keeps what it measured. Each row ends
+with its ``row_sha256`` (``socialnav.io.row_digest``), checked whenever the table is read (``--table``,
+``--plot``, the next append): a damaged or hand-edited row is one error naming the file and line. Variant
+names follow the scene name rule (no tab or newline can make up rows).
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import time
@@ -32,6 +36,7 @@ from pydantic import ValidationError
 from socialnav.config import (
     ConfigError,
     Params,
+    check_name,
     iterations_of,
     load_params,
     parse_yaml,
@@ -39,11 +44,48 @@ from socialnav.config import (
     validation_message,
 )
 from socialnav.errors import InputError
-from socialnav.io import atomic_path, ignore_sigint, sigint_blocked
+from socialnav.io import atomic_path, end_with_parent, ignore_sigint, row_digest, sigint_blocked
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
            "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
            "reward_low_risk")
+
+
+ROW_DIGEST = "row_sha256"          # the last column: the digest of the row's other fields, as written
+HEADER = "\t".join((*COLUMNS, ROW_DIGEST))
+REBUILD = "rerun `socialnav ablate` for its variants (or move the file aside)"
+
+
+def row_line(row: dict) -> str:
+    """One TSV line of ``row`` (a dict with :data:`COLUMNS`), ending with its digest."""
+    fields = [str(row[c]) for c in COLUMNS]
+    return "\t".join([*fields, row_digest(fields)]) + "\n"
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """The ablation table at ``path`` (columns :data:`COLUMNS`) after checking the header and every row's digest;
+    InputError naming the file and line otherwise."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no ablation results (run `socialnav ablate` first)") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not UTF-8 text; expected an ablation table; {REBUILD}") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+    lines = text.split("\n")
+    if lines[0] != HEADER:
+        hint = " (written before rows carried a digest)" if lines[0] == "\t".join(COLUMNS) else ""
+        raise InputError(f"{path}:1: expected the header {HEADER!r}{hint}; {REBUILD}")
+    if lines[-1] != "":
+        raise InputError(f"{path}:{len(lines)}: the last row has no end of line (cut short); {REBUILD}")
+    for number, line in enumerate(lines[1:-1], start=2):
+        fields = line.split("\t")
+        if len(fields) != len(COLUMNS) + 1 or row_digest(fields[:-1]) != fields[-1]:
+            raise InputError(f"{path}:{number}: row does not match its {ROW_DIGEST} (damaged or edited); {REBUILD}")
+    table = pd.read_csv(io.StringIO(text), sep="\t", keep_default_na=True)
+    return table.drop(columns=[ROW_DIGEST])
 
 
 def apply_overrides(params: Params, overrides: list[str]) -> Params:
@@ -139,6 +181,12 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     return result
 
 
+def _start_worker() -> None:
+    """A worker: ends with this command (even a kill -9 of it), and leaves Ctrl-C to it."""
+    end_with_parent()
+    ignore_sigint()
+
+
 def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], seeds: list[int], scenes: Path,
         work: Path, out: Path, datasets: list[str], workers: int, max_eval_peds: int | None = None) -> pd.DataFrame:
     """Run every (variant, method, seed); append rows to ``out`` (TSV) as they finish and return them all."""
@@ -146,6 +194,11 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
         base = load_params(params_path)
     except ConfigError as e:
         raise InputError(str(e)) from None
+    for name in variants:             # a variant name is a word of the table: no tab or newline makes up rows
+        try:
+            check_name(name, "variant")
+        except ValueError as e:
+            raise InputError(str(e)) from None
     resolved = {name: apply_overrides(base, ov) for name, ov in variants.items()}   # fail before any work
     for name, p in resolved.items():
         unknown = [d for d in datasets if d not in p.eval.datasets]
@@ -161,9 +214,10 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not out.exists():
-        out.write_text("\t".join(COLUMNS) + "\n")
+        out.write_text(HEADER + "\n")
+    read_table(out)                   # rows are appended to a sound table only
     collected = []
-    with ProcessPoolExecutor(max_workers=workers, initializer=ignore_sigint) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=_start_worker) as pool:
         futures = {}
         with sigint_blocked():        # the workers are forked here: they start with SIGINT blocked, then ignore it
             for (_, m, s), names in groups.items():
@@ -176,7 +230,7 @@ def run(params_path: Path, variants: dict[str, list[str]], methods: list[str], s
             collected += rows
             with open(out, "a") as f:
                 for r in rows:
-                    f.write("\t".join(str(r[c]) for c in COLUMNS) + "\n")
+                    f.write(row_line(r))
                 f.flush()
                 os.fsync(f.fileno())
             for r in rows:

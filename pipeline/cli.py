@@ -488,6 +488,13 @@ def ablate(
         if not isinstance(spec, dict) or not all(isinstance(v, list) for v in spec.values()):
             _fail(f"{variants}: expected a mapping variant -> list of 'section.key=value' overrides")
         spec = {str(k): [str(x) for x in v] for k, v in spec.items()}
+        from socialnav.config import check_name
+
+        for name in spec:       # a variant name is a word of the table: no tab or newline can make up rows
+            try:
+                check_name(name, "variant")
+            except ValueError as e:
+                _fail(f"{variants}: {e}")
         unknown = sorted(set(only or []) - set(spec))
         if unknown:
             _fail(f"--only {unknown}: not variants of {variants} (it has {list(spec)})")
@@ -495,11 +502,7 @@ def ablate(
     else:
         spec = {"base": list(set_ or [])}
     if table or plot is not None:
-        import pandas as pd
-
-        if not out.is_file():
-            _fail(f"{out}: no ablation results (run `socialnav ablate` first)")
-        rows = pd.read_csv(out, sep="\t")
+        rows = _run(stage.read_table, out)
         order = [v for v in spec if v in set(rows["variant"])] if variants else None
         if plot is not None:
             _run(stage.budget_figure, rows, order, dataset[0], plot)

@@ -2,6 +2,7 @@
 
 ``make repro`` runs it after the pipeline, so README shows the numbers of the run that produced the
 report; ``--check`` only compares (exit 1 when they differ), for a test or a CI step after ``make repro``.
+Every results block is replaced (and checked), and a summary that holds a marker itself is refused.
 """
 
 from __future__ import annotations
@@ -10,21 +11,51 @@ from pathlib import Path
 
 from socialnav.errors import InputError
 from socialnav.io import atomic_path
-from socialnav.report.summary import replace_block
+from socialnav.report.summary import BEGIN, END, replace_block
+
+
+def _read(path: Path, missing: str) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: not found{missing}") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not UTF-8 text") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a folder; expected a text file") from None
+    except OSError as e:
+        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+
+
+def replace_blocks(text: str, table: str, readme: Path, summary: Path) -> str:
+    """``text`` with *every* results block (``BEGIN`` ... ``END``) replaced by ``table``; InputError when the
+    table itself holds a marker (its copies would pile up in README across runs), when README has no block,
+    or a marker without its partner, or one block inside another."""
+    for marker in (BEGIN, END):
+        if marker in table:
+            raise InputError(f"{summary}: holds the marker {marker}; expected only the results table (rerun "
+                             "`socialnav report`)")
+    if BEGIN not in text:
+        return replace_block(text, table, readme)          # its own error: no markers
+    out, rest = [], text
+    while BEGIN in rest or END in rest:
+        start, end = rest.find(BEGIN), rest.find(END)
+        if start < 0 or end < start:
+            raise InputError(f"{readme}: a marker {END} without its {BEGIN} before it; expected pairs of markers")
+        block_end = end + len(END)
+        if rest.find(BEGIN, start + len(BEGIN), end) >= 0:
+            raise InputError(f"{readme}: a results block inside another (two {BEGIN} before one {END})")
+        out.append(replace_block(rest[:block_end], table, readme))
+        rest = rest[block_end:]
+    return "".join(out) + rest
 
 
 def run(summary: Path, readme: Path, check: bool = False) -> int:
-    """Replace README's results block by ``summary`` (or, with ``check``, return 1 if they differ)."""
+    """Replace every results block of README by ``summary`` (or, with ``check``, return 1 if any differs)."""
     summary, readme = Path(summary), Path(readme)
-    try:
-        table = summary.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{summary}: not found (run the pipeline first: `make repro` or `socialnav report`)") from None
-    try:
-        text = readme.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{readme}: not found") from None
-    new = replace_block(text, table, readme)
+    table = _read(summary, " (run the pipeline first: `make repro` or `socialnav report`)")
+    text = _read(readme, "")
+    new = replace_blocks(text, table, readme, summary)
     if check:
         same = new == text
         print(f"{readme}: results {'agree with' if same else 'differ from'} {summary}")

@@ -13,7 +13,13 @@ again before it runs (DVC's rule: outputs that came back byte-identical leave it
 A stage whose command fails (killed, out of memory) is run once more: training resumes from its
 last checkpoint, so the retry ends where an uninterrupted run would. A stage that fails twice
 stops only the stages that depend on it; everything else still runs, and the command ends with
-an error naming both lists.
+an error naming both lists. Exit code 127 (the shell found no such command: the venv is not on
+PATH) is not retried: it fails at once, saying so.
+
+One `socialnav repro` at a time: the run holds ``.socialnav-repro/lock`` (its pid inside), and a second
+one ends with one line naming that pid; so does a run that finds DVC's own lock held. Each stage
+command runs in a process group of its own, which a small watcher process ends (SIGTERM, then
+SIGKILL) when this command ends without ending them, even by SIGKILL: no stage outlives the run.
 
 ``runner.executor: ray`` sends the commands, one Ray task of one CPU each, to an existing Ray
 cluster (``runner.ray_address``, else ``$RAY_ADDRESS``); the nodes must see this repository at
@@ -25,9 +31,12 @@ processes of this command.
 
 from __future__ import annotations
 
+import fcntl
 import os
+import re
 import signal
 import subprocess
+import sys
 import threading
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
@@ -42,6 +51,9 @@ from socialnav.errors import InputError
 
 RETRIES = 1
 LOG_DIR = ".socialnav-repro"   # one log per stage (git-ignored)
+RUN_LOCK = "lock"              # <LOG_DIR>/lock: held (flock) by the running `socialnav repro`, its pid inside
+NOT_FOUND = 127                # the shell's exit code for a command it cannot find
+STOP_GRACE_S = 10.0            # the watcher's wait between SIGTERM and SIGKILL of a stage's process group
 
 
 @dataclass(frozen=True)
@@ -105,16 +117,76 @@ def _log(log_dir: Path, job: Job) -> Path:
 
 _RUNNING: set[subprocess.Popen] = set()     # the stage commands running now (a SIGINT is passed on to them)
 _RUNNING_LOCK = threading.Lock()
+_WATCHER: list[subprocess.Popen] = []       # the watcher of this run's process groups (local executor only)
+
+# The watcher: reads "+<pgid>" / "-<pgid>" lines (a stage's process group started / ended) from its stdin, which
+# only this command holds; at the end of its input (this command ended, however) it ends every group still
+# listed: SIGTERM, then SIGKILL after a grace. It ignores SIGINT and SIGHUP, which reach it with this command.
+_WATCHER_CODE = r"""
+import os, signal, sys, time
+signal.signal(signal.SIGINT, signal.SIG_IGN)
+signal.signal(signal.SIGHUP, signal.SIG_IGN)
+groups = set()
+for line in sys.stdin:
+    if line[:1] in "+-" and line[1:].strip().isdigit():
+        (groups.add if line[0] == "+" else groups.discard)(int(line[1:]))
+def signal_all(sig):
+    alive = False
+    for g in groups:
+        try:
+            os.killpg(g, sig)
+            alive = True
+        except OSError:
+            pass
+    return alive
+if signal_all(signal.SIGTERM):
+    end = time.monotonic() + float(sys.argv[1])
+    while signal_all(0) and time.monotonic() < end:
+        time.sleep(0.05)
+    signal_all(signal.SIGKILL)
+"""
+
+
+def _start_watcher() -> None:
+    proc = subprocess.Popen([sys.executable, "-c", _WATCHER_CODE, str(STOP_GRACE_S)], stdin=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    _WATCHER.append(proc)
+
+
+def _tell_watcher(line: str) -> None:
+    with _RUNNING_LOCK:
+        for proc in _WATCHER:
+            try:
+                proc.stdin.write(line + "\n")
+                proc.stdin.flush()
+            except (OSError, ValueError):
+                pass
+
+
+def _stop_watcher() -> None:
+    while _WATCHER:
+        proc = _WATCHER.pop()
+        try:
+            proc.stdin.close()            # the end of its input: it ends what is left (nothing, normally)
+        except OSError:
+            pass
+        try:
+            proc.wait(timeout=STOP_GRACE_S + 5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
 
 
 def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int, float]:
-    """Run one stage's command; returns its exit code and seconds. Output goes to ``<log_dir>/<stage>.log``."""
+    """Run one stage's command in a process group of its own; returns its exit code and seconds. Output goes to
+    ``<log_dir>/<stage>.log``."""
     # DVC_STAGE and DVC_ROOT as `dvc repro` sets them: a stage command reads its own key from DVC_STAGE.
     env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads),
            "DVC_STAGE": job.stage, "DVC_ROOT": str(repo_dir)}
     t0 = time.perf_counter()
     with open(_log(log_dir, job), "ab") as out:
-        proc = subprocess.Popen(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out, stderr=subprocess.STDOUT)
+        proc = subprocess.Popen(job.cmd, shell=True, cwd=repo_dir, env=env, stdout=out, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        _tell_watcher(f"+{proc.pid}")
         with _RUNNING_LOCK:
             _RUNNING.add(proc)
         try:
@@ -122,16 +194,21 @@ def _run_job(job: Job, repo_dir: Path, threads: int, log_dir: Path) -> tuple[int
         finally:
             with _RUNNING_LOCK:
                 _RUNNING.discard(proc)
+            _tell_watcher(f"-{proc.pid}")
     return code, time.perf_counter() - t0
 
 
 def _interrupt_running() -> None:
-    """Pass SIGINT on to the stage commands still running (a `kill -INT` of this process alone reaches no child):
-    each stops as a SIGINT stops it (its own one line, in its log), so this process does not wait for them."""
+    """Pass SIGINT on to the stage commands still running, each to its whole process group (they are not in this
+    command's, so neither a terminal's Ctrl-C nor a `kill -INT` of this process reaches them): each stops as a
+    SIGINT stops it (its own one line, in its log), so this process does not wait for them."""
     with _RUNNING_LOCK:
         for proc in _RUNNING:
             if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
+                try:
+                    os.killpg(proc.pid, signal.SIGINT)
+                except OSError:
+                    pass
 
 
 class _Local:
@@ -212,11 +289,53 @@ class _Dvc:
         self.repo.close()
 
 
+def _holder(path: Path) -> str:
+    """The pid written in a lock file, as "pid N" (or "pid unknown")."""
+    try:
+        found = re.search(r"[0-9]+", path.read_text(errors="replace"))
+    except OSError:
+        found = None
+    return f"pid {found.group(0)}" if found else "pid unknown"
+
+
+def _hold_run_lock(log_dir: Path):
+    """Hold ``<log_dir>/lock`` for this run (an open file with an flock, released when this process ends, however);
+    InputError naming the holder when another `socialnav repro` has it."""
+    log_dir.mkdir(exist_ok=True)
+    path = log_dir / RUN_LOCK
+    f = open(path, "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise InputError(f"another `socialnav repro` holds dvc.lock ({_holder(path)}; {path}): wait for it to end "
+                         "or stop it") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"{os.getpid()}\n")
+    f.flush()
+    return f
+
+
 def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = None, workers: int | None = None,
         dry: bool = False) -> dict[str, float]:
     """Run every stale stage of ``targets`` (default: the whole DAG); ``{stage: seconds}`` of those that ran."""
-    cfg = params.runner
+    from dvc.lock import LockError
+
     repo_dir = Path(repo_dir).resolve()
+    lock = _hold_run_lock(repo_dir / LOG_DIR)
+    try:
+        return _run(params, repo_dir, targets, workers, dry)
+    except LockError:
+        raise InputError(f"another DVC process holds the repository lock ({_holder(repo_dir / '.dvc/tmp/lock')}; "
+                         f"{repo_dir / '.dvc/tmp/lock'}): wait for it to end") from None
+    finally:
+        lock.close()
+
+
+def _run(params: Params, repo_dir: Path, targets: list[str] | None, workers: int | None,
+         dry: bool) -> dict[str, float]:
+    cfg = params.runner
     todo = plan(repo_dir, targets)
     n_workers = workers or cfg.workers or os.cpu_count() or 1
     where = f"{n_workers} worker(s)" if cfg.executor == "local" else "a Ray cluster"
@@ -239,6 +358,8 @@ def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = 
     bar = tqdm(total=len(todo.order), desc="repro", unit="stage")
     running: dict = {}
     try:
+        if cfg.executor == "local":
+            _start_watcher()
         executor = _Local(n_workers) if cfg.executor == "local" else _Ray(cfg.ray_address)
 
         def start(address: str) -> None:
@@ -283,6 +404,14 @@ def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = 
                     ran.add(job.stage)
                     bar.update(1)
                     tqdm.write(f"{job.stage}: done in {seconds:.0f} s, recorded in dvc.lock")
+                elif code == NOT_FOUND:          # no retry finds the command: the environment is wrong
+                    failed.append(job.stage)
+                    stopped = todo.downstream_of(job.stage) - settled
+                    blocked |= stopped
+                    bar.update(1 + len(stopped))
+                    tqdm.write(f"{job.stage}: exit code 127, command not found: is the venv on PATH? (see "
+                               f"{_log(log_dir, job)}); not retried; {len(stopped)} stage(s) that depend on it will "
+                               "not run")
                 elif tries[job.stage] <= RETRIES:
                     tqdm.write(f"{job.stage}: exit code {code}; retrying (training resumes from its last checkpoint)")
                     start(job.stage)
@@ -301,6 +430,7 @@ def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = 
         bar.close()
         if executor is not None:
             executor.close()
+        _stop_watcher()
         dvc.close()
     if failed:
         raise InputError(f"repro: {len(failed)} stage(s) failed: {failed} (logs in {log_dir}); not run because they "

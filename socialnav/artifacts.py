@@ -49,7 +49,17 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from socialnav.errors import InputError
-from socialnav.io import Staged, atomic_path, read_verified_zip, sha256_file, write_json
+from socialnav.io import (
+    Staged,
+    atomic_path,
+    check_json_digest,
+    read_verified_zip,
+    sha256_file,
+    verify_digest,
+    with_json_digest,
+    write_digest,
+    write_json,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
@@ -555,10 +565,12 @@ class EvalFolder:
     def stage(self, staged: Staged, episodes: pd.DataFrame, metrics: EvalMetrics) -> None:
         """Write both files beside their places (``staged.commit()`` puts them there, episodes first)."""
         staged.write(self.episodes_path, lambda p: episodes.to_parquet(p, index=False))
-        staged.write(self.metrics_path, lambda p: p.write_text(json.dumps(metrics.to_json(), indent=2) + "\n"))
+        staged.write(self.metrics_path,      # with its content digest, checked where it is read
+                     lambda p: p.write_text(json.dumps(with_json_digest(metrics.to_json()), indent=2) + "\n"))
 
     def read_metrics(self) -> EvalMetrics:
-        return EvalMetrics.from_json(read_json(self.metrics_path), self.metrics_path)
+        obj = check_json_digest(read_json(self.metrics_path), self.metrics_path, evaluate_stage_of(self.path))
+        return EvalMetrics.from_json(obj, self.metrics_path)
 
     def read_episodes(self) -> pd.DataFrame:
         try:
@@ -567,6 +579,15 @@ class EvalFolder:
             raise InputError(f"{self.episodes_path}: not found (run `socialnav evaluate`)") from None
         except Exception as e:  # pyarrow raises several types for a corrupt file
             raise InputError(f"{self.episodes_path}: cannot read episodes table: {e}") from None
+
+
+def evaluate_stage_of(folder: str | Path) -> str:
+    """What rebuilds ``<root>/<method>/<dataset>`` (an evaluation or recordings folder), for messages."""
+    from socialnav.methods import is_learned
+
+    method, dataset = Path(folder).parent.name, Path(folder).name
+    kind = "learned" if is_learned(method) else "baseline"
+    return f"`socialnav repro` (the dvc.yaml stage evaluate_{kind}@{method}-{dataset})"
 
 
 def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:
@@ -626,12 +647,14 @@ class RecordingsFolder:
         """``index.parquet`` (a :func:`build_recordings_index`), atomically."""
         with atomic_path(self.index_path) as p:
             index.to_parquet(p, index=False)
+        write_digest(self.index_path)       # index.parquet.sha256, checked where it is read
 
     def read_index(self) -> pd.DataFrame | None:
         """The index with ``path`` (each recording's file) added, or None where there is no index."""
         path = self.index_path
         if not path.is_file():
             return None
+        verify_digest(path, evaluate_stage_of(self.path))
         try:
             idx = pd.read_parquet(path)
         except Exception as e:  # pyarrow raises several types for a corrupt file

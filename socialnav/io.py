@@ -142,6 +142,38 @@ def ignore_sigint() -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
+PR_SET_PDEATHSIG = 1        # linux/prctl.h
+
+
+def end_with_parent(sig: int = signal.SIGKILL, parent: int | None = None) -> bool:
+    """In a worker process: the kernel sends ``sig`` to this process when its parent ends, even by SIGKILL
+    (Linux ``prctl(PR_SET_PDEATHSIG)``), so no worker outlives the command that started it. ``parent``: the
+    parent's pid (default: multiprocessing's parent, else ``os.getppid()``); when it is already gone, this
+    process ends at once. Returns whether the kernel took the request (False elsewhere than Linux).
+
+    The signal comes when the parent *thread* that forked this process ends: fork workers from a thread that
+    lives as long as they do (the main thread; a process pool with the fork context forks on its first submit).
+    """
+    import ctypes
+    import multiprocessing
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return False
+    if parent is None:
+        mp_parent = multiprocessing.parent_process()
+        parent = mp_parent.pid if mp_parent is not None else os.getppid()
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        if libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
+            return False
+    except (OSError, AttributeError):
+        return False
+    if os.getppid() != parent:      # the parent died before the request: nobody is left to send the signal
+        os.kill(os.getpid(), sig)
+    return True
+
+
 # ----------------------------------------------------------------------------- temporaries of dead processes
 LEGACY_TEMP_AGE_S = 24 * 3600      # temporaries named before the PID was in the name: stale after a day
 # .<name>.<pid>.<random>.tmp (atomic_path, atomic_dir, Staged, the write check); .report-new.<pid>.<random> and
@@ -248,6 +280,90 @@ def sha256_file(path: str | Path) -> str:
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+# ----------------------------------------------------------------------------- content digests written with a file
+# A file some later command reads and that nothing else checks gets its sha256 written with it, and the reader
+# checks it: a flipped bit or a hand edit is one error naming the file and what rebuilds it, never a wrong
+# result. Three forms: a sidecar ``<name>.sha256`` beside a binary file (in the same DVC output folder), a
+# ``content_sha256`` key inside a JSON object, and a ``row_sha256`` field ending each line of a table that
+# grows by appending.
+DIGEST_SUFFIX = ".sha256"
+JSON_DIGEST_KEY = "content_sha256"
+ROW_DIGEST_CHARS = 16     # 64 bits per row: enough against damage and slips (nothing here defends against forgery)
+
+
+def digest_path(path: str | Path) -> Path:
+    """``<path>.sha256``: the sidecar that holds ``path``'s sha256."""
+    path = Path(path)
+    return path.with_name(path.name + DIGEST_SUFFIX)
+
+
+def write_digest(path: str | Path) -> Path:
+    """Write ``path``'s sidecar (``<sha256>  <name>``, as ``sha256sum`` prints it), atomically; returns it."""
+    path = Path(path)
+    side = digest_path(path)
+    digest = sha256_file(path)
+    write_atomic(side, lambda p: p.write_text(f"{digest}  {path.name}\n"))
+    return side
+
+
+def verify_digest(path: str | Path, rebuilt_by: str) -> None:
+    """InputError unless ``path``'s bytes match its sidecar (:func:`write_digest`).
+
+    ``rebuilt_by`` names what writes the file again (e.g. "the dvc.yaml stage evaluate_baseline@orca-zara").
+    """
+    from socialnav.errors import InputError
+
+    path = Path(path)
+    side = digest_path(path)
+    try:
+        text = side.read_text(encoding="ascii", errors="replace")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no {side.name} beside it (its content digest), so it cannot be checked; "
+                         f"rebuild it with {rebuilt_by}") from None
+    except OSError as e:
+        raise InputError(f"{side}: cannot read: {os_reason(e)}; rebuild it with {rebuilt_by}") from None
+    expected = text.split()[0] if text.split() else ""
+    if not re.fullmatch(r"[0-9a-f]{64}", expected):
+        raise InputError(f"{side}: expected '<sha256>  {path.name}'; rebuild {path.name} with {rebuilt_by}")
+    if sha256_file(path) != expected:
+        raise InputError(f"{path}: content does not match its digest in {side.name} (damaged or edited); rebuild "
+                         f"it with {rebuilt_by}")
+
+
+def json_digest(obj: object) -> str:
+    """sha256 of ``obj``'s canonical JSON (sorted keys, no spaces): the same for every file that parses to it."""
+    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def with_json_digest(obj: dict) -> dict:
+    """``obj`` with :data:`JSON_DIGEST_KEY` added last: the digest of the rest (:func:`json_digest`)."""
+    return {**obj, JSON_DIGEST_KEY: json_digest(obj)}
+
+
+def check_json_digest(obj: object, path: str | Path, rebuilt_by: str) -> object:
+    """``obj`` (a JSON file's parsed object) without its :data:`JSON_DIGEST_KEY`, which must match the rest;
+    InputError naming ``path`` and ``rebuilt_by`` otherwise (and for an object without one)."""
+    from socialnav.errors import InputError
+
+    if not isinstance(obj, dict):
+        return obj               # not an object: the reader's own validation names what it expected
+    rest = {k: v for k, v in obj.items() if k != JSON_DIGEST_KEY}
+    if JSON_DIGEST_KEY not in obj:
+        raise InputError(f"{path}: no {JSON_DIGEST_KEY} (its content digest), so it cannot be checked; rebuild it "
+                         f"with {rebuilt_by}")
+    if obj[JSON_DIGEST_KEY] != json_digest(rest):
+        raise InputError(f"{path}: content does not match its {JSON_DIGEST_KEY} (damaged or edited); rebuild it "
+                         f"with {rebuilt_by}")
+    return rest
+
+
+def row_digest(fields: list[str]) -> str:
+    """The ``row_sha256`` of a table row: the first :data:`ROW_DIGEST_CHARS` hex digits of the sha256 of its
+    fields as written, tab-joined."""
+    return hashlib.sha256("\t".join(fields).encode()).hexdigest()[:ROW_DIGEST_CHARS]
 
 
 def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> None:

@@ -25,6 +25,7 @@ from socialnav.artifacts import (
 )
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.errors import InputError
+from socialnav.io import JSON_DIGEST_KEY, with_json_digest, write_digest
 
 
 def _row(k: int) -> dict:
@@ -163,19 +164,19 @@ def test_eval_folder_round_trip_and_bad_metrics(tmp_path):
     pd.testing.assert_frame_equal(folder.read_episodes(), episodes)
     obj = metrics.to_json()
     obj["metrics"]["success"] = 0.5
-    folder.metrics_path.write_text(json.dumps(obj))
+    folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))    # a bad writer: the digest agrees
     with pytest.raises(InputError, match=r"metrics\['success'\]: expected an object"):
         folder.read_metrics()
     obj["metrics"], obj["seeds"] = {}, ["0"]
-    folder.metrics_path.write_text(json.dumps(obj))
+    folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))
     with pytest.raises(InputError, match="'seeds': expected a list of integers"):
         folder.read_metrics()
     obj["seeds"], obj["n_rows"] = [0], True
-    folder.metrics_path.write_text(json.dumps(obj))
+    folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))
     with pytest.raises(InputError, match=r"metrics.json: key 'n_rows': expected int, got True"):
         folder.read_metrics()
     del obj["n_rows"]
-    folder.metrics_path.write_text(json.dumps(obj))
+    folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))
     with pytest.raises(InputError, match=r"metrics.json: key 'n_rows': expected int, got nothing \(missing\)"):
         folder.read_metrics()
     folder.episodes_path.write_bytes(b"PAR1 truncated")
@@ -186,10 +187,10 @@ def test_eval_folder_round_trip_and_bad_metrics(tmp_path):
 def test_recordings_index_paths_and_bad_index(tmp_path):
     folder = RecordingsFolder(tmp_path)
     assert folder.read_index() is None
-    pd.DataFrame({"file": ["a.rrd", "b.rrd"], "seed": [0, 1]}).to_parquet(folder.index_path)
+    folder.write_index(pd.DataFrame({"file": ["a.rrd", "b.rrd"], "seed": [0, 1]}))
     idx = folder.read_index()
     assert list(idx["path"]) == [tmp_path / "a.rrd", tmp_path / "b.rrd"]
-    pd.DataFrame({"name": ["a.rrd"]}).to_parquet(folder.index_path)
+    folder.write_index(pd.DataFrame({"name": ["a.rrd"]}))
     with pytest.raises(InputError, match="expected a 'file' column"):
         folder.read_index()
 
@@ -204,3 +205,56 @@ def test_scenes_folder_round_trip_and_missing_scene(tmp_path):
     assert folder.metadata("toy")["n_pedestrians"] == 2 and folder.metadata("other") is None
     with pytest.raises(InputError, match="other.parquet: scene file not found"):
         folder.load_all(["toy", "other"])
+
+
+def test_an_edited_metrics_file_is_refused_naming_the_stage_that_rebuilds_it(tmp_path):
+    folder = eval_folder(tmp_path, "potential_field", "students001")
+    folder.path.mkdir(parents=True)
+    metrics = EvalMetrics(method="potential_field", dataset="students001", n_episodes=2, n_rows=2, seeds=(0,),
+                          metrics={"success": {"mean": 0.65, "boot_lo": 0.5, "boot_hi": 0.8, "seed_lo": None,
+                                               "seed_hi": None, "n_seeds": 1}})
+    folder.write(pd.DataFrame({"seed": [0, 0]}), metrics)
+    text = folder.metrics_path.read_text()
+    assert json.loads(text)[JSON_DIGEST_KEY] and folder.read_metrics() == metrics
+    folder.metrics_path.write_text(text.replace("0.65", "0.999"))            # the probe's hand edit
+    with pytest.raises(InputError) as e:
+        folder.read_metrics()
+    assert str(e.value) == (f"{folder.metrics_path}: content does not match its content_sha256 (damaged or edited); "
+                            "rebuild it with `socialnav repro` (the dvc.yaml stage "
+                            "evaluate_baseline@potential_field-students001)")
+    folder.metrics_path.write_text(json.dumps(metrics.to_json()))            # no digest at all
+    with pytest.raises(InputError, match="no content_sha256"):
+        folder.read_metrics()
+    # Layout and whitespace do not count, only what the file parses to.
+    folder.metrics_path.write_text(json.dumps(with_json_digest(metrics.to_json())))
+    assert folder.read_metrics() == metrics
+
+
+def test_a_flipped_bit_of_the_recordings_index_is_refused(tmp_path):
+    folder = recordings_folder(tmp_path, "irl_risk", "zara")
+    folder.path.mkdir(parents=True)
+    folder.write_index(pd.DataFrame({"file": ["a.rrd", "b.rrd"], "ped_id": [18, 19]}))
+    side = folder.index_path.with_name("index.parquet.sha256")
+    assert side.read_text().split() == [sha256_of(folder.index_path), "index.parquet"]
+    data = bytearray(folder.index_path.read_bytes())
+    for byte in (4, len(data) // 2, len(data) - 9):                           # header, data pages, footer
+        flipped = bytearray(data)
+        flipped[byte] ^= 0x10
+        folder.index_path.write_bytes(bytes(flipped))
+        with pytest.raises(InputError, match=r"index.parquet: content does not match its digest in "
+                                             r"index.parquet.sha256 .*evaluate_learned@irl_risk-zara"):
+            folder.read_index()
+    folder.index_path.write_bytes(bytes(data))
+    assert list(folder.read_index()["ped_id"]) == [18, 19]
+    side.unlink()
+    with pytest.raises(InputError, match="no index.parquet.sha256 beside it"):
+        folder.read_index()
+    side.write_text("not a digest\n")
+    with pytest.raises(InputError, match=r"index.parquet.sha256: expected '<sha256>  index.parquet'"):
+        folder.read_index()
+
+
+def sha256_of(path):
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()

@@ -21,7 +21,7 @@ from socialnav.artifacts import EPISODE_KEYS, RecordingsFolder, build_recordings
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.scene import Scene
 from socialnav.eval.trace import EpisodeTrace
-from socialnav.io import atomic_dir, ignore_sigint, sigint_blocked
+from socialnav.io import atomic_dir, end_with_parent, ignore_sigint, sigint_blocked
 from socialnav.viz.episode import EpisodeWriter, index_row, recording_name
 
 WRITER_PROCESSES = 1              # episode files are written by 1 process beside the evaluation (RecordingsWriter)
@@ -44,7 +44,9 @@ def _start_writer(scenes: dict[str, Scene], env: EnvConfig, features: FeaturesCo
     if multiprocessing.parent_process() is not None:
         # A worker: Ctrl-C reaches the whole process group, but the evaluation (the parent) handles it, stops
         # this process when its batch is written, and prints the one line; a worker never prints a traceback.
-        # It was forked with SIGINT blocked (submit), so none arrived before this.
+        # It was forked with SIGINT blocked (submit), so none arrived before this. It ends when the evaluation
+        # ends, however that ends (a kill -9 of the evaluation leaves no writer behind).
+        end_with_parent()
         ignore_sigint()
     if nice:
         os.nice(nice)      # the writer process: the evaluation comes first when the cores are busy

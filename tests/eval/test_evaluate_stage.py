@@ -13,6 +13,7 @@ from pipeline import evaluate
 from socialnav.artifacts import ScenesFolder, run_folder
 from socialnav.config import Params
 from socialnav.errors import InputError
+from socialnav.io import with_json_digest
 from socialnav.eval.metrics import METRIC_COLUMNS, OUTCOMES, drift_columns
 from socialnav.rl.networks import PolicyNet, RewardNet
 from tests.support import select_runs, write_trained_run
@@ -41,7 +42,7 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
     for s in params.eval.drift_segments:
         assert np.nan_to_num(ep[f"drift_{s}"]).max() == pytest.approx(0.0, abs=1e-6)
     on_disk = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    assert on_disk == json.loads(json.dumps(m))
+    assert on_disk == json.loads(json.dumps(with_json_digest(m)))       # with its content digest
     assert on_disk["seeds"] == [0] and on_disk["n_episodes"] == 12
     g = on_disk["metrics"]["goal_reached"]
     assert g["mean"] == 1.0 and g["boot_lo"] == g["boot_hi"] == 1.0 and g["seed_lo"] is None and g["n_seeds"] == 1

@@ -7,7 +7,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from pipeline.ablate import COLUMNS, apply_overrides, markdown
+from pipeline.ablate import COLUMNS, apply_overrides, markdown, read_table, row_line
 from pipeline.cli import app
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
@@ -42,7 +42,7 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
             "--max-eval-peds", 3, "--params", params]
     r = CliRunner().invoke(app, [str(a) for a in args])
     assert r.exit_code == 0, r.output
-    rows = pd.read_csv(out, sep="\t")
+    rows = read_table(out)
     assert list(rows.columns) == list(COLUMNS) and len(rows) == 8       # 4 variants x 2 seeds x 1 dataset
     assert set(rows["variant"]) == {"k5", "k10", "k10_longer", "k10_goal"} and rows["success"].between(0, 1).all()
     # k10, k10_goal and k10_longer train the same way: one run per seed, extended to 2 iterations by k10_longer,
@@ -72,3 +72,46 @@ def test_the_budget_figure(tmp_path):
     with pytest.raises(InputError, match="no rows"):
         budget_figure(rows, ["b1"], "zara", tmp_path / "z.png")
     assert not (tmp_path / "z.png").exists()
+
+
+def _table(tmp_path, rows: list[dict]):
+    from pipeline.ablate import HEADER
+
+    out = tmp_path / "a.tsv"
+    out.write_text(HEADER + "\n" + "".join(row_line(r) for r in rows))
+    return out
+
+
+def _row(variant: str, seed: int, success: float) -> dict:
+    return {**{c: 0.0 for c in COLUMNS}, "variant": variant, "method": "irl_risk", "seed": seed,
+            "dataset": "students001", "success": success, "best_iteration": 3}
+
+
+def test_the_table_is_read_back_exactly_and_every_row_is_checked(tmp_path):
+    out = _table(tmp_path, [_row("base", 0, 0.5), _row("k5", 1, 0.625)])
+    rows = read_table(out)
+    assert list(rows.columns) == list(COLUMNS) and rows["success"].tolist() == [0.5, 0.625]
+    text = out.read_text()
+    out.write_text(text.replace("0.625", "0.999"))                    # a hand edit of one figure
+    with pytest.raises(InputError, match=r"a.tsv:3: row does not match its row_sha256 \(damaged or edited\)"):
+        read_table(out)
+    out.write_text(text.replace("k5\t", "a\tb\nc\t", 1))             # the probe's made-up rows
+    with pytest.raises(InputError, match=r"a.tsv:3: row does not match"):
+        read_table(out)
+    out.write_text(text[:-5])
+    with pytest.raises(InputError, match="cut short"):
+        read_table(out)
+    out.write_text("\t".join(COLUMNS) + "\n")
+    with pytest.raises(InputError, match="written before rows carried a digest"):
+        read_table(out)
+    r = CliRunner().invoke(app, ["ablate", "--out", str(out), "--table"])
+    assert r.exit_code == 2 and r.output.startswith(f"error: {out}:1: expected the header"), r.output
+
+
+@pytest.mark.parametrize("name", ["a\tb\nc", "x y", "../v", ""])
+def test_a_variant_name_follows_the_name_rule(tmp_path, name):
+    variants = tmp_path / "v.yaml"
+    variants.write_text(yaml.safe_dump({name: ["env.control_every=5"]}))
+    r = CliRunner().invoke(app, ["ablate", "--variants", str(variants), "--out", str(tmp_path / "a.tsv")])
+    assert r.exit_code == 2 and "variant name" in r.output and "expected 1-64 letters" in r.output, r.output
+    assert not (tmp_path / "a.tsv").exists()

@@ -162,3 +162,70 @@ def test_models_pushed_to_the_default_remote_come_back_and_nothing_reruns(matrix
     assert (root / "data/models/rl_risk/seeds/seed_1/history.tsv").is_file()
     ran = _ran(_run(["dvc", "repro"], root))
     assert not ran, f"after dvc pull, dvc repro reran {ran}"
+
+
+def _shell_repo(tmp_path: Path, stages: dict) -> Path:
+    root = tmp_path / "shell"
+    root.mkdir()
+    _run(["git", "init", "-q"], root)
+    _run(["dvc", "init", "-q"], root)
+    _run(["dvc", "config", "core.analytics", "false"], root)
+    (root / "dvc.yaml").write_text(yaml.safe_dump({"stages": stages}))
+    (root / "params.yaml").write_text("{}\n")
+    return root
+
+
+def _group_alive(pgid: int) -> bool:
+    """Whether any process of group ``pgid`` is still running (zombies, dead but not reaped, do not count)."""
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":      # fields after the name: state, ppid, pgrp, ...
+            return True
+    return False
+
+
+def _wait_for(predicate, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.1)
+    return predicate()
+
+
+def test_a_second_repro_is_one_line_and_a_killed_one_leaves_no_stage_running(tmp_path):
+    # The stage writes its shell's pid (its process group: socialnav repro starts each in one of its own), then
+    # waits in a child process of that shell.
+    root = _shell_repo(tmp_path, {"s": {"cmd": "echo $$ > s.pid && sleep 120 && mkdir -p out && touch out/s",
+                                        "outs": ["out/s"]}})
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"}
+    first = subprocess.Popen(["socialnav", "repro"], cwd=root, env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        assert _wait_for(lambda: (root / "s.pid").is_file() and (root / "s.pid").read_text().strip(), 60)
+        pgid = int((root / "s.pid").read_text())
+        assert _group_alive(pgid) and pgid != first.pid
+        second = _cli(["repro"], root)
+        assert second.returncode == 2 and "Traceback" not in second.stderr, second.stderr
+        assert second.stderr.strip().splitlines() == [
+            f"error: another `socialnav repro` holds dvc.lock (pid {first.pid}; {root / '.socialnav-repro/lock'}): "
+            "wait for it to end or stop it"], second.stderr
+        first.send_signal(signal.SIGKILL)
+        first.wait(timeout=10)
+        assert _wait_for(lambda: not _group_alive(pgid), 20), "the stage's processes outlived socialnav repro"
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert not (root / "out" / "s").exists()
+
+
+def test_a_command_not_found_is_said_so_and_not_retried(tmp_path):
+    root = _shell_repo(tmp_path, {"n": {"cmd": "no_such_command_of_socialnav", "outs": ["out/n.txt"]},
+                                  "z": SHELL_STAGES["z"]})
+    result = _cli(["repro"], root)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "n: exit code 127, command not found: is the venv on PATH?" in result.stdout, result.stdout
+    assert "retrying" not in result.stdout and "z: done in" in result.stdout

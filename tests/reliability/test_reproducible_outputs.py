@@ -96,7 +96,7 @@ def test_an_evaluation_rerun_writes_the_same_recordings_folder(tmp_path):
         evaluate.run(params, "social_force", "tiny", tmp_path / "scenes", tmp_path / run / "eval", recordings=rec,
                      progress=False)
         digests.append({p.name: sha256_file(p) for p in sorted(rec.iterdir())})
-    assert len(digests[0]) == 4 and digests[0] == digests[1]          # 3 episodes and index.parquet
+    assert len(digests[0]) == 5 and digests[0] == digests[1]          # 3 episodes, index.parquet and its .sha256
 
 
 def test_num_threads_is_a_train_param_and_part_of_the_fingerprint():

@@ -19,6 +19,7 @@ import pytest
 from typer.testing import CliRunner
 
 from pipeline.cli import app
+from socialnav.io import write_digest
 from tests.support import error_line, write_recorded_run
 
 runner = CliRunner()
@@ -87,6 +88,7 @@ def test_an_index_naming_a_file_outside_its_folder_is_refused(recordings, fake_v
     rows = pd.read_parquet(index)
     rows.loc[rows["ped_id"] == 1, "file"] = name
     rows.to_parquet(index, index=False)
+    write_digest(index)                                          # a bad writer, not damage: the digest agrees
     line = error_line(_view(recordings))
     assert line.startswith(f"error: {index}: row ") and "expected the name of an .rrd file" in line, line
     assert not fake_viewer.exists()

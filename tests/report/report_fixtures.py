@@ -16,6 +16,7 @@ import pandas as pd
 
 from socialnav.artifacts import MethodModels, SeedChoice, Selection
 from socialnav.config import Params
+from socialnav.io import with_json_digest, write_digest
 
 SEGMENTS = [10, 25, 50, 100, 200]
 LEARNED = ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk"]
@@ -115,9 +116,10 @@ def write_tree(root: Path, table: dict | None = None, methods: list[str] | None 
             means = metric_means(method, dataset, table)
             folder = tree.eval / method / dataset
             folder.mkdir(parents=True)
-            json.dump({"method": method, "dataset": dataset, "n_episodes": n_episodes,
-                       "n_rows": n_episodes * len(m_seeds), "seeds": m_seeds,
-                       "metrics": {k: _metrics_entry(v, learned, len(m_seeds)) for k, v in means.items()}},
+            json.dump(with_json_digest({"method": method, "dataset": dataset, "n_episodes": n_episodes,
+                                        "n_rows": n_episodes * len(m_seeds), "seeds": m_seeds,
+                                        "metrics": {k: _metrics_entry(v, learned, len(m_seeds))
+                                                    for k, v in means.items()}}),
                       (folder / "metrics.json").open("w"))
             rows = []
             for seed in m_seeds:
@@ -139,6 +141,7 @@ def write_tree(root: Path, table: dict | None = None, methods: list[str] | None 
             for f in index["file"]:
                 (rec / f).write_bytes(b"fake rrd")
             index.to_parquet(rec / "index.parquet", index=False)
+            write_digest(rec / "index.parquet")
         if learned:
             sel = {}
             for seed in m_seeds:

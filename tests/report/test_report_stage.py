@@ -14,6 +14,7 @@ from report_fixtures import BASELINES, DATASETS, FAILING, LEARNED, write_tree
 from pipeline import report as stage
 from socialnav.config import Params
 from socialnav.errors import InputError
+from socialnav.io import check_json_digest, with_json_digest
 from socialnav.report import figures
 from socialnav.report.markdown import SECTIONS
 
@@ -180,6 +181,18 @@ def test_malformed_metrics_file_names_the_file(fake_tree):
         tree.run()
 
 
+def test_a_hand_edited_metrics_file_is_refused_by_the_report(fake_tree):
+    tree = fake_tree(methods=["potential_field"], datasets=["students001"])
+    src = tree.eval / "potential_field" / "students001" / "metrics.json"
+    obj = json.loads(src.read_text())
+    obj["metrics"]["success"]["mean"] = 0.999                   # the digest is left as it was
+    src.write_text(json.dumps(obj, indent=2))
+    with pytest.raises(InputError, match=re.escape(f"{src}: content does not match its content_sha256")
+                       + ".*evaluate_baseline@potential_field-students001"):
+        tree.run()
+    assert not (tree.out / "summary.md").exists()
+
+
 def test_missing_models_recordings_and_scenes_are_tolerated(fake_tree):
     tree = fake_tree(methods=["irl_risk", "potential_field"], datasets=["students001"])
     tree.models, tree.recordings, tree.scenes = (tree.root / "none1", tree.root / "none2", tree.root / "none3")
@@ -195,9 +208,9 @@ def snapshot(folder: Path) -> dict[str, bytes]:
 def test_a_failure_midway_leaves_the_previous_report_untouched(built, monkeypatch):
     before = snapshot(built.out)
     src = built.eval / "irl_risk" / "students001" / "metrics.json"
-    obj = json.loads(src.read_text())
+    obj = check_json_digest(json.loads(src.read_text()), src, "-")
     obj["metrics"]["success"]["mean"] = 0.123
-    src.write_text(json.dumps(obj))
+    src.write_text(json.dumps(with_json_digest(obj)))        # a new evaluation, not a hand edit
 
     def boom(*args, **kwargs):
         raise RuntimeError("disk full")

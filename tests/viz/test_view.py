@@ -117,7 +117,7 @@ def test_a_pedestrian_id_in_two_scenes_needs_the_scene(tmp_path):
     folder = recordings_folder(tmp_path, "orca", "zara")
     folder.path.mkdir(parents=True)
     pd.DataFrame({"file": ["a.rrd", "b.rrd"], "method": "orca", "dataset": "zara", "seed": 0,
-                  "scene": ["crowds_zara01", "crowds_zara02"], "ped_id": 7}).to_parquet(folder.index_path)
+                  "scene": ["crowds_zara01", "crowds_zara02"], "ped_id": 7}).pipe(folder.write_index)
     with pytest.raises(InputError, match="several scenes.*--scene"):
         view.find_episodes(tmp_path, "zara", 7)
     assert view.find_episodes(tmp_path, "zara", 7, scene="crowds_zara02")["file"].tolist() == ["b.rrd"]
