@@ -88,13 +88,39 @@ def read_table(path: Path) -> pd.DataFrame:
     return table.drop(columns=[ROW_DIGEST])
 
 
+# What an ablation run never reads, so an override of it would change nothing (a whole section, or section.key):
+# the scenes come parsed (--scenes), methods, seeds and datasets are options, a worker has one torch thread,
+# and the evaluation has no drift, no recordings and --max-eval-peds.
+NOT_READ = {
+    "data": "the scenes come parsed from --scenes",
+    "record": "an ablation writes no recordings",
+    "report": "an ablation writes no report",
+    "runner": "only `socialnav repro` reads it",
+    "train.methods": "give --method",
+    "train.seeds": "give --seed",
+    "train.num_threads": "each worker has one torch thread",
+    "eval.baselines": "give the methods with --method",
+    "eval.drift_segments": "an ablation measures no drift",
+    "eval.max_peds": "give --max-eval-peds",
+}
+
+
 def apply_overrides(params: Params, overrides: list[str]) -> Params:
-    """``params`` with ``section.key=value`` overrides (values parsed as YAML), validated again."""
+    """``params`` with ``section.key=value`` overrides (values parsed as YAML), validated again. InputError for a
+    key given twice, or one that no part of an ablation run reads (:data:`NOT_READ`)."""
     raw = params.model_dump(mode="json", by_alias=True)
+    seen: set[str] = set()
     for item in overrides:
         key, sep, value = item.partition("=")
         if not sep or "." not in key:
             raise InputError(f"override {item!r}: expected section.key=value")
+        if key in seen:
+            raise InputError(f"override {item!r}: {key} is given twice in one variant (one value per key)")
+        seen.add(key)
+        for unread in (key.split(".")[0], ".".join(key.split(".")[:2])):
+            if unread in NOT_READ:
+                raise InputError(f"override {item!r}: an ablation run does not read {unread} "
+                                 f"({NOT_READ[unread]}), so it would change nothing")
         *path, last = key.split(".")
         node = raw
         for part in path:

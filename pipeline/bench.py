@@ -29,6 +29,7 @@ thread (``train.num_threads``).
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from collections.abc import Callable
@@ -40,7 +41,7 @@ from socialnav.artifacts import ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, reset, step
-from socialnav.errors import InputError
+from socialnav.errors import InputError, shown
 from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
@@ -199,7 +200,21 @@ def _read_against(path: Path) -> dict:
         raise InputError(f"{path}: cannot read an earlier bench --json file ({e})") from None
     if not isinstance(old, dict) or not any(k in old for k in STABLE_KEYS):
         raise InputError(f"{path}: expected a `socialnav bench --json` file with keys {list(STABLE_KEYS)}")
+    # Every figure is a ratio's denominator or numerator: a positive finite number (or null: its group did not run).
+    bad = []
+    for key in STABLE_KEYS:
+        value = old.get(key)
+        if key == "record" and isinstance(value, dict):
+            key, value = "record.ratio", value.get("ratio")
+        if value is not None and not _positive(value):
+            bad.append(f"{key} {shown(value, 40)}")
+    if bad:
+        raise InputError(f"{path}: expected each figure to be a positive number or null, got {', '.join(bad)}")
     return old
+
+
+def _positive(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0
 
 
 def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: Path, steps: int = 200) -> dict:

@@ -157,12 +157,21 @@ ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params.yam
 
 
 def _params(path: Path):
+    """The validated params file; each warning of the validation as one ``warning: ...`` line (no Python
+    warning header), a bad file as one ``error:`` line and exit 2."""
+    import warnings
+
     from socialnav.config import ConfigError, load_params
 
-    try:
-        return load_params(path)
-    except ConfigError as e:
-        _fail(str(e))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            loaded = load_params(path)
+        except ConfigError as e:
+            _fail(str(e))
+    for w in {str(w.message): w for w in caught}.values():
+        typer.secho(f"warning: {path}: {w.message}", fg=typer.colors.YELLOW, err=True)
+    return loaded
 
 
 def _fail(message: str) -> None:

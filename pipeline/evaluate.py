@@ -64,6 +64,9 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
     ensure_writable_dir(Path(out), "the evaluation")
     if recordings is not None:
         ensure_writable_dir(Path(recordings).parent, "the recordings")
+        if Path(recordings).exists() and not Path(recordings).is_dir():    # it would replace a file of yours
+            raise InputError(f"{recordings}: exists and is not a folder; expected the recordings folder (remove it "
+                             "or pick another --recordings)")
     import torch
 
     torch.set_num_threads(params.train.num_threads)

@@ -5,6 +5,11 @@ protocol (``profiles/paper.yaml``). ``socialnav profile profiles/paper.yaml`` pu
 line by line, in params.yaml — everything else, comments included, stays as it is — and checks the
 result validates; ``make repro PROFILE=profiles/paper.yaml`` does that and runs the pipeline. Going
 back is ``git checkout params.yaml`` (DVC's cache keeps the outputs of both).
+
+A map in a profile merges key by key (``eval: {datasets: {zara: [...]}}`` changes zara's scenes and keeps
+the other datasets). To replace a map whole, so that a profile can also remove keys, give it the key
+``_replace: true``: ``eval: {datasets: {_replace: true, zara: [crowds_zara01]}}`` leaves zara the only
+evaluation dataset.
 """
 
 from __future__ import annotations
@@ -21,11 +26,20 @@ from socialnav.io import atomic_path
 _KEY = re.compile(r"^(?P<indent> *)(?P<key>[A-Za-z_][A-Za-z0-9_.-]*):(?P<rest>.*)$")
 
 
+REPLACE = "_replace"   # a profile map with `_replace: true` replaces params.yaml's map instead of merging into it
+
+
 def leaves(tree: dict, prefix: tuple[str, ...] = ()) -> list[tuple[tuple[str, ...], object]]:
-    """The ``(key path, value)`` of every leaf of a nested mapping."""
+    """The ``(key path, value)`` of every leaf of a nested mapping; a mapping with ``_replace: true`` is one leaf
+    (without that key)."""
     out = []
     for key, value in tree.items():
-        if isinstance(value, dict) and value:
+        if isinstance(value, dict) and REPLACE in value:
+            if value[REPLACE] is not True:
+                raise InputError(f"{'.'.join((*prefix, str(key), REPLACE))}: expected true (replace the whole map) "
+                                 f"or no {REPLACE} key (merge key by key), got {value[REPLACE]!r}")
+            out.append(((*prefix, str(key)), {k: v for k, v in value.items() if k != REPLACE}))
+        elif isinstance(value, dict) and value:
             out += leaves(value, (*prefix, str(key)))
         else:
             out.append(((*prefix, str(key)), value))

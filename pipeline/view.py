@@ -4,7 +4,9 @@ Finds in the recordings indexes (``<recordings>/<method>/<dataset>/index.parquet
 which an agent replaced pedestrian ``ped`` of ``dataset`` — of every evaluated method unless
 ``methods`` names some, of every seed unless ``seed`` is given (baselines have seed 0 only) — and
 opens, in one viewer bound to 127.0.0.1 with Rerun's usage analytics off: a layout file written for
-them (in a temporary folder of this run's own, removed when the viewer ends), the scene layer
+them (in a temporary folder of this run's own, removed however the command ends: the viewer closed, an
+error, Ctrl-C, SIGTERM or SIGHUP; with ``--print`` it goes to ``$XDG_CACHE_HOME/socialnav/view/``, mode 0700,
+one file per pedestrian replaced on the next run, since the printed command opens it later), the scene layer
 (``<recordings>/scenes/<dataset>/<scene>.rrd``) and the episode files, each checked first with
 ``rerun rrd verify``; an index that names a file outside its folder is refused. They share the scene's
 recording id, so the viewer pools them: the methods overlaid on the same episode, in its crowd
@@ -13,10 +15,13 @@ recording id, so the viewer pools them: the methods overlaid on the same episode
 
 from __future__ import annotations
 
+import os
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
+import threading
 import tempfile
 from pathlib import Path
 
@@ -33,6 +38,24 @@ MARGIN = 2.0      # m around the episodes' paths in the first view of the scene
 def new_layout_dir() -> Path:
     """A folder of this run's own for the layout file (mode 0700; not shared between users or runs)."""
     return Path(tempfile.mkdtemp(prefix="socialnav-view-"))
+
+
+def kept_layout_dir() -> Path:
+    """Where ``--print`` keeps its layout file for the command it prints: ``$XDG_CACHE_HOME/socialnav/view``
+    (default ``~/.cache``), this user's own (mode 0700); the same pedestrian's file is replaced, so they do not
+    pile up like temporary folders would."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "socialnav" / "view"
+    base.mkdir(parents=True, exist_ok=True, mode=0o700)
+    os.chmod(base, 0o700)
+    return base
+
+
+class _Ended(BaseException):
+    """SIGTERM or SIGHUP while the viewer runs: unwinds to the ``finally`` that removes the temporary folder."""
+
+
+def _on_end(signum: int, frame: object) -> None:
+    raise _Ended(signum)
 
 
 def find_episodes(recordings: Path, dataset: str, ped: int, methods: list[str] | None = None,
@@ -146,8 +169,10 @@ def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed:
     from socialnav.viz.view import viewer_command
 
     params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
-    own = layout_dir is None and not print_only       # a folder of this run's own, removed when the viewer ends
-    folder = layout_dir if layout_dir is not None else new_layout_dir()
+    own = layout_dir is None and not print_only       # a folder of this run's own, removed when the command ends
+    folder = layout_dir if layout_dir is not None else kept_layout_dir() if print_only else new_layout_dir()
+    handled = (signal.SIGTERM, signal.SIGHUP) if own and threading.current_thread() is threading.main_thread() else ()
+    previous = {sig: signal.signal(sig, _on_end) for sig in handled}
     try:
         files, rows = prepare(recordings, dataset, ped, methods, seed, scene, folder)
         cmd = viewer_command(files)
@@ -164,6 +189,10 @@ def run(params: Params, dataset: str, ped: int, methods: list[str] | None, seed:
             return 0
         print(f"pedestrian {ped} of {rows['scene'].iloc[0]}: {shown}", file=sys.stderr)
         return subprocess.call(cmd, env=rerun_env())
+    except _Ended as e:
+        return 128 + e.args[0]           # the shell's code for a command ended by that signal
     finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
         if own:
             shutil.rmtree(folder, ignore_errors=True)

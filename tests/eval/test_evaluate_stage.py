@@ -113,6 +113,16 @@ def test_input_errors(scenes_dir, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_a_recordings_path_that_is_a_file_fails_before_the_work(scenes_dir, tmp_path, monkeypatch):
+    rec = tmp_path / "rec.txt"
+    rec.write_text("mine")
+    monkeypatch.setattr(evaluate, "evaluate_method", lambda *a, **k: pytest.fail("the evaluation ran"))
+    with pytest.raises(InputError, match=r"rec.txt: exists and is not a folder; expected the recordings folder"):
+        evaluate.run(Params(**TINY), "ground_truth", "students001", scenes_dir, tmp_path / "o", recordings=rec,
+                     progress=False)
+    assert rec.read_text() == "mine"
+
+
 def test_selection_errors_name_the_seed_and_the_checkpoint(scenes_dir, tmp_path):
     selection, runs = _selection(tmp_path)
     with pytest.raises(InputError, match=r"no selected iteration for seed\(s\) \[2\]"):

@@ -20,9 +20,13 @@ def test_overrides_are_typed_validated_and_swap_the_discount():
     assert p.rl.gamma == 0.9 and p.rl.horizon_s is None            # an explicit gamma replaces the horizon
     assert apply_overrides(p, ["rl.horizon_s=4"]).rl.discount(0.2) == pytest.approx(0.95)
     for bad, match in (("env.control_every", "section.key=value"), ("nope.x=1", "unknown section"),
+                       ("data.fps=10", "does not read data .the scenes come parsed"),
+                       ("eval.max_peds=3", "give --max-eval-peds"), ("train.seeds=[4]", "give --seed"),
                        ("env.contol_every=5", "contol_every"), ("env.control_every=0", "control_every")):
         with pytest.raises(InputError, match=match):
             apply_overrides(Params(), [bad])
+    with pytest.raises(InputError, match="env.control_every is given twice in one variant"):
+        apply_overrides(Params(), ["env.control_every=5", "irl.iterations=2", "env.control_every=10"])
 
 
 @pytest.mark.slow

@@ -69,3 +69,21 @@ def test_bench_training_group_on_a_small_scene(tmp_path, group, monkeypatch):
     params = Params.model_validate({"rl": {"n_steps": 2}, "irl": {"rl_updates_per_iter": 1}})
     figures = bench_training(scene, params, a2c=True, irl=True)
     assert figures["a2c_update_s"] > 0 and figures["irl_iteration_s"] > 0
+
+
+@pytest.mark.parametrize("value, shown", [(0, "0"), ("fast", "'fast'"), (float("nan"), "nan"), (-3.0, "-3.0"),
+                                          (True, "True")])
+def test_against_figures_must_be_positive_numbers(tmp_path, value, shown):
+    from pipeline.bench import _read_against
+    from socialnav.errors import InputError
+
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps({"decision_step_per_s": value, "svf_pass_s": 0.5, "irl_iteration_s": None}))
+    with pytest.raises(InputError, match=rf"expected each figure to be a positive number or null, got "
+                                         rf"decision_step_per_s {shown}$"):
+        _read_against(path)
+    path.write_text(json.dumps({"decision_step_per_s": 10.0, "record": {"ratio": value}}))
+    with pytest.raises(InputError, match=rf"got record.ratio {shown}$"):
+        _read_against(path)
+    path.write_text(json.dumps({"decision_step_per_s": 10.0, "svf_pass_s": None, "record": None}))
+    assert _read_against(path)["decision_step_per_s"] == 10.0

@@ -46,3 +46,18 @@ def test_unknown_feature_set_exits_2(tmp_path):
     result = runner.invoke(app, ["features", "-f", "nope", "--scenes", str(tmp_path), "--out", str(tmp_path / "o")])
     assert result.exit_code == 2 and "unknown feature set 'nope'" in result.output
     assert not (tmp_path / "o").exists()
+
+
+def test_a_file_registered_twice_is_one_warning_line(tmp_path):
+    from socialnav.config import ucy_registry
+
+    scenes = {n: s.model_dump() for n, s in ucy_registry().items()}
+    scenes["copy001"] = scenes["students001"]
+    p = tmp_path / "params.yaml"
+    p.write_text(yaml.safe_dump({"data": {"scenes": scenes}}, sort_keys=False))
+    result = runner.invoke(app, ["validate", "--params", str(p)])
+    assert result.exit_code == 0, result.output
+    warning = [ln for ln in result.output.splitlines() if "register the same file" in ln]
+    assert warning == [f"warning: {p}: data.scenes: 'copy001' and 'students001' register the same file ({key})"
+                       for key in (scenes["students001"]["sha256"], "students001.vsp")], result.output
+    assert "UserWarning" not in result.output and "pydantic" not in result.output

@@ -52,3 +52,16 @@ def test_bad_profiles_change_nothing(tmp_path):
         result, params = _apply(tmp_path, text)
         assert result.exit_code == 2 and message in result.output, result.output
         assert params.read_text() == (REPO / "params.yaml").read_text()
+
+
+def test_a_map_merges_key_by_key_unless_replaced_whole(tmp_path):
+    merged, params = _apply(tmp_path, "eval:\n  datasets:\n    zara: [crowds_zara01]\n")
+    assert merged.exit_code == 0, merged.output
+    assert load_params(params).eval.datasets == {"students001": ["students001"], "zara": ["crowds_zara01"],
+                                                 "students003": ["students003"]}
+    replaced, params = _apply(tmp_path, "eval:\n  datasets:\n    _replace: true\n    zara: [crowds_zara01]\n")
+    assert replaced.exit_code == 0, replaced.output
+    assert load_params(params).eval.datasets == {"zara": ["crowds_zara01"]}
+    assert "  baselines: [potential_field" in params.read_text()              # the keys after it are intact
+    bad, _ = _apply(tmp_path, "eval:\n  datasets:\n    _replace: yes please\n")
+    assert bad.exit_code == 2 and "eval.datasets._replace: expected true" in bad.output, bad.output

@@ -108,6 +108,27 @@ def test_each_run_has_a_temporary_folder_of_its_own_removed_when_the_viewer_ends
     assert layout.is_file()                                      # --print: kept for the command it printed
 
 
+def test_print_keeps_one_layout_per_pedestrian_in_the_cache_not_a_folder_per_run(recordings, fake_viewer, tmp_path,
+                                                                                   monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    before = set(Path(tempfile.gettempdir()).glob("socialnav-view-*"))
+    layouts = {Path(shlex.split(_view(recordings, "--print").output.strip().splitlines()[-1])[4]) for _ in range(2)}
+    (layout,) = layouts                                            # the same file both times
+    assert layout.parent == tmp_path / "cache" / "socialnav" / "view" and layout.is_file()
+    assert stat.S_IMODE(layout.parent.stat().st_mode) == 0o700
+    assert set(Path(tempfile.gettempdir()).glob("socialnav-view-*")) == before
+
+
+def test_a_sigterm_while_the_viewer_runs_still_removes_the_temporary_folder(recordings, fake_viewer, tmp_path):
+    # The viewer sends this process SIGTERM (as `kill` or a closing session would) and waits to be stopped.
+    fake = tmp_path / "fake-rerun"
+    fake.write_text(f"#!/bin/sh\necho \"ARGS $*\" >> {fake_viewer}\nkill -TERM {os.getpid()}\nsleep 5\n")
+    result = _view(recordings)
+    assert result.exit_code == 128 + 15, result.output
+    layout = Path(fake_viewer.read_text().split()[3])              # ARGS --bind 127.0.0.1 <layout> ...
+    assert layout.parent.name.startswith("socialnav-view-") and not layout.parent.exists()
+
+
 def test_rerun_analytics_are_off_for_every_rerun_process(recordings, fake_viewer, home):
     assert _view(recordings).exit_code == 0                     # runs `rerun rrd verify` (real) and the viewer
     assert _files(home) == [], _files(home)                     # no analytics config, no queued events
