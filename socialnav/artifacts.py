@@ -587,7 +587,8 @@ def evaluate_stage_of(folder: str | Path) -> str:
 
     method, dataset = Path(folder).parent.name, Path(folder).name
     kind = "learned" if is_learned(method) else "baseline"
-    return f"`socialnav repro` (the dvc.yaml stage evaluate_{kind}@{method}-{dataset})"
+    stage = f"evaluate_{kind}@{method}-{dataset}"
+    return f"`socialnav repro` (the dvc.yaml stage {stage}; `dvc repro -f -s {stage}` if DVC finds it up to date)"
 
 
 def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:

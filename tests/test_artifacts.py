@@ -221,7 +221,8 @@ def test_an_edited_metrics_file_is_refused_naming_the_stage_that_rebuilds_it(tmp
         folder.read_metrics()
     assert str(e.value) == (f"{folder.metrics_path}: content does not match its content_sha256 (damaged or edited); "
                             "rebuild it with `socialnav repro` (the dvc.yaml stage "
-                            "evaluate_baseline@potential_field-students001)")
+                            "evaluate_baseline@potential_field-students001; `dvc repro -f -s "
+                            "evaluate_baseline@potential_field-students001` if DVC finds it up to date)")
     folder.metrics_path.write_text(json.dumps(metrics.to_json()))            # no digest at all
     with pytest.raises(InputError, match="no content_sha256"):
         folder.read_metrics()
