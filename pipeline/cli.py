@@ -307,7 +307,7 @@ def repro(
     params: Path = ParamsOpt,
 ) -> None:
     """Run the stale stages of dvc.yaml in dependency order on every core, each recorded in dvc.lock as it ends."""
-    from pipeline import repro as stage
+    from pipeline.tools import repro as stage
 
     _run(stage.run, _params(params), repo_dir=Path("."), targets=targets or None, workers=workers, dry=dry)
 
@@ -393,7 +393,7 @@ def view(
     params: Path = ParamsOpt,
 ) -> None:
     """Open one pedestrian's episodes (several methods overlaid, in the scene's crowd) in the Rerun viewer."""
-    from pipeline import view as stage
+    from pipeline.tools import view as stage
 
     code = _run(stage.run, _params(params), dataset=dataset, ped=ped, methods=method or None, seed=seed,
                 scene=scene, recordings=recordings, print_only=print_only, screenshot=screenshot, frame=frame)
@@ -423,7 +423,7 @@ def profile(
     params: Path = ParamsOpt,
 ) -> None:
     """Write a profile's values into params.yaml (comments kept, validated); `make repro PROFILE=...` runs it."""
-    from pipeline import profile as stage
+    from pipeline.tools import profile as stage
 
     _run(stage.run, profile=path, params_path=params)
 
@@ -436,7 +436,7 @@ def readme(
                                "summary"),
 ) -> None:
     """Copy the report's results table into README (between its results markers); `make repro` runs it."""
-    from pipeline import readme as stage
+    from pipeline.tools import readme as stage
 
     code = _run(stage.run, summary=summary, readme=readme_path, check=check)
     if code:
@@ -451,12 +451,12 @@ def bench(
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
     what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval, record, gym"),
     json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file "
-                                            "(stable keys: pipeline/bench.py)"),
+                                            "(stable keys: pipeline/tools/bench.py)"),
     against: Optional[Path] = typer.Option(None, help="an earlier --json file: print each figure's ratio to it"),
     params: Path = ParamsOpt,
 ) -> None:
     """Throughput of the hot paths: decisions/s, A2C and PPO updates, SVF pass, IRL iteration, evaluation, recording."""
-    from pipeline import bench as stage
+    from pipeline.tools import bench as stage
 
     _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out,
          against=against)
@@ -486,7 +486,7 @@ def ablate(
     params: Path = ParamsOpt,
 ) -> None:
     """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
-    from pipeline import ablate as stage
+    from pipeline.tools import ablate as stage
     from socialnav.config import ConfigError, read_yaml
 
     if variants is not None:

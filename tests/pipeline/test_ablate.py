@@ -7,7 +7,7 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
-from pipeline.ablate import COLUMNS, apply_overrides, markdown, read_table, row_line
+from pipeline.tools.ablate import COLUMNS, apply_overrides, markdown, read_table, row_line
 from pipeline.cli import app
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
@@ -65,7 +65,7 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
 
 
 def test_the_budget_figure(tmp_path):
-    from pipeline.ablate import budget_figure
+    from pipeline.tools.ablate import budget_figure
     from socialnav.errors import InputError
 
     rows = pd.DataFrame([{"variant": v, "method": m, "seed": s, "dataset": "students001", "success": 0.1 * i + 0.01 * s,
@@ -79,7 +79,7 @@ def test_the_budget_figure(tmp_path):
 
 
 def _table(tmp_path, rows: list[dict]):
-    from pipeline.ablate import HEADER
+    from pipeline.tools.ablate import HEADER
 
     out = tmp_path / "a.tsv"
     out.write_text(HEADER + "\n" + "".join(row_line(r) for r in rows))

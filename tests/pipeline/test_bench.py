@@ -7,7 +7,7 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from pipeline.bench import STABLE_KEYS
+from pipeline.tools.bench import STABLE_KEYS
 from pipeline.cli import app
 
 
@@ -40,7 +40,7 @@ def test_bench_env_prints_table_and_json(tmp_path, mirror, monkeypatch):
 
 
 def test_bench_record_group_times_evaluation_with_and_without_recordings(tmp_path, mirror, monkeypatch):
-    from pipeline.bench import bench_record
+    from pipeline.tools.bench import bench_record
     from socialnav.config import Params
     from socialnav.data.vsp import load_vsp_scene
 
@@ -60,7 +60,7 @@ def test_bench_unknown_group():
 def test_bench_training_group_on_a_small_scene(tmp_path, group, monkeypatch):
     import numpy as np
 
-    from pipeline.bench import bench_training
+    from pipeline.tools.bench import bench_training
     from socialnav.config import Params
     from socialnav.data.synthetic import scene_from_tracks, straight_track
 
@@ -74,7 +74,7 @@ def test_bench_training_group_on_a_small_scene(tmp_path, group, monkeypatch):
 @pytest.mark.parametrize("value, shown", [(0, "0"), ("fast", "'fast'"), (float("nan"), "nan"), (-3.0, "-3.0"),
                                           (True, "True")])
 def test_against_figures_must_be_positive_numbers(tmp_path, value, shown):
-    from pipeline.bench import _read_against
+    from pipeline.tools.bench import _read_against
     from socialnav.errors import InputError
 
     path = tmp_path / "old.json"

@@ -109,8 +109,9 @@ def test_lazy_imports_inside_functions_are_found():
 
 
 def test_stages_import_only_the_library():
-    # Stage modules share code through socialnav/, never through each other; only the CLI imports stages.
-    for path in sorted((ROOT / "pipeline").glob("*.py")):
+    # Stage modules (and the tools, pipeline/tools/) share code through socialnav/, never through each other;
+    # only the CLI imports them.
+    for path in sorted([*(ROOT / "pipeline").glob("*.py"), *(ROOT / "pipeline" / "tools").glob("*.py")]):
         if path.name in ("cli.py", "__init__.py"):
             continue
         others = sorted(n for n in _imports(path) if n.split(".")[0] == "pipeline")

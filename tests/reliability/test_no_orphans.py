@@ -26,7 +26,7 @@ PARENTS = {
     """,
     "ablate worker": """
         from concurrent.futures import ProcessPoolExecutor
-        from pipeline.ablate import _start_worker
+        from pipeline.tools.ablate import _start_worker
         pool = ProcessPoolExecutor(max_workers=1, initializer=_start_worker)
         pid = pool.submit(os.getpid).result()
     """,

@@ -202,7 +202,7 @@ def test_a_params_file_larger_than_a_megabyte_is_refused(tmp_path):
 
 @pytest.mark.parametrize("value", ["9" * 5000, "[" * 5000, "*x", "? [1]\n: 2", "1.0e+300"])
 def test_an_ablation_override_is_read_by_the_same_rules(value):
-    from pipeline.ablate import apply_overrides
+    from pipeline.tools.ablate import apply_overrides
     from socialnav.config import Params
     from socialnav.errors import InputError
 

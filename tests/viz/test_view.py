@@ -19,7 +19,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from pipeline import evaluate, record, view
+from pipeline import evaluate, record
+from pipeline.tools import view
 from pipeline.cli import app
 from socialnav.artifacts import ScenesFolder, recordings_folder, scene_layer_path
 from socialnav.config import Params
