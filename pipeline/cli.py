@@ -3,16 +3,24 @@
 Each command loads params.yaml, calls one stage function in `pipeline.<stage>` and
 returns. Heavy imports happen inside the commands so `--help` stays instant.
 Paths are arguments (dvc.yaml holds them); defaults match dvc.yaml for hand use.
+
+No value of params.yaml is pasted into a dvc.yaml command: a foreach or matrix stage's command
+spells its own key as a placeholder (``'{dataset}'``, ``'{method}'``, ...), which this CLI fills in
+from ``$DVC_STAGE`` (the stage's address, set by ``dvc repro`` and ``socialnav repro``) after
+checking it against the name rule (:func:`stage_arguments`). By hand, give the value itself.
 """
 
 from __future__ import annotations
 
+import os
+import re
 import signal
 import sys
 from pathlib import Path
 from typing import Optional
 
 import typer
+from typer.core import TyperGroup
 
 INTERRUPTED = 130   # the shell's code for a command ended by SIGINT (128 + 2)
 
@@ -46,7 +54,98 @@ class _App(typer.Typer):
             signal.signal(signal.SIGINT, previous)
 
 
+# The fields of each foreach / matrix stage's address (``<stage>@<key>``; a matrix joins its values with '-'),
+# in dvc.yaml's order. A method name never holds a '-' (socialnav.methods), so `<method>-<dataset>` splits at
+# the first one and `<method>-<seed>` at the last.
+STAGE_FIELDS = {
+    "dataset": ("dataset",),
+    "features": ("feature_set",),
+    "train": ("method", "seed"),
+    "select": ("method",),
+    "evaluate_learned": ("method", "dataset"),
+    "evaluate_baseline": ("method", "dataset"),
+    "record_scenes": ("dataset",),
+}
+_FIELD = re.compile(r"\{(dataset|feature_set|method|seed)\}")
+_STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record"}
+
+
+class StageAddressError(ValueError):
+    """$DVC_STAGE is missing, of another stage, or holds a value outside the name rule."""
+
+
+def stage_values(address: str) -> dict[str, str]:
+    """``{field: value}`` of a foreach / matrix stage's DVC address, every value checked (StageAddressError).
+
+    >>> stage_values("evaluate_learned@irl_risk-students001")
+    {'method': 'irl_risk', 'dataset': 'students001'}
+    """
+    from socialnav.config import MAX_SEED, check_name
+    from socialnav.errors import shown
+
+    stage, at, key = address.partition("@")
+    if not at or stage not in STAGE_FIELDS:
+        raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: not a stage of dvc.yaml with a key "
+                                f"(expected <stage>@<key>, stage one of {sorted(STAGE_FIELDS)})")
+    fields = STAGE_FIELDS[stage]
+    if len(fields) == 1:
+        parts = [key]
+    else:
+        head, dash, tail = key.rpartition("-") if fields[1] == "seed" else key.partition("-")
+        if not dash:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: expected {stage}@<{fields[0]}>-<{fields[1]}>")
+        parts = [head, tail]
+    values = dict(zip(fields, parts))
+    for name, value in values.items():
+        if name == "seed":
+            if not re.fullmatch(r"[0-9]{1,10}", value) or int(value) > MAX_SEED:
+                raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: seed {shown(value, 40)}: expected an "
+                                        f"integer 0..{MAX_SEED}")
+            continue
+        try:
+            check_name(value, name.replace("_", " "))
+        except ValueError as e:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: {e}") from None
+        if name == "method" and "-" in value:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: method {shown(value, 80)}: a method name "
+                                    "holds no '-'")
+    return values
+
+
+def stage_arguments(args: list[str], environ=os.environ) -> list[str]:
+    """``args`` with each placeholder ``{dataset}``, ``{feature_set}``, ``{method}``, ``{seed}`` replaced by the
+    value in ``$DVC_STAGE`` (:func:`stage_values`); unchanged when there is none. StageAddressError when a
+    placeholder has no checked value to take."""
+    wanted = {m.group(1) for a in args for m in _FIELD.finditer(a)}
+    if not wanted:
+        return args
+    address = environ.get("DVC_STAGE")
+    shown_fields = ", ".join("{" + w + "}" for w in sorted(wanted))
+    if not address:
+        raise StageAddressError(f"{shown_fields} in the arguments is filled in from $DVC_STAGE, which `dvc repro` "
+                                "and `socialnav repro` set; by hand, give the value itself")
+    values = stage_values(address)
+    missing = sorted(wanted - set(values))
+    if missing:
+        raise StageAddressError(f"$DVC_STAGE {address!r} has no {', '.join(missing)} for the arguments")
+    return [_FIELD.sub(lambda m: values[m.group(1)], a) for a in args]
+
+
+class _Group(TyperGroup):
+    """The command group: a stage command's placeholders are filled in from $DVC_STAGE before it parses them."""
+
+    def resolve_command(self, ctx, args):
+        name, cmd, rest = super().resolve_command(ctx, args)
+        if name in _STAGE_COMMANDS:
+            try:
+                rest = stage_arguments(rest)
+            except StageAddressError as e:
+                _fail(f"{name}: {e}")
+        return name, cmd, rest
+
+
 app = _App(
+    cls=_Group,
     help="socialnav: learn socially compliant navigation from UCY pedestrian demonstrations "
     "(deterministic MEDIRL with risk-based features). Each command is one pipeline stage.",
     no_args_is_help=True,
@@ -58,12 +157,21 @@ ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params.yam
 
 
 def _params(path: Path):
+    """The validated params file; each warning of the validation as one ``warning: ...`` line (no Python
+    warning header), a bad file as one ``error:`` line and exit 2."""
+    import warnings
+
     from socialnav.config import ConfigError, load_params
 
-    try:
-        return load_params(path)
-    except ConfigError as e:
-        _fail(str(e))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            loaded = load_params(path)
+        except ConfigError as e:
+            _fail(str(e))
+    for w in {str(w.message): w for w in caught}.values():
+        typer.secho(f"warning: {path}: {w.message}", fg=typer.colors.YELLOW, err=True)
+    return loaded
 
 
 def _fail(message: str) -> None:
@@ -199,7 +307,7 @@ def repro(
     params: Path = ParamsOpt,
 ) -> None:
     """Run the stale stages of dvc.yaml in dependency order on every core, each recorded in dvc.lock as it ends."""
-    from pipeline import repro as stage
+    from pipeline.tools import repro as stage
 
     _run(stage.run, _params(params), repo_dir=Path("."), targets=targets or None, workers=workers, dry=dry)
 
@@ -285,7 +393,7 @@ def view(
     params: Path = ParamsOpt,
 ) -> None:
     """Open one pedestrian's episodes (several methods overlaid, in the scene's crowd) in the Rerun viewer."""
-    from pipeline import view as stage
+    from pipeline.tools import view as stage
 
     code = _run(stage.run, _params(params), dataset=dataset, ped=ped, methods=method or None, seed=seed,
                 scene=scene, recordings=recordings, print_only=print_only, screenshot=screenshot, frame=frame)
@@ -315,7 +423,7 @@ def profile(
     params: Path = ParamsOpt,
 ) -> None:
     """Write a profile's values into params.yaml (comments kept, validated); `make repro PROFILE=...` runs it."""
-    from pipeline import profile as stage
+    from pipeline.tools import profile as stage
 
     _run(stage.run, profile=path, params_path=params)
 
@@ -328,7 +436,7 @@ def readme(
                                "summary"),
 ) -> None:
     """Copy the report's results table into README (between its results markers); `make repro` runs it."""
-    from pipeline import readme as stage
+    from pipeline.tools import readme as stage
 
     code = _run(stage.run, summary=summary, readme=readme_path, check=check)
     if code:
@@ -343,12 +451,12 @@ def bench(
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
     what: Optional[list[str]] = typer.Option(None, help="only these groups: env, svf, a2c, irl, eval, record, gym"),
     json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file "
-                                            "(stable keys: pipeline/bench.py)"),
+                                            "(stable keys: pipeline/tools/bench.py)"),
     against: Optional[Path] = typer.Option(None, help="an earlier --json file: print each figure's ratio to it"),
     params: Path = ParamsOpt,
 ) -> None:
     """Throughput of the hot paths: decisions/s, A2C and PPO updates, SVF pass, IRL iteration, evaluation, recording."""
-    from pipeline import bench as stage
+    from pipeline.tools import bench as stage
 
     _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out,
          against=against)
@@ -378,7 +486,7 @@ def ablate(
     params: Path = ParamsOpt,
 ) -> None:
     """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
-    from pipeline import ablate as stage
+    from pipeline.tools import ablate as stage
     from socialnav.config import ConfigError, read_yaml
 
     if variants is not None:
@@ -389,6 +497,13 @@ def ablate(
         if not isinstance(spec, dict) or not all(isinstance(v, list) for v in spec.values()):
             _fail(f"{variants}: expected a mapping variant -> list of 'section.key=value' overrides")
         spec = {str(k): [str(x) for x in v] for k, v in spec.items()}
+        from socialnav.config import check_name
+
+        for name in spec:       # a variant name is a word of the table: no tab or newline can make up rows
+            try:
+                check_name(name, "variant")
+            except ValueError as e:
+                _fail(f"{variants}: {e}")
         unknown = sorted(set(only or []) - set(spec))
         if unknown:
             _fail(f"--only {unknown}: not variants of {variants} (it has {list(spec)})")
@@ -396,11 +511,7 @@ def ablate(
     else:
         spec = {"base": list(set_ or [])}
     if table or plot is not None:
-        import pandas as pd
-
-        if not out.is_file():
-            _fail(f"{out}: no ablation results (run `socialnav ablate` first)")
-        rows = pd.read_csv(out, sep="\t")
+        rows = _run(stage.read_table, out)
         order = [v for v in spec if v in set(rows["variant"])] if variants else None
         if plot is not None:
             _run(stage.budget_figure, rows, order, dataset[0], plot)

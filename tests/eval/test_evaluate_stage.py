@@ -15,6 +15,7 @@ from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.eval.metrics import METRIC_COLUMNS, OUTCOMES, drift_columns
 from socialnav.eval.shared import SHARED_COLUMNS
+from socialnav.io import with_json_digest
 from socialnav.rl.networks import PolicyNet, RewardNet
 from tests.support import select_runs, write_trained_run
 
@@ -47,7 +48,7 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
     for s in params.eval.drift_segments:
         assert np.nan_to_num(ep[f"drift_{s}"]).max() == pytest.approx(0.0, abs=1e-6)
     on_disk = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    assert on_disk == json.loads(json.dumps(m))
+    assert on_disk == json.loads(json.dumps(with_json_digest(m)))       # with its content digest
     assert on_disk["seeds"] == [0] and on_disk["n_episodes"] == 12
     assert set(SHARED_COLUMNS) | {"ade", "fde"} <= set(on_disk["metrics"])
     g = on_disk["metrics"]["goal_reached"]
@@ -117,6 +118,16 @@ def test_input_errors(scenes_dir, tmp_path):
     with pytest.raises(InputError, match="scene file not found"):
         evaluate.run(params, "ground_truth", "students001", tmp_path / "empty", tmp_path / "o", progress=False)
     assert not (tmp_path / "o").exists()
+
+
+def test_a_recordings_path_that_is_a_file_fails_before_the_work(scenes_dir, tmp_path, monkeypatch):
+    rec = tmp_path / "rec.txt"
+    rec.write_text("mine")
+    monkeypatch.setattr(evaluate, "evaluate_method", lambda *a, **k: pytest.fail("the evaluation ran"))
+    with pytest.raises(InputError, match=r"rec.txt: exists and is not a folder; expected the recordings folder"):
+        evaluate.run(Params(**TINY), "ground_truth", "students001", scenes_dir, tmp_path / "o", recordings=rec,
+                     progress=False)
+    assert rec.read_text() == "mine"
 
 
 def test_selection_errors_name_the_seed_and_the_checkpoint(scenes_dir, tmp_path):

@@ -7,8 +7,8 @@ import json
 import pytest
 from typer.testing import CliRunner
 
-from pipeline.bench import STABLE_KEYS
 from pipeline.cli import app
+from pipeline.tools.bench import STABLE_KEYS
 
 
 def test_bench_env_prints_table_and_json(tmp_path, mirror, monkeypatch):
@@ -40,7 +40,7 @@ def test_bench_env_prints_table_and_json(tmp_path, mirror, monkeypatch):
 
 
 def test_bench_record_group_times_evaluation_with_and_without_recordings(tmp_path, mirror, monkeypatch):
-    from pipeline.bench import bench_record
+    from pipeline.tools.bench import bench_record
     from socialnav.config import Params
     from socialnav.data.vsp import load_vsp_scene
 
@@ -60,7 +60,7 @@ def test_bench_unknown_group():
 def test_bench_training_group_on_a_small_scene(tmp_path, group, monkeypatch):
     import numpy as np
 
-    from pipeline.bench import bench_training
+    from pipeline.tools.bench import bench_training
     from socialnav.config import Params
     from socialnav.data.synthetic import scene_from_tracks, straight_track
 
@@ -69,3 +69,21 @@ def test_bench_training_group_on_a_small_scene(tmp_path, group, monkeypatch):
     params = Params.model_validate({"rl": {"n_steps": 2}, "irl": {"rl_updates_per_iter": 1}})
     figures = bench_training(scene, params, a2c=True, irl=True)
     assert figures["a2c_update_s"] > 0 and figures["irl_iteration_s"] > 0
+
+
+@pytest.mark.parametrize("value, shown", [(0, "0"), ("fast", "'fast'"), (float("nan"), "nan"), (-3.0, "-3.0"),
+                                          (True, "True")])
+def test_against_figures_must_be_positive_numbers(tmp_path, value, shown):
+    from pipeline.tools.bench import _read_against
+    from socialnav.errors import InputError
+
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps({"decision_step_per_s": value, "svf_pass_s": 0.5, "irl_iteration_s": None}))
+    with pytest.raises(InputError, match=rf"expected each figure to be a positive number or null, got "
+                                         rf"decision_step_per_s {shown}$"):
+        _read_against(path)
+    path.write_text(json.dumps({"decision_step_per_s": 10.0, "record": {"ratio": value}}))
+    with pytest.raises(InputError, match=rf"got record.ratio {shown}$"):
+        _read_against(path)
+    path.write_text(json.dumps({"decision_step_per_s": 10.0, "svf_pass_s": None, "record": None}))
+    assert _read_against(path)["decision_step_per_s"] == 10.0

@@ -4,8 +4,8 @@ Each stage runs ``socialnav <command>``, which calls ``pipeline/<command>.py``. 
 can execute are that file plus the transitive closure of its ``import`` statements inside
 ``socialnav`` and ``pipeline`` — found statically, so imports inside functions (torch, rerun and
 the learned controller are imported lazily) count too. ``pipeline/cli.py`` is not a dep: it only
-parses arguments, and dvc.yaml passes every argument explicitly. Docstring-only ``__init__.py``
-files execute nothing and are skipped.
+parses arguments (and fills a stage's own key, from $DVC_STAGE, into dvc.yaml's placeholders).
+Docstring-only ``__init__.py`` files execute nothing and are skipped.
 """
 
 from __future__ import annotations
@@ -113,8 +113,9 @@ def test_lazy_imports_inside_functions_are_found():
 
 
 def test_stages_import_only_the_library():
-    # Stage modules share code through socialnav/, never through each other; only the CLI imports stages.
-    for path in sorted((ROOT / "pipeline").glob("*.py")):
+    # Stage modules (and the tools, pipeline/tools/) share code through socialnav/, never through each other;
+    # only the CLI imports them.
+    for path in sorted([*(ROOT / "pipeline").glob("*.py"), *(ROOT / "pipeline" / "tools").glob("*.py")]):
         if path.name in ("cli.py", "__init__.py"):
             continue
         others = sorted(n for n in _imports(path) if n.split(".")[0] == "pipeline")
