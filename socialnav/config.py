@@ -59,7 +59,7 @@ MAX_SEED = 2**32 - 1   # numpy's SeedSequence and torch.Generator both take it
 # no '..'. No shell metacharacter, space, slash or path step can reach `dvc repro` from params.yaml.
 NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
 NAME_RULE = ("1-64 letters, digits, '_', '.', '-', starting with a letter or digit, no '..' (it becomes a file "
-             "name and part of a dvc.yaml command)")
+             "name and a DVC stage's address)")
 # Bounds of the values that size memory or time (each Field says which it sizes).
 MAX_SEEDS = 64                 # train.seeds: one training stage per method and seed (DVC plans them all)
 MAX_HIDDEN = 4096              # rl.hidden, irl.reward_hidden: a 4096 x 4096 layer is 64 MB of float32
