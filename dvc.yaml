@@ -257,6 +257,9 @@ stages:
       - eval.bootstrap
       - eval.confidence
       - eval.max_peds
+      - eval.crowd
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
       - record
       - train.seeds
       - train.device
@@ -315,6 +318,9 @@ stages:
       - eval.bootstrap
       - eval.confidence
       - eval.max_peds
+      - eval.crowd
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
       - record
     outs:
       - data/eval/${item.method}/${item.dataset}/episodes.parquet

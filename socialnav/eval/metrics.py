@@ -17,7 +17,7 @@ import pandas as pd
 from socialnav.env.replay import Reason, contact_starts, wrap_angle
 from socialnav.eval.outcome import OUTCOMES, outcome
 from socialnav.eval.rollout import Drift
-from socialnav.eval.trace import EpisodeTrace
+from socialnav.eval.trace import EpisodeTrace, flat_states
 
 # OUTCOMES is re-exported: the values of the ``outcome`` column.
 __all__ = ["ID_COLUMNS", "METRIC_COLUMNS", "OUTCOMES", "add_drift", "drift_columns", "episode_metrics"]
@@ -34,15 +34,6 @@ def drift_columns(segments: list[int]) -> list[str]:
     return [f"drift_{s}" for s in segments] + [f"drift_acc_{s}" for s in segments]
 
 
-def _flat(traces: list[EpisodeTrace]) -> tuple[np.ndarray, np.ndarray]:
-    """Episode index per state ``[N]`` and, per state, whether it continues the previous one (same episode)."""
-    lengths = np.array([tr.n_steps + 1 for tr in traces], np.int64)
-    ep = np.repeat(np.arange(len(traces)), lengths)
-    cont = np.zeros(ep.size, bool)
-    cont[1:] = ep[1:] == ep[:-1]
-    return ep, cont
-
-
 def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, personal: float) -> pd.DataFrame:
     """One row per trace: the id columns and every column of :data:`METRIC_COLUMNS`.
 
@@ -54,7 +45,7 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, pers
     if not traces:
         return pd.DataFrame(columns=list(ID_COLUMNS + METRIC_COLUMNS))
     N = len(traces)
-    ep, cont = _flat(traces)
+    ep, cont = flat_states(traces)
     steps = np.array([tr.n_steps for tr in traces], np.int64)
     length = steps + 1
     heading = np.concatenate([tr.heading for tr in traces])

@@ -26,7 +26,7 @@ import pandas as pd
 
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, Reason, contact_starts
-from socialnav.eval.trace import EpisodeTrace
+from socialnav.eval.trace import EpisodeTrace, flat_states
 
 __all__ = ["BLAME_MIN_SPEED", "COL_II_DISTANCE", "SHARED_COLUMNS", "blame", "shared_metrics"]
 
@@ -34,15 +34,6 @@ SHARED_COLUMNS = ("collided_by_agent", "collided_by_pedestrian", "spl", "col_ii"
 BLAME_MIN_SPEED = 0.1     # m/s: an agent slower than this never causes a contact
 COL_II_DISTANCE = 0.2     # m: TrajNet++'s collision distance (2 × its person radius of 0.1 m), centre to centre
 _BLOCK_CELLS = 1 << 20    # (state, slot) cells per block of the TTC gather: < 100 MB of temporaries
-
-
-def _flat(traces: list[EpisodeTrace]) -> tuple[np.ndarray, np.ndarray]:
-    """Episode index per state ``[N]`` and whether each state continues the previous one (same episode)."""
-    lengths = np.array([tr.n_steps + 1 for tr in traces], np.int64)
-    ep = np.repeat(np.arange(len(traces)), lengths)
-    cont = np.zeros(ep.size, bool)
-    cont[1:] = ep[1:] == ep[:-1]
-    return ep, cont
 
 
 def _neighbours(scene: Scene, frame: np.ndarray, col: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -107,7 +98,7 @@ def shared_metrics(traces: list[EpisodeTrace], scene: Scene, env: EnvParams) -> 
         raise ValueError(f"shared_metrics: every trace must be of scene {scene.name!r}, "
                          f"got {sorted({tr.scene for tr in traces})}")
     N = len(traces)
-    ep, cont = _flat(traces)
+    ep, cont = flat_states(traces)
     pos = np.concatenate([tr.pos for tr in traces])
     heading = np.concatenate([tr.heading for tr in traces])
     speed = np.concatenate([tr.speed for tr in traces])

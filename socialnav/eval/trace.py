@@ -79,3 +79,12 @@ def _check_array(name: str, value: object, shape: tuple[int, ...] | None, kinds:
         raise ValueError(f"EpisodeTrace.{name}: expected shape {shape}, got {value.shape}")
     if value.dtype.kind not in kinds:
         raise ValueError(f"EpisodeTrace.{name}: expected {_KINDS[kinds]} values, got dtype {value.dtype}")
+
+
+def flat_states(traces: list[EpisodeTrace]) -> tuple[np.ndarray, np.ndarray]:
+    """Episode index per state ``[N]`` and, per state, whether it continues the previous one (same episode)."""
+    lengths = np.array([tr.n_steps + 1 for tr in traces], np.int64)
+    ep = np.repeat(np.arange(len(traces)), lengths)
+    cont = np.zeros(ep.size, bool)
+    cont[1:] = ep[1:] == ep[:-1]
+    return ep, cont

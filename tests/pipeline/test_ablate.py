@@ -55,7 +55,9 @@ def test_tiny_sweep_writes_rows_and_a_table(tmp_path, real_scene_factory):
     assert len(runs) == 2
     by = rows.set_index(["variant", "seed"])
     assert (by.loc["k10", "best_iteration"] <= 1).all() and (by.loc["k10_longer", "best_iteration"] <= 2).all()
-    assert by.loc["k10_longer", "train_s"].min() > by.loc["k10", "train_s"].max() > 0
+    assert (by["train_s"] > 0).all()
+    ckpts = {p.name for p in (tmp_path / "runs").glob("*/irl_risk/seeds/seed_*/checkpoints/iter_*.pt")}
+    assert ckpts == {"iter_0.pt", "iter_1.pt", "iter_2.pt"}        # k10_longer extended the shared runs to 2
     assert rows["reward_high_risk"].notna().any() or rows["reward_low_risk"].notna().all()
     table = markdown(rows, ["k10", "k5"])
     assert table.splitlines()[2].startswith("| k10 | irl_risk | 2 |")

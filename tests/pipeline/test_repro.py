@@ -120,6 +120,21 @@ def test_repro_runs_the_whole_pipeline_in_parallel_and_dvc_records_it(matrix_rep
     _same_run(root / "data/models/irl_risk/seeds/seed_1", root / "sequential")
 
 
+def _stage_pids(stage: str) -> list[int]:
+    """The processes running dvc.yaml's ``stage``: stage commands spell no name (their placeholders are filled in
+    from $DVC_STAGE), so they are found by that variable."""
+    ps = subprocess.run(["pgrep", "-f", "socialnav train"], capture_output=True, text=True)
+    pids = []
+    for p in ps.stdout.split():
+        try:
+            environ = Path(f"/proc/{p}/environ").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if f"DVC_STAGE={stage}".encode() in environ and int(p) != os.getpid():
+            pids.append(int(p))
+    return pids
+
+
 @pytest.mark.slow
 def test_a_killed_worker_is_retried_and_ends_as_an_uninterrupted_run(matrix_repo):
     root = matrix_repo
@@ -130,16 +145,20 @@ def test_a_killed_worker_is_retried_and_ends_as_an_uninterrupted_run(matrix_repo
     proc = subprocess.Popen(["socialnav", "repro", "train", "--workers", "2"], cwd=root, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
     target = root / "data/models/irl_risk/seeds/seed_0/checkpoints/iter_4.pt"
-    deadline = time.time() + 300
-    while not target.exists() and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.2)
-    assert target.exists(), "the run never reached iteration 4"
-    ps = subprocess.run(["pgrep", "-f", "socialnav train --method irl_risk --seed 0"], capture_output=True, text=True)
-    pids = [int(p) for p in ps.stdout.split() if int(p) != os.getpid()]
-    assert pids, "no worker process to kill"
-    for pid in pids:
-        os.kill(pid, signal.SIGKILL)
-    out, _ = proc.communicate(timeout=600)
+    try:
+        deadline = time.time() + 300
+        while not target.exists() and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+        assert target.exists(), "the run never reached iteration 4"
+        pids = _stage_pids("train@irl_risk-0")
+        assert pids, "no worker process to kill"
+        for pid in pids:
+            os.kill(pid, signal.SIGKILL)
+        out, _ = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:       # a failed check: leave no repro holding the repository's DVC lock
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
     assert proc.returncode == 0, out
     assert "train@irl_risk-0: exit code" in out and "retrying" in out and "train@irl_risk-0: done in" in out
     _run(["socialnav", "train", "--method", "irl_risk", "--seed", "0", "--scenes", "data/scenes", "--features",

@@ -137,7 +137,10 @@ def test_a2c_learns_to_walk_to_a_goal_ahead(walkers):
 
 def test_the_update_reuses_the_rollouts_hidden_layer_with_the_same_gradients():
     # replayed_hidden stands in for policy.shared(x) from the (z, h) the rollout computed batch by batch:
-    # the loss's gradients must equal those of recomputing the layer on the whole batch, bit for bit.
+    # the loss's gradients must equal those of recomputing the layer on the whole batch. In exact arithmetic they
+    # are the same numbers; in floats the two matrix products sum in another order, which is bit for bit the same
+    # on some CPU float paths (the native AVX-512 one) and not on others (the portable one, where MKL blocks a
+    # 64-row product differently from a 640-row one: issue 27). So: equal to float32 rounding of the sums.
     from socialnav.rl.networks import replayed_hidden
 
     gen = torch.Generator().manual_seed(3)
@@ -156,4 +159,4 @@ def test_the_update_reuses_the_rollouts_hidden_layer_with_the_same_gradients():
     z, h = (torch.cat([part[j] for part in parts]) for j in (0, 1))
     loss(*policy.heads(replayed_hidden(policy, z, h, x))).backward()
     for want, p in zip(expected, policy.parameters()):
-        assert torch.equal(want, p.grad)
+        torch.testing.assert_close(p.grad, want, rtol=1e-5, atol=1e-6 * want.abs().max().item())
