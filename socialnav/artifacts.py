@@ -53,6 +53,7 @@ from socialnav.io import (
     Staged,
     atomic_path,
     check_json_digest,
+    read_text,
     read_verified_zip,
     sha256_file,
     verify_digest,
@@ -86,16 +87,9 @@ METRIC_STATS = ("mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds", "
 def read_json(path: str | Path) -> dict:
     """A JSON object from ``path``; InputError naming the file if it is missing, unreadable or not an object."""
     path = Path(path)
+    text = read_text(path, "a JSON file", encoding="utf-8-sig")   # a BOM (a hand edit) is dropped
     try:
-        obj = json.loads(path.read_text(encoding="utf-8-sig"))   # a BOM (a hand edit) is dropped
-    except FileNotFoundError:
-        raise InputError(f"{path}: not found") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder; expected a JSON file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
-    except UnicodeDecodeError as e:
-        raise InputError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start}); expected a JSON file") from None
+        obj = json.loads(text)
     except (ValueError, RecursionError) as e:   # JSONDecodeError, an integer of > 4300 digits, deep nesting
         raise InputError(f"{path}: not valid JSON: {' '.join(str(e).split()) or type(e).__name__}") from None
     if not isinstance(obj, dict):

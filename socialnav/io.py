@@ -474,6 +474,46 @@ def describe_write_failure(exc: OSError, fallback: str | Path | None = None) -> 
     return f"{name or fallback or 'output'}: {os_reason(exc)}"
 
 
+def read_bytes(path: str | Path, what: str, *, missing: str = "not found", hint: str = "",
+               error: type[Exception] | None = None) -> bytes:
+    """A file's bytes, or ``error`` (InputError by default) naming the file: ``<path>: <missing>`` when there is
+    none, ``is a folder; expected <what>``, ``cannot read: <the system's reason>``; ``hint`` ends each message."""
+    from socialnav.errors import InputError
+
+    path, error = Path(path), error or InputError
+    tail = f"; {hint}" if hint else ""
+    try:
+        return path.read_bytes()
+    except FileNotFoundError:
+        raise error(f"{path}: {missing}{tail}") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a folder; expected {what}{tail}") from None
+    except OSError as e:
+        raise error(f"{path}: cannot read: {os_reason(e)}{tail}") from None
+
+
+def decode_text(data: bytes, path: str | Path, what: str, *, hint: str = "", error: type[Exception] | None = None,
+                encoding: str = "utf-8") -> str:
+    """``data`` read from ``path`` as text (``utf-8-sig`` drops a BOM), or ``error`` naming the file and the first
+    bad byte."""
+    from socialnav.errors import InputError
+
+    try:
+        return data.decode(encoding)
+    except UnicodeDecodeError as e:
+        tail = f"; {hint}" if hint else ""
+        raise (error or InputError)(f"{path}: not UTF-8 text ({e.reason} at byte {e.start}); expected {what}"
+                                    f"{tail}") from None
+
+
+def read_text(path: str | Path, what: str, *, missing: str = "not found", hint: str = "",
+              error: type[Exception] | None = None, encoding: str = "utf-8") -> str:
+    """A UTF-8 text file's content; every way it cannot be read is one ``error`` (InputError by default) naming
+    the file and ``what`` was expected (:func:`read_bytes`, :func:`decode_text`)."""
+    data = read_bytes(path, what, missing=missing, hint=hint, error=error)
+    return decode_text(data, path, what, hint=hint, error=error, encoding=encoding)
+
+
 def read_npz(path: str | Path, hint: str = "") -> dict[str, object]:
     """Every array of an ``.npz`` file (as :func:`write_npz` writes it), ``{name: np.ndarray}``; no pickles.
 

@@ -16,6 +16,7 @@ import yaml
 from pydantic import ValidationError
 
 from socialnav.errors import shown
+from socialnav.io import decode_text, read_bytes
 
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.config import Params
@@ -146,21 +147,11 @@ class _ParamsLoader(yaml.SafeLoader):
 def read_yaml(path: str | Path) -> object:
     """A YAML file's content (:class:`_ParamsLoader`'s rules); ConfigError naming the file otherwise."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: params file not found") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, expected a params file") from None
-    except OSError as e:
-        raise ConfigError(f"{path}: cannot read: {e.strerror or e}") from None
+    data = read_bytes(path, "a params file", missing="params file not found", error=ConfigError)
     if len(data) > MAX_PARAMS_BYTES:
         raise ConfigError(f"{path}: {len(data)} bytes, larger than {MAX_PARAMS_BYTES} (1 MiB); expected a params file "
                           "of a few kilobytes")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise ConfigError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+    text = decode_text(data, path, "a params file", error=ConfigError, encoding="utf-8-sig")
     return parse_yaml(text, str(path))
 
 

@@ -43,7 +43,7 @@ from socialnav.config import (
     validation_message,
 )
 from socialnav.errors import InputError
-from socialnav.io import atomic_path, end_with_parent, ignore_sigint, row_digest, sigint_blocked
+from socialnav.io import atomic_path, end_with_parent, ignore_sigint, read_text, row_digest, sigint_blocked
 
 COLUMNS = ("variant", "method", "seed", "dataset", "success", "collided", "goal_reached", "timeout",
            "orientation_change_deg", "best_iteration", "svf_diff", "train_goal_rate", "train_s", "reward_high_risk",
@@ -65,14 +65,7 @@ def read_table(path: Path) -> pd.DataFrame:
     """The ablation table at ``path`` (columns :data:`COLUMNS`) after checking the header and every row's digest;
     InputError naming the file and line otherwise."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no ablation results (run `socialnav ablate` first)") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text; expected an ablation table; {REBUILD}") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
+    text = read_text(path, "an ablation table", missing="no ablation results (run `socialnav ablate` first)")
     lines = text.split("\n")
     if lines[0] != HEADER:
         hint = " (written before rows carried a digest)" if lines[0] == "\t".join(COLUMNS) else ""

@@ -10,21 +10,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from socialnav.errors import InputError
-from socialnav.io import atomic_path
+from socialnav.io import atomic_path, read_text
 from socialnav.report.summary import BEGIN, END, replace_block
-
-
-def _read(path: Path, missing: str) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: not found{missing}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not UTF-8 text") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: is a folder; expected a text file") from None
-    except OSError as e:
-        raise InputError(f"{path}: cannot read: {e.strerror or e}") from None
 
 
 def replace_blocks(text: str, table: str, readme: Path, summary: Path) -> str:
@@ -53,8 +40,9 @@ def replace_blocks(text: str, table: str, readme: Path, summary: Path) -> str:
 def run(summary: Path, readme: Path, check: bool = False) -> int:
     """Replace every results block of README by ``summary`` (or, with ``check``, return 1 if any differs)."""
     summary, readme = Path(summary), Path(readme)
-    table = _read(summary, " (run the pipeline first: `make repro` or `socialnav report`)")
-    text = _read(readme, "")
+    table = read_text(summary, "the results table",
+                      missing="not found (run the pipeline first: `make repro` or `socialnav report`)")
+    text = read_text(readme, "a README")
     new = replace_blocks(text, table, readme, summary)
     if check:
         same = new == text

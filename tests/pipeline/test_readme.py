@@ -54,4 +54,7 @@ def test_a_file_that_is_not_utf8_is_one_error_line(tmp_path, which):
     args = _readme(tmp_path, f"{BEGIN}\nold\n{END}\n")
     (tmp_path / which).write_bytes(b"caf\xe9 \xff\xfe\n")
     res = CliRunner().invoke(app, args)
-    assert res.exit_code == 2 and res.output.strip() == f"error: {tmp_path / which}: not UTF-8 text", res.output
+    expected = "the results table" if which == "summary.md" else "a README"
+    assert res.exit_code == 2, res.output
+    assert res.output.strip() == (f"error: {tmp_path / which}: not UTF-8 text (invalid continuation byte at byte 3); "
+                                  f"expected {expected}"), res.output
