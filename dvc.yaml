@@ -166,6 +166,7 @@ stages:
       - train.max_peds
       - train.device
       - train.num_threads   # torch threads: another number gives other checkpoint bytes (reductions in another order)
+      - train.demonstrations
     outs:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true   # an interrupted run resumes from its last checkpoint

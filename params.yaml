@@ -144,6 +144,7 @@ train:
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
+  demonstrations: all        # all | no_contact (without the pedestrians whose own motion touches another disc)
   select_by: svf_diff        # checkpoint kept per seed of irl_*, rl_risk: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate); bc_*: lowest held-out loss, gail_*/airl_*: goal_rate (their own rules)
 
 baselines:

@@ -40,6 +40,7 @@ from socialnav.run_identity import TRAIN_RUN_KEYS as TRAIN_RUN_KEYS
 from socialnav.run_identity import iterations_of as iterations_of
 from socialnav.run_identity import params_hash as params_hash
 from socialnav.run_identity import run_fingerprint as run_fingerprint
+from socialnav.run_identity import train_run_keys as train_run_keys
 from socialnav.run_identity import trainer_of as trainer_of
 from socialnav.run_identity import trainer_section as trainer_section
 
@@ -489,6 +490,10 @@ class TrainConfig(Section):
     device: Literal["cpu", "cuda"] = "cpu"
     num_threads: int = Field(1, ge=1, le=1024, description="torch threads per process, 1 .. 1024 (part of the run "
                              "fingerprint: another number gives other checkpoint bytes)")
+    demonstrations: Literal["all", "no_contact"] = Field(
+        "all", description="the demonstrations every learned method trains on: all, or no_contact (without the "
+        "pedestrians whose own motion touches another disc, the ground truth's collisions; their episodes leave the "
+        "agent's training set too)")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed of irl_* and rl_risk: smallest SVF difference (paper Sec. "
         "V-B) or highest training goal rate of the greedy SVF rollout (ties: smaller SVF difference); bc_*, gail_* "

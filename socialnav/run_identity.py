@@ -21,7 +21,10 @@ if TYPE_CHECKING:  # pragma: no cover
 # The version of what a run folder holds (checkpoint keys, history columns): part of the fingerprint, so a run of
 # an older layout is started afresh rather than resumed (2: the solver's losses are solver_*, not a2c_*).
 RUN_LAYOUT = 2
-TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads")   # the train.* keys that change a run's results
+TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads", "demonstrations")   # the train.* keys of a run
+# Keys added after runs were pinned, with the value that means what runs did before them: a run's identity holds
+# one only when it differs, so the runs of earlier commits keep their fingerprints (and their run.json bytes).
+TRAIN_RUN_KEY_DEFAULTS = {"demonstrations": "all"}
 
 
 def trainer_of(method: str) -> TrainerSpec:
@@ -56,14 +59,24 @@ def run_fingerprint(params: Params, method: str, seed: int) -> str:
         "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
         section: getattr(params, section).model_dump(mode="json", exclude={budget}),
         "rl": params.rl.model_dump(mode="json"),
-        "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
+        "train": train_run_keys(params),
     }
     if floatpath.mode() != "portable":   # another CPU float path gives other bytes: never resume across them
         used["float_path"] = floatpath.mode()
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def train_run_keys(params: Params) -> dict:
+    """The ``train.*`` values that change a run's results (:data:`TRAIN_RUN_KEYS`), those of
+    :data:`TRAIN_RUN_KEY_DEFAULTS` only when they differ from it."""
+    keys = params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS))
+    return {k: v for k, v in keys.items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
+
+
 def params_hash(params: Params) -> str:
-    """A short stable hash of the resolved parameters (for reports)."""
-    blob = json.dumps(params.model_dump(mode="json", by_alias=True), sort_keys=True).encode()
+    """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS` at its
+    default is left out, so the hash of a run of earlier commits stays what it was."""
+    values = params.model_dump(mode="json", by_alias=True)
+    values["train"] = {k: v for k, v in values["train"].items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
+    blob = json.dumps(values, sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:12]

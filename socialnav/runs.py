@@ -20,6 +20,7 @@ no trainer.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,9 +29,9 @@ import numpy as np
 import torch
 
 from socialnav.artifacts import FeaturesFolder, RunFolder, RunSummary, ScenesFolder
-from socialnav.config import TRAIN_RUN_KEYS, Params, Section, run_fingerprint
+from socialnav.config import Params, Section, run_fingerprint, train_run_keys
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, decision_horizons, horizons
+from socialnav.env.replay import EnvParams, decision_horizons, ground_truth_contacts, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.irl.expert import ExpertData, load_expert, training_set
@@ -126,7 +127,23 @@ def load_training_data(params: Params, method: str | RunSpec, scenes: Path, feat
                              "env.control_every (stale features? rerun `socialnav features`)")
         parts.append(scene)
         experts.append(expert)
-    return training_set(parts, experts, params.env.horizon_factor)
+    scene, expert = training_set(parts, experts, params.env.horizon_factor)
+    if cfg.demonstrations == "no_contact":
+        expert = without_contacts(scene, expert, EnvParams.from_config(params.env, scene.fps))
+    return scene, expert
+
+
+def without_contacts(scene: Scene, expert: ExpertData, env: EnvParams) -> ExpertData:
+    """The demonstrations whose own motion touches no other disc (``train.demonstrations: no_contact``; the
+    ground truth's collisions, :func:`~socialnav.env.replay.ground_truth_contacts`); says on stderr how many it
+    kept. InputError when none is left."""
+    touched = ground_truth_contacts(scene, expert.cols, env)
+    if touched.all():
+        raise InputError(f"train.demonstrations: no_contact leaves no demonstration of {scene.name} (all "
+                         f"{touched.size} touch another disc); use all")
+    print(f"train.demonstrations no_contact: {int((~touched).sum())} of {touched.size} demonstrations of "
+          f"{scene.name} kept ({int(touched.sum())} touch another disc)", file=sys.stderr)
+    return expert.only(~touched)
 
 
 def build_trainer(params: Params, method: str | RunSpec, scene: Scene, expert: ExpertData,
@@ -166,7 +183,7 @@ def train_run(params: Params, method: str | RunSpec, seed: int | None, trainer: 
         params={
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
             section: spec.section.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
-            "train": params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS)),
+            "train": train_run_keys(params),
         },
         fingerprint=fp,
     )

@@ -559,6 +559,25 @@ def step_ground_truth_decision(scene: Scene, s: EnvState, params: EnvParams,
                     terminate_on_collision=False, events=events)
 
 
+def ground_truth_contacts(scene: Scene, cols: np.ndarray, params: EnvParams) -> np.ndarray:
+    """``[B]`` bool: pedestrian ``cols[b]``'s own motion, replayed as the agent among the others, touches another
+    disc (centre distance below ``agent_radius + ped_radius``) at some frame of its episode: the ground_truth
+    baseline's ``collided`` of the same episode. All episodes run in lock-step, finished ones dropped."""
+    state, _ = reset(scene, cols, params)
+    touched = np.zeros(state.batch, bool)
+    alive = np.arange(state.batch)
+    while True:
+        finished = state.done
+        touched[alive] = state.ever_collided
+        if finished.all():
+            return touched
+        if finished.any():
+            keep = np.flatnonzero(~finished)
+            state, _ = take(scene, state, keep)
+            alive = alive[keep]
+        state, _ = step_ground_truth_decision(scene, state, params)
+
+
 def action_for_motion(s: EnvState, heading: np.ndarray, speed: np.ndarray, params: EnvParams) -> np.ndarray:
     """The action whose next heading and speed come closest to the wanted ones (``[B]`` int64).
 
@@ -580,5 +599,5 @@ __all__ = [
     "EnvParams", "EnvState", "Observation", "Reason", "reset", "step", "step_ground_truth", "neighbours",
     "horizons", "make_observation", "take", "wrap_angle", "in_contact", "contact_starts", "check_actions",
     "action_for_motion", "ground_truth_motion", "step_decision", "step_ground_truth_decision", "decision_horizons",
-    "decisions_taken", "HeldMotion", "HeldEvents", "DECIDE_ON", "held_motion",
+    "decisions_taken", "ground_truth_contacts", "HeldMotion", "HeldEvents", "DECIDE_ON", "held_motion",
 ]

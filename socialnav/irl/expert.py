@@ -77,6 +77,24 @@ class ExpertData:
                           cols=self.cols[:n], trajectories=sub, svf=sub.svf(), scene_sha256=self.scene_sha256)
 
 
+    def only(self, keep: np.ndarray) -> ExpertData:
+        """The pedestrians where ``keep [P]`` (bool) is set, in their order, with their SVF renormalised by their own
+        Σ H_p (``train.demonstrations: no_contact``)."""
+        keep = np.asarray(keep, bool)
+        tr = self.trajectories
+        if keep.shape != tr.horizon.shape:
+            raise ValueError(f"ExpertData.only: expected one flag per pedestrian {tr.horizon.shape}, got {keep.shape}")
+        rows = keep[tr.episode]
+        new_index = np.cumsum(keep) - 1
+        offsets = np.concatenate([[0], np.cumsum(np.diff(tr.offsets)[keep])]).astype(tr.offsets.dtype)
+        sub = StateTrajectories(states=tr.states[rows], weights=tr.weights[rows], episode=new_index[tr.episode[rows]],
+                                t=tr.t[rows], offsets=offsets,
+                                horizon=tr.horizon[keep], reason=tr.reason[keep], steps=tr.steps[keep],
+                                actions=None if tr.actions is None else tr.actions[rows])
+        return ExpertData(scene=self.scene, feature_set=self.feature_set, dim=self.dim, ped_ids=self.ped_ids[keep],
+                          cols=self.cols[keep], trajectories=sub, svf=sub.svf(), scene_sha256=self.scene_sha256)
+
+
 def pool(experts: list[ExpertData], scene: str, col_offsets: np.ndarray, id_offsets: np.ndarray) -> ExpertData:
     """The demonstrations of several scenes as those of their pooled scene (``Scene.concat``'s offsets).
 
