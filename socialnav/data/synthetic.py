@@ -49,3 +49,28 @@ def straight_track(start: Sequence[float], velocity: Sequence[float], n_frames: 
     """``[n_frames, 2]`` positions of constant-velocity motion (m, m/s)."""
     t = np.arange(n_frames)[:, None] / fps
     return np.asarray(start, np.float64)[None, :] + t * np.asarray(velocity, np.float64)[None, :]
+
+
+def head_on_pairs(angles: Sequence[float], *, sidestep: float, speed: float = 1.2, half: float = 3.6,
+                  centre: Sequence[float] = (6.0, 6.0), gap: int = 400, fps: float = FPS) -> Scene:
+    """Pairs of pedestrians meeting head-on, one pair at a time (``gap`` frames apart, never two on screen).
+
+    In pair j (direction ``angles[j]``, radians) pedestrian 2j walks 2·``half`` m from ``centre − half·u`` to
+    ``centre + half·u`` at ``speed`` (m/s) while pedestrian 2j + 1 walks the same line the other way, so the two
+    meet at ``centre`` halfway. With ``sidestep`` s ≠ 0 the first steps aside and back: its offset to the right of
+    its line is s·sin²(π·w), w rising from 0 to 1 over the 4 s around the meeting, so the two pass s apart; with 0
+    it walks straight through the other (the demonstrations of ``tests/irl/test_known_answer_avoidance.py``).
+    """
+    n_frames = int(round(2 * half / speed * fps)) + 1
+    t = np.arange(n_frames) / fps
+    w = np.clip((t - (half / speed - 2.0)) / 4.0, 0.0, 1.0)
+    right = -sidestep * np.sin(np.pi * w) ** 2                # offset along the left normal: negative is right
+    c = np.asarray(centre, np.float64)
+    tracks = []
+    for a in angles:                                          # construction only, not a hot path
+        u = np.array([np.cos(a), np.sin(a)])
+        n = np.array([-u[1], u[0]])
+        tracks.append(c + (speed * t - half)[:, None] * u + right[:, None] * n)
+        tracks.append(c + (half - speed * t)[:, None] * u)
+    starts = [gap * (j // 2) for j in range(len(tracks))]
+    return scene_from_tracks(tracks, starts, name="head_on", fps=fps)
