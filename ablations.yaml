@@ -237,3 +237,16 @@ events_steps_100x6_lr005:
   - irl.iterations=100
   - irl.rl_updates_per_iter=6
   - irl.reward_lr=0.005
+
+# Issue 31, on today's defaults (100 x 6, reward lr 0.005, any_change): the demonstrations without the ground
+# truth's own contacts, and the checkpoint kept by the training goal rate (which the known answer for avoidance
+# needs). `defaults_100x6` (params.yaml as it is) and `select_goal_rate_100x6` share their runs, as do the two
+# no_contact variants.
+defaults_100x6: []
+select_goal_rate_100x6:
+  - train.select_by=goal_rate
+no_contact:
+  - train.demonstrations=no_contact
+no_contact_goal_rate:
+  - train.demonstrations=no_contact
+  - train.select_by=goal_rate

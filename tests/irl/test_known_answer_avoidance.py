@@ -67,14 +67,22 @@ def _train(sidestep: float, seed: int):
         rows.append(m.run_iteration())
         kept[m.iteration] = ({k: v.clone() for k, v in m.policy.state_dict().items()},
                              {k: v.clone() for k, v in m.reward_net.state_dict().items()})
-    best = best_row(rows, "goal_rate")
-    m.policy.load_state_dict(kept[best["iteration"]][0])
-    m.reward_net.load_state_dict(kept[best["iteration"]][1])
     held = head_on_pairs(ANGLES + np.pi / N, sidestep=sidestep, speed=1.1)
-    outcome = greedy_rollout(held, np.arange(0, 2 * N, 2), ENV, FS, m.policy).reason   # ends at a contact
-    with torch.no_grad():
-        reward = m.reward_net(torch.from_numpy(_probe()).float()).squeeze(-1).numpy()
-    return scene, cols, expert, rows, best, outcome, reward
+    found = {}
+    for rule in ("svf_diff", "goal_rate"):    # the paper's rule, then the one this test keeps (it prints both: -s)
+        best = best_row(rows, rule)
+        m.policy.load_state_dict(kept[best["iteration"]][0])
+        m.reward_net.load_state_dict(kept[best["iteration"]][1])
+        outcome = greedy_rollout(held, np.arange(0, 2 * N, 2), ENV, FS, m.policy).reason   # ends at a contact
+        with torch.no_grad():
+            reward = m.reward_net(torch.from_numpy(_probe()).float()).squeeze(-1).numpy()
+        found[rule] = best, outcome, reward
+        print(f"sidestep {sidestep} seed {seed} by {rule}: iteration {best['iteration']}, training goal "
+              f"{best['goal_rate']:.2f}; held out: goal {np.mean(outcome == Reason.GOAL):.2f}, contact "
+              f"{np.mean(outcome == Reason.COLLISION):.2f}, timeout {np.mean(outcome == Reason.TIMEOUT):.2f}; reward "
+              f"free {reward[0]:+.4f}, high risk ahead {reward[1]:+.4f} (inner) {reward[2]:+.4f} (outer); "
+              f"iterations reaching every training goal: {sum(r['goal_rate'] >= 0.9 for r in rows)}")
+    return scene, cols, expert, rows, *found["goal_rate"]
 
 
 def test_the_demonstrations_are_what_the_test_says():
