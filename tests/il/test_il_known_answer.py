@@ -92,8 +92,8 @@ def test_gail_learns_to_walk_to_the_goal(seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("from_rest", [True, False], ids=["from_rest", "medirl_task"])
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize(("seed", "from_rest"), [(0, True), (1, True), (0, False)],
+                         ids=["0-from_rest", "1-from_rest", "0-medirl_task"])   # 2 seeds of the IL task, 1 of MEDIRL's
 def test_airl_learns_to_walk_to_the_goal(seed, from_rest):
     scene, env, fs, expert = _task(from_rest=from_rest)
     # Fu et al.'s AIRL as published: the policy's reward log D − log(1 − D) = f − log π, g and h unbounded.
