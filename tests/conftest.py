@@ -25,6 +25,19 @@ os.environ["DVC_NO_ANALYTICS"] = "1"
 
 REPO = Path(__file__).resolve().parents[1]
 
+# The longest test files (minutes each: whole tiny DAGs, known-answer training runs), collected first so that
+# `pytest -n 2 --dist loadfile` hands them out before the short ones and no worker is left with one at the end.
+LONGEST_FIRST = ("pipeline/test_dvc_e2e.py", "pipeline/test_repro.py", "il/test_il_known_answer.py",
+                 "irl/test_known_answer_avoidance.py", "irl/test_known_answer.py", "pipeline/test_ablate.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item) -> int:
+        path = Path(str(item.fspath)).resolve().relative_to(REPO / "tests").as_posix()
+        return LONGEST_FIRST.index(path) if path in LONGEST_FIRST else len(LONGEST_FIRST)
+
+    items.sort(key=rank)     # stable: the order within a file, and among the other files, is kept
+
 
 def mirror_dir() -> Path | None:
     env = os.environ.get("SOCIALNAV_DATA_MIRROR")
