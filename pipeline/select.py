@@ -17,15 +17,16 @@ from __future__ import annotations
 from pathlib import Path
 
 from socialnav.artifacts import Selection, run_folder
-from socialnav.config import LEARNED_METHODS, Params
+from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.irl.selection import rule, select
+from socialnav.methods import LEARNED, is_learned
 
 
 def run(params: Params, method: str, runs: Path, out: Path) -> Selection:
     train = params.train
-    if method not in LEARNED_METHODS:
-        raise InputError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
+    if not is_learned(method):          # the registry as it is now (socialnav.methods.LEARNED)
+        raise InputError(f"unknown learned method {method!r}; expected one of {list(LEARNED)}")
     by = rule(method, train.select_by)
     selection = select(method, {k: run_folder(runs, k) for k in train.seeds}, by)
     selection.write(out)

@@ -78,7 +78,6 @@ MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory:
 MAX_ROLLOUTS = 100             # gail, airl.agent_rollouts: each a lock-step rollout of every training pedestrian
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
-LEARNED_METHODS = tuple(LEARNED)
 BASELINE_METHODS = tuple(BASELINES)
 METHODS = KNOWN   # the registry's named methods (scheduled baselines <controller>_k<N> come on top)
 
@@ -86,7 +85,7 @@ METHODS = KNOWN   # the registry's named methods (scheduled baselines <controlle
 def feature_set_of(method: str) -> str:
     """The feature set a learned method reads (``socialnav.methods``); ValueError otherwise."""
     if not is_learned(method):
-        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED_METHODS)}")
+        raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED)}")
     return method_spec(method).feature_set
 
 

@@ -251,5 +251,5 @@ def method_colour(name: str) -> Colour:
 def method_order(name: str) -> tuple[int, int]:
     """Sort key: registry order, a scheduled baseline right after its controller."""
     spec = method_spec(name)
-    base = spec.controller if spec.decide_every else name
-    return KNOWN.index(base), spec.decide_every or 0
+    base = (spec.controller or name) if spec.decide_every else name
+    return [*LEARNED, *BASELINES].index(base), spec.decide_every or 0    # the registry as it is now

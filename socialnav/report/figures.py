@@ -16,7 +16,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from socialnav.config import LEARNED_METHODS
+from socialnav.methods import is_learned
 from socialnav.report.results import Stat
 
 LEARNED_COLOR = "#1f77b4"
@@ -35,7 +35,7 @@ def method_color(method: str) -> str:
         return RISK_COLOR
     if method == "ground_truth":
         return REFERENCE_COLOR
-    return LEARNED_COLOR if method in LEARNED_METHODS else BASELINE_COLOR
+    return LEARNED_COLOR if is_learned(method) else BASELINE_COLOR
 
 
 def _new_figure(width: float, height: float) -> Figure:
