@@ -307,8 +307,9 @@ class EnvConfig(Section):
 class FeaturesConfig(Section):
     """Feature extraction (docs/method.md §3). Radii in metres, speeds in m/s."""
 
-    sets: FeatureSetNames = Field(default_factory=lambda: list(FEATURE_SETS), min_length=1,
-                            description="feature sets to precompute")
+    sets: FeatureSetNames = Field(default_factory=lambda: [f for f in FEATURE_SETS if f != "risk_ttc"], min_length=1,
+                            description="feature sets to precompute (every one but risk_ttc, which no default "
+                            "method reads)")
     scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03"],
         min_length=1, max_length=MAX_LIST,

@@ -25,7 +25,7 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
-FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc")
+FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc", "risk_ttc")
 CONTROLLERS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
 # The velocity controllers (they act through the action adapter), which can also decide on a schedule.
 SCHEDULABLE = ("potential_field", "social_force", "orca", "straight_to_goal")
@@ -188,6 +188,7 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
     _learned("irl_sam_gc", "sam_gc", "medirl", (120, 230, 230, 255), "learned reward"),
     _learned("irl_vasquez_f1_gc", "vasquez_f1_gc", "medirl", (200, 160, 255, 255), "learned reward"),
     _learned("irl_vasquez_f3_gc", "vasquez_f3_gc", "medirl", (255, 170, 90, 255), "learned reward"),
+    _learned("irl_risk_ttc", "risk_ttc", "medirl", (120, 255, 160, 255), "learned reward"),   # beyond the paper
     _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward"),
     _learned("bc_risk", "risk", "bc", (140, 220, 110, 255), "imitation", "bc_val_loss"),
     _learned("bc_risk_ext", "risk_ext", "bc", (100, 170, 255, 255), "imitation", "bc_val_loss"),

@@ -162,6 +162,36 @@ def risk_bins(pairs: Pairs, cfg: FeaturesConfig) -> tuple[np.ndarray, np.ndarray
     return binned_count(pairs, bins, high, 16) > 0, binned_count(pairs, bins, ~low, 16) > 0
 
 
+TTC_RADIUS = 4.0                                   # m: pedestrians the time-to-collision block looks at
+TTC_EDGES = np.array([1.0, 2.0, 4.0])              # s: [0, 1), [1, 2), [2, 4), none within 4 s (or no course)
+
+
+def time_to_contact(pairs: Pairs, contact: float) -> np.ndarray:
+    """``[M]`` seconds until each pair's centres come within ``contact`` (m) at their current velocities: 0 when
+    they already are, ``inf`` when they never do (moving apart, passing wide, or no relative motion).
+
+    With p the pedestrian's position and w its velocity relative to the agent's, |p + w·t| = contact at
+    t = (−p·w − √((p·w)² − |w|²(|p|² − contact²))) / |w|², the first root, when p·w < 0 and the root is real.
+    """
+    px, py, wx, wy = (a.astype(np.float64) for a in (pairs.lx, pairs.ly, pairs.rvx, pairs.vy))
+    a = wx * wx + wy * wy
+    b = px * wx + py * wy
+    c = px * px + py * py - contact * contact
+    disc = b * b - a * c
+    closing = (b < 0) & (disc >= 0) & (a > 0)
+    t = np.where(closing, (-b - np.sqrt(np.maximum(disc, 0.0))) / np.where(a > 0, a, 1.0), np.inf)
+    return np.where(c <= 0, 0.0, t)
+
+
+def ttc_block(pairs: Pairs, contact: float) -> np.ndarray:
+    """Time to collision (beyond the paper, ``risk_ttc``): ``[B, 16]``, 4 sectors of 90° (ahead, left, behind,
+    right) × a one-hot of the smallest time to contact among their pedestrians (:func:`time_to_contact`) in
+    :data:`TTC_EDGES`' bins, the last one also for an empty sector."""
+    smallest = np.full((pairs.B, 4), np.inf)
+    np.minimum.at(smallest, (pairs.b, sector(pairs.theta, 4)), time_to_contact(pairs, contact))
+    return one_hot(np.searchsorted(TTC_EDGES, smallest, side="right"), 4).reshape(pairs.B, 16)
+
+
 def speed_block(obs: Observation, v_max: float) -> np.ndarray:
     """Own speed one-hot, 6 bins of v_max/6: ``[B, 6]``."""
     idx = np.minimum(np.floor(obs.speed / (v_max / 6) + 1e-9).astype(np.int64), 5)
@@ -294,6 +324,14 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
         return np.concatenate([goal_block(obs), risk_block(ring, cfg), speed_block(obs, params.v_max),
                                intimate_block(pairs, cfg.intimate)], axis=1)
 
+    contact = params.agent_radius + params.ped_radius
+    r_ttc = max(cfg.r2, TTC_RADIUS)
+
+    def risk_ttc(obs: Observation) -> np.ndarray:
+        pairs = Pairs.of(obs, r_ttc)
+        ring = _subset(pairs, pairs.dist <= r2)
+        return np.concatenate([goal_block(obs), risk_block(ring, cfg), ttc_block(pairs, contact)], axis=1)
+
     def sam_gc(obs: Observation) -> np.ndarray:
         return np.concatenate([sam_block(Pairs.of(obs, r2), cfg), goal_block(obs)], axis=1)
 
@@ -306,6 +344,7 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
     table = {
         "risk": (risk, GOAL_BLOCKS + (("risk", 48),)),
         "risk_ext": (risk_ext, GOAL_BLOCKS + (("risk", 48), ("own_speed", 6), ("intimate", 8))),
+        "risk_ttc": (risk_ttc, GOAL_BLOCKS + (("risk", 48), ("ttc", 16))),
         "sam_gc": (sam_gc, (("sam_sectors", 70), ("sam_total", 1)) + GOAL_BLOCKS),
         "vasquez_f1_gc": (vasquez_f1_gc, (("density", 3), ("direction_speed", 9)) + GOAL_BLOCKS),
         "vasquez_f3_gc": (vasquez_f3_gc, (("force_counts", 3),) + GOAL_BLOCKS),

@@ -37,7 +37,7 @@ def risk_bins(obs) -> np.ndarray:
 
 
 def test_dims_and_dtype():
-    dims = {"risk": 66, "risk_ext": 80, "sam_gc": 89, "vasquez_f1_gc": 30, "vasquez_f3_gc": 21}
+    dims = {"risk": 66, "risk_ext": 80, "sam_gc": 89, "vasquez_f1_gc": 30, "vasquez_f3_gc": 21, "risk_ttc": 82}
     o = obs_of(peds=[((0.5, 0.1), (-1.0, 0.0))])
     for name in FEATURE_SETS:
         fs = make_feature_set(name, CFG, P)
@@ -187,6 +187,33 @@ def test_risk_ext_speed_and_intimate():
     f = fs(obs_of(speed=0.95, peds=[((0.0, -0.3), (0.0, 0.0))]))[0]
     assert f[66 + 3] == 1                               # 0.95 m/s / 0.3 -> bin 3
     assert f[72 + 6] == 1 and f[72:80].sum() == 1      # right-hand sector
+
+
+def _ttc(obs) -> np.ndarray:
+    """[4] bin (0: < 1 s, 1: 1-2 s, 2: 2-4 s, 3: none) of each 90° sector (ahead, left, behind, right)."""
+    block = make_feature_set("risk_ttc", CFG, P)(obs)[0, 66:].reshape(4, 4)
+    assert (block.sum(axis=1) == 1).all()
+    return block.argmax(axis=1)
+
+
+def test_risk_ttc_times_to_contact_by_hand():
+    # Contact at a centre distance of 0.24 m (two 0.12 m discs).
+    # A walker 2 m ahead coming at the standing agent at 1 m/s: (2 - 0.24) / 1 = 1.76 s, ahead.
+    assert _ttc(obs_of(peds=[((2.0, 0.0), (-1.0, 0.0))])).tolist() == [1, 3, 3, 3]
+    # The agent walks at 1.5 m/s at a standing one 3.5 m ahead: 3.26 / 1.5 = 2.17 s; the risk block (1.35 m) sees
+    # nothing, the TTC block (4 m) does.
+    o = obs_of(speed=1.5, peds=[((3.5, 0.0), (0.0, 0.0))])
+    assert _ttc(o).tolist() == [2, 3, 3, 3] and (risk_bins(o) == LOW).all()
+    # One 1 m to the left, crossing towards the agent's path at 2 m/s, passes 0 m away in 0.5 s: contact after
+    # (1 - 0.24) / 2 = 0.38 s.
+    assert _ttc(obs_of(peds=[((0.0, 1.0), (0.0, -2.0))])).tolist() == [3, 0, 3, 3]
+    # Overlapping already: 0 s; behind and walking away: none; passing 0.5 m wide: none.
+    assert _ttc(obs_of(peds=[((-0.1, -0.1), (0.0, 0.0))])).tolist()[2:] in ([0, 3], [3, 0])
+    assert _ttc(obs_of(peds=[((-1.0, 0.0), (-1.0, 0.0))])).tolist() == [3, 3, 3, 3]
+    assert _ttc(obs_of(peds=[((2.0, 0.5), (-1.0, 0.0))])).tolist() == [3, 3, 3, 3]
+    # The smallest time of a sector counts; 4.2 m away is not looked at.
+    two = obs_of(peds=[((3.0, 0.0), (-1.0, 0.0)), ((1.0, 0.0), (-1.0, 0.0)), ((4.2, 0.0), (-9.0, 0.0))])
+    assert _ttc(two).tolist() == [0, 3, 3, 3]
 
 
 def test_sam_counts_and_classes():
