@@ -127,8 +127,15 @@ def load_training_data(params: Params, method: str | RunSpec, scenes: Path, feat
                              "env.control_every (stale features? rerun `socialnav features`)")
         parts.append(scene)
         experts.append(expert)
-    scene, expert = training_set(parts, experts, params.env.horizon_factor)
-    if cfg.demonstrations == "no_contact":
+    return chosen_demonstrations(params, parts, experts)
+
+
+def chosen_demonstrations(params: Params, scenes: list[Scene], experts: list[ExpertData]) -> tuple[Scene, ExpertData]:
+    """The training scene (``scenes`` pooled) and the demonstrations ``train.demonstrations`` chooses among
+    ``experts`` (one per scene): all, or :func:`without_contacts`. The `train` stage and ``socialnav ablate`` both
+    come through here."""
+    scene, expert = training_set(scenes, experts, params.env.horizon_factor)
+    if params.train.demonstrations == "no_contact":
         expert = without_contacts(scene, expert, EnvParams.from_config(params.env, scene.fps))
     return scene, expert
 

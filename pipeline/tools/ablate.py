@@ -144,10 +144,10 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
 
     from socialnav.artifacts import MethodModels, ScenesFolder, TrainTimings
     from socialnav.eval.evaluate import evaluate_method
-    from socialnav.irl.expert import expert_demonstrations, training_set
+    from socialnav.irl.expert import expert_demonstrations
     from socialnav.irl.selection import best_row, rule
     from socialnav.methods import method_spec
-    from socialnav.runs import build_trainer, feature_set_name, train_run
+    from socialnav.runs import build_trainer, chosen_demonstrations, feature_set_name, train_run
 
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))
@@ -158,7 +158,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     parts = [folder.load(name) for name in params.train.scenes]
     experts = [expert_demonstrations(part, fs_name, params.env, params.features).first(params.train.max_peds)
                for part in parts]
-    scene, expert = training_set(parts, experts, params.env.horizon_factor)
+    scene, expert = chosen_demonstrations(params, parts, experts)      # train.demonstrations, as `train` does
     t0 = time.perf_counter()
     trainer = build_trainer(params, method, scene, expert, seed)
     # Runs are kept by what determines them, not by variant: variants that differ only in how a checkpoint is

@@ -82,6 +82,21 @@ def test_no_contact_training_data_drops_them_and_says_how_many(tmp_path, real_sc
             f"({touched.sum()} touch another disc)") in capsys.readouterr().err
 
 
+def test_ablate_chooses_its_demonstrations_as_train_does(real_scene_factory):
+    # socialnav ablate computes its demonstrations itself (a variant may change what they depend on), then goes
+    # through the same choice as the train stage: a no_contact variant must train on the same pedestrians.
+    from socialnav.irl.expert import expert_demonstrations
+    from socialnav.runs import chosen_demonstrations
+
+    scene = real_scene_factory("students003")
+    params = Params.model_validate({"train": {"max_peds": 40, "demonstrations": "no_contact"}})
+    expert = expert_demonstrations(scene, "risk", params.env, params.features).first(40)
+    _, kept = chosen_demonstrations(params, [scene], [expert])
+    assert kept.cols.tolist() == np.flatnonzero(~ground_truth_contacts(scene, np.arange(40), ENV)).tolist()
+    _, everything = chosen_demonstrations(Params.model_validate({"train": {"max_peds": 40}}), [scene], [expert])
+    assert everything is expert
+
+
 def test_a_scene_where_every_demonstration_touches_is_refused():
     scene = _crossing_scene()
     fs = make_feature_set("risk", PARAMS.features, ENV)
