@@ -25,6 +25,7 @@ def test_bench_env_prints_table_and_json(tmp_path, mirror, monkeypatch):
     assert all(figures[k] is None for k in STABLE_KEYS if k != "decision_step_per_s")
     names = set(figures["details"]["agent_steps_per_s"])
     assert names == {"step", "step+risk", "step+risk_ext", "step+sam_gc", "step+vasquez_f1_gc", "step+vasquez_f3_gc",
+                     "step+risk_ttc",
                      "step_decision+risk", "step_decision+risk+new_high", "step_decision+risk+any_change"}
     assert all(v > 0 for v in figures["details"]["agent_steps_per_s"].values())
     assert "decision_step_per_s" in result.output and "step+risk" in result.output
