@@ -19,6 +19,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validat
 
 from socialnav.methods import (
     BASELINES,
+    DEFAULT_FEATURE_SETS,
     FEATURE_SETS,
     KNOWN,
     LEARNED,
@@ -307,9 +308,8 @@ class EnvConfig(Section):
 class FeaturesConfig(Section):
     """Feature extraction (docs/method.md §3). Radii in metres, speeds in m/s."""
 
-    sets: FeatureSetNames = Field(default_factory=lambda: [f for f in FEATURE_SETS if f != "risk_ttc"], min_length=1,
-                            description="feature sets to precompute (every one but risk_ttc, which no default "
-                            "method reads)")
+    sets: FeatureSetNames = Field(default_factory=lambda: list(DEFAULT_FEATURE_SETS), min_length=1,
+                            description="feature sets to precompute (the paper's five; risk_ttc is opt-in)")
     scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03"],
         min_length=1, max_length=MAX_LIST,
