@@ -114,6 +114,46 @@ stages:
       outs:
         - data/features/${item}
 
+  method_params:   # per learned method, the params its runs read: a gail.* change reruns gail's train stages only
+    cmd: socialnav method-params --out data/method_params
+    deps:
+      - data/params.valid
+      - pipeline/method_params.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+    params:   # features.* but sets and scenes (they choose what is computed, not what a run reads)
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - irl
+      - rl
+      - bc     # bc_*'s trainer; irl is MEDIRL's and rl_risk's (socialnav/methods.py TRAINERS)
+      - gail
+      - airl
+      - train.methods
+      - train.scenes
+      - train.max_peds
+      - train.device
+      - train.num_threads   # torch threads: another number gives other checkpoint bytes (reductions in another order)
+      - train.demonstrations
+    outs:
+      - data/method_params
+
   train:
     matrix:
       method: ${train.methods}
@@ -121,8 +161,9 @@ stages:
     cmd: >-
       socialnav train --method '{method}' --seed '{seed}' --scenes data/scenes
       --features data/features --out 'data/models/{method}/seeds/seed_{seed}'
-      --timings 'data/timings/train/{method}/seed_{seed}.json'
-    deps:
+      --timings 'data/timings/train/{method}/seed_{seed}.json' --method-params 'data/method_params/{method}.json'
+    deps:   # no params: its method's values arrive through data/method_params/<method>.json
+      - data/method_params/${item.method}.json
       - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
       - socialnav/__init__.py
@@ -144,29 +185,6 @@ stages:
       - socialnav/rl
       - socialnav/runs.py
       - socialnav/training.py
-    params:   # features.* but sets and scenes (they choose what is computed, not how)
-      - env
-      - features.r1
-      - features.r2
-      - features.tau
-      - features.intimate
-      - features.speed_eps
-      - features.count_cap
-      - features.sf_a
-      - features.sf_b
-      - features.sf_lambda
-      - features.sf_threshold
-      - features.terminal_features
-      - irl
-      - rl
-      - bc     # the trainers of bc_*, gail_*, airl_* (socialnav/il); irl is MEDIRL's and rl_risk's
-      - gail
-      - airl
-      - train.scenes
-      - train.max_peds
-      - train.device
-      - train.num_threads   # torch threads: another number gives other checkpoint bytes (reductions in another order)
-      - train.demonstrations
     outs:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true   # an interrupted run resumes from its last checkpoint

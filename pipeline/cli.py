@@ -287,13 +287,29 @@ def train(
     out: Path = typer.Option(..., help="run folder (checkpoints + history.tsv + run.json)"),
     timings: Optional[Path] = typer.Option(None, help="JSON file that collects the wall time of every iteration "
                                            "(dvc.yaml: data/timings/train/<method>/seed_<k>.json)"),
+    method_params: Optional[Path] = typer.Option(None, help="the method_params stage's <method>.json, checked "
+                                                 "against the params file (dvc.yaml: "
+                                                 "data/method_params/<method>.json)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Train one method and seed with deterministic MEDIRL (or the RL baseline); resumable."""
+    """Train one learned method and seed (MEDIRL, the RL baseline, BC, GAIL or AIRL); resumable."""
     from pipeline import train as stage
 
     _run(stage.run, _params(params), method=method, seed=seed, scenes=scenes, features=features_dir, out=out,
-         timings=timings)
+         timings=timings, method_params=method_params)
+
+
+@app.command("method-params")
+def method_params(
+    out: Path = typer.Option(Path("data/method_params"), help="folder that receives <method>.json per train.methods "
+                             "method"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Write, per learned method, the params its runs read (what each train stage of dvc.yaml depends on)."""
+    from pipeline import method_params as stage
+
+    methods = _run(stage.run, _params(params), out=out)
+    typer.echo(f"{out}: {len(methods)} methods")
 
 
 @app.command()

@@ -18,16 +18,30 @@ import torch
 from tqdm import tqdm
 
 from socialnav import floatpath
-from socialnav.artifacts import RunFolder, TrainTimings
+from socialnav.artifacts import RunFolder, TrainTimings, read_json
 from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, remove_stale_temps
+from socialnav.run_identity import first_difference, method_params_record
 from socialnav.runs import build_trainer, load_training_data, resolve_run, train_run
 
 
+def check_method_params(params: Params, method: str, path: Path) -> None:
+    """InputError naming ``path`` unless it is the `method_params` stage's file of ``method`` for ``params``: the
+    train stage's DVC dependency stands for these values, so it must be their file, not a stale one."""
+    got = read_json(path)
+    diff = first_difference(got, method_params_record(params, method))
+    if diff is not None:
+        raise InputError(f"{path}: not this params file's values for {method} (they differ at {diff or 'the top'}); "
+                         "rerun its stage: `dvc repro method_params` or `socialnav method-params`")
+
+
 def run(params: Params, method: str, seed: int, scenes: Path, features: Path, out: Path,
-        timings: Path | None = None) -> dict:
+        timings: Path | None = None, method_params: Path | None = None) -> dict:
     """Train ``method`` with ``seed``; returns the run summary also written to ``<out>/run.json``.
+
+    ``method_params``: the `method_params` stage's ``<method>.json`` (what dvc.yaml's train stage depends on),
+    checked against ``params`` before anything runs.
 
     ``timings``: a JSON file that receives the wall time of every iteration this process ran
     (added to what it already holds, so a resumed run keeps the earlier ones). Timings live
@@ -35,6 +49,8 @@ def run(params: Params, method: str, seed: int, scenes: Path, features: Path, ou
     """
     t0 = time.perf_counter()
     cfg = params.train
+    if method_params is not None:
+        check_method_params(params, method, Path(method_params))
     if cfg.device == "cuda" and not torch.cuda.is_available():
         raise InputError("train.device is cuda but no CUDA device is available; set train.device: cpu")
     floatpath.check()   # the float path asked for is the one in force (socialnav.floatpath)

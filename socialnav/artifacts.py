@@ -369,6 +369,43 @@ class RunFolder:
 RUN_REMEDY = "rerun `socialnav train` for it (it resumes from its last good checkpoint)"
 
 
+def _history_row(row: dict) -> dict:
+    missing = [c for c in HISTORY_COLUMNS if c not in row]
+    if missing:
+        raise expected(f"expected a history row with the columns {list(HISTORY_COLUMNS)}, lacks {missing}")
+    return row
+
+
+@dataclass(frozen=True)
+class CheckpointMeta:
+    """What a checkpoint says about itself, beside its state dicts (``socialnav.rl.checkpoint``): the run it
+    belongs to and the history row of its iteration. Every read of a checkpoint validates these keys, so a
+    damaged or hand-made file fails naming the key, never later as a KeyError."""
+
+    format: StrictInt
+    method: StrictStr
+    seed: Annotated[StrictInt, Field(ge=0)]
+    iteration: Annotated[StrictInt, Field(ge=0)]
+    feature_set: StrictStr
+    dims: dict[StrictStr, StrictInt]
+    hidden: dict[StrictStr, StrictInt | StrictStr | None]
+    fingerprint: StrictStr
+    row: Annotated[dict[StrictStr, StrictInt | Number], AfterValidator(_history_row)]
+
+    def __post_init__(self) -> None:
+        for key in ("features", "state"):
+            if key not in self.dims:
+                raise ValueError(f"key 'dims': expected the keys 'features' and 'state', lacks {key!r}")
+        if "policy" not in self.hidden:
+            raise ValueError("key 'hidden': expected the key 'policy'")
+
+    @classmethod
+    def of(cls, checkpoint: dict, path: str | Path) -> CheckpointMeta:
+        """The metadata of a loaded checkpoint dict, validated; InputError naming ``path`` and the key."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        return validate_json(cls, {k: checkpoint[k] for k in names if k in checkpoint}, Path(path))
+
+
 @dataclass(frozen=True)
 class RunSummary:
     """``run.json``: what a finished training run computed (written last by `train`: no run.json, no finished run).

@@ -32,7 +32,7 @@ from socialnav.features.core import FeatureSet
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
 from socialnav.rl.a2c import greedy_actor
-from socialnav.rl.checkpoint import FORMAT, load_checkpoint, save_checkpoint, verify_checkpoint
+from socialnav.rl.checkpoint import FORMAT, CheckpointFormatError, load_checkpoint, save_checkpoint, verify_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.solver import PolicySolver, load_rng_state, rng_state
 
@@ -121,15 +121,15 @@ def outcome_row(iteration: int, tr: StateTrajectories, expert: ExpertData,
 
 
 def solver_state(solver: PolicySolver) -> dict:
-    """A policy solver's checkpoint keys: ``policy_optimizer`` and ``a2c`` (its queue and episodes in flight; the
-    key predates PPO)."""
+    """A policy solver's checkpoint keys: ``policy_optimizer`` and ``solver`` (its queue and episodes in flight,
+    A2C's or PPO's; format 1 called it ``a2c``)."""
     state = solver.state_dict()
-    return {"policy_optimizer": state.pop("optimizer"), "a2c": state}
+    return {"policy_optimizer": state.pop("optimizer"), "solver": state}
 
 
 def load_solver_state(solver: PolicySolver, sd: dict) -> None:
     """Restore what :func:`solver_state` stored."""
-    solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["a2c"]})
+    solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["solver"]})
 
 
 class TrainerBase:
@@ -217,12 +217,18 @@ def train(trainer: Trainer, iterations: int, run: RunFolder, *, method: str, see
     if found:
         for path in found.values():      # every one, not only the last: select and evaluate read them
             verify_checkpoint(path)
-        ck = load_checkpoint(found[max(found)])
-        if ck.get("fingerprint") != fingerprint or ck.get("method") != method or ck.get("seed") != seed:
-            # Stale checkpoints of another configuration (dvc.yaml persists the checkpoints folder across
-            # parameter changes): they cannot be continued, so the run starts afresh.
-            warnings.warn(f"{out}: checkpoints of a different run configuration (method {ck.get('method')}, "
-                          f"seed {ck.get('seed')}) are discarded; training starts from iteration 0", stacklevel=2)
+        try:
+            ck = load_checkpoint(found[max(found)])
+            stale = None
+            if ck.get("fingerprint") != fingerprint or ck.get("method") != method or ck.get("seed") != seed:
+                stale = f"a different run configuration (method {ck.get('method')}, seed {ck.get('seed')})"
+        except CheckpointFormatError:
+            stale = f"an older checkpoint format (this code writes format {FORMAT})"
+        if stale is not None:
+            # Stale checkpoints of another configuration or format (dvc.yaml persists the checkpoints folder
+            # across parameter and code changes): they cannot be continued, so the run starts afresh.
+            warnings.warn(f"{out}: checkpoints of {stale} are discarded; training starts from iteration 0",
+                          stacklevel=2)
             for path in found.values():
                 path.unlink()
             found = {}

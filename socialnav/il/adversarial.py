@@ -193,7 +193,7 @@ class Adversarial(TrainerBase):
         return {"discriminator": {name: net.state_dict() for name, net in zip(self.net_names, self.nets)},
                 "policy_optimizer": solver["policy_optimizer"],
                 "discriminator_optimizer": copy.deepcopy(self.disc_optimizer.state_dict()),
-                "a2c": solver["a2c"]}
+                "solver": solver["solver"]}
 
     def load_own_state(self, sd: dict) -> None:
         for name, net in zip(self.net_names, self.nets):

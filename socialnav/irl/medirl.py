@@ -147,7 +147,7 @@ class Medirl(TrainerBase):
         solver = solver_state(self.solver)
         return {"policy_optimizer": solver["policy_optimizer"],
                 "reward_optimizer": None if self.reward_optimizer is None else self.reward_optimizer.state_dict(),
-                "a2c": solver["a2c"]}
+                "solver": solver["solver"]}
 
     def load_own_state(self, sd: dict) -> None:
         if (sd["reward"] is None) != (self.reward_net is None):

@@ -7,9 +7,9 @@ Where they live is :class:`socialnav.artifacts.RunFolder`'s business
 (``policy``, ``reward``, ``reward_output``), ``fingerprint`` (hash of everything that
 determines the run), ``row`` (this iteration's history row), ``policy`` / ``reward`` state
 dicts (``reward`` None for the RL baseline), ``policy_optimizer`` / ``reward_optimizer``,
-``a2c`` (queue position and in-flight episodes), ``rng`` (numpy bit-generator state and torch
-generator state). Only tensors, numbers, strings, lists and dicts: every file loads with
-``torch.load(weights_only=True)``.
+``solver`` (the policy solver's queue position and in-flight episodes; ``a2c`` in format 1),
+``rng`` (numpy bit-generator state and torch generator state). Only tensors, numbers, strings, lists
+and dicts: every file loads with ``torch.load(weights_only=True)``.
 
 Identical runs give byte-identical files: the dict holds no timings, and it is serialised in
 memory (torch names the zip's folder after the file it writes to; a buffer gets the fixed name
@@ -25,12 +25,16 @@ from pathlib import Path
 
 import torch
 
-from socialnav.artifacts import CHECKPOINT_REMEDY
+from socialnav.artifacts import CHECKPOINT_REMEDY, CheckpointMeta
 from socialnav.errors import InputError
 from socialnav.io import atomic_path, read_verified_zip
 from socialnav.rl.networks import PolicyNet, RewardNet
 
-FORMAT = 1
+FORMAT = 2   # 2: the solver's state is under "solver" (1 called it "a2c", though it also held PPO's)
+
+
+class CheckpointFormatError(InputError):
+    """A socialnav checkpoint of another format: never loaded (`train` discards a run's and starts it afresh)."""
 
 
 def save_checkpoint(path: str | Path, checkpoint: dict) -> None:
@@ -61,8 +65,14 @@ def read_checkpoint(path: str | Path) -> tuple[dict, str]:
         ck = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unreadable file is the same input error
         raise InputError(f"{path}: not a readable checkpoint ({' '.join(str(e).split())[:200]})") from None
-    if not isinstance(ck, dict) or ck.get("format") != FORMAT:
-        raise InputError(f"{path}: not a socialnav checkpoint of format {FORMAT}")
+    if not isinstance(ck, dict) or "format" not in ck:
+        raise InputError(f"{path}: not a socialnav checkpoint (no format key)")
+    if ck["format"] != FORMAT:
+        raise CheckpointFormatError(
+            f"{path}: a checkpoint of format {ck['format']!r}, this code reads format {FORMAT} (the solver's state "
+            "moved from 'a2c' to 'solver'); rerun `socialnav train` for this run, which starts it afresh "
+            "(`dvc repro` does so)")
+    CheckpointMeta.of(ck, path)   # the run's keys and its history row: a damaged one fails here, naming the key
     return ck, hashlib.sha256(data).hexdigest()
 
 

@@ -123,6 +123,22 @@ def test_checkpoints_of_another_configuration_are_discarded(tiny, tmp_path):
     assert len(RunFolder(tmp_path / "run").read_history()) == 2
 
 
+def test_checkpoints_of_an_older_format_are_discarded_and_the_run_starts_afresh(tiny, tmp_path):
+    from socialnav.rl.checkpoint import save_checkpoint
+
+    _run(tiny, tmp_path / "fresh", iterations=1)
+    _run(tiny, tmp_path / "old", iterations=1)
+    for path in RunFolder(tmp_path / "old").checkpoints().values():   # as format 1 wrote them
+        ck = load_checkpoint(path)
+        ck["format"], ck["a2c"] = 1, ck.pop("solver")
+        save_checkpoint(path, ck)
+    with pytest.warns(UserWarning, match=r"checkpoints of an older checkpoint format \(this code writes format 2\) "
+                                         "are discarded"):
+        rows, resumed = _run(tiny, tmp_path / "old", iterations=1)
+    assert resumed is None and [r["iteration"] for r in rows] == [0, 1]
+    same_run_bytes(tmp_path / "fresh", tmp_path / "old")
+
+
 def test_expert_of_another_feature_set_is_refused(tiny, params):
     from socialnav.features.core import make_feature_set
 

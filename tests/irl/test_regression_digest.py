@@ -32,11 +32,15 @@ PARAMS = {
 # - issue 27: the portable CPU float path (socialnav.floatpath: ATen avx2, MKL COMPATIBLE, numpy's AVX2 loops) is
 #   the default. The earlier digests were this machine's native AVX-512 kernels, and another AVX-512 machine (an
 #   AMD EPYC) gave others; these hold on every x86-64 machine with AVX2. Native digests are not pinned (the test
-#   skips under SOCIALNAV_FLOAT_PATH=native).
+#   skips under SOCIALNAV_FLOAT_PATH=native);
+# - issue 28: checkpoint format 2 (the solver's state under "solver", not "a2c") and run layout 3 (the fingerprint
+#   leaves out features.sets and features.scenes). history.tsv and every tensor are the issue-27 digests' (checked
+#   file by file); only the key name and the stored fingerprint moved. Issue 27's portable digests were
+#   0d1ea41eb925…, 2c056c94676f…, bfb8f355ab95… (these three runs, in this order).
 DIGESTS = {
-    ("irl_risk", "interval"): "0d1ea41eb9253f386d0b005af0818bfcf0e414debd2d1aa40df88ff0ae47ab1c",
-    ("rl_risk", "interval"): "2c056c94676f83c59f13072df8f029072b9a517e9a08739befdddd1c364e040a",
-    ("irl_risk", "any_change"): "bfb8f355ab95cd767ffffc30fca81bfdc98b3ea2c96d585b7c966d7fbb67a457",
+    ("irl_risk", "interval"): "a1721c72b1e38b38dfc3f94840a3a8a49296ff3932a01f956dceae2dfd46f4fa",
+    ("rl_risk", "interval"): "952a86d18eed77fae6741dd28c8a1f9bce2624edd1f004393431de94118e4380",
+    ("irl_risk", "any_change"): "c13eef455383cf90bf94f06047550a86daaf7404bf10a6113a2f16cb213751ee",
 }
 
 

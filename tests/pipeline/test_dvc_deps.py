@@ -75,7 +75,7 @@ def stages() -> dict[str, tuple[Path, list[str]]]:
     out = {}
     for name, stage in spec.items():
         body = stage.get("do", stage)
-        command = body["cmd"].split()[1]
+        command = body["cmd"].split()[1].replace("-", "_")   # `socialnav method-params`: pipeline/method_params.py
         out[name] = (Path("pipeline") / f"{command}.py", [str(d) for d in body["deps"]])
     return out
 
@@ -128,7 +128,7 @@ def _params_of(stage: str) -> list[str]:
 
 
 @pytest.mark.parametrize("stage, section, model, left_out", [
-    ("train", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("method_params", "features", "FeaturesConfig", {"sets", "scenes"}),
     ("evaluate_learned", "features", "FeaturesConfig", {"sets", "scenes"}),
     ("evaluate_baseline", "features", "FeaturesConfig", {"sets", "scenes"}),
     ("evaluate_learned", "eval", "EvalConfig", {"datasets", "baselines"}),

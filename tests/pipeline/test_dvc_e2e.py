@@ -154,6 +154,13 @@ def test_full_dag_tiny(tiny_repo: Path):
                        "evaluate_baseline@potential_field-students001", "evaluate_baseline@ground_truth-students001",
                        "report"}, changed
 
+    # Another trainer's param (GAIL's; this run trains irl_risk only) reruns the stage that writes each method's
+    # values, whose irl_risk file keeps its bytes: no train stage reruns.
+    raw["gail"]["disc_lr"] = 0.02
+    (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    changed = _ran(_run(["dvc", "repro"], root))
+    assert changed == {"validate", "method_params", "report"}, changed
+
     # A data param: parse is out of date, fetch is not (the report lists every section for its
     # params hash), and `dvc repro parse` runs parse alone.
     raw["data"]["interpolation"] = "pchip"

@@ -103,7 +103,7 @@ def test_num_threads_is_a_train_param_and_part_of_the_fingerprint():
     from socialnav.config import run_fingerprint as fingerprint
 
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
-    assert "train.num_threads" in stages["train"]["params"]
+    assert "train.num_threads" in stages["method_params"]["params"]   # the train stages depend on its files
     one = Params.model_validate({"train": {"num_threads": 1}})
     two = Params.model_validate({"train": {"num_threads": 2}})
     assert fingerprint(one, "irl_risk", 0) != fingerprint(two, "irl_risk", 0)
