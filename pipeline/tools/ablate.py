@@ -257,13 +257,15 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def markdown(table: pd.DataFrame, variants: list[str] | None = None) -> str:
-    """docs/results.md's ablation table: per (variant, method), mean ± sd over seeds on each dataset, and train time."""
+    """docs/results.md's ablation table: per (variant, method), mean ± sd over seeds on each dataset, the learned
+    reward's contrast (high- minus low-risk visited states, each seed's mean over the datasets; "—" without a learned
+    reward) and train time."""
     order = variants or list(dict.fromkeys(table["variant"]))
     datasets = list(dict.fromkeys(table["dataset"]))
     head = ["variant", "method", "seeds"]
     for d in datasets:
         head += [f"{d} goal", f"{d} collided", f"{d} deg/step"]
-    head += ["train s/seed"]
+    head += ["reward high − low risk", "train s/seed"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for v in order:
         for m in dict.fromkeys(table.loc[table["variant"] == v, "method"]):
@@ -275,6 +277,11 @@ def markdown(table: pd.DataFrame, variants: list[str] | None = None) -> str:
                     x = td[c].astype(float)
                     cells.append("—" if x.empty else (f"{x.mean():.3f} ± {x.std():.3f}" if len(x) > 1
                                                       else f"{x.mean():.3f}"))
+            contrast = (t["reward_high_risk"].astype(float) - t["reward_low_risk"].astype(float)) \
+                if {"reward_high_risk", "reward_low_risk"} <= set(t) else pd.Series(dtype=float)
+            per_seed = contrast.groupby(t["seed"]).mean().dropna() if not contrast.empty else contrast
+            cells.append("—" if per_seed.empty else (f"{per_seed.mean():+.4f} ± {per_seed.std():.4f}"
+                                                     if len(per_seed) > 1 else f"{per_seed.mean():+.4f}"))
             cells.append(f"{t['train_s'].astype(float).mean():.0f}")
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

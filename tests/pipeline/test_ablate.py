@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -121,3 +122,19 @@ def test_a_variant_name_follows_the_name_rule(tmp_path, name):
     r = CliRunner().invoke(app, ["ablate", "--variants", str(variants), "--out", str(tmp_path / "a.tsv")])
     assert r.exit_code == 2 and "variant name" in r.output and "expected 1-64 letters" in r.output, r.output
     assert not (tmp_path / "a.tsv").exists()
+
+
+def test_the_markdown_table_shows_the_learned_rewards_contrast_per_seed():
+    # Each seed's contrast is its mean over the datasets of high − low; the cell is their mean ± sd.
+    rows = pd.DataFrame([{"variant": "v", "method": m, "seed": s, "dataset": d, "success": 0.5, "collided": 0.1,
+                          "orientation_change_deg": 1.0, "train_s": 10.0,
+                          "reward_high_risk": (float("nan") if m == "rl_risk" else hi),
+                          "reward_low_risk": (float("nan") if m == "rl_risk" else lo)}
+                         for m in ("irl_risk", "rl_risk")
+                         for s, d, hi, lo in [(0, "a", -0.1, 0.1), (0, "b", -0.3, 0.1),    # seed 0: -0.2, -0.4
+                                              (1, "a", 0.0, 0.0), (1, "b", 0.2, 0.0)]])   # seed 1: 0.0, +0.2
+    lines = markdown(rows).splitlines()
+    assert "reward high − low risk" in lines[0]
+    irl = lines[2].split(" | ")
+    assert irl[-2] == f"-0.1000 ± {np.std([-0.3, 0.1], ddof=1):.4f}"      # seeds -0.3 and +0.1
+    assert lines[3].split(" | ")[-2] == "—"                             # the hand-made reward learns nothing
