@@ -347,6 +347,122 @@ stages:
     metrics:
       - data/eval/${item.method}/${item.dataset}/metrics.json
 
+  compare_learned:   # every learned method against each crowd of eval.compare_crowds (the reactive one by default)
+    matrix:
+      method: ${train.methods}
+      dataset: ${eval.datasets}
+      crowd: ${eval.compare_crowds}
+    cmd: >-
+      socialnav evaluate --method '{method}' --dataset '{dataset}' --scenes 'data/datasets/{dataset}'
+      --selection 'data/models/{method}/selected.json' --runs 'data/models/{method}/seeds'
+      --out 'data/eval/{method}/{dataset}/crowd_{crowd}' --crowd '{crowd}'
+    deps:
+      - data/datasets/${item.dataset}
+      - data/models/${item.method}/selected.json
+      - data/models/${item.method}/seeds
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:   # as its evaluate stage's, less what a comparison does not read (drift, eval.crowd, recordings)
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - eval.datasets.${item.dataset}
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+      - train.seeds
+      - train.device
+    outs:
+      - data/eval/${item.method}/${item.dataset}/crowd_${item.crowd}/episodes.parquet
+    metrics:
+      - data/eval/${item.method}/${item.dataset}/crowd_${item.crowd}/metrics.json
+
+  compare_baseline:   # the same for the baselines: the report sets both protocols side by side
+    matrix:
+      method: ${eval.baselines}
+      dataset: ${eval.datasets}
+      crowd: ${eval.compare_crowds}
+    cmd: >-
+      socialnav evaluate --method '{method}' --dataset '{dataset}' --scenes 'data/datasets/{dataset}'
+      --out 'data/eval/{method}/{dataset}/crowd_{crowd}' --crowd '{crowd}'
+    deps:
+      - data/datasets/${item.dataset}
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:   # as its evaluate stage's, less what a comparison does not read (drift, eval.crowd, recordings)
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - baselines
+      - eval.datasets.${item.dataset}
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+    outs:
+      - data/eval/${item.method}/${item.dataset}/crowd_${item.crowd}/episodes.parquet
+    metrics:
+      - data/eval/${item.method}/${item.dataset}/crowd_${item.crowd}/metrics.json
+
   record_scenes:   # the scene layer: each scene's replayed crowd, once, shared by every episode recording
     foreach: ${eval.datasets}
     do:
@@ -385,7 +501,7 @@ stages:
       socialnav report --eval data/eval --models data/models --recordings data/recordings
       --scenes data/scenes --out reports
     deps:
-      - data/eval
+      - data/eval   # with the comparisons' crowd_<crowd>/ folders
       - data/models
       - data/recordings
       - data/scenes

@@ -182,6 +182,7 @@ eval:
   crowd: replay              # replay (the data, the paper's protocol) | reactive (pedestrians step round the agent)
   crowd_reaction_distance: 2.0  # reactive: a pedestrian farther than this from the agent follows its recording, m
   crowd_rejoin_time: 1.0     # reactive: time constant of the return to the recorded path, s
+  compare_crowds: [reactive]  # crowds every method is also evaluated against (outcomes only); [] for none
 
 record:
   episodes: all              # all (every episode of every method, dataset and seed) | sample (first per_dataset episodes + up to per_dataset collisions, best seed) | none

@@ -64,9 +64,11 @@ STAGE_FIELDS = {
     "select": ("method",),
     "evaluate_learned": ("method", "dataset"),
     "evaluate_baseline": ("method", "dataset"),
+    "compare_learned": ("method", "dataset", "crowd"),
+    "compare_baseline": ("method", "dataset", "crowd"),
     "record_scenes": ("dataset",),
 }
-_FIELD = re.compile(r"\{(dataset|feature_set|method|seed)\}")
+_FIELD = re.compile(r"\{(dataset|feature_set|method|seed|crowd)\}")
 _STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record"}
 
 
@@ -80,7 +82,7 @@ def stage_values(address: str) -> dict[str, str]:
     >>> stage_values("evaluate_learned@irl_risk-students001")
     {'method': 'irl_risk', 'dataset': 'students001'}
     """
-    from socialnav.config import MAX_SEED, check_name
+    from socialnav.config import CROWDS, MAX_SEED, check_name
     from socialnav.errors import shown
 
     stage, at, key = address.partition("@")
@@ -90,6 +92,13 @@ def stage_values(address: str) -> dict[str, str]:
     fields = STAGE_FIELDS[stage]
     if len(fields) == 1:
         parts = [key]
+    elif len(fields) == 3:   # <method>-<dataset>-<crowd>: neither a method nor a crowd holds a '-'
+        method, dash, rest = key.partition("-")
+        dataset, dash2, crowd = rest.rpartition("-")
+        if not (dash and dash2):
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: expected "
+                                    f"{stage}@<{fields[0]}>-<{fields[1]}>-<{fields[2]}>")
+        parts = [method, dataset, crowd]
     else:
         head, dash, tail = key.rpartition("-") if fields[1] == "seed" else key.partition("-")
         if not dash:
@@ -106,6 +115,9 @@ def stage_values(address: str) -> dict[str, str]:
             check_name(value, name.replace("_", " "))
         except ValueError as e:
             raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: {e}") from None
+        if name == "crowd" and value not in CROWDS:
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: crowd {shown(value, 40)}: expected one of "
+                                    f"{list(CROWDS)}")
         if name == "method" and "-" in value:
             raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: method {shown(value, 80)}: a method name "
                                     "holds no '-'")
@@ -354,13 +366,16 @@ def evaluate(
     runs: Optional[Path] = typer.Option(None, help="learned methods: folder of the method's seed_<k>/ run folders"),
     out: Path = typer.Option(..., help="output folder (episodes.parquet, metrics.json)"),
     recordings: Optional[Path] = typer.Option(None, help="folder for .rrd recordings (omit: none)"),
+    crowd: Optional[str] = typer.Option(None, help="a comparison against this crowd (replay | reactive) instead of "
+                                        "eval.crowd: outcomes only, no drift, ADE/FDE or recordings "
+                                        "(dvc.yaml: compare_learned, compare_baseline)"),
     params: Path = ParamsOpt,
 ) -> None:
     """Evaluate one method on one dataset: episodes.parquet, metrics.json and Rerun recordings."""
     from pipeline import evaluate as stage
 
     _run(stage.run, _params(params), method=method, dataset=dataset, scenes=scenes, selection=selection,
-         runs=runs, out=out, recordings=recordings)
+         runs=runs, out=out, recordings=recordings, crowd=crowd)
 
 
 @app.command()

@@ -29,7 +29,7 @@ from contextlib import ExitStack
 from pathlib import Path
 
 from socialnav.artifacts import EvalFolder, ScenesFolder, Selection
-from socialnav.config import METHODS, Params
+from socialnav.config import CROWDS, METHODS, Params
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
 from socialnav.io import Staged, ensure_writable_dir
@@ -53,10 +53,26 @@ def checkpoints(params: Params, method: str, selection: Path | None,
 
 
 def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, selection: Path | None = None,
-        runs: Path | None = None, recordings: Path | None = None, progress: bool = True) -> dict:
-    """Evaluate ``method`` on ``dataset``: write episodes.parquet and metrics.json into ``out``; return the metrics."""
+        runs: Path | None = None, recordings: Path | None = None, progress: bool = True,
+        crowd: str | None = None) -> dict:
+    """Evaluate ``method`` on ``dataset``: write episodes.parquet and metrics.json into ``out``; return the metrics.
+
+    ``crowd``: a comparison (stages compare_learned / compare_baseline, ``eval.compare_crowds``): the episodes
+    against that crowd instead of ``eval.crowd``, outcomes and per-episode metrics only. Drift and ADE/FDE are
+    left out (they replay the pedestrians whatever the crowd, so they are the main evaluation's), and so are
+    recordings.
+    """
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
+    segments = None
+    if crowd is not None:
+        if crowd not in CROWDS:
+            raise InputError(f"--crowd {crowd!r}: expected one of {list(CROWDS)}")
+        if recordings is not None:
+            raise InputError("--crowd evaluates a comparison, which records nothing: leave out --recordings")
+        params = params.model_copy(update={"eval": params.eval.model_copy(update={"crowd": crowd,
+                                                                                  "drift_segments": []})})
+        segments = []
     params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes), fps=params.data.fps).load_all(params.eval.datasets[dataset])
@@ -90,7 +106,7 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
 
         episodes, traces = evaluate_method(method, dataset, scene_map, ck, env=params.env, features=params.features,
                                            baselines=params.baselines, cfg=params.eval, device=params.train.device,
-                                           progress=progress, on_job=on_job)
+                                           drift_segments=segments, progress=progress, on_job=on_job)
         metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
         EvalFolder(Path(out)).stage(staged, episodes, metrics)
         if writer is not None:
@@ -102,7 +118,8 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         stack.close()                           # the recordings in place (the writer's folder renamed) ...
     # ... and then (leaving Staged) the episodes and metrics.
     m = metrics.metrics
-    print(f"{method} on {dataset}: {metrics.n_episodes} episodes x {len(ck)} seed(s); "
+    against = "" if crowd is None else f" against the {crowd} crowd"
+    print(f"{method} on {dataset}{against}: {metrics.n_episodes} episodes x {len(ck)} seed(s); "
           f"success {m['success']['mean']:.3f}, collided {m['collided']['mean']:.3f}, "
           f"orientation change {m['orientation_change_deg']['mean']:.2f} deg/step")
     return metrics.to_json()

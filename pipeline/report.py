@@ -21,7 +21,14 @@ from socialnav.config import Params, params_hash
 from socialnav.io import ensure_writable_dir
 from socialnav.methods import is_learned
 from socialnav.report.build import ReportInputs, build_report
-from socialnav.report.results import discover_methods, load_eval, load_recordings, load_scenes, load_training
+from socialnav.report.results import (
+    discover_methods,
+    load_crowds,
+    load_eval,
+    load_recordings,
+    load_scenes,
+    load_training,
+)
 
 OUTPUTS = ("report.md", "figures", "plots", "metrics.json", "summary.md")
 PACKAGES = ("numpy", "torch", "pandas", "dvc", "rerun-sdk", "matplotlib")
@@ -61,6 +68,8 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         datasets=datasets,
         segments=list(params.eval.drift_segments),
         results=results,
+        crowd=params.eval.crowd,
+        compared=load_crowds(eval_dir, methods, list(datasets), list(params.eval.compare_crowds)),
         training=load_training(models, learned, list(params.train.seeds)),
         recordings=load_recordings(recordings, methods, list(datasets)),
         scenes=load_scenes(scenes, scene_names),

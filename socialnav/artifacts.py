@@ -9,6 +9,7 @@ each stage its exact folders)::
         checkpoints/iter_<i>.pt, history.tsv, run.json
     <models>/<method>/selected.json                        Selection         (select)
     <eval>/<method>/<dataset>/episodes.parquet, metrics.json   EvalFolder    (evaluate)
+        crowd_<crowd>/episodes.parquet, metrics.json       crowd_folder      (evaluate --crowd: compare_*)
     <recordings>/<method>/<dataset>/index.parquet, *.rrd   RecordingsFolder, build_recordings_index (evaluate, record)
     <recordings>/scenes/<dataset>/<scene>.rrd              scene_layer_path  (record --scene-layer)
 
@@ -671,6 +672,12 @@ def evaluate_stage_of(folder: str | Path) -> str:
 def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:
     """``<eval>/<method>/<dataset>``."""
     return EvalFolder(Path(eval_root) / method / dataset)
+
+
+def crowd_folder(eval_root: str | Path, method: str, dataset: str, crowd: str) -> EvalFolder:
+    """``<eval>/<method>/<dataset>/crowd_<crowd>``: the comparison against another crowd (``eval.compare_crowds``;
+    outcomes only, no drift), inside the main evaluation's folder so the report's one dependency covers it."""
+    return EvalFolder(Path(eval_root) / method / dataset / f"crowd_{crowd}")
 
 
 # ----------------------------------------------------------------------------- recordings

@@ -539,6 +539,10 @@ class BaselinesConfig(Section):
     orca: OrcaConfig = Field(default_factory=OrcaConfig)
 
 
+CROWDS = ("replay", "reactive")   # eval.crowd's choices (docs/method.md §6 "Reactive crowd")
+Crowd = Literal["replay", "reactive"]
+
+
 class EvalConfig(Section):
     """Evaluation (docs/method.md §6)."""
 
@@ -579,12 +583,24 @@ class EvalConfig(Section):
     max_peds: int | None = Field(None, ge=1, le=MAX_PEDS, description="evaluate only the first N pedestrians per "
                                  "scene, 1 .. 1e6")
     # The crowd of the evaluation episodes (docs/method.md §6 "Reactive crowd"; socialnav.env.crowd). Training replays.
-    crowd: Literal["replay", "reactive"] = Field("replay", description="replay: the pedestrians follow the data "
+    crowd: Crowd = Field("replay", description="replay: the pedestrians follow the data "
                                                  "(the paper's protocol); reactive: they step round the agent")
     crowd_reaction_distance: float = Field(2.0, gt=0, le=100.0, description="reactive: a pedestrian farther than "
                                            "this from the agent follows its recording, m (<= 100)")
     crowd_rejoin_time: float = Field(1.0, gt=0, le=100.0, description="reactive: time constant of a pedestrian's "
                                      "return to its recorded path, s (<= 100)")
+    compare_crowds: Annotated[list[Crowd], AfterValidator(_unique("crowd"))] = Field(
+        default_factory=lambda: ["reactive"], max_length=2,
+        description="crowds every method is evaluated against besides eval.crowd (stages compare_learned, "
+        "compare_baseline: outcomes only, no drift, ADE/FDE or recordings); the report sets the protocols side by "
+        "side. [] : none")
+
+    @model_validator(mode="after")
+    def _other_crowds(self) -> EvalConfig:
+        if self.crowd in self.compare_crowds:
+            raise ValueError(f"compare_crowds: {self.crowd!r} is eval.crowd itself (the main evaluation); list only "
+                             "the other crowds, or []")
+        return self
 
     @field_validator("datasets")
     @classmethod

@@ -29,6 +29,8 @@ TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads", "demonstrations
 # Keys added after runs were pinned, with the value that means what runs did before them: a run's identity holds
 # one only when it differs, so the runs of earlier commits keep their fingerprints (and their run.json bytes).
 TRAIN_RUN_KEY_DEFAULTS = {"demonstrations": "all"}
+# The same for eval.* keys added later (only the params hash reads them): the hash of a default run stays.
+EVAL_KEY_DEFAULTS: dict[str, object] = {"compare_crowds": ["reactive"]}
 
 
 def trainer_of(method: str) -> TrainerSpec:
@@ -93,10 +95,12 @@ def train_run_keys(params: Params) -> dict:
 
 
 def params_hash(params: Params) -> str:
-    """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS` at its
-    default is left out, so the hash of a run of earlier commits stays what it was."""
+    """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS` or
+    :data:`EVAL_KEY_DEFAULTS` at its default is left out, so the hash of a run of earlier commits stays what it
+    was."""
     values = params.model_dump(mode="json", by_alias=True)
     values["train"] = {k: v for k, v in values["train"].items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
+    values["eval"] = {k: v for k, v in values["eval"].items() if EVAL_KEY_DEFAULTS.get(k, object()) != v}
     blob = json.dumps(values, sort_keys=True).encode()
     return hashlib.sha256(blob).hexdigest()[:12]
 

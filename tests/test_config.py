@@ -87,3 +87,16 @@ def test_params_hash_changes_with_values():
     a = Params()
     b = Params.model_validate({"env": {"goal_radius": 0.4}})
     assert params_hash(a) == params_hash(Params()) and params_hash(a) != params_hash(b)
+
+
+def test_compare_crowds_lists_only_the_other_crowds():
+    from socialnav.config import EvalConfig
+
+    assert EvalConfig().compare_crowds == ["reactive"] and EvalConfig(compare_crowds=[]).compare_crowds == []
+    assert EvalConfig(crowd="reactive", compare_crowds=["replay"]).compare_crowds == ["replay"]
+    with pytest.raises(ValueError, match=r"compare_crowds: 'reactive' is eval.crowd itself"):
+        EvalConfig(crowd="reactive")
+    with pytest.raises(ValueError, match="compare_crowds"):
+        EvalConfig(compare_crowds=["reactive", "reactive"])
+    with pytest.raises(ValueError, match="compare_crowds"):
+        EvalConfig(compare_crowds=["sideways"])

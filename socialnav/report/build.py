@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
@@ -34,6 +34,9 @@ from socialnav.report.tables import (
     Metric,
     blame_table,
     drift_metrics,
+    fmt,
+    fmt_stat,
+    markdown_table,
     result_table,
 )
 
@@ -57,6 +60,8 @@ class ReportInputs:
     recordings_per_kind: int = 3
     control_every: int = 1                     # env.control_every: frames per learned-policy decision
     fps: float = 25.0                          # data.fps
+    crowd: str = "replay"                      # eval.crowd: the main evaluation's crowd
+    compared: dict[tuple[str, str, str], EvalResult] = field(default_factory=dict)   # (crowd, method, dataset)
 
     def result(self, method: str, dataset: str) -> EvalResult | None:
         return self.results.get((method, dataset))
@@ -85,8 +90,43 @@ def metrics_json(inp: ReportInputs) -> dict:
                 v = r.mean(name)
                 if v is not None and math.isfinite(v):
                     means[name] = v
+            for (crowd, m, d), c in inp.compared.items():   # the other crowds' outcomes, under crowd_<crowd>
+                if (m, d) == (method, dataset):
+                    means[f"crowd_{crowd}"] = {k: v for k in c.metrics if (v := c.mean(k)) is not None
+                                               and math.isfinite(v)}
             out.setdefault(dataset, {})[method] = means
     return out
+
+
+def protocol_table(inp: ReportInputs, dataset: str) -> str | None:
+    """Per method with a comparison on ``dataset``: success and collided under the main crowd and each other one,
+    their differences and who caused the collisions under both; None when no method has a comparison."""
+    crowds = sorted({c for c, _, d in inp.compared if d == dataset})
+    if not crowds:
+        return None
+    header = ["Method", "Crowd", "Success", "Δ success", "Collided", "Δ collided", "by agent", "by pedestrian"]
+    body = []
+    for method in inp.methods:
+        main = inp.result(method, dataset)
+        others = [(c, inp.compared.get((c, method, dataset))) for c in crowds]
+        if main is None or all(r is None for _, r in others):
+            continue
+        body.append([method, inp.crowd, fmt_stat(main.stat("success")), "", fmt_stat(main.stat("collided")), "",
+                     fmt(main.mean("collided_by_agent")), fmt(main.mean("collided_by_pedestrian"))])
+        for crowd, r in others:
+            if r is None:
+                body.append(["", crowd, "not run", "", "not run", "", "", ""])
+                continue
+            d_success = _delta(r.mean("success"), main.mean("success"))
+            d_collided = _delta(r.mean("collided"), main.mean("collided"))
+            body.append(["", crowd, fmt_stat(r.stat("success")), fmt(d_success, signed=True),
+                         fmt_stat(r.stat("collided")), fmt(d_collided, signed=True),
+                         fmt(r.mean("collided_by_agent")), fmt(r.mean("collided_by_pedestrian"))])
+    return markdown_table(header, body) if body else None
+
+
+def _delta(a: float | None, b: float | None) -> float | None:
+    return None if a is None or b is None else a - b
 
 
 def drift_table(inp: ReportInputs) -> pd.DataFrame:
@@ -140,6 +180,14 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
                     "caused; an episode can have both. The replayed pedestrians cannot see the agent, so the "
                     "pedestrians' part is what the replay does to any method; `ground_truth`'s is the floor the "
                     "data sets.", "", blame]
+        protocols = protocol_table(inp, dataset)
+        if protocols is not None:
+            out += ["", f"**Both protocols** (docs/method.md §6 \"Reactive crowd\"): each method evaluated against "
+                    f"the {inp.crowd} crowd (the tables above) and again against the "
+                    f"{', '.join(sorted({c for c, _, d in inp.compared if d == dataset}))} one, which steps "
+                    "round the agent (outcomes only; training always replays). Δ is the second minus the first; a "
+                    "policy that counts on pedestrians who cannot see it gains goals and loses collisions when they "
+                    "can.", "", protocols]
         if any(r is not None and r.stat("spl") is not None for r in rows.values()):
             out += ["", "**Shared metrics** (docs/method.md §6; SPL: Anderson et al. 2018; Col-II: TrajNet++, "
                     "centre distance ≤ 0.2 m to a replayed neighbour; time to collision at constant velocities, "

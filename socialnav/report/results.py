@@ -20,6 +20,7 @@ from socialnav.artifacts import (
     MethodModels,
     ScenesFolder,
     Selection,
+    crowd_folder,
     eval_folder,
     recordings_folder,
 )
@@ -119,6 +120,19 @@ def load_eval(eval_dir: Path, methods: list[str], datasets: list[str]) -> dict[t
             folder = eval_folder(eval_dir, method, dataset)
             if folder.metrics_path.is_file():
                 out[method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path)
+    return out
+
+
+def load_crowds(eval_dir: Path, methods: list[str], datasets: list[str],
+                crowds: list[str]) -> dict[tuple[str, str, str], EvalResult]:
+    """Every ``(crowd, method, dataset)`` comparison (``eval.compare_crowds``) that has a metrics.json."""
+    out = {}
+    for crowd in crowds:
+        for method in methods:
+            for dataset in datasets:
+                folder = crowd_folder(eval_dir, method, dataset, crowd)
+                if folder.metrics_path.is_file():
+                    out[crowd, method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path)
     return out
 
 

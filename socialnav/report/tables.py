@@ -65,11 +65,11 @@ def drift_metrics(segments: list[int]) -> tuple[Metric, ...]:
     return tuple(Metric(f"drift_{s}", f"Drift S_T={s}", "m") for s in segments)
 
 
-def fmt(x: float | None, digits: int = 3) -> str:
-    """A number as the report prints it; None / NaN as an em dash."""
+def fmt(x: float | None, digits: int = 3, signed: bool = False) -> str:
+    """A number as the report prints it (``signed``: with its sign, for a difference); None / NaN as an em dash."""
     if x is None or not math.isfinite(x):
         return "—"
-    return f"{x:.{digits}f}"
+    return f"{x:+.{digits}f}" if signed else f"{x:.{digits}f}"
 
 
 def fmt_stat(s: Stat | None, digits: int = 3) -> str:

@@ -163,3 +163,35 @@ def test_record_seeds_keeps_the_recordings_of_those_seeds_only(scenes_dir, tmp_p
     assert m["n_rows"] == 8
     index = pd.read_parquet(tmp_path / "rec" / "index.parquet")
     assert len(index) == 4 and set(index["seed"]) == {1} and len(list((tmp_path / "rec").glob("*.rrd"))) == 4
+
+
+def test_a_comparison_against_the_reactive_crowd_has_outcomes_only_and_fewer_contacts(scenes_dir, tmp_path):
+    # straight_to_goal walks through whoever is in its way: a crowd that steps round it touches it less often.
+    # (That a crowd which never meets the agent is the replay to the bit: tests/eval/test_reactive_crowd.py.)
+    params = Params(**TINY)
+    evaluate.run(params, "straight_to_goal", "students001", scenes_dir, tmp_path / "main", progress=False)
+    m = evaluate.run(params, "straight_to_goal", "students001", scenes_dir, tmp_path / "main" / "crowd_reactive",
+                     crowd="reactive", progress=False)
+    main = pd.read_parquet(tmp_path / "main" / "episodes.parquet")
+    react = pd.read_parquet(tmp_path / "main" / "crowd_reactive" / "episodes.parquet")
+    assert list(react["ped_id"]) == list(main["ped_id"])
+    assert not [c for c in react.columns if c.startswith("drift") or c in ("ade", "fde")]   # outcomes only
+    assert not [k for k in m["metrics"] if k.startswith("drift")]
+    assert react["collisions"].sum() < main["collisions"].sum()
+    assert main["collided"].any() and react["collided"].mean() < main["collided"].mean()
+    assert m["metrics"]["collided"]["mean"] == pytest.approx(react["collided"].mean())
+    # The main evaluation's files are untouched by the comparison written inside its folder.
+    assert evaluate.run(params, "straight_to_goal", "students001", scenes_dir, tmp_path / "again",
+                        progress=False)["metrics"]["collided"] == json.loads(
+        (tmp_path / "main" / "metrics.json").read_text())["metrics"]["collided"]
+
+
+def test_a_comparison_refuses_recordings_and_an_unknown_crowd(scenes_dir, tmp_path):
+    params = Params(**TINY)
+    with pytest.raises(InputError, match="records nothing: leave out --recordings"):
+        evaluate.run(params, "ground_truth", "students001", scenes_dir, tmp_path / "o", crowd="reactive",
+                     recordings=tmp_path / "rec", progress=False)
+    with pytest.raises(InputError, match=r"--crowd 'reacitve': expected one of \['replay', 'reactive'\]"):
+        evaluate.run(params, "ground_truth", "students001", scenes_dir, tmp_path / "o", crowd="reacitve",
+                     progress=False)
+    assert not (tmp_path / "o").exists() and not (tmp_path / "rec").exists()

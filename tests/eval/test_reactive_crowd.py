@@ -102,5 +102,6 @@ def test_the_crowd_of_the_params():
     from socialnav.eval.evaluate import crowd_params
 
     assert crowd_params(EvalConfig()) is None                                    # replay is the default
-    c = crowd_params(EvalConfig(crowd="reactive", crowd_reaction_distance=3.0, crowd_rejoin_time=0.5))
+    c = crowd_params(EvalConfig(crowd="reactive", crowd_reaction_distance=3.0, crowd_rejoin_time=0.5,
+                                compare_crowds=["replay"]))
     assert (c.reaction_distance, c.rejoin_time) == (3.0, 0.5)

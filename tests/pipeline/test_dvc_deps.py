@@ -131,8 +131,14 @@ def _params_of(stage: str) -> list[str]:
     ("method_params", "features", "FeaturesConfig", {"sets", "scenes"}),
     ("evaluate_learned", "features", "FeaturesConfig", {"sets", "scenes"}),
     ("evaluate_baseline", "features", "FeaturesConfig", {"sets", "scenes"}),
-    ("evaluate_learned", "eval", "EvalConfig", {"datasets", "baselines"}),
-    ("evaluate_baseline", "eval", "EvalConfig", {"datasets", "baselines"}),
+    ("evaluate_learned", "eval", "EvalConfig", {"datasets", "baselines", "compare_crowds"}),
+    ("evaluate_baseline", "eval", "EvalConfig", {"datasets", "baselines", "compare_crowds"}),
+    # A comparison sets its own crowd and computes no drift.
+    ("compare_learned", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("compare_baseline", "features", "FeaturesConfig", {"sets", "scenes"}),
+    ("compare_learned", "eval", "EvalConfig", {"datasets", "baselines", "compare_crowds", "crowd", "drift_segments"}),
+    ("compare_baseline", "eval", "EvalConfig", {"datasets", "baselines", "compare_crowds", "crowd",
+                                                "drift_segments"}),
 ])
 def test_sections_listed_key_by_key_list_every_key_they_read(stage, section, model, left_out):
     # These stages list a section key by key, so that adding a scene or a dataset does not make

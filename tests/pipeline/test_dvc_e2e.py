@@ -97,7 +97,9 @@ def test_full_dag_tiny(tiny_repo: Path):
     ran = _ran(out)
     for stage in ("fetch", "parse", "dataset@students001", "features@risk", "train@irl_risk-0", "select@irl_risk",
                   "evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
-                  "evaluate_baseline@ground_truth-students001", "report"):
+                  "evaluate_baseline@ground_truth-students001", "method_params",
+                  "compare_learned@irl_risk-students001-reactive",
+                  "compare_baseline@ground_truth-students001-reactive", "report"):
         assert stage in ran, f"stage {stage} did not run; ran {sorted(ran)}"
 
     table = [ln for ln in (root / "reports/summary.md").read_text().splitlines() if ln.startswith("| `")]
@@ -139,6 +141,10 @@ def test_full_dag_tiny(tiny_repo: Path):
         got = got["mean"] if isinstance(got, dict) else got
         assert got == pytest.approx(ev["success"]["mean"])
     assert list((root / "reports/figures").glob("*.png"))
+    # Each method against the reactive crowd too (eval.compare_crowds' default), set beside the replay.
+    reactive = json.loads((root / "data/eval/irl_risk/students001/crowd_reactive/metrics.json").read_text())
+    assert summary["students001"]["irl_risk"]["crowd_reactive"]["success"] == reactive["metrics"]["success"]["mean"]
+    assert "**Both protocols**" in report and "drift_10" not in reactive["metrics"]
     assert "<script" not in report and "cdn" not in report.lower()
 
     # Nothing changed: nothing reruns.
@@ -152,7 +158,9 @@ def test_full_dag_tiny(tiny_repo: Path):
     changed = _ran(_run(["dvc", "repro"], root))
     assert changed == {"validate", "evaluate_learned@irl_risk-students001",
                        "evaluate_baseline@potential_field-students001", "evaluate_baseline@ground_truth-students001",
-                       "report"}, changed
+                       "compare_learned@irl_risk-students001-reactive",
+                       "compare_baseline@potential_field-students001-reactive",
+                       "compare_baseline@ground_truth-students001-reactive", "report"}, changed
 
     # Another trainer's param (GAIL's; this run trains irl_risk only) reruns the stage that writes each method's
     # values, whose irl_risk file keeps its bytes: no train stage reruns.
@@ -180,7 +188,7 @@ def test_full_dag_tiny(tiny_repo: Path):
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     ran = _ran(_run(["dvc", "repro"], root))
     new = {"evaluate_learned@irl_risk-s1_sgan", "evaluate_baseline@potential_field-s1_sgan",
-           "evaluate_baseline@ground_truth-s1_sgan", "dataset@s1_sgan"}
+           "evaluate_baseline@ground_truth-s1_sgan", "dataset@s1_sgan", "compare_learned@irl_risk-s1_sgan-reactive"}
     assert new <= ran and "report" in ran, ran
     assert not {s for s in ran if s.startswith(("train", "select")) or s.endswith("-students001")}, ran
     meta = json.loads((root / "data/scenes/s1_sgan.json").read_text())

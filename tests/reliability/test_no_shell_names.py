@@ -41,6 +41,9 @@ def test_no_dvc_yaml_command_templates_a_value():
     ("evaluate_learned@irl_risk-students-001", {"method": "irl_risk", "dataset": "students-001"}),
     ("evaluate_baseline@orca_k5-zara", {"method": "orca_k5", "dataset": "zara"}),
     ("record_scenes@uni", {"dataset": "uni"}),
+    ("compare_learned@irl_risk-students-001-reactive", {"method": "irl_risk", "dataset": "students-001",
+                                                         "crowd": "reactive"}),
+    ("compare_baseline@orca_k5-zara-replay", {"method": "orca_k5", "dataset": "zara", "crowd": "replay"}),
 ])
 def test_a_stage_address_splits_into_its_fields(address, values):
     assert stage_values(address) == values
@@ -50,6 +53,7 @@ def test_a_stage_address_splits_into_its_fields(address, values):
     "dataset@x; touch PWNED; #", "dataset@$(touch PWNED)", "dataset@..", "dataset@a/b", "dataset@", "dataset",
     "train@irl_risk-0; touch PWNED", "train@irl_risk-", "train@irl_risk-99999999999", "train@a`b`-0",
     "evaluate_learned@irl_risk", "nosuchstage@x", "report", "select@a b",
+    "compare_learned@irl_risk-zara", "compare_learned@irl_risk-zara-sideways", "compare_baseline@orca-zara-;x",
 ])
 def test_a_hostile_or_malformed_address_is_refused(address):
     with pytest.raises(StageAddressError, match=r"\$DVC_STAGE"):
@@ -106,6 +110,9 @@ def test_dvc_repro_s_on_a_hostile_name_runs_nothing(tmp_path):
     for dep in (f"data/datasets/{hostile}", "data/features"):   # deps DVC checks
         (root / dep).mkdir(parents=True)
         (root / dep / ".keep").write_text("")
+    (root / "data/method_params").mkdir(parents=True)
+    for method in (hostile, "irl_risk"):                        # the train stages' files of their method's values
+        (root / "data/method_params" / f"{method}.json").write_text("{}")
     # A foreach key, a matrix method and a matrix seed (the other stages share the code: the unit tests above).
     hostile_stages = (f"record_scenes@{hostile}", f"train@{hostile}-0", "train@irl_risk-1; touch PWNED; #")
     res = _dvc_single(root, *hostile_stages, "dataset@students001")

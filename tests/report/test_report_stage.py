@@ -391,3 +391,38 @@ def test_runs_without_the_shared_metrics_leave_their_tables_out():
 
     old = SimpleNamespace(stat=lambda key: None, mean=lambda key: None)
     assert blame_table({"orca": old, "irl_risk": None}) is None
+
+
+def test_both_protocols_are_set_side_by_side_with_their_differences(fake_tree):
+    # Two methods were also evaluated against the reactive crowd (crowd_reactive/ inside their folders), one on
+    # students001 only: the table shows each under both crowds, the differences by hand, and metrics.json has them.
+    tree = fake_tree(methods=["irl_risk", "potential_field"], datasets=["students001", "zara"])
+    compared = {("irl_risk", "students001"): {"success": 0.75, "collided": 0.125, "collided_by_agent": 0.0625,
+                                              "collided_by_pedestrian": 0.0625},
+                ("potential_field", "students001"): {"success": 0.5, "collided": 0.25, "collided_by_agent": 0.25,
+                                                     "collided_by_pedestrian": 0.0}}
+    main = {k: json.loads((tree.eval / k[0] / k[1] / "metrics.json").read_text())["metrics"] for k in compared}
+    for (method, dataset), means in compared.items():
+        folder = tree.eval / method / dataset / "crowd_reactive"
+        folder.mkdir()
+        json.dump(with_json_digest({"method": method, "dataset": dataset, "n_episodes": 6, "n_rows": 6,
+                                    "seeds": [0], "metrics": {k: {"mean": v, "boot_lo": None, "boot_hi": None,
+                                                                  "seed_lo": None, "seed_hi": None, "n_seeds": 1}
+                                                              for k, v in means.items()}}),
+                  (folder / "metrics.json").open("w"))
+    tree.run()
+    md = (tree.out / "report.md").read_text()
+    (table,) = [t for t in tables_under(md, "### students001") if t and "Δ success" in t[0]]
+    assert [(r["Method"], r["Crowd"]) for r in table] == [("irl_risk", "replay"), ("", "reactive"),
+                                                          ("potential_field", "replay"), ("", "reactive")]
+    for i, method in ((1, "irl_risk"), (3, "potential_field")):
+        want = compared[method, "students001"]
+        assert table[i]["Success"] == f"{want['success']:.3f}"
+        assert table[i]["Δ success"] == f"{want['success'] - main[method, 'students001']['success']['mean']:+.3f}"
+        assert table[i]["Δ collided"] == f"{want['collided'] - main[method, 'students001']['collided']['mean']:+.3f}"
+        assert table[i]["by agent"] == f"{want['collided_by_agent']:.3f}"
+        assert table[i - 1]["Success"].startswith(f"{main[method, 'students001']['success']['mean']:.3f} [")
+    assert not [t for t in tables_under(md, "### zara") if t and "Δ success" in t[0]]   # none compared there
+    summary = json.loads((tree.out / "metrics.json").read_text())
+    assert summary["students001"]["potential_field"]["crowd_reactive"] == compared["potential_field", "students001"]
+    assert "crowd_reactive" not in summary["zara"]["irl_risk"]
