@@ -190,7 +190,9 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
     _learned("irl_vasquez_f1_gc", "vasquez_f1_gc", "medirl", (200, 160, 255, 255), "learned reward"),
     _learned("irl_vasquez_f3_gc", "vasquez_f3_gc", "medirl", (255, 170, 90, 255), "learned reward"),
     _learned("irl_risk_ttc", "risk_ttc", "medirl", (120, 255, 160, 255), "learned reward"),   # beyond the paper
-    _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward"),
+    # Its reward is hand-made, so nothing drives its SVF difference down: the paper's rule can keep an untrained
+    # iteration (seed 2 of the 2026-12-20 run: iteration 1, success 0.000). It keeps its best training goal rate.
+    _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward", "goal_rate"),
     _learned("bc_risk", "risk", "bc", (140, 220, 110, 255), "imitation", "bc_val_loss"),
     _learned("bc_risk_ext", "risk_ext", "bc", (100, 170, 255, 255), "imitation", "bc_val_loss"),
     _learned("gail_risk", "risk", "gail", (240, 90, 90, 255), "imitation", "goal_rate"),

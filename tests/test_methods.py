@@ -92,13 +92,17 @@ def test_the_selection_rules_are_callables_with_known_answers():
     assert method_spec("bc_risk").select_by is SELECTION_RULES["bc_val_loss"]
     assert method_spec("irl_risk").rule("goal_rate") is SELECTION_RULES["goal_rate"]
     assert method_spec("gail_risk").rule("svf_diff") is SELECTION_RULES["goal_rate"]
+    # The hand-made reward drives no SVF difference down: rl_risk keeps its best training goal rate.
+    assert method_spec("rl_risk").rule("svf_diff") is SELECTION_RULES["goal_rate"]
+    assert method_spec("irl_risk").rule("svf_diff") is SELECTION_RULES["svf_diff"]
     with pytest.raises(ValueError, match="no column bc_val_loss"):
         SELECTION_RULES["bc_val_loss"]([{k: v for k, v in r.items() if k != "bc_val_loss"} for r in ROWS])
 
 
-def test_dvc_yaml_train_stage_reads_every_trainer_section_of_the_registry():
-    # One train matrix serves every learned method (DVC's matrix cannot split train.methods by trainer), so its
-    # params are the union of the registry's trainer sections: a new trainer's section must be listed there.
+def test_dvc_yaml_method_params_stage_reads_every_trainer_section_of_the_registry():
+    # The method_params stage writes each method's values for its train stages (DVC's matrix cannot give one
+    # method its own params), so its params are the union of the registry's trainer sections: a new trainer's
+    # section must be listed there (tests/pipeline/test_method_params.py checks each value is covered).
     from pathlib import Path
 
     import yaml
@@ -106,7 +110,7 @@ def test_dvc_yaml_train_stage_reads_every_trainer_section_of_the_registry():
     from socialnav.methods import TRAINERS
 
     stages = yaml.safe_load((Path(__file__).resolve().parents[1] / "dvc.yaml").read_text())["stages"]
-    for stage in ("train", "report"):
+    for stage in ("method_params", "report"):
         params = {p for p in stages[stage]["params"] if isinstance(p, str)}
         missing = {t.section for t in TRAINERS.values()} - params
         assert not missing, (stage, missing)
