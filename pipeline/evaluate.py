@@ -64,15 +64,14 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
     """
     if not is_method(method):
         raise InputError(f"unknown method {method!r}; expected one of {list(METHODS)} or {SCHEDULED_FORM}")
-    segments = None
     if crowd is not None:
         if crowd not in CROWDS:
             raise InputError(f"--crowd {crowd!r}: expected one of {list(CROWDS)}")
         if recordings is not None:
             raise InputError("--crowd evaluates a comparison, which records nothing: leave out --recordings")
+        # No drift segments: evaluate_method then skips drift and, with it, the forecast (ADE/FDE).
         params = params.model_copy(update={"eval": params.eval.model_copy(update={"crowd": crowd,
                                                                                   "drift_segments": []})})
-        segments = []
     params.eval.scenes_of(dataset)   # an unknown dataset fails here, naming the known ones
     ck, recorded_seed = checkpoints(params, method, selection, runs)
     scene_map = ScenesFolder(Path(scenes), fps=params.data.fps).load_all(params.eval.datasets[dataset])
@@ -106,7 +105,7 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
 
         episodes, traces = evaluate_method(method, dataset, scene_map, ck, env=params.env, features=params.features,
                                            baselines=params.baselines, cfg=params.eval, device=params.train.device,
-                                           drift_segments=segments, progress=progress, on_job=on_job)
+                                           progress=progress, on_job=on_job)
         metrics = summarize_episodes(method, dataset, episodes, sorted(ck), params.eval)
         EvalFolder(Path(out)).stage(staged, episodes, metrics)
         if writer is not None:

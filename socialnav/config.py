@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import re
 import warnings
-from typing import Annotated, Literal
+from typing import Annotated, Literal, get_args
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -539,8 +539,8 @@ class BaselinesConfig(Section):
     orca: OrcaConfig = Field(default_factory=OrcaConfig)
 
 
-CROWDS = ("replay", "reactive")   # eval.crowd's choices (docs/method.md §6 "Reactive crowd")
-Crowd = Literal["replay", "reactive"]
+Crowd = Literal["replay", "reactive"]   # eval.crowd's choices (docs/method.md §6 "Reactive crowd")
+CROWDS: tuple[str, ...] = get_args(Crowd)
 
 
 class EvalConfig(Section):

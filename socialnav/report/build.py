@@ -73,6 +73,10 @@ class ReportInputs:
     def stats(self, dataset: str, metric: str) -> dict[str, Stat | None]:
         return {m: (r.stat(metric) if (r := self.result(m, dataset)) else None) for m in self.methods}
 
+    def compared_crowds(self, dataset: str) -> list[str]:
+        """The other crowds (``eval.compare_crowds``) with at least one comparison on ``dataset``, sorted."""
+        return sorted({c for c, _, d in self.compared if d == dataset})
+
     def datasets_run(self) -> list[str]:
         return [d for d in self.datasets if any(self.result(m, d) for m in self.methods)]
 
@@ -90,8 +94,8 @@ def metrics_json(inp: ReportInputs) -> dict:
                 v = r.mean(name)
                 if v is not None and math.isfinite(v):
                     means[name] = v
-            for (crowd, m, d), c in inp.compared.items():   # the other crowds' outcomes, under crowd_<crowd>
-                if (m, d) == (method, dataset):
+            for crowd in inp.compared_crowds(dataset):     # the other crowds' outcomes, under crowd_<crowd>
+                if (c := inp.compared.get((crowd, method, dataset))) is not None:
                     means[f"crowd_{crowd}"] = {k: v for k in c.metrics if (v := c.mean(k)) is not None
                                                and math.isfinite(v)}
             out.setdefault(dataset, {})[method] = means
@@ -101,7 +105,7 @@ def metrics_json(inp: ReportInputs) -> dict:
 def protocol_table(inp: ReportInputs, dataset: str) -> str | None:
     """Per method with a comparison on ``dataset``: success and collided under the main crowd and each other one,
     their differences and who caused the collisions under both; None when no method has a comparison."""
-    crowds = sorted({c for c, _, d in inp.compared if d == dataset})
+    crowds = inp.compared_crowds(dataset)
     if not crowds:
         return None
     header = ["Method", "Crowd", "Success", "Δ success", "Collided", "Δ collided", "by agent", "by pedestrian"]
@@ -184,10 +188,10 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
         if protocols is not None:
             out += ["", f"**Both protocols** (docs/method.md §6 \"Reactive crowd\"): each method evaluated against "
                     f"the {inp.crowd} crowd (the tables above) and again against the "
-                    f"{', '.join(sorted({c for c, _, d in inp.compared if d == dataset}))} one, which steps "
-                    "round the agent (outcomes only; training always replays). Δ is the second minus the first; a "
-                    "policy that counts on pedestrians who cannot see it gains goals and loses collisions when they "
-                    "can.", "", protocols]
+                    f"{', '.join(inp.compared_crowds(dataset))} one (outcomes only; training always replays; a "
+                    "reactive crowd steps round the agent). Δ is the second minus the first; a policy that counts "
+                    "on pedestrians who cannot see it gains goals and loses collisions when they can.", "",
+                    protocols]
         if any(r is not None and r.stat("spl") is not None for r in rows.values()):
             out += ["", "**Shared metrics** (docs/method.md §6; SPL: Anderson et al. 2018; Col-II: TrajNet++, "
                     "centre distance ≤ 0.2 m to a replayed neighbour; time to collision at constant velocities, "
