@@ -13,7 +13,7 @@ LOCK := constraints.txt
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
 
-.PHONY: setup lock repro test test-ray lint bench screenshot clean
+.PHONY: setup lock repro benchmark test test-ray lint bench screenshot clean
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -37,14 +37,22 @@ lock:
 	mv $(LOCK).tmp $(LOCK)
 	rm -rf $(LOCK_VENV)
 
-# Every stale stage of dvc.yaml in dependency order on every core; each is recorded in dvc.lock as it
+# Every stale stage of the main run (the report and what it depends on) in dependency order on every core; each is recorded in dvc.lock as it
 # finishes (socialnav repro: DVC's stages and rules, run in parallel), then README's results table from the
 # report (socialnav readme). A second `make repro` does nothing.
 # `make repro PROFILE=profiles/paper.yaml` first writes the profile's values into params.yaml (socialnav profile).
 repro: setup
 	$(if $(PROFILE),PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav profile $(PROFILE))
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro report
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav readme
+
+# The ETH/UCY leave-one-out benchmark (docs/benchmark.md): the bench_* stages of dvc.yaml, every fold of
+# benchmark.folds, to reports/benchmark.md; then README's benchmark table. Shares data/scenes and data/features
+# with `make repro`; neither runs the other's training. `make benchmark PROFILE=...` as for repro.
+benchmark: setup
+	$(if $(PROFILE),PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav profile $(PROFILE))
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro bench_report
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav readme --benchmark
 
 # The guards first (seconds): ruff over the code and the tests, mypy over the typed core ([tool.mypy] in
 # pyproject.toml: the registry, the training layer and its protocols). Then two workers (the CI machine has

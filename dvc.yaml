@@ -151,6 +151,7 @@ stages:
       - train.device
       - train.num_threads   # torch threads: another number gives other checkpoint bytes (reductions in another order)
       - train.demonstrations
+      - train.pool_sample
     outs:
       - data/method_params
 
@@ -538,6 +539,289 @@ stages:
       - reports/plots
     metrics:
       - reports/metrics.json
+
+  # The ETH/UCY leave-one-out benchmark (make benchmark; docs/benchmark.md): the stages above on a fold axis. A fold's
+  # commands take --fold, which reads params.yaml as the fold sees it (socialnav.config.Params.fold: its training
+  # scenes, benchmark.methods / seeds / pool_sample, its test scenes as one dataset); data/scenes and data/features
+  # are shared by every fold. No drift, ADE/FDE or recordings: outcomes and the per-episode metrics.
+  bench_dataset:
+    foreach: ${benchmark.folds}
+    do:
+      cmd: socialnav dataset --fold '{fold}' --name '{fold}' --scenes data/scenes --out 'data/benchmark/{fold}/dataset'
+      deps:
+        - data/scenes
+        - pipeline/dataset.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
+        - socialnav/artifacts.py
+        - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/methods.py
+        - socialnav/data/scene.py
+      params:
+        - benchmark.folds.${key}.test
+      outs:
+        - data/benchmark/${key}/dataset
+
+  bench_method_params:
+    foreach: ${benchmark.folds}
+    do:
+      cmd: socialnav method-params --fold '{fold}' --out 'data/benchmark/{fold}/method_params'
+      deps:
+        - data/params.valid
+        - pipeline/method_params.py
+        - socialnav/__init__.py
+        - socialnav/floatpath.py
+        - socialnav/config.py
+        - socialnav/params_yaml.py
+        - socialnav/run_identity.py
+        - socialnav/errors.py
+        - socialnav/io.py
+        - socialnav/methods.py
+      params:   # as method_params', with the fold's training scenes and the benchmark's methods and pool sample
+        - env
+        - features.r1
+        - features.r2
+        - features.tau
+        - features.intimate
+        - features.speed_eps
+        - features.count_cap
+        - features.sf_a
+        - features.sf_b
+        - features.sf_lambda
+        - features.sf_threshold
+        - features.terminal_features
+        - irl
+        - rl
+        - bc
+        - gail
+        - airl
+        - train.max_peds
+        - train.device
+        - train.num_threads
+        - train.demonstrations
+        - benchmark.folds.${key}.train
+        - benchmark.methods
+        - benchmark.pool_sample
+      outs:
+        - data/benchmark/${key}/method_params
+
+  bench_train:
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.methods}
+      seed: ${benchmark.seeds}
+    cmd: >-
+      socialnav train --fold '{fold}' --method '{method}' --seed '{seed}' --scenes data/scenes
+      --features data/features --out 'data/benchmark/{fold}/models/{method}/seeds/seed_{seed}'
+      --timings 'data/timings/benchmark/{fold}/{method}/seed_{seed}.json'
+      --method-params 'data/benchmark/{fold}/method_params/{method}.json'
+    deps:
+      - data/benchmark/${item.fold}/method_params/${item.method}.json
+      - data/features
+      - pipeline/train.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/il
+      - socialnav/irl/expert.py
+      - socialnav/irl/medirl.py
+      - socialnav/irl/svf.py
+      - socialnav/rl
+      - socialnav/runs.py
+      - socialnav/training.py
+    outs:
+      - data/benchmark/${item.fold}/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
+          persist: true
+      - data/benchmark/${item.fold}/models/${item.method}/seeds/seed_${item.seed}/run.json
+      - data/timings/benchmark/${item.fold}/${item.method}/seed_${item.seed}.json:
+          persist: true
+
+  bench_select:
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.methods}
+    cmd: >-
+      socialnav select --fold '{fold}' --method '{method}' --runs 'data/benchmark/{fold}/models/{method}/seeds'
+      --out 'data/benchmark/{fold}/models/{method}/selected.json'
+    deps:
+      - data/benchmark/${item.fold}/models/${item.method}/seeds
+      - pipeline/select.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+    params:
+      - benchmark.seeds
+      - train.select_by
+    outs:
+      - data/benchmark/${item.fold}/models/${item.method}/selected.json
+
+  bench_evaluate_learned:
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.methods}
+    cmd: >-
+      socialnav evaluate --fold '{fold}' --method '{method}' --dataset '{fold}'
+      --scenes 'data/benchmark/{fold}/dataset' --selection 'data/benchmark/{fold}/models/{method}/selected.json'
+      --runs 'data/benchmark/{fold}/models/{method}/seeds' --out 'data/benchmark_eval/{fold}/{method}'
+    deps:
+      - data/benchmark/${item.fold}/dataset
+      - data/benchmark/${item.fold}/models/${item.method}/selected.json
+      - data/benchmark/${item.fold}/models/${item.method}/seeds
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:   # as evaluate_learned's, less drift and recordings; the fold's test scenes and the benchmark's seeds
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+      - train.device
+      - benchmark.folds.${item.fold}.test
+      - benchmark.seeds
+    outs:
+      - data/benchmark_eval/${item.fold}/${item.method}/episodes.parquet
+    metrics:
+      - data/benchmark_eval/${item.fold}/${item.method}/metrics.json
+
+  bench_evaluate_baseline:
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.baselines}
+    cmd: >-
+      socialnav evaluate --fold '{fold}' --method '{method}' --dataset '{fold}'
+      --scenes 'data/benchmark/{fold}/dataset' --out 'data/benchmark_eval/{fold}/{method}'
+    deps:
+      - data/benchmark/${item.fold}/dataset
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - baselines
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+      - benchmark.folds.${item.fold}.test
+    outs:
+      - data/benchmark_eval/${item.fold}/${item.method}/episodes.parquet
+    metrics:
+      - data/benchmark_eval/${item.fold}/${item.method}/metrics.json
+
+  bench_report:   # reports/benchmark.md: per-fold tables with the mean, paired tests against benchmark.reference
+    cmd: socialnav benchmark-report --eval data/benchmark_eval --out reports
+    deps:
+      - data/benchmark_eval
+      - pipeline/benchmark_report.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/eval/paired.py
+      - socialnav/eval/stats.py
+      - socialnav/report
+    params:
+      - benchmark
+      - eval.bootstrap
+      - eval.confidence
+    outs:
+      - reports/benchmark.md
+      - reports/benchmark_summary.md   # README's benchmark table (socialnav readme --benchmark)
+    metrics:
+      - reports/benchmark.json
 
 plots:
   - reports/plots/drift.csv:

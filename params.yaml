@@ -43,6 +43,18 @@ data:
       file: uni_examples.vsp
       url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/uni_examples/annotation.vsp
       sha256: 77b1bce56a629482af5b4cca53f1ac1b13a4c6358509bd5a65bea155dbc57296
+    seq_eth:                 # ETH (BIWI walking pedestrians): 2.5 Hz rows, frame indices of 15 fps video
+      format: obsmat
+      file: seq_eth_obsmat.txt
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/ETH/seq_eth/obsmat.txt
+      sha256: d452ae2185ecb1164c2fdf31e75f6236f4c2ffc02c751a6b2ae921740cbc60d1
+      video_fps: 15.0
+    seq_hotel:               # ETH hotel: frame indices of 25 fps video; one single-row pedestrian (dropped, counted)
+      format: obsmat
+      file: seq_hotel_obsmat.txt
+      url: https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/ETH/seq_hotel/obsmat.txt
+      sha256: 2b8577595204a6b780b80258fd50da35adb7293e3e06ad6f8e1b60965e7dde6e
+      video_fps: 25.0
   mirror: null               # local folder with the raw files ($SOCIALNAV_DATA_MIRROR wins)
   download: true             # fall back to the pinned public URLs (OpenTraj) if not found locally
   interpolation: linear      # linear | pchip (both never overshoot between control points / rows)
@@ -67,7 +79,7 @@ env:
 
 features:
   sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc]  # feature sets to precompute
-  scenes: [students003, students001, crowds_zara01, crowds_zara02, crowds_zara03]  # scenes to precompute
+  scenes: [students003, students001, crowds_zara01, crowds_zara02, crowds_zara03, uni_examples, seq_eth, seq_hotel]  # scenes to precompute (train.scenes and the benchmark folds' training scenes)
   r1: 0.8                    # inner risk ring radius, m
   r2: 1.35                   # outer risk ring radius, m
   tau: 0.36                  # apparent-safety threshold for high risk, m
@@ -145,6 +157,7 @@ train:
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
   demonstrations: all        # all | no_contact (without the pedestrians whose own motion touches another disc)
+  pool_sample: null          # null: every training pedestrian each iteration | N: N solver slots cycling over the pool (order drawn by the seed), each iteration's SVF over N pedestrians drawn afresh (a pool of <= N trains as null)
   select_by: svf_diff        # checkpoint kept per seed of irl_*, rl_risk: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate); bc_*: lowest held-out loss, gail_*/airl_*: goal_rate (their own rules)
 
 baselines:
@@ -193,6 +206,20 @@ record:
 report:
   confidence: 0.95           # confidence level of report intervals
   recordings_per_kind: 3     # recordings linked per kind (worst collisions, longest drift, successes)
+
+benchmark:                   # the ETH/UCY leave-one-out benchmark (make benchmark; docs/benchmark.md): a fold's runs are the main ones with its scenes
+  folds:                     # fold -> test scenes (one pooled evaluation dataset) and training scenes (demonstrations pooled); Social GAN's split
+    eth:   {test: [seq_eth], train: [seq_hotel, students001, students003, crowds_zara01, crowds_zara02, uni_examples, crowds_zara03]}  # fold ETH (seq_eth)
+    hotel: {test: [seq_hotel], train: [seq_eth, students001, students003, crowds_zara01, crowds_zara02, uni_examples, crowds_zara03]}  # fold HOTEL
+    univ:  {test: [students001, students003], train: [seq_eth, seq_hotel, crowds_zara01, crowds_zara02, uni_examples, crowds_zara03]}  # fold UNIV (students001 + students003)
+    zara1: {test: [crowds_zara01], train: [seq_eth, seq_hotel, students001, students003, crowds_zara02, uni_examples, crowds_zara03]}  # fold ZARA1
+    zara2: {test: [crowds_zara02], train: [seq_eth, seq_hotel, students001, students003, crowds_zara01, uni_examples, crowds_zara03]}  # fold ZARA2
+  methods: [irl_risk, irl_sam_gc, rl_risk, bc_risk, gail_risk]  # learned methods of every fold (3 seeds each)
+  baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth,  # baselines of every fold
+              potential_field_k10, social_force_k10, orca_k10, straight_to_goal_k10]
+  seeds: [0, 1, 2]           # seeds per fold and learned method
+  pool_sample: 430           # train.pool_sample of the folds' runs: an iteration costs what 430 pedestrians do (students003's), whatever the pool
+  reference: irl_risk        # compared with every other method episode by episode (McNemar, Wilcoxon, Holm-corrected)
 
 runner:                      # how `socialnav repro` (make repro) runs the stale stages of dvc.yaml; no stage reads it
   executor: local            # local (worker processes on this machine) | ray (one task per stage on a Ray cluster)

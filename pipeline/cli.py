@@ -67,9 +67,16 @@ STAGE_FIELDS = {
     "compare_learned": ("method", "dataset", "crowd"),
     "compare_baseline": ("method", "dataset", "crowd"),
     "record_scenes": ("dataset",),
+    # The benchmark's fold axis (make benchmark): neither a fold nor a method holds a '-', so the key splits at each.
+    "bench_dataset": ("fold",),
+    "bench_method_params": ("fold",),
+    "bench_train": ("fold", "method", "seed"),
+    "bench_select": ("fold", "method"),
+    "bench_evaluate_learned": ("fold", "method"),
+    "bench_evaluate_baseline": ("fold", "method"),
 }
-_FIELD = re.compile(r"\{(dataset|feature_set|method|seed|crowd)\}")
-_STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record"}
+_FIELD = re.compile(r"\{(dataset|feature_set|method|seed|crowd|fold)\}")
+_STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record", "method-params"}
 
 
 class StageAddressError(ValueError):
@@ -90,7 +97,12 @@ def stage_values(address: str) -> dict[str, str]:
         raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: not a stage of dvc.yaml with a key "
                                 f"(expected <stage>@<key>, stage one of {sorted(STAGE_FIELDS)})")
     fields = STAGE_FIELDS[stage]
-    if len(fields) == 1:
+    if fields[0] == "fold":   # <fold>[-<method>[-<seed>]]: no field holds a '-'
+        parts = key.split("-")
+        if len(parts) != len(fields):
+            raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: expected {stage}@"
+                                    + "-".join(f"<{f}>" for f in fields))
+    elif len(fields) == 1:
         parts = [key]
     elif len(fields) == 3:   # <method>-<dataset>-<crowd>: neither a method nor a crowd holds a '-'
         method, dash, rest = key.partition("-")
@@ -118,7 +130,7 @@ def stage_values(address: str) -> dict[str, str]:
         if name == "crowd" and value not in CROWDS:
             raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: crowd {shown(value, 40)}: expected one of "
                                     f"{list(CROWDS)}")
-        if name == "method" and "-" in value:
+        if name in ("method", "fold") and "-" in value:
             raise StageAddressError(f"$DVC_STAGE {shown(address, 120)}: method {shown(value, 80)}: a method name "
                                     "holds no '-'")
     return values
@@ -166,6 +178,8 @@ app = _App(
 )
 
 ParamsOpt = typer.Option(Path("params.yaml"), "--params", "-p", help="params.yaml to read", show_default=True)
+FoldOpt = typer.Option(None, help="a benchmark fold (benchmark.folds): its training scenes, methods and seeds, and "
+                       "its test scenes as the one evaluation dataset named after it (make benchmark)")
 
 
 def _params(path: Path):
@@ -184,6 +198,12 @@ def _params(path: Path):
     for w in {str(w.message): w for w in caught}.values():
         typer.secho(f"warning: {path}: {w.message}", fg=typer.colors.YELLOW, err=True)
     return loaded
+
+
+def _fold_params(path: Path, fold: str | None):
+    """The params file (:func:`_params`), as benchmark fold ``fold`` sees it when one is given."""
+    loaded = _params(path)
+    return loaded if fold is None else _run(loaded.fold, fold)
 
 
 def _fail(message: str) -> None:
@@ -268,12 +288,13 @@ def dataset(
     name: str = typer.Option(..., help="evaluation dataset (eval.datasets key)"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
     out: Path = typer.Option(..., help="folder that receives the dataset's scenes"),
+    fold: Optional[str] = FoldOpt,
     params: Path = ParamsOpt,
 ) -> None:
     """Copy the scenes of one evaluation dataset into their own folder (what `evaluate` reads)."""
     from pipeline import dataset as stage
 
-    _run(stage.run, _params(params), name=name, scenes=scenes, out=out)
+    _run(stage.run, _fold_params(params, fold), name=name, scenes=scenes, out=out)
 
 
 @app.command()
@@ -302,12 +323,13 @@ def train(
     method_params: Optional[Path] = typer.Option(None, help="the method_params stage's <method>.json, checked "
                                                  "against the params file (dvc.yaml: "
                                                  "data/method_params/<method>.json)"),
+    fold: Optional[str] = FoldOpt,
     params: Path = ParamsOpt,
 ) -> None:
     """Train one learned method and seed (MEDIRL, the RL baseline, BC, GAIL or AIRL); resumable."""
     from pipeline import train as stage
 
-    _run(stage.run, _params(params), method=method, seed=seed, scenes=scenes, features=features_dir, out=out,
+    _run(stage.run, _fold_params(params, fold), method=method, seed=seed, scenes=scenes, features=features_dir, out=out,
          timings=timings, method_params=method_params)
 
 
@@ -315,13 +337,27 @@ def train(
 def method_params(
     out: Path = typer.Option(Path("data/method_params"), help="folder that receives <method>.json per train.methods "
                              "method"),
+    fold: Optional[str] = FoldOpt,
     params: Path = ParamsOpt,
 ) -> None:
     """Write, per learned method, the params its runs read (what each train stage of dvc.yaml depends on)."""
     from pipeline import method_params as stage
 
-    methods = _run(stage.run, _params(params), out=out)
+    methods = _run(stage.run, _fold_params(params, fold), out=out)
     typer.echo(f"{out}: {len(methods)} methods")
+
+
+@app.command("benchmark-report")
+def benchmark_report(
+    eval_dir: Path = typer.Option(Path("data/benchmark_eval"), "--eval", help="folder of <fold>/<method>/ evaluations"),
+    out: Path = typer.Option(Path("reports"), help="folder for benchmark.md, benchmark_summary.md, benchmark.json"),
+    params: Path = ParamsOpt,
+) -> None:
+    """The leave-one-out benchmark's tables: methods x folds and the mean, paired tests, collision floors."""
+    from pipeline import benchmark_report as stage
+    from pipeline.report import git_commit
+
+    _run(stage.run, _params(params), eval_dir=eval_dir, out=out, git_commit=git_commit())
 
 
 @app.command()
@@ -347,6 +383,7 @@ def select(
                                         "(default: data/models/<method>/seeds)"),
     out: Optional[Path] = typer.Option(None, help="selected.json to write "
                                        "(default: data/models/<method>/selected.json)"),
+    fold: Optional[str] = FoldOpt,
     params: Path = ParamsOpt,
 ) -> None:
     """Pick, for each seed of train.seeds, the iteration to evaluate (train.select_by)."""
@@ -354,7 +391,7 @@ def select(
     from socialnav.artifacts import MethodModels
 
     trained = MethodModels(Path("data/models"), method)
-    _run(stage.run, _params(params), method=method, runs=runs or trained.runs, out=out or trained.selection)
+    _run(stage.run, _fold_params(params, fold), method=method, runs=runs or trained.runs, out=out or trained.selection)
 
 
 @app.command()
@@ -369,12 +406,13 @@ def evaluate(
     crowd: Optional[str] = typer.Option(None, help="a comparison against this crowd (replay | reactive) instead of "
                                         "eval.crowd: outcomes only, no drift, ADE/FDE or recordings "
                                         "(dvc.yaml: compare_learned, compare_baseline)"),
+    fold: Optional[str] = FoldOpt,
     params: Path = ParamsOpt,
 ) -> None:
     """Evaluate one method on one dataset: episodes.parquet, metrics.json and Rerun recordings."""
     from pipeline import evaluate as stage
 
-    _run(stage.run, _params(params), method=method, dataset=dataset, scenes=scenes, selection=selection,
+    _run(stage.run, _fold_params(params, fold), method=method, dataset=dataset, scenes=scenes, selection=selection,
          runs=runs, out=out, recordings=recordings, crowd=crowd)
 
 
@@ -461,7 +499,10 @@ def profile(
 
 @app.command()
 def readme(
-    summary: Path = typer.Option(Path("reports/summary.md"), help="the results table written by `socialnav report`"),
+    summary: Optional[Path] = typer.Option(None, help="the results table written by `socialnav report` (default: "
+                                           "reports/summary.md; with --benchmark reports/benchmark_summary.md)"),
+    benchmark: bool = typer.Option(False, "--benchmark", help="the benchmark's block (make benchmark) instead of the "
+                                   "main run's"),
     readme_path: Path = typer.Option(Path("README.md"), "--readme", help="the README whose results block is replaced"),
     check: bool = typer.Option(False, "--check", help="change nothing: exit 1 if README's results differ from the "
                                "summary"),
@@ -469,7 +510,8 @@ def readme(
     """Copy the report's results table into README (between its results markers); `make repro` runs it."""
     from pipeline.tools import readme as stage
 
-    code = _run(stage.run, summary=summary, readme=readme_path, check=check)
+    default = Path("reports/benchmark_summary.md" if benchmark else "reports/summary.md")
+    code = _run(stage.run, summary=summary or default, readme=readme_path, check=check, benchmark=benchmark)
     if code:
         raise typer.Exit(code=code)
 

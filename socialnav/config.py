@@ -55,6 +55,13 @@ UCY_PINS = {
     "uni_examples": ("uni_examples", "77b1bce56a629482af5b4cca53f1ac1b13a4c6358509bd5a65bea155dbc57296"),
 }
 UCY_SCENES = tuple(UCY_PINS)
+# ETH's two scenes (BIWI walking pedestrians, obsmat in metres at 2.5 Hz): name -> (OpenTraj folder, video fps of the
+# frame indices, sha256 of obsmat.txt). The mirror holds them as <name>_obsmat.txt.
+ETH_PINS = {
+    "seq_eth": ("seq_eth", 15.0, "d452ae2185ecb1164c2fdf31e75f6236f4c2ffc02c751a6b2ae921740cbc60d1"),
+    "seq_hotel": ("seq_hotel", 25.0, "2b8577595204a6b780b80258fd50da35adb7293e3e06ad6f8e1b60965e7dde6e"),
+}
+ETH_SCENES = tuple(ETH_PINS)
 MAX_SEED = 2**32 - 1   # numpy's SeedSequence and torch.Generator both take it
 # Every name that becomes part of a file name or of a dvc.yaml command (scene, evaluation dataset, method,
 # feature set): letters, digits, '_', '.', '-', starting with a letter or a digit, at most 64 characters and
@@ -78,6 +85,7 @@ MAX_STEPS = 10_000             # gradient steps per iteration on the same batch 
 MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory: batch x features floats)
 MAX_ROLLOUTS = 100             # gail, airl.agent_rollouts: each a lock-step rollout of every training pedestrian
 OPENTRAJ_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/UCY/{dir}/annotation.vsp"
+OPENTRAJ_ETH_URL = "https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/datasets/ETH/{dir}/obsmat.txt"
 SCENE_FORMATS = ("vsp", "social_gan", "obsmat")
 BASELINE_METHODS = tuple(BASELINES)
 METHODS = KNOWN   # the registry's named methods (scheduled baselines <controller>_k<N> come on top)
@@ -224,16 +232,28 @@ class SceneSource(Section):
 
 
 def ucy_registry() -> dict[str, SceneSource]:
-    """The default registry: the six UCY .vsp files, pinned (mirror file name, OpenTraj URL, sha256)."""
+    """The six UCY .vsp files, pinned (mirror file name, OpenTraj URL, sha256)."""
     return {name: SceneSource(format="vsp", file=f"{name}.vsp", url=OPENTRAJ_URL.format(dir=folder), sha256=sha)
             for name, (folder, sha) in UCY_PINS.items()}
+
+
+def eth_registry() -> dict[str, SceneSource]:
+    """ETH's two obsmat files, pinned (mirror file name ``<name>_obsmat.txt``, OpenTraj URL, sha256, video fps)."""
+    return {name: SceneSource(format="obsmat", file=f"{name}_obsmat.txt", url=OPENTRAJ_ETH_URL.format(dir=folder),
+                              sha256=sha, video_fps=fps)
+            for name, (folder, fps, sha) in ETH_PINS.items()}
+
+
+def default_registry() -> dict[str, SceneSource]:
+    """The default registry (``data.scenes``): the six UCY scenes, then ETH's two."""
+    return ucy_registry() | eth_registry()
 
 
 class DataConfig(Section):
     """The scene registry and how raw files become scenes at ``fps`` (docs/method.md §1)."""
 
     scenes: dict[SceneName, SceneSource] = Field(
-        default_factory=ucy_registry, min_length=1, max_length=MAX_LIST,
+        default_factory=default_registry, min_length=1, max_length=MAX_LIST,
         description="scene registry: name -> source (fetch + parse all); names: NAME_PATTERN")
     mirror: str | None = Field(None, min_length=1, max_length=4096, description="local folder with the raw files; "
                                "the SOCIALNAV_DATA_MIRROR environment variable takes precedence")
@@ -311,9 +331,11 @@ class FeaturesConfig(Section):
     sets: FeatureSetNames = Field(default_factory=lambda: list(DEFAULT_FEATURE_SETS), min_length=1,
                             description="feature sets to precompute (the paper's five; risk_ttc is opt-in)")
     scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
-        default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03"],
+        default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03",
+                                 "uni_examples", "seq_eth", "seq_hotel"],
         min_length=1, max_length=MAX_LIST,
-        description="registered scenes whose expert features are precomputed (must hold train.scenes)")
+        description="registered scenes whose expert features are precomputed (must hold train.scenes and every "
+        "benchmark fold's training scenes)")
     r1: float = Field(0.8, gt=0, le=100.0, description="inner risk ring radius, m (<= 100)")
     r2: float = Field(1.35, gt=0, le=100.0, description="outer risk ring radius, m (<= 100)")
     tau: float = Field(0.36, gt=0, description="apparent-safety threshold for high risk, m")
@@ -494,6 +516,12 @@ class TrainConfig(Section):
         "all", description="the demonstrations every learned method trains on: all, or no_contact (without the "
         "pedestrians whose own motion touches another disc, the ground truth's collisions; their episodes leave the "
         "agent's training set too)")
+    pool_sample: int | None = Field(
+        None, ge=1, le=MAX_PEDS, description="null: every training pedestrian in every iteration (the paper). N: "
+        "a training pool's cost fixed at N pedestrians: the policy solver runs N lock-step episode slots cycling "
+        "over the pool in an order drawn by the seed, and each iteration's greedy (SVF) rollout and the "
+        "demonstrations it is compared with are N pedestrians drawn afresh by the seed; a pool of at most N "
+        "pedestrians trains exactly as with null, 1 .. 1e6")
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed of irl_* and rl_risk: smallest SVF difference (paper Sec. "
         "V-B) or highest training goal rate of the greedy SVF rollout (ties: smaller SVF difference); bc_*, gail_* "
@@ -611,6 +639,81 @@ class EvalConfig(Section):
         return v
 
 
+# The five-scene ETH/UCY leave-one-out split of the trajectory literature (Alahi et al. 2016, Gupta et al.'s
+# Social GAN 2018; docs/benchmark.md): each fold tests on one scene group and trains on the other four, plus
+# uni_examples and crowds_zara03, which Social GAN's split uses for training only.
+BENCHMARK_TEST = {
+    "eth": ["seq_eth"],
+    "hotel": ["seq_hotel"],
+    "univ": ["students001", "students003"],
+    "zara1": ["crowds_zara01"],
+    "zara2": ["crowds_zara02"],
+}
+BENCHMARK_TRAIN_ONLY = ["uni_examples", "crowds_zara03"]
+FoldName = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.]{0,63}$"), _name("fold")]
+
+
+def literature_folds() -> dict[str, Fold]:
+    """The default ``benchmark.folds``: :data:`BENCHMARK_TEST`, each trained on every other fold's test scenes
+    plus :data:`BENCHMARK_TRAIN_ONLY`."""
+    every = [s for scenes in BENCHMARK_TEST.values() for s in scenes]
+    return {name: Fold(test=list(test), train=[s for s in every if s not in test] + BENCHMARK_TRAIN_ONLY)
+            for name, test in BENCHMARK_TEST.items()}
+
+
+class Fold(Section):
+    """One benchmark fold: the scenes it tests on (pooled into one evaluation dataset named after the fold) and
+    the scenes whose demonstrations its learned methods train on (pooled)."""
+
+    test: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
+        ..., min_length=1, max_length=MAX_LIST, description="scenes evaluated (pooled)")
+    train: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
+        ..., min_length=1, max_length=MAX_LIST, description="training scenes (demonstrations pooled)")
+
+    @model_validator(mode="after")
+    def _disjoint(self) -> Fold:
+        both = [s for s in self.test if s in self.train]
+        if both:
+            raise ValueError(f"scene(s) {_short(both)} both in test and in train: a fold never trains on what it "
+                             "tests")
+        return self
+
+
+class BenchmarkConfig(Section):
+    """The leave-one-out benchmark (``make benchmark``; docs/benchmark.md): every fold's learned methods trained on
+    its training scenes and evaluated, with every baseline, on its test scenes. A fold's runs are the main
+    pipeline's with ``train.scenes`` = the fold's ``train``, ``train.methods`` / ``train.seeds`` /
+    ``train.pool_sample`` = this section's, and one evaluation dataset, the fold's ``test`` (:meth:`Params.fold`)."""
+
+    folds: dict[FoldName, Fold] = Field(
+        default_factory=literature_folds, min_length=1, max_length=MAX_LIST,
+        description="fold name -> {test, train} scenes; names: NAME_PATTERN without '-' (a fold is part of a dvc.yaml "
+        "stage address); the default is the literature's five folds")
+    methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk",
+                                                        "gail_risk"],
+                               max_length=MAX_LIST, description="learned methods trained and evaluated per fold")
+    baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
+                                                          "straight_to_goal", "keep_course", "ground_truth",
+                                                          "potential_field_k10", "social_force_k10", "orca_k10",
+                                                          "straight_to_goal_k10"],
+                                 max_length=MAX_LIST, description="baselines evaluated per fold")
+    seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
+        default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
+        description="seeds per fold and learned method, 1 .. 64 distinct")
+    pool_sample: int | None = Field(430, ge=1, le=MAX_PEDS, description="train.pool_sample of the folds' runs: "
+                                    "an iteration costs what one of N pedestrians does, whatever the pool (430: "
+                                    "students003's pedestrians, the main run's); null: every pedestrian")
+    reference: Annotated[str, _name("method")] = Field(
+        "irl_risk", description="the method every other is compared with, episode by episode (McNemar, Wilcoxon, "
+        "Holm); one of benchmark.methods")
+
+    @model_validator(mode="after")
+    def _reference(self) -> BenchmarkConfig:
+        if self.methods and self.reference not in self.methods:
+            raise ValueError(f"reference: {self.reference!r} is not in benchmark.methods {_short(self.methods)}")
+        return self
+
+
 class RecordConfig(Section):
     """Which evaluated episodes get a Rerun recording."""
 
@@ -650,6 +753,7 @@ class Params(Section):
     eval: EvalConfig = Field(default_factory=EvalConfig)
     record: RecordConfig = Field(default_factory=RecordConfig)
     report: ReportConfig = Field(default_factory=ReportConfig)
+    benchmark: BenchmarkConfig = Field(default_factory=BenchmarkConfig)
     runner: RunnerConfig = Field(default_factory=RunnerConfig)
 
     @model_validator(mode="after")
@@ -663,12 +767,55 @@ class Params(Section):
             if unknown:
                 raise ValueError(f"{key}: scene(s) {_short(unknown)} not registered in data.scenes (registered: "
                                  f"{_short(known)})")
-        missing = [n for n in self.train.scenes if n not in self.features.scenes]
-        if missing:
-            raise ValueError(f"train.scenes: {missing} must also be in features.scenes (their expert features "
-                             "are the demonstrations)")
-        without = {m: feature_set_of(m) for m in self.train.methods if feature_set_of(m) not in self.features.sets}
-        if without:
-            raise ValueError(f"train.methods: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
-                             f"that features.sets ({self.features.sets}) does not compute")
+        self._check_training("train", self.train.scenes, self.train.methods)
         return self
+
+    def _check_training(self, key: str, scenes: list[str], methods: list[str]) -> None:
+        """``<key>.scenes`` have expert features (features.scenes) and ``<key>.methods`` their feature sets."""
+        missing = [n for n in scenes if n not in self.features.scenes]
+        if missing:
+            raise ValueError(f"{key}.scenes: {missing} must also be in features.scenes (their expert features are the "
+                             "demonstrations)")
+        without = {m: feature_set_of(m) for m in methods if feature_set_of(m) not in self.features.sets}
+        if without:
+            raise ValueError(f"{key}.methods: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
+                             f"that features.sets ({self.features.sets}) does not compute")
+
+    def check_fold(self, name: str) -> None:
+        """Benchmark fold ``name`` can run: its scenes registered, its training scenes with expert features, the
+        benchmark's methods with their feature sets. Checked where a fold's stage starts (:meth:`fold`), not when
+        the file loads, so a params file that trims the registry for the main run needs no benchmark of its own;
+        InputError naming the key."""
+        from socialnav.errors import InputError
+
+        fold = self.benchmark.folds[name]
+        for part in ("test", "train"):
+            unknown = [n for n in getattr(fold, part) if n not in self.data.scenes]
+            if unknown:
+                raise InputError(f"benchmark.folds.{name}.{part}: scene(s) {_short(unknown)} not registered in "
+                                 f"data.scenes (registered: {_short(list(self.data.scenes))})")
+        try:
+            self._check_training(f"benchmark.folds.{name}.train", fold.train, self.benchmark.methods)
+        except ValueError as e:
+            msg = str(e).replace(f"benchmark.folds.{name}.train.scenes", f"benchmark.folds.{name}.train")
+            raise InputError(msg.replace(f"benchmark.folds.{name}.train.methods", "benchmark.methods")) from None
+
+    def fold(self, name: str) -> Params:
+        """The params of benchmark fold ``name``: these, with ``train.scenes`` = the fold's training scenes,
+        ``train.methods``, ``train.seeds`` and ``train.pool_sample`` = ``benchmark``'s, and one evaluation dataset,
+        ``name``, pooling the fold's test scenes, evaluated against ``benchmark.baselines`` without drift (its
+        cost; so without ADE/FDE either). Every stage of a fold runs the main pipeline's code on these. InputError
+        naming the folds for an unknown one, and :meth:`check_fold`'s for a fold that cannot run."""
+        if name not in self.benchmark.folds:
+            from socialnav.errors import InputError, shown
+
+            raise InputError(f"unknown benchmark fold {shown(name, 80)}; benchmark.folds has "
+                             f"{shown(sorted(self.benchmark.folds))}")
+        self.check_fold(name)
+        fold, bench = self.benchmark.folds[name], self.benchmark
+        train = self.train.model_copy(update={"scenes": list(fold.train), "methods": list(bench.methods),
+                                              "seeds": list(bench.seeds), "pool_sample": bench.pool_sample})
+        # No drift segments: a fold's evaluation skips drift and, with it, ADE/FDE (outcomes and per-episode metrics).
+        evaluation = self.eval.model_copy(update={"datasets": {name: list(fold.test)},
+                                                  "baselines": list(bench.baselines), "drift_segments": []})
+        return self.model_copy(update={"train": train, "eval": evaluation})

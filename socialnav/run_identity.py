@@ -25,10 +25,10 @@ if TYPE_CHECKING:  # pragma: no cover
 RUN_LAYOUT = 3
 # The features.* keys that choose which feature sets and scenes are computed: no run reads them.
 FEATURES_NOT_READ = frozenset({"sets", "scenes"})
-TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads", "demonstrations")   # the train.* keys of a run
+TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads", "demonstrations", "pool_sample")   # a run's train.*
 # Keys added after runs were pinned, with the value that means what runs did before them: a run's identity holds
 # one only when it differs, so the runs of earlier commits keep their fingerprints (and their run.json bytes).
-TRAIN_RUN_KEY_DEFAULTS = {"demonstrations": "all"}
+TRAIN_RUN_KEY_DEFAULTS: dict[str, object] = {"demonstrations": "all", "pool_sample": None}
 # The same for eval.* keys added later (only the params hash reads them): the hash of a default run stays.
 EVAL_KEY_DEFAULTS: dict[str, object] = {"compare_crowds": ["reactive"]}
 
@@ -94,11 +94,14 @@ def train_run_keys(params: Params) -> dict:
     return {k: v for k, v in keys.items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
 
 
-def params_hash(params: Params) -> str:
+def params_hash(params: Params, benchmark: bool = False) -> str:
     """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS` or
     :data:`EVAL_KEY_DEFAULTS` at its default is left out, so the hash of a run of earlier commits stays what it
-    was."""
+    was. The ``benchmark`` section is the benchmark report's alone (``benchmark=True``): the main run reads none
+    of it, so its report's hash does not move with it."""
     values = params.model_dump(mode="json", by_alias=True)
+    if not benchmark:
+        del values["benchmark"]
     values["train"] = {k: v for k, v in values["train"].items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
     values["eval"] = {k: v for k, v in values["eval"].items() if EVAL_KEY_DEFAULTS.get(k, object()) != v}
     blob = json.dumps(values, sort_keys=True).encode()

@@ -144,7 +144,8 @@ class TrainerBase:
     reward_net: RewardNet | None = None
 
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet, rl: RlConfig, *,
-                 rng: np.random.Generator, generator: torch.Generator, device: str | torch.device = "cpu") -> None:
+                 rng: np.random.Generator, generator: torch.Generator, device: str | torch.device = "cpu",
+                 pool_sample: int | None = None) -> None:
         check_expert(expert, features)
         self.scene, self.expert, self.params, self.features = scene, expert, params, features
         self.rl, self.rng, self.generator = rl, rng, generator
@@ -152,6 +153,8 @@ class TrainerBase:
         self.cols = np.asarray(expert.cols, np.int64)
         self.iteration = -1  # the last completed iteration
         self.policy = PolicyNet(features.dim, rl.hidden, generator=generator).to(self.device)
+        # train.pool_sample: a pool larger than N costs what N pedestrians do (solver slots, iteration samples).
+        self.pool_sample = pool_sample if pool_sample is not None and self.cols.size > pool_sample else None
 
     @property
     def dims(self) -> dict:
@@ -166,9 +169,28 @@ class TrainerBase:
         """The run ends before its budget (early stopping); False unless a trainer says otherwise."""
         return False
 
-    def greedy_rollout(self) -> StateTrajectories:
-        """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5)."""
-        return greedy_rollout(self.scene, self.cols, self.params, self.features, self.policy, self.device)
+    def greedy_rollout(self, cols: np.ndarray | None = None) -> StateTrajectories:
+        """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5), or from
+        ``cols`` (an :meth:`iteration_sample`)."""
+        return greedy_rollout(self.scene, self.cols if cols is None else cols, self.params, self.features,
+                              self.policy, self.device)
+
+    def solver_slots(self) -> dict:
+        """``make_solver``'s ``batch`` and ``order``: ``{}`` (one slot per training pedestrian, in order) unless
+        ``train.pool_sample`` caps the pool; then N slots cycling over the pool in an order drawn by the seed."""
+        if self.pool_sample is None:
+            return {}
+        return {"batch": self.pool_sample, "order": self.rng.permutation(self.cols)}
+
+    def iteration_sample(self) -> tuple[np.ndarray, ExpertData]:
+        """The training columns of this iteration's rollouts and their demonstrations: every one, or (under
+        ``train.pool_sample``) N of them drawn afresh by the seed, in pool order, their SVF renormalised."""
+        if self.pool_sample is None:
+            return self.cols, self.expert
+        keep = np.zeros(self.cols.size, bool)
+        keep[self.rng.choice(self.cols.size, size=self.pool_sample, replace=False)] = True
+        sample = self.expert.only(keep)
+        return sample.cols, sample
 
     # ------------------------------------------------------------------ checkpoint
     def reward_state(self) -> dict | None:

@@ -11,39 +11,45 @@ from pathlib import Path
 
 from socialnav.errors import InputError
 from socialnav.io import atomic_path, read_text
+from socialnav.report.benchmark import BEGIN as BENCH_BEGIN
+from socialnav.report.benchmark import END as BENCH_END
 from socialnav.report.summary import BEGIN, END, replace_block
 
 
-def replace_blocks(text: str, table: str, readme: Path, summary: Path) -> str:
+def replace_blocks(text: str, table: str, readme: Path, summary: Path, markers: tuple[str, str] = (BEGIN, END)) -> str:
     """``text`` with *every* results block (``BEGIN`` ... ``END``) replaced by ``table``; InputError when the
     table itself holds a marker (its copies would pile up in README across runs), when README has no block,
     or a marker without its partner, or one block inside another."""
-    for marker in (BEGIN, END):
+    begin, end_marker = markers   # the block's markers (the results table's by default)
+    for marker in (begin, end_marker):
         if marker in table:
             raise InputError(f"{summary}: holds the marker {marker}; expected only the results table (rerun "
                              "`socialnav report`)")
-    if BEGIN not in text:
-        return replace_block(text, table, readme)          # its own error: no markers
+    if begin not in text:
+        return replace_block(text, table, readme, begin, end_marker)          # its own error: no markers
     out, rest = [], text
-    while BEGIN in rest or END in rest:
-        start, end = rest.find(BEGIN), rest.find(END)
+    while begin in rest or end_marker in rest:
+        start, end = rest.find(begin), rest.find(end_marker)
         if start < 0 or end < start:
-            raise InputError(f"{readme}: a marker {END} without its {BEGIN} before it; expected pairs of markers")
-        block_end = end + len(END)
-        if rest.find(BEGIN, start + len(BEGIN), end) >= 0:
-            raise InputError(f"{readme}: a results block inside another (two {BEGIN} before one {END})")
-        out.append(replace_block(rest[:block_end], table, readme))
+            raise InputError(f"{readme}: a marker {end_marker} without its {begin} before it; expected pairs of "
+                             "markers")
+        block_end = end + len(end_marker)
+        if rest.find(begin, start + len(begin), end) >= 0:
+            raise InputError(f"{readme}: a results block inside another (two {begin} before one {end_marker})")
+        out.append(replace_block(rest[:block_end], table, readme, begin, end_marker))
         rest = rest[block_end:]
     return "".join(out) + rest
 
 
-def run(summary: Path, readme: Path, check: bool = False) -> int:
-    """Replace every results block of README by ``summary`` (or, with ``check``, return 1 if any differs)."""
+def run(summary: Path, readme: Path, check: bool = False, benchmark: bool = False) -> int:
+    """Replace every results block of README by ``summary`` (or, with ``check``, return 1 if any differs);
+    ``benchmark``: the benchmark's block (``reports/benchmark_summary.md``, ``make benchmark``) instead."""
     summary, readme = Path(summary), Path(readme)
     table = read_text(summary, "the results table",
-                      missing="not found (run the pipeline first: `make repro` or `socialnav report`)")
+                      missing="not found (run the pipeline first: `make benchmark` or `socialnav benchmark-report`)"
+                      if benchmark else "not found (run the pipeline first: `make repro` or `socialnav report`)")
     text = read_text(readme, "a README")
-    new = replace_blocks(text, table, readme, summary)
+    new = replace_blocks(text, table, readme, summary, (BENCH_BEGIN, BENCH_END) if benchmark else (BEGIN, END))
     if check:
         same = new == text
         print(f"{readme}: results {'agree with' if same else 'differ from'} {summary}")

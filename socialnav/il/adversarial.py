@@ -121,15 +121,17 @@ class Adversarial(TrainerBase):
 
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet,
                  cfg: GailConfig | AirlConfig, rl: RlConfig, *, rng: np.random.Generator,
-                 generator: torch.Generator, device: str | torch.device = "cpu") -> None:
-        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+                 generator: torch.Generator, device: str | torch.device = "cpu",
+                 pool_sample: int | None = None) -> None:
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device,
+                         pool_sample=pool_sample)
         self.cfg = cfg
         self.gamma = rl.discount(params.dt * params.control_every)
         self.nets = self.build(features.dim + 2, generator)
         params_ = [p for net in self.nets for p in net.parameters()]
         self.disc_optimizer = torch.optim.Adam(params_, lr=cfg.disc_lr)
         self.solver = make_solver(scene, self.cols, params, features, self.policy, rl, self.reward_fn(), rng,
-                                  device=self.device)
+                                  device=self.device, **self.solver_slots())
 
     # what a subclass supplies
     def build(self, state_dim: int, generator: torch.Generator) -> list[RewardNet]:
@@ -142,13 +144,16 @@ class Adversarial(TrainerBase):
         """The reward of state vectors ``[N, F + 2]`` for the history's ``mean_return``."""
         raise NotImplementedError
 
-    def discriminator_update(self, samples: list[StateTrajectories]) -> dict:
+    def discriminator_update(self, samples: list[StateTrajectories], expert: ExpertData | None = None) -> dict:
+        """The discriminator's steps on the agent's ``samples`` against ``expert`` (this iteration's
+        demonstrations: every one (None), or ``train.pool_sample``'s draw)."""
         raise NotImplementedError
 
-    def agent_samples(self) -> list[StateTrajectories]:
-        """``agent_rollouts`` sampled rollouts from every training pedestrian's start (module docstring, step 3)."""
+    def agent_samples(self, cols: np.ndarray | None = None) -> list[StateTrajectories]:
+        """``agent_rollouts`` sampled rollouts from every training pedestrian's start (module docstring, step 3),
+        or from ``cols``."""
         act = sampling_actor(self.policy, self.rng, self.device)
-        return [collect_states(self.scene, self.cols, self.params, self.features, act=act)
+        return [collect_states(self.scene, self.cols if cols is None else cols, self.params, self.features, act=act)
                 for _ in range(self.cfg.agent_rollouts)]
 
     def run_iteration(self) -> dict:
@@ -159,16 +164,17 @@ class Adversarial(TrainerBase):
         if k > 0:
             stats = self.solver.train(self.cfg.rl_updates_per_iter)
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
-        tr = self.greedy_rollout()
-        row = outcome_row(k, tr, self.expert, self.state_reward, losses)
+        cols, expert = self.iteration_sample()   # every pedestrian, or train.pool_sample's draw
+        tr = self.greedy_rollout(cols)
+        row = outcome_row(k, tr, expert, self.state_reward, losses)
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.cfg.rl_updates_per_iter > 0:
             checked |= {"solver policy loss": losses[0], "solver value loss": losses[1], "solver entropy": losses[2]}
         check_finite(k, checked, self.policy, "policy", "rl.lr")
-        samples = self.agent_samples()
+        samples = self.agent_samples(cols)
         row["sample_goal_rate"] = float(np.mean([np.mean(s.reason == Reason.GOAL) for s in samples]))
         row["sample_collision_rate"] = float(np.mean([np.mean(s.reason == Reason.COLLISION) for s in samples]))
-        row |= self.discriminator_update(samples)
+        row |= self.discriminator_update(samples, expert)
         for net, name in zip(self.nets, self.net_names):
             check_finite(k, {"discriminator loss": row["disc_loss"]}, net, name, f"{self.section}.disc_lr")
         self.iteration = k
@@ -232,11 +238,11 @@ class Gail(Adversarial):
 
         return reward
 
-    def discriminator_update(self, samples: list[StateTrajectories]) -> dict:
+    def discriminator_update(self, samples: list[StateTrajectories], expert: ExpertData | None = None) -> dict:
         agent = SVF.from_counts(np.concatenate([s.states for s in samples]),
                                 np.concatenate([s.weights for s in samples]),
                                 float(sum(s.weights.sum() for s in samples)))
-        states, mu_agent, mu_expert = align(agent, self.expert.svf)
+        states, mu_agent, mu_expert = align(agent, (self.expert if expert is None else expert).svf)
         x = _tensor(states, self.device)
         mu_a, mu_e = torch.from_numpy(mu_agent).to(x), torch.from_numpy(mu_expert).to(x)
         loss = self._disc_steps(lambda: gail_loss(self.disc(x), mu_e, mu_a))
@@ -315,17 +321,18 @@ class Airl(Adversarial):
         i, j = torch.from_numpy(index).to(self.device), torch.from_numpy(next_index).to(self.device)
         return airl_logits(g[i], h[i], h[j], log_pi, self.gamma)
 
-    def discriminator_update(self, samples: list[StateTrajectories]) -> dict:
-        expert, agent = self.expert_transitions, Transitions.concat([transitions(s) for s in samples])
+    def discriminator_update(self, samples: list[StateTrajectories], expert: ExpertData | None = None) -> dict:
+        # The expert side is every demonstration's transitions (fixed for the run), also under train.pool_sample.
+        demos, agent = self.expert_transitions, Transitions.concat([transitions(s) for s in samples])
         # Every distinct state once through g and h; the transitions index into them.
-        states, idx = unique_index(np.concatenate([expert.states, expert.next_states, agent.states,
+        states, idx = unique_index(np.concatenate([demos.states, demos.next_states, agent.states,
                                                    agent.next_states]))
-        ne, na = len(expert.weights), len(agent.weights)
+        ne, na = len(demos.weights), len(agent.weights)
         ie, je, ia, ja = np.split(idx, np.cumsum([ne, ne, na]))
         x = _tensor(states, self.device)
-        lp_e = self.log_pi(expert.states[:, :self.features.dim], expert.actions)
+        lp_e = self.log_pi(demos.states[:, :self.features.dim], demos.actions)
         lp_a = self.log_pi(agent.states[:, :self.features.dim], agent.actions)
-        w_e, w_a = (torch.from_numpy(t.weights).to(x) for t in (expert, agent))
+        w_e, w_a = (torch.from_numpy(t.weights).to(x) for t in (demos, agent))
 
         def loss() -> torch.Tensor:
             g, h = self.g(x), self.h(x)

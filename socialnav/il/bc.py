@@ -55,8 +55,9 @@ class BehaviourCloning(TrainerBase):
 
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet, bc: BcConfig,
                  rl: RlConfig, *, rng: np.random.Generator, generator: torch.Generator,
-                 device: str | torch.device = "cpu") -> None:
-        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+                 device: str | torch.device = "cpu", pool_sample: int | None = None) -> None:
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device,
+                         pool_sample=pool_sample)
         self.bc = bc              # behaviour cloning learns no reward: reward_net stays None
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=bc.lr)
         self.demos = demonstrations(scene, expert, params, features)
@@ -104,8 +105,9 @@ class BehaviourCloning(TrainerBase):
             self.epoch()
         fit_loss, fit_acc = self._loss(self.fit_x, self.fit_y)
         val_loss, val_acc = self._loss(self.val_x, self.val_y)
-        tr = self.greedy_rollout()
-        row = outcome_row(k, tr, self.expert, None, NAN3)
+        cols, expert = self.iteration_sample()
+        tr = self.greedy_rollout(cols)
+        row = outcome_row(k, tr, expert, None, NAN3)
         row |= {"bc_train_loss": fit_loss, "bc_val_loss": val_loss, "bc_train_accuracy": fit_acc,
                 "bc_val_accuracy": val_acc}
         check_finite(k, {"BC training loss": fit_loss, "BC held-out loss": val_loss, "SVF difference":

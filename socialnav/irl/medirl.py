@@ -70,8 +70,9 @@ class Medirl(TrainerBase):
 
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet, irl: IrlConfig,
                  rl: RlConfig, *, learn_reward: bool, rng: np.random.Generator, generator: torch.Generator,
-                 device: str | torch.device = "cpu") -> None:
-        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device)
+                 device: str | torch.device = "cpu", pool_sample: int | None = None) -> None:
+        super().__init__(scene, expert, params, features, rl, rng=rng, generator=generator, device=device,
+                         pool_sample=pool_sample)
         self.irl = irl
         dim = features.dim
         self.reward_net: RewardNet | None = None
@@ -88,7 +89,7 @@ class Medirl(TrainerBase):
             self.state_reward = handcrafted_state_reward(rl)
         # The policy solver (rl.solver): A2C or SB3 PPO, one interface (socialnav.rl.solver.PolicySolver).
         self.solver = make_solver(scene, self.cols, params, features, self.policy, rl, reward_fn, rng,
-                                  device=self.device)
+                                  device=self.device, **self.solver_slots())
 
     @property
     def hidden(self) -> dict:
@@ -96,9 +97,9 @@ class Medirl(TrainerBase):
         return {"policy": self.rl.hidden, "reward": self.irl.reward_hidden if learned else None,
                 "reward_output": self.irl.reward_output if learned else None}
 
-    def agent_trajectories(self) -> StateTrajectories:
-        """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5)."""
-        return self.greedy_rollout()
+    def agent_trajectories(self, cols: np.ndarray | None = None) -> StateTrajectories:
+        """The greedy lock-step rollout of the current policy from every training pedestrian (Eq. 5), or ``cols``."""
+        return self.greedy_rollout(cols)
 
     def reward_update(self, states: np.ndarray, mu_pi: np.ndarray, mu_d: np.ndarray) -> None:
         """``irl.reward_steps`` steps of the reward optimiser on :func:`reward_loss` (+ ``irl.reward_l2`` · ‖W‖²).
@@ -129,9 +130,10 @@ class Medirl(TrainerBase):
         if k > 0:
             stats = self.solver.train(self.irl.rl_updates_per_iter)
             losses = (stats.policy_loss, stats.value_loss, stats.entropy)
-        tr = self.agent_trajectories()
-        states, mu_pi, mu_d = align(tr.svf(), self.expert.svf)      # once per iteration: the row and the update
-        row = outcome_row(k, tr, self.expert, self.state_reward, losses, aligned=(states, mu_pi, mu_d))
+        cols, expert = self.iteration_sample()                     # every pedestrian, or train.pool_sample's draw
+        tr = self.agent_trajectories(cols)
+        states, mu_pi, mu_d = align(tr.svf(), expert.svf)           # once per iteration: the row and the update
+        row = outcome_row(k, tr, expert, self.state_reward, losses, aligned=(states, mu_pi, mu_d))
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
             checked |= {"policy loss": losses[0], "value loss": losses[1], "entropy": losses[2]}

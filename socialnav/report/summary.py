@@ -118,9 +118,10 @@ def comparisons(inp, datasets: list[str]) -> list[str]:
     return out
 
 
-def replace_block(readme: str, summary: str, path: Path) -> str:
-    """``readme`` with the text between its markers replaced by ``summary``; InputError without the markers."""
-    start, end = readme.find(BEGIN), readme.find(END)
+def replace_block(readme: str, summary: str, path: Path, begin: str = BEGIN, end_marker: str = END) -> str:
+    """``readme`` with the text between its markers (``begin``, ``end_marker``: the results table's by default)
+    replaced by ``summary``; InputError without the markers."""
+    start, end = readme.find(begin), readme.find(end_marker)
     if start < 0 or end < start:
-        raise InputError(f"{path}: expected the markers {BEGIN} and {END} around the results table")
-    return readme[:start + len(BEGIN)] + "\n" + summary.rstrip("\n") + "\n" + readme[end:]
+        raise InputError(f"{path}: expected the markers {begin} and {end_marker} around the results table")
+    return readme[:start + len(begin)] + "\n" + summary.rstrip("\n") + "\n" + readme[end:]

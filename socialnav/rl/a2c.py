@@ -66,16 +66,17 @@ class A2C:
         reward_fn: reward of reached states (see module docstring).
         rng: draws the actions (the only randomness of a rollout).
         batch: B, the number of lock-step episodes (default: one per training column).
+        order: the slots' queue cycle (default: the training columns in order).
     """
 
     def __init__(self, scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
                  cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator, *, batch: int | None = None,
-                 device: str | torch.device = "cpu") -> None:
+                 order: np.ndarray | None = None, device: str | torch.device = "cpu") -> None:
         self.scene, self.params, self.features, self.policy = scene, params, features, policy
         self.cfg, self.reward_fn, self.rng, self.device = cfg, reward_fn, rng, torch.device(device)
         self.gamma = cfg.discount(params.dt * params.control_every)
         # The environment half: B lock-step episodes restarted from the cyclic pedestrian queue.
-        self.slots = EpisodeSlots(scene, cols, params, features, reward_fn, self.gamma, batch=batch)
+        self.slots = EpisodeSlots(scene, cols, params, features, reward_fn, self.gamma, batch=batch, order=order)
         self.slots.restart()
         self.batch = self.slots.batch
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)

@@ -181,10 +181,10 @@ class SB3PPO:
 
     def __init__(self, scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
                  cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator, *, batch: int | None = None,
-                 device: str | torch.device = "cpu") -> None:
+                 order: np.ndarray | None = None, device: str | torch.device = "cpu") -> None:
         self.features, self.policy, self.cfg = features, policy, cfg
         self.gamma = cfg.discount(params.dt * params.control_every)
-        self.slots = EpisodeSlots(scene, cols, params, features, reward_fn, self.gamma, batch=batch)
+        self.slots = EpisodeSlots(scene, cols, params, features, reward_fn, self.gamma, batch=batch, order=order)
         self.batch = self.slots.batch
         self.venv = SlotsVecEnv(self.slots)
         samples = cfg.n_steps * self.batch

@@ -129,17 +129,21 @@ class EpisodeSlots:
             (a reward net updated in place applies at once); None pays 0.
         gamma: discount per decision of the absorbing tail (``rl.discount(dt · k)``; 0: the plain reward).
         batch: B (default: one slot per column).
+        order: the queue's cycle of columns (default: ``cols`` in order; ``train.pool_sample`` draws it).
     """
 
     def __init__(self, scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet,
-                 reward_fn: RewardFn | None, gamma: float, *, batch: int | None = None) -> None:
+                 reward_fn: RewardFn | None, gamma: float, *, batch: int | None = None,
+                 order: np.ndarray | None = None) -> None:
         self.scene, self.params, self.features, self.reward_fn = scene, params, features, reward_fn
         self.cols = np.asarray(cols, np.int64)
         self.gamma = float(gamma)
         self.batch = self.cols.size if batch is None else int(batch)
         if self.cols.size == 0 or self.batch < 1:
             raise ValueError("EpisodeSlots needs at least one training column and one slot")
-        self.order = self.cols.copy()
+        self.order = self.cols.copy() if order is None else np.asarray(order, np.int64).copy()
+        if self.order.ndim != 1 or self.order.size == 0:
+            raise ValueError(f"queue order must be a non-empty 1-D array of columns, got shape {self.order.shape}")
         self.queue = 0
         self.state: EnvState | None = None
         self.phi = np.zeros((self.batch, features.dim), np.uint8)

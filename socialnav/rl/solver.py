@@ -56,15 +56,18 @@ class PolicySolver(Protocol):
 
 def make_solver(scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
                 cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator,
-                device: str | torch.device = "cpu") -> PolicySolver:
-    """The solver ``cfg.solver`` names (``sb3_ppo`` needs the sb3 extra)."""
+                device: str | torch.device = "cpu", batch: int | None = None,
+                order: np.ndarray | None = None) -> PolicySolver:
+    """The solver ``cfg.solver`` names (``sb3_ppo`` needs the sb3 extra); ``batch`` slots cycling over ``order``
+    (default: one per column, in order)."""
     if cfg.solver == "sb3_ppo":
         from socialnav.rl.sb3_ppo import SB3PPO
 
-        return SB3PPO(scene, cols, params, features, policy, cfg, reward_fn, rng, device=device)
+        return SB3PPO(scene, cols, params, features, policy, cfg, reward_fn, rng, batch=batch, order=order,
+                      device=device)
     from socialnav.rl.a2c import A2C
 
-    return A2C(scene, cols, params, features, policy, cfg, reward_fn, rng, device=device)
+    return A2C(scene, cols, params, features, policy, cfg, reward_fn, rng, batch=batch, order=order, device=device)
 
 
 def rng_state(rng: np.random.Generator, generator: torch.Generator) -> dict:

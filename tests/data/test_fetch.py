@@ -15,12 +15,18 @@ from pathlib import Path
 import pytest
 
 from pipeline import fetch as stage
-from socialnav.config import UCY_SCENES, DataConfig, Params, SceneSource, ucy_registry
+from socialnav.config import DataConfig, Params, SceneSource, default_registry
 from socialnav.data.fetch import MIRROR_ENV, fetch_scenes, resolve_mirror, sha256_file, urllib_download
 from socialnav.errors import InputError
 
-REGISTRY = ucy_registry()
-VSP_SHA256 = {name: src.sha256 for name, src in REGISTRY.items()}
+REGISTRY = default_registry()   # the six UCY .vsp files and ETH's two obsmat files
+SCENES = tuple(REGISTRY)
+SHA256 = {name: src.sha256 for name, src in REGISTRY.items()}
+
+
+def raw_name(scene: str) -> str:
+    """The raw copy's name in data/raw (``<scene>.vsp`` or ``<scene>.txt``)."""
+    return f"{scene}{REGISTRY[scene].suffix}"
 
 
 def pinned_url(scene: str) -> str:
@@ -53,8 +59,8 @@ class FakeDownloader:
         if self.payload is not None:
             dest.write_bytes(self.payload)
             return
-        scene = next(s for s in UCY_SCENES if pinned_url(s) == url)
-        dest.write_bytes((self.folder / f"{scene}.vsp").read_bytes())
+        scene = next(s for s in SCENES if pinned_url(s) == url)
+        dest.write_bytes((self.folder / REGISTRY[scene].file).read_bytes())
 
 
 def _listing(folder: Path) -> list[str]:
@@ -67,19 +73,22 @@ def test_pinned_urls():
                                          "datasets/UCY/students01/annotation.vsp")
     assert pinned_url("crowds_zara02").endswith("/UCY/zara02/annotation.vsp")
     assert pinned_url("uni_examples").endswith("/UCY/uni_examples/annotation.vsp")
-    assert set(VSP_SHA256) == set(UCY_SCENES) and all(len(h) == 64 for h in VSP_SHA256.values())
+    assert pinned_url("seq_eth") == ("https://raw.githubusercontent.com/crowdbotp/OpenTraj/master/"
+                                     "datasets/ETH/seq_eth/obsmat.txt")
+    assert pinned_url("seq_hotel").endswith("/ETH/seq_hotel/obsmat.txt")
+    assert all(len(h) == 64 for h in SHA256.values()) and len(SCENES) == 8
 
 
 def test_from_mirror_then_out(tmp_path, mirror, capsys):
     out = tmp_path / "raw"
     fetched = stage.run(_params(download=False), out=out, mirror=mirror)
-    assert [f.source for f in fetched] == ["mirror"] * 6
-    assert _listing(out) == sorted(f"{s}.vsp" for s in UCY_SCENES)
-    assert all(sha256_file(out / f"{s}.vsp") == VSP_SHA256[s] for s in UCY_SCENES)
+    assert [f.source for f in fetched] == ["mirror"] * 8
+    assert _listing(out) == sorted(raw_name(s) for s in SCENES)
+    assert all(sha256_file(out / raw_name(s)) == SHA256[s] for s in SCENES)
     assert "students003    mirror" in capsys.readouterr().out
     mtime = (out / "students003.vsp").stat().st_mtime_ns
     again = stage.run(_params(download=False), out=out, mirror=None)  # no mirror needed any more
-    assert [f.source for f in again] == ["out"] * 6
+    assert [f.source for f in again] == ["out"] * 8
     assert (out / "students003.vsp").stat().st_mtime_ns == mtime
 
 
@@ -122,7 +131,7 @@ def test_wrong_file_in_out_is_replaced(tmp_path, mirror):
     out.mkdir()
     (out / "uni_examples.vsp").write_text("not the file")
     fetched = fetch_scenes(_ucy("uni_examples"), out, mirror=mirror, download=False)
-    assert fetched[0].source == "mirror" and sha256_file(out / "uni_examples.vsp") == VSP_SHA256["uni_examples"]
+    assert fetched[0].source == "mirror" and sha256_file(out / "uni_examples.vsp") == SHA256["uni_examples"]
 
 
 def test_wrong_file_in_out_is_removed_when_no_source(tmp_path):
@@ -141,7 +150,7 @@ def test_download_with_injected_downloader(tmp_path, mirror):
                         downloader=fake)
     assert [f.source for f in fetched] == ["url", "url"]
     assert fake.urls == [pinned_url("students001"), pinned_url("crowds_zara03")]
-    assert sha256_file(out / "students001.vsp") == VSP_SHA256["students001"]
+    assert sha256_file(out / "students001.vsp") == SHA256["students001"]
 
 
 def test_downloaded_file_with_wrong_hash_is_discarded(tmp_path):
@@ -166,12 +175,12 @@ def test_one_error_lists_every_missing_file(tmp_path):
     with pytest.raises(InputError) as err:
         stage.run(_params(), out=out, mirror=tmp_path / "empty_mirror", downloader=fake)
     msg = str(err.value)
-    assert msg.startswith("6 raw file(s) missing")
-    for scene in UCY_SCENES:
-        assert f"{scene}.vsp (data.scenes.{scene}, sha256 {VSP_SHA256[scene]})" in msg
+    assert msg.startswith("8 raw file(s) missing")
+    for scene in SCENES:
+        assert f"{raw_name(scene)} (data.scenes.{scene}, sha256 {SHA256[scene]})" in msg
     assert "no route to host" in msg and "not found" in msg
     assert MIRROR_ENV in msg and "data.mirror" in msg and f"copy the files into {out}" in msg
-    assert len(fake.urls) == 6
+    assert len(fake.urls) == 8
 
 
 def test_a_user_file_without_a_pin_is_accepted_and_its_digest_reported(tmp_path, capsys):

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 from pipeline import fetch as fetch_stage
 from pipeline import parse as stage
 from pipeline.cli import app
-from socialnav.config import UCY_PINS, DataConfig, Params, ucy_registry
+from socialnav.config import UCY_PINS, DataConfig, Params, default_registry, ucy_registry
 from socialnav.data.scene import COLUMNS, Scene
 from socialnav.errors import InputError
 
@@ -107,7 +107,7 @@ def test_broken_file_after_good_ones_writes_nothing(tmp_path, raw, monkeypatch, 
     broken = "\r\n".join(vsp_text(good_splines).split("\r\n")[:14])  # ends inside spline 3
     path = raw / "uni_examples.vsp"
     path.write_text(broken)
-    registry = {n: s.model_dump() for n, s in ucy_registry().items()}
+    registry = {n: s.model_dump() for n, s in default_registry().items()}
     registry["uni_examples"]["sha256"] = hashlib.sha256(broken.encode()).hexdigest()   # pinned to the broken bytes
     params = Params.model_validate({"data": {"scenes": registry, "download": False}})
     out = tmp_path / "scenes"

@@ -21,7 +21,7 @@ from pipeline import features as features_stage
 from pipeline import fetch as fetch_stage
 from pipeline import parse as parse_stage
 from pipeline.cli import app
-from socialnav.config import ConfigError, Params, SceneSource, load_params, ucy_registry
+from socialnav.config import ConfigError, Params, SceneSource, eth_registry, load_params, ucy_registry
 from socialnav.control.registry import make_controller
 from socialnav.data.sources import parse_registered
 from socialnav.data.synthetic import scene_from_tracks, straight_track
@@ -52,12 +52,18 @@ def _write(tmp_path, raw: dict):
 
 
 # ----------------------------------------------------------------------------- validation
-def test_the_default_registry_is_the_six_pinned_ucy_scenes():
+def test_the_default_registry_is_the_six_pinned_ucy_scenes_and_eths_two():
     reg = Params().data.scenes
     assert list(reg) == ["students001", "students003", "crowds_zara01", "crowds_zara02", "crowds_zara03",
-                         "uni_examples"]
-    assert all(s.format == "vsp" and len(s.sha256) == 64 and s.url.endswith("/annotation.vsp") for s in reg.values())
-    assert reg == ucy_registry() and load_params("params.yaml") == Params()   # params.yaml spells the defaults
+                         "uni_examples", "seq_eth", "seq_hotel"]
+    ucy = [reg[n] for n in list(reg)[:6]]
+    assert all(s.format == "vsp" and len(s.sha256) == 64 and s.url.endswith("/annotation.vsp") for s in ucy)
+    # ETH: obsmat from OpenTraj, pinned; frame indices of 15 fps video (seq_eth) and 25 fps (seq_hotel)
+    assert [(reg[n].format, reg[n].file, reg[n].video_fps) for n in ("seq_eth", "seq_hotel")] == [
+        ("obsmat", "seq_eth_obsmat.txt", 15.0), ("obsmat", "seq_hotel_obsmat.txt", 25.0)]
+    assert reg["seq_eth"].sha256 == "d452ae2185ecb1164c2fdf31e75f6236f4c2ffc02c751a6b2ae921740cbc60d1"
+    assert reg["seq_hotel"].sha256 == "2b8577595204a6b780b80258fd50da35adb7293e3e06ad6f8e1b60965e7dde6e"
+    assert reg == ucy_registry() | eth_registry() and load_params("params.yaml") == Params()   # params.yaml spells them
 
 
 @pytest.mark.parametrize("edit, key, match", [
@@ -86,7 +92,7 @@ def test_unregistered_scene_names_are_refused_with_the_registered_ones():
     with pytest.raises(ValueError, match=r"train.scenes: scene\(s\) \['students004'\] not registered"):
         Params.model_validate({"train": {"scenes": ["students004"]}})
     with pytest.raises(ValueError, match=r"train.scenes: \['uni_examples'\] must also be in features.scenes"):
-        Params.model_validate({"train": {"scenes": ["uni_examples"]}})
+        Params.model_validate({"train": {"scenes": ["uni_examples"]}, "features": {"scenes": ["students003"]}})
 
 
 def test_the_same_file_registered_twice_warns():

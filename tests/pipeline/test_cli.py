@@ -49,9 +49,9 @@ def test_unknown_feature_set_exits_2(tmp_path):
 
 
 def test_a_file_registered_twice_is_one_warning_line(tmp_path):
-    from socialnav.config import ucy_registry
+    from socialnav.config import default_registry
 
-    scenes = {n: s.model_dump() for n, s in ucy_registry().items()}
+    scenes = {n: s.model_dump() for n, s in default_registry().items()}
     scenes["copy001"] = scenes["students001"]
     p = tmp_path / "params.yaml"
     p.write_text(yaml.safe_dump({"data": {"scenes": scenes}}, sort_keys=False))

@@ -35,7 +35,13 @@ TINY = {
     "eval": {"datasets": {"students001": ["students001"]}, "baselines": ["potential_field", "ground_truth"],
              "max_peds": 4, "bootstrap": 50, "drift_segments": [10, 25]},
     "record": {"episodes": "sample", "per_dataset": 2},
+    # `dvc repro` runs the benchmark's stages too: here one fold with no training (the benchmark end to end:
+    # tests/pipeline/test_benchmark_e2e.py).
+    "benchmark": {"folds": {"f1": {"test": ["students001"], "train": ["students003"]}}, "methods": [],
+                  "baselines": ["ground_truth"], "seeds": [0]},
 }
+BENCH_STAGES = {"bench_dataset@f1", "bench_method_params@f1", "bench_evaluate_baseline@f1-ground_truth",
+                "bench_report"}
 
 
 # The results table of the tiny run's reports/summary.md (what `socialnav readme` copies into README): a fresh clone
@@ -69,11 +75,11 @@ def _ran(output: str) -> set[str]:
     return set(re.findall(r"Running stage '([^']+)'", output))
 
 
-@pytest.fixture(scope="module")
-def tiny_repo(tmp_path_factory, mirror) -> Path:
+def copy_repo(root: Path, params: dict, mirror: Path) -> Path:
+    """A git repository at ``root`` holding this checkout's files (no data, no reports) with ``params`` as its
+    params.yaml; skips the test without dvc."""
     if shutil.which("dvc", path=str(BIN)) is None:
         pytest.skip("dvc not installed next to the test interpreter")
-    root = tmp_path_factory.mktemp("repo")
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard"], cwd=REPO, capture_output=True,
                            text=True, check=True).stdout.split()
     for f in files:
@@ -81,13 +87,18 @@ def tiny_repo(tmp_path_factory, mirror) -> Path:
         if src.is_file() and not f.startswith(("data/", "reports/")):
             (root / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, root / f)
-    (root / "params.yaml").write_text(yaml.safe_dump(_tiny_params(), sort_keys=False))
+    (root / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     (root / "dvc.lock").unlink(missing_ok=True)
     _run(["git", "init", "-q"], root)
     _run(["git", "-c", "user.email=t@t", "-c", "user.name=t", "add", "-A"], root)
     _run(["git", "-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qm", "tiny"], root)
     os.environ["SOCIALNAV_DATA_MIRROR"] = str(mirror)
     return root
+
+
+@pytest.fixture(scope="module")
+def tiny_repo(tmp_path_factory, mirror) -> Path:
+    return copy_repo(tmp_path_factory.mktemp("repo"), _tiny_params(), mirror)
 
 
 @pytest.mark.slow
@@ -99,7 +110,7 @@ def test_full_dag_tiny(tiny_repo: Path):
                   "evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
                   "evaluate_baseline@ground_truth-students001", "method_params",
                   "compare_learned@irl_risk-students001-reactive",
-                  "compare_baseline@ground_truth-students001-reactive", "report"):
+                  "compare_baseline@ground_truth-students001-reactive", "report", *BENCH_STAGES):
         assert stage in ran, f"stage {stage} did not run; ran {sorted(ran)}"
 
     table = [ln for ln in (root / "reports/summary.md").read_text().splitlines() if ln.startswith("| `")]
@@ -160,14 +171,15 @@ def test_full_dag_tiny(tiny_repo: Path):
                        "evaluate_baseline@potential_field-students001", "evaluate_baseline@ground_truth-students001",
                        "compare_learned@irl_risk-students001-reactive",
                        "compare_baseline@potential_field-students001-reactive",
-                       "compare_baseline@ground_truth-students001-reactive", "report"}, changed
+                       "compare_baseline@ground_truth-students001-reactive", "report",
+                       "bench_evaluate_baseline@f1-ground_truth", "bench_report"}, changed
 
     # Another trainer's param (GAIL's; this run trains irl_risk only) reruns the stage that writes each method's
     # values, whose irl_risk file keeps its bytes: no train stage reruns.
     raw["gail"]["disc_lr"] = 0.02
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     changed = _ran(_run(["dvc", "repro"], root))
-    assert changed == {"validate", "method_params", "report"}, changed
+    assert changed == {"validate", "method_params", "report", "bench_method_params@f1"}, changed
 
     # A data param: parse is out of date, fetch is not (the report lists every section for its
     # params hash), and `dvc repro parse` runs parse alone.

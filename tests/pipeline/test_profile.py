@@ -37,6 +37,13 @@ def test_the_paper_profile(tmp_path):
     assert again.exit_code == 0
 
 
+def test_the_benchmark_profile_with_every_learned_method_of_the_main_run(tmp_path):
+    result, params = _apply(tmp_path, profile=REPO / "profiles" / "benchmark_all.yaml")
+    assert result.exit_code == 0, result.output
+    p, shipped = load_params(params), load_params(REPO / "params.yaml")
+    assert p.benchmark.methods == shipped.train.methods and p.benchmark.folds == shipped.benchmark.folds
+
+
 def test_a_multi_line_value_and_a_nested_key(tmp_path):
     result, params = _apply(tmp_path, "eval:\n  baselines: [orca]\nbaselines:\n  orca:\n    time_horizon: 3.0\n")
     assert result.exit_code == 0, result.output

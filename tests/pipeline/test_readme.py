@@ -58,3 +58,19 @@ def test_a_file_that_is_not_utf8_is_one_error_line(tmp_path, which):
     assert res.exit_code == 2, res.output
     assert res.output.strip() == (f"error: {tmp_path / which}: not UTF-8 text (invalid continuation byte at byte 3); "
                                   f"expected {expected}"), res.output
+
+
+def test_the_benchmark_block_is_its_own(tmp_path):
+    from socialnav.report.benchmark import BEGIN as B_BEGIN
+    from socialnav.report.benchmark import END as B_END
+
+    results = f"{BEGIN}\nmain 0.661\n{END}"
+    args = _readme(tmp_path, f"{results}\n{B_BEGIN}\nNot run yet\n{B_END}\n")
+    assert CliRunner().invoke(app, [*args, "--benchmark"]).exit_code == 0
+    assert (tmp_path / "R.md").read_text() == f"{results}\n{B_BEGIN}\n{TABLE}{B_END}\n"   # the main block untouched
+    assert CliRunner().invoke(app, [*args, "--benchmark", "--check"]).exit_code == 0
+    res = CliRunner().invoke(app, args[:2] + ["--readme", str(tmp_path / "nothing.md"), "--benchmark"])
+    assert res.exit_code == 2
+    only_main = _readme(tmp_path, f"{results}\n")
+    res = CliRunner().invoke(app, [*only_main, "--benchmark"])
+    assert res.exit_code == 2 and f"expected the markers {B_BEGIN} and {B_END}" in res.output

@@ -39,7 +39,8 @@ def _validate(tmp_path, text: str):
     ("irl: {iterations: 3}\nirl: {iterations: 4}\n", "key 'irl' given twice (lines 1 and 2)"),
     ("rl: {lr: 0.1, lr: 0.2}", "key 'lr' given twice"),
     ("", "empty params file"),
-    ("train: {scenes: [uni_examples]}", "train.scenes: ['uni_examples'] must also be in features.scenes"),
+    ("train: {scenes: [uni_examples]}\nfeatures: {scenes: [students003]}",
+     "train.scenes: ['uni_examples'] must also be in features.scenes"),
     ("features: {sets: [risk]}", "read feature set(s) ['risk_ext', 'sam_gc', 'vasquez_f1_gc', 'vasquez_f3_gc'] "
                                  "that features.sets (['risk']) does not compute"),
 ])

@@ -1,0 +1,89 @@
+"""benchmark.*: the literature's split by default, a fold as data, what a fold's stages read, bad folds named."""
+
+from __future__ import annotations
+
+import pytest
+from typer.testing import CliRunner
+
+from pipeline.cli import StageAddressError, app, stage_values
+from socialnav.config import Params, params_hash, run_fingerprint
+from socialnav.errors import InputError
+
+EVERY = ["seq_eth", "seq_hotel", "students001", "students003", "crowds_zara01", "crowds_zara02", "uni_examples",
+         "crowds_zara03"]
+
+
+def test_the_default_split_is_the_literatures_five_folds():
+    folds = Params().benchmark.folds
+    tests = {name: f.test for name, f in folds.items()}
+    assert tests == {"eth": ["seq_eth"], "hotel": ["seq_hotel"], "univ": ["students001", "students003"],
+                     "zara1": ["crowds_zara01"], "zara2": ["crowds_zara02"]}
+    for f in folds.values():   # every other scene of the eight, uni_examples and crowds_zara03 training-only
+        assert sorted(f.train) == sorted(s for s in EVERY if s not in f.test)
+    assert Params().benchmark.methods == ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk", "gail_risk"]
+
+
+def test_a_fold_sees_its_scenes_the_benchmarks_methods_and_no_drift():
+    p = Params()
+    univ = p.fold("univ")
+    assert univ.train.scenes == ["seq_eth", "seq_hotel", "crowds_zara01", "crowds_zara02", "uni_examples",
+                                 "crowds_zara03"]
+    assert univ.eval.datasets == {"univ": ["students001", "students003"]}
+    assert univ.train.methods == p.benchmark.methods and univ.train.seeds == [0, 1, 2]
+    assert univ.train.pool_sample == 430 and univ.eval.drift_segments == []
+    assert univ.eval.baselines == p.benchmark.baselines and univ.irl == p.irl and univ.env == p.env
+    assert p.train.scenes == ["students003"] and p.train.pool_sample is None     # the main run's own, untouched
+    # another training set and pool sample: another run
+    assert run_fingerprint(univ, "irl_risk", 0) != run_fingerprint(p.fold("eth"), "irl_risk", 0)
+    assert run_fingerprint(univ, "irl_risk", 0) != run_fingerprint(p, "irl_risk", 0)
+
+
+def test_the_main_runs_hash_ignores_the_benchmark_and_the_benchmarks_does_not():
+    a = Params()
+    b = Params.model_validate({"benchmark": {"seeds": [0, 1]}})
+    assert params_hash(a) == params_hash(b)
+    assert params_hash(a, benchmark=True) != params_hash(b, benchmark=True)
+
+
+@pytest.mark.parametrize("bench, match", [
+    ({"folds": {"x": {"test": ["students001"], "train": ["students001", "students003"]}}},
+     r"benchmark.folds.x\n.*scene\(s\) \['students001'\] both in test and in train"),
+    ({"folds": {"a-b": {"test": ["students001"], "train": ["students003"]}}}, r"benchmark.folds.a-b"),
+    ({"folds": {}}, r"benchmark.folds"),
+    ({"folds": {"x": {"test": ["students001"]}}}, r"benchmark.folds.x.train"),
+    ({"methods": ["irl_risk", "orca"]}, r"benchmark.methods"),
+    ({"methods": ["rl_risk"]}, r"reference: 'irl_risk' is not in benchmark.methods"),
+])
+def test_a_bad_benchmark_section_is_named(bench, match):
+    with pytest.raises(ValueError, match=match):
+        Params.model_validate({"benchmark": bench})
+
+
+def test_a_fold_that_cannot_run_fails_where_its_stage_starts_naming_the_key():
+    trimmed = Params.model_validate({"features": {"scenes": ["students003"]}})   # a main run that needs no more
+    with pytest.raises(InputError, match=r"benchmark.folds.eth.train: \['seq_hotel', 'students001'.* must also be "
+                                         r"in features.scenes"):
+        trimmed.fold("eth")
+    unregistered = Params.model_validate({"benchmark": {"folds": {"x": {"test": ["mine"], "train": ["students003"]}}}})
+    with pytest.raises(InputError, match=r"benchmark.folds.x.test: scene\(s\) \['mine'\] not registered"):
+        unregistered.fold("x")
+    with pytest.raises(InputError, match=r"unknown benchmark fold 'etj'; benchmark.folds has \['eth', 'hotel'"):
+        Params().fold("etj")
+    no_sets = Params.model_validate({"features": {"sets": ["risk"]}, "train": {"methods": ["irl_risk"]}})
+    with pytest.raises(InputError, match=r"benchmark.methods: \['irl_sam_gc'\] read feature set\(s\) \['sam_gc'\]"):
+        no_sets.fold("eth")
+
+
+def test_the_fold_axis_of_stage_addresses():
+    assert stage_values("bench_train@zara1-irl_risk-2") == {"fold": "zara1", "method": "irl_risk", "seed": "2"}
+    assert stage_values("bench_evaluate_baseline@univ-orca_k10") == {"fold": "univ", "method": "orca_k10"}
+    assert stage_values("bench_method_params@eth") == {"fold": "eth"}
+    for bad in ("bench_train@a-b-irl_risk-0", "bench_select@eth", "bench_dataset@x;rm"):
+        with pytest.raises(StageAddressError):
+            stage_values(bad)
+
+
+def test_the_cli_names_an_unknown_fold(tmp_path):
+    result = CliRunner().invoke(app, ["method-params", "--fold", "nowhere", "--out", str(tmp_path / "mp")])
+    assert result.exit_code == 2 and "unknown benchmark fold 'nowhere'" in result.output
+    assert not (tmp_path / "mp").exists()
