@@ -162,7 +162,9 @@ def build_trainer(params: Params, method: str | RunSpec, scene: Scene, expert: E
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(fs_name, params.features, env)
     seeded = dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed),
-                  device=params.train.device, pool_sample=params.train.pool_sample)
+                  device=params.train.device)
+    if params.train.pool_sample is not None:   # only then: a trainer that cannot sample its pool needs no keyword
+        seeded["pool_sample"] = params.train.pool_sample
     return trainer.load()(scene, expert, env, features, run.section, params.rl, **seeded, **dict(trainer.options))
 
 

@@ -111,6 +111,7 @@ def test_the_default_keeps_the_fingerprints_and_hash_of_runs_before_the_key():
     before = default.model_dump(mode="json", by_alias=True)
     del before["train"]["demonstrations"]
     del before["train"]["pool_sample"]           # added since, left out at its default (null) the same way
+    del before["benchmark"]                      # the benchmark report's, not the main run's (its own hash)
     del before["eval"]["compare_crowds"]         # another key added since, left out at its default the same way
     import hashlib
     import json
