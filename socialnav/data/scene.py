@@ -127,15 +127,30 @@ class Scene:
         object.__setattr__(self, "bounds", bounds)
 
     @cached_property
-    def ped_major_positions(self) -> np.ndarray:
-        """``[P, T, 2]`` float32: ``positions`` pedestrian by pedestrian, so a pedestrian's consecutive frames are
-        adjacent in memory (the environment reads a few pedestrians over a few frames at a time)."""
-        return np.ascontiguousarray(self.positions.transpose(1, 0, 2))
+    def _span_offsets(self) -> np.ndarray:
+        """``[P]`` int64: where each pedestrian's span starts in :attr:`span_positions`."""
+        lengths = self.last - self.first + 1
+        return np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
 
     @cached_property
-    def ped_major_velocities(self) -> np.ndarray:
-        """``[P, T, 2]`` float32: ``velocities`` pedestrian by pedestrian."""
-        return np.ascontiguousarray(self.velocities.transpose(1, 0, 2))
+    def span_positions(self) -> np.ndarray:
+        """``[N, 2]`` float32: every pedestrian's positions over its own span of frames, pedestrian by pedestrian
+        (N = the present cells), so a pedestrian's consecutive frames are adjacent in memory (the environment reads
+        a few pedestrians over a few frames at a time). Ragged, not ``[P, T]``: pooled scenes put their scenes
+        back to back in time, where a dense copy would grow with pedestrians x frames (5 GB for a benchmark fold)."""
+        return np.ascontiguousarray(self.positions.transpose(1, 0, 2)[self.present.T])
+
+    @cached_property
+    def span_velocities(self) -> np.ndarray:
+        """``[N, 2]`` float32: ``velocities`` laid out as :attr:`span_positions`."""
+        return np.ascontiguousarray(self.velocities.transpose(1, 0, 2)[self.present.T])
+
+    def span_cell(self, col: np.ndarray, frame: np.ndarray) -> np.ndarray:
+        """Rows of :attr:`span_positions` of pedestrian columns ``col`` at frames ``frame`` (broadcast together); a
+        frame outside a pedestrian's span reads its nearest end (callers mask those by the span)."""
+        col = np.asarray(col, np.int64)
+        inside = np.clip(np.asarray(frame, np.int64) - self.first[col], 0, (self.last - self.first)[col])
+        return self._span_offsets[col] + inside
 
     @property
     def n_frames(self) -> int:

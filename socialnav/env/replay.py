@@ -362,8 +362,8 @@ def _held_contacts(scene: Scene, s: EnvState, frames: HeldMotion, idx: np.ndarra
     ep = row if every else idx[row]
     at = f0[row][:, None] + np.arange(1, k)                                             # [M, k − 1]
     present = (at >= scene.first[c][:, None]) & (at <= scene.last[c][:, None])           # a span per pedestrian
-    cell = c[:, None] * T + np.minimum(at, T - 1)                                        # [column, frame]: adjacent
-    rel = scene.ped_major_positions.reshape(-1, 2)[cell] - pos[:-1, ep].transpose(1, 0, 2).astype(np.float32)
+    cell = scene.span_cell(c[:, None], at)                                               # [column, frame]: adjacent
+    rel = scene.span_positions[cell] - pos[:-1, ep].transpose(1, 0, 2).astype(np.float32)
     hit = present & (rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1] < r * r)
     where = (np.arange(m)[None, :] * B + ep[:, None])[hit]
     return np.bincount(where, minlength=m * B).reshape(m, B) > 0

@@ -97,12 +97,12 @@ class RiskEvents:
         ep = idx[row]
         at = f0[row][:, None] + np.arange(k)                                              # [M, k]
         present = (at >= scene.first[c][:, None]) & (at <= scene.last[c][:, None])       # a span per pedestrian
-        cell = c[:, None] * T + np.minimum(at, T - 1)                                    # [column, frame]: adjacent
-        rel = scene.ped_major_positions.reshape(-1, 2)[cell] - pos[:, ep].transpose(1, 0, 2).astype(np.float32)
+        cell = scene.span_cell(c[:, None], at)                                           # [column, frame]: adjacent
+        rel = scene.span_positions[cell] - pos[:, ep].transpose(1, 0, 2).astype(np.float32)
         d2 = rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1]
         pair, j = np.nonzero(present & (d2 <= np.float32(r2 * r2)))
         cell = cell[pair, j]
-        pairs = Pairs.build(k * B, j * B + ep[pair], rel[pair, j], scene.ped_major_velocities.reshape(-1, 2)[cell],
+        pairs = Pairs.build(k * B, j * B + ep[pair], rel[pair, j], scene.span_velocities[cell],
                             d2[pair, j], heading.reshape(-1), speed.reshape(-1))
         levels = risk_bin_levels(pairs, self.cfg).reshape(k, B, N_RISK_BINS)
         return self.fires(levels[1:], levels[0][None])
