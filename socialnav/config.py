@@ -767,18 +767,21 @@ class Params(Section):
             if unknown:
                 raise ValueError(f"{key}: scene(s) {_short(unknown)} not registered in data.scenes (registered: "
                                  f"{_short(known)})")
-        self._check_training("train", self.train.scenes, self.train.methods)
+        self._check_training(("train.scenes", self.train.scenes), ("train.methods", self.train.methods))
         return self
 
-    def _check_training(self, key: str, scenes: list[str], methods: list[str]) -> None:
-        """``<key>.scenes`` have expert features (features.scenes) and ``<key>.methods`` their feature sets."""
-        missing = [n for n in scenes if n not in self.features.scenes]
+    def _check_training(self, scenes: tuple[str, list[str]], methods: tuple[str, list[str]]) -> None:
+        """The ``(key, scenes)`` have expert features (features.scenes) and the ``(key, methods)`` their feature
+        sets; ValueError naming the key otherwise."""
+        key, names = scenes
+        missing = [n for n in names if n not in self.features.scenes]
         if missing:
-            raise ValueError(f"{key}.scenes: {missing} must also be in features.scenes (their expert features are the "
+            raise ValueError(f"{key}: {missing} must also be in features.scenes (their expert features are the "
                              "demonstrations)")
-        without = {m: feature_set_of(m) for m in methods if feature_set_of(m) not in self.features.sets}
+        key, learned = methods
+        without = {m: feature_set_of(m) for m in learned if feature_set_of(m) not in self.features.sets}
         if without:
-            raise ValueError(f"{key}.methods: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
+            raise ValueError(f"{key}: {sorted(without)} read feature set(s) {sorted(set(without.values()))} "
                              f"that features.sets ({self.features.sets}) does not compute")
 
     def check_fold(self, name: str) -> None:
@@ -795,10 +798,10 @@ class Params(Section):
                 raise InputError(f"benchmark.folds.{name}.{part}: scene(s) {_short(unknown)} not registered in "
                                  f"data.scenes (registered: {_short(list(self.data.scenes))})")
         try:
-            self._check_training(f"benchmark.folds.{name}.train", fold.train, self.benchmark.methods)
+            self._check_training((f"benchmark.folds.{name}.train", fold.train),
+                                 ("benchmark.methods", self.benchmark.methods))
         except ValueError as e:
-            msg = str(e).replace(f"benchmark.folds.{name}.train.scenes", f"benchmark.folds.{name}.train")
-            raise InputError(msg.replace(f"benchmark.folds.{name}.train.methods", "benchmark.methods")) from None
+            raise InputError(str(e)) from None
 
     def fold(self, name: str) -> Params:
         """The params of benchmark fold ``name``: these, with ``train.scenes`` = the fold's training scenes,
