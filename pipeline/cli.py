@@ -368,11 +368,18 @@ def repro(
     workers: Optional[int] = typer.Option(None, min=1, help="worker processes (default: runner.workers, else every "
                                           "core)"),
     dry: bool = typer.Option(False, "--dry", help="only list the stages and whether DVC finds them stale"),
+    times: bool = typer.Option(False, "--times", help="only print the stage times that every run recorded in "
+                               ".socialnav-repro/times.tsv, by stage and by the first matrix axis (a fold, a method)"),
     params: Path = ParamsOpt,
 ) -> None:
     """Run the stale stages of dvc.yaml in dependency order on every core, each recorded in dvc.lock as it ends."""
     from pipeline.tools import repro as stage
 
+    if times:
+        if targets:
+            raise typer.BadParameter("--times prints what earlier runs recorded: give no stages")
+        print(stage.times_table(stage.read_times(Path(stage.LOG_DIR) / stage.TIMES)))
+        return
     _run(stage.run, _params(params), repo_dir=Path("."), targets=targets or None, workers=workers, dry=dry)
 
 

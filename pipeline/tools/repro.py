@@ -52,6 +52,7 @@ from socialnav.errors import InputError
 RETRIES = 1
 LOG_DIR = ".socialnav-repro"   # one log per stage (git-ignored)
 RUN_LOCK = "lock"              # <LOG_DIR>/lock: held (flock) by the running `socialnav repro`, its pid inside
+TIMES = "times.tsv"            # <LOG_DIR>/times.tsv: one row per stage that finished (stage, seconds, finished at, UTC)
 NOT_FOUND = 127                # the shell's exit code for a command it cannot find
 STOP_GRACE_S = 10.0            # the watcher's wait between SIGTERM and SIGKILL of a stage's process group
 
@@ -109,6 +110,51 @@ def plan(repo_dir: Path, targets: list[str] | None = None) -> Plan:
     return Plan(order=[a for a in order if a not in frozen], cmd={a: stages[a].cmd for a in order},
                 upstream={a: upstream[a] - frozen for a in order if a not in frozen},
                 stale={a for a in order if a in status}, skipped_frozen=frozen)
+
+
+def _append_time(path: Path, stage: str, seconds: float) -> None:
+    """One row of ``<LOG_DIR>/times.tsv``, appended as the stage is recorded (a killed run keeps what finished)."""
+    new = not path.exists()
+    with open(path, "a") as f:
+        if new:
+            f.write("stage\tseconds\tfinished_utc\n")
+        f.write(f"{stage}\t{seconds:.1f}\t{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
+
+
+def read_times(path: Path) -> dict[str, float]:
+    """``{stage: seconds}`` from a ``times.tsv``: a stage that ran more than once keeps its last time; InputError
+    naming the file and line for a row that is not ``stage<TAB>seconds<TAB>time``."""
+    found: dict[str, float] = {}
+    try:
+        lines = Path(path).read_text().splitlines()
+    except OSError as e:
+        raise InputError(f"{path}: cannot read the stage times ({e.strerror}); `socialnav repro` writes them") from None
+    for number, line in enumerate(lines[1:], start=2):
+        parts = line.split("\t")
+        try:
+            found[parts[0]] = float(parts[1])
+        except (IndexError, ValueError):
+            raise InputError(f"{path}:{number}: expected 'stage<TAB>seconds<TAB>finished_utc', got {line!r}") from None
+    return found
+
+
+def times_table(times: dict[str, float]) -> str:
+    """The stage times as a markdown table: one row per stage name (the part before '@'), then, for the stages of a
+    matrix, one row per value of its first axis (a benchmark stage's fold, a train stage's method): stages, total
+    and longest, s."""
+    groups: dict[str, list[float]] = {}
+    for address, seconds in times.items():
+        name, _, item = address.partition("@")
+        groups.setdefault(name, []).append(seconds)
+        if item:
+            groups.setdefault(f"{name}@{item.split('-')[0]}", []).append(seconds)
+    rows = ["| stages | count | total s | longest s |", "|---|---|---|---|"]
+    for key in sorted(groups, key=lambda k: (k.split("@")[0], "@" in k, k)):
+        values = groups[key]
+        label = f"`{key}`" if "@" not in key else f"&nbsp;&nbsp;`{key}`"
+        rows.append(f"| {label} | {len(values)} | {sum(values):.0f} | {max(values):.0f} |")
+    rows.append(f"| all | {len(times)} | {sum(times.values()):.0f} | {max(times.values(), default=0):.0f} |")
+    return "\n".join(rows)
 
 
 def _log(log_dir: Path, job: Job) -> Path:
@@ -404,6 +450,7 @@ def _run(params: Params, repo_dir: Path, targets: list[str] | None, workers: int
                     ran.add(job.stage)
                     bar.update(1)
                     tqdm.write(f"{job.stage}: done in {seconds:.0f} s, recorded in dvc.lock")
+                    _append_time(log_dir / TIMES, job.stage, seconds)
                 elif code == NOT_FOUND:          # no retry finds the command: the environment is wrong
                     failed.append(job.stage)
                     stopped = todo.downstream_of(job.stage) - settled
@@ -432,6 +479,8 @@ def _run(params: Params, repo_dir: Path, targets: list[str] | None, workers: int
             executor.close()
         _stop_watcher()
         dvc.close()
+    if done:
+        print(times_table(done))
     if failed:
         raise InputError(f"repro: {len(failed)} stage(s) failed: {failed} (logs in {log_dir}); not run because they "
                          f"depend on them: {sorted(blocked)}; the {len(done)} finished one(s) are recorded in dvc.lock")

@@ -17,6 +17,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from pipeline.tools import repro
+from socialnav.errors import InputError
 from tests.pipeline.test_dvc_e2e import BIN, _ran, _run, _tiny_params, tiny_repo  # noqa: F401 - fixture
 from tests.support import same_run_bytes
 
@@ -71,6 +73,33 @@ def test_the_runner_follows_dvc_and_stops_only_what_depends_on_a_failure(tmp_pat
     assert {ln.split(":")[0] for ln in result.stdout.splitlines() if "done in" in ln} == {"x", "y"}
     assert "0 of 7 stage(s) stale" in _cli(["repro"], root).stdout
     assert "Data and pipelines are up to date" in _run(["dvc", "status"], root)
+    # Every stage that finished, over both runs, is in times.tsv (k once: its killed try recorded nothing).
+    rows = (root / ".socialnav-repro" / "times.tsv").read_text().splitlines()
+    assert rows[0] == "stage\tseconds\tfinished_utc" and [r.split("\t")[0] for r in rows[1:]].count("k") == 1
+    assert sorted(r.split("\t")[0] for r in rows[1:]) == ["a", "b", "c", "k", "x", "y", "z"]
+    shown = _cli(["repro", "--times"], root)
+    assert shown.returncode == 0 and "| all | 7 |" in shown.stdout, shown.stdout + shown.stderr
+
+
+def test_the_stage_times_table_groups_by_stage_and_first_axis(tmp_path):
+    times = {"parse": 4.0, "train@irl_risk-0": 100.0, "train@irl_risk-1": 120.4, "train@rl_risk-0": 50.0,
+             "bench_train@zara2-irl_risk-0": 200.0, "bench_train@eth-irl_risk-0": 300.0}
+    assert repro.times_table(times).splitlines() == [
+        "| stages | count | total s | longest s |", "|---|---|---|---|",
+        "| `bench_train` | 2 | 500 | 300 |",
+        "| &nbsp;&nbsp;`bench_train@eth` | 1 | 300 | 300 |",
+        "| &nbsp;&nbsp;`bench_train@zara2` | 1 | 200 | 200 |",
+        "| `parse` | 1 | 4 | 4 |",
+        "| `train` | 3 | 270 | 120 |",
+        "| &nbsp;&nbsp;`train@irl_risk` | 2 | 220 | 120 |",
+        "| &nbsp;&nbsp;`train@rl_risk` | 1 | 50 | 50 |",
+        "| all | 6 | 774 | 300 |"]
+    path = tmp_path / "times.tsv"
+    path.write_text("stage\tseconds\tfinished_utc\nparse\t4.0\tT\nparse\t6.5\tT\n")
+    assert repro.read_times(path) == {"parse": 6.5}            # a stage run again keeps its last time
+    path.write_text("stage\tseconds\tfinished_utc\nparse\tfour\tT\n")
+    with pytest.raises(InputError, match=r"times.tsv:2: expected 'stage<TAB>seconds<TAB>finished_utc'"):
+        repro.read_times(path)
 
 
 def test_a_target_brings_only_its_own_upstream(tmp_path):
