@@ -5,8 +5,7 @@ for the processor they run on: torch's ATen vector level (AVX-512 or AVX2), MKL'
 picks by vendor) and numpy's own dispatched loops (numpy's ``X86_V4`` group, AVX-512, sums and
 transcendentals in other orders and approximations than its ``X86_V3`` loops). On two AVX-512 machines, one
 Intel, one AMD, the same run gave other digests natively (issue 27). The **portable** path (the default)
-pins every one of them to a level that every x86-64 machine with AVX2 runs with the same instructions in the
-same order:
+pins every one of them to a level that every x86-64 machine with AVX2 can run:
 
 ==========================  ===============================  ==============================================
 variable                    portable value                   what it pins
@@ -31,6 +30,12 @@ must be set before numpy or torch is first imported, which is why ``import socia
 project, the ``socialnav`` command, the tests' conftest) calls :func:`pin` first; :func:`check` says so
 clearly when something imported them earlier. On other processors (ARM, x86 without AVX2) and on a GPU the
 results are deterministic but not the same bytes: docs/performance.md.
+
+What it does not give: the same bytes on every x86-64 machine. On 2026-12-23 an AMD EPYC (Zen 3, AVX2, no
+AVX-512) ran the regression digests' three tiny runs deterministically but to other bytes than the Intel Xeon
+(AVX-512) they were pinned on, and no setting of MKL's branch, OpenBLAS's core type or numpy's loops there
+gave the Xeon's. Results hold per :func:`cpu_class`; tests/irl/test_regression_digest.py pins one digest per
+class measured.
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+from pathlib import Path
 
 from socialnav.errors import InputError
 
@@ -68,6 +74,25 @@ def mode() -> str:
 def applies() -> bool:
     """Whether the portable settings mean anything here: an x86-64 processor (they name x86 levels)."""
     return platform.machine().lower() in _X86
+
+
+def cpu_class(cpuinfo: str | None = None) -> str:
+    """The processor as far as its float bytes are known to depend on it: ``<vendor>/<widest vector unit>``, e.g.
+    ``GenuineIntel/avx512`` or ``AuthenticAMD/avx2``, from ``/proc/cpuinfo`` (or the text given); the machine's
+    architecture where that file is missing. The portable path gives one machine's bytes on every run, but not the
+    same bytes on every class (docs/performance.md, "The float path")."""
+    if cpuinfo is None:
+        try:
+            cpuinfo = Path("/proc/cpuinfo").read_text()
+        except OSError:
+            return platform.machine().lower() or "unknown"
+    fields = {}
+    for line in cpuinfo.splitlines():
+        key, _, value = line.partition(":")
+        fields.setdefault(key.strip(), value.strip())
+    flags = set(fields.get("flags", "").split())
+    width = "avx512" if "avx512f" in flags else "avx2" if "avx2" in flags else "sse"
+    return f"{fields.get('vendor_id') or platform.machine().lower() or 'unknown'}/{width}"
 
 
 def pin() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import subprocess
 import sys
 
@@ -62,3 +63,12 @@ def test_a_native_run_has_another_fingerprint(monkeypatch):
     assert run_fingerprint(params, "irl_risk", 0) == portable    # unset means portable: the same runs
     monkeypatch.setenv(floatpath.SWITCH, "native")
     assert run_fingerprint(params, "irl_risk", 0) != portable    # never resumed across float paths
+
+
+def test_cpu_class_names_the_vendor_and_the_widest_vector_unit():
+    intel = "processor\t: 0\nvendor_id\t: GenuineIntel\nflags\t\t: fpu sse2 avx avx2 fma avx512f avx512bw\n\n" \
+            "processor\t: 1\nvendor_id\t: GenuineIntel\nflags\t\t: fpu sse2 avx avx2 fma avx512f avx512bw\n"
+    assert floatpath.cpu_class(intel) == "GenuineIntel/avx512"
+    assert floatpath.cpu_class("vendor_id : AuthenticAMD\nflags : fpu sse2 avx avx2 fma\n") == "AuthenticAMD/avx2"
+    assert floatpath.cpu_class("vendor_id : GenuineIntel\nflags : fpu sse2 sse4_2\n") == "GenuineIntel/sse"
+    assert floatpath.cpu_class("") == f"{platform.machine().lower()}/sse"     # no vendor line: the architecture

@@ -36,11 +36,20 @@ PARAMS = {
 # - issue 28: checkpoint format 2 (the solver's state under "solver", not "a2c") and run layout 3 (the fingerprint
 #   leaves out features.sets and features.scenes). history.tsv and every tensor are the issue-27 digests' (checked
 #   file by file); only the key name and the stored fingerprint moved. Issue 27's portable digests were
-#   0d1ea41eb925…, 2c056c94676f…, bfb8f355ab95… (these three runs, in this order).
+#   0d1ea41eb925…, 2c056c94676f…, bfb8f355ab95… (these three runs, in this order);
+# - 2026-12-23: the portable path's bytes are not the same on every x86-64 CPU. An AMD EPYC (Zen 3, AVX2 only) gives
+#   other digests than the Intel Xeon (AVX-512) that pinned the first ones, deterministically (two runs agree), and no
+#   setting of MKL's branch, OpenBLAS's core type or numpy's loops there gave the Xeon's. So each processor class
+#   (socialnav.floatpath.cpu_class) that has run them has its own pin; a class not listed checks that two runs give
+#   the same bytes and skips the pin, printing the digest to add.
+INTEL, AMD = "GenuineIntel/avx512", "AuthenticAMD/avx2"
 DIGESTS = {
-    ("irl_risk", "interval"): "a1721c72b1e38b38dfc3f94840a3a8a49296ff3932a01f956dceae2dfd46f4fa",
-    ("rl_risk", "interval"): "952a86d18eed77fae6741dd28c8a1f9bce2624edd1f004393431de94118e4380",
-    ("irl_risk", "any_change"): "c13eef455383cf90bf94f06047550a86daaf7404bf10a6113a2f16cb213751ee",
+    ("irl_risk", "interval"): {INTEL: "a1721c72b1e38b38dfc3f94840a3a8a49296ff3932a01f956dceae2dfd46f4fa",
+                               AMD: "fefbf59c8abd8689b7329e238f40deedcf06cae69a29b61b94637b765f031539"},
+    ("rl_risk", "interval"): {INTEL: "952a86d18eed77fae6741dd28c8a1f9bce2624edd1f004393431de94118e4380",
+                              AMD: "3e2706483441615d9eb972ef1e6781f31b0fa97e408d9383f6a0153f8b1b35c8"},
+    ("irl_risk", "any_change"): {INTEL: "c13eef455383cf90bf94f06047550a86daaf7404bf10a6113a2f16cb213751ee",
+                                 AMD: "721ce2c73ac4d483d7169a107dbda093ff1b4d264e35b874cda0a35cd5ff4081"},
 }
 
 
@@ -61,4 +70,10 @@ def test_a_tiny_training_run_is_bit_for_bit_what_it_was(tmp_path, mirror, method
     write_stage_inputs(tmp_path, load_vsp_scene(mirror / "students003.vsp", "students003", params.data).scene,
                        params, 24)
     stage.run(params, method, 0, tmp_path / "scenes", tmp_path / "features", tmp_path / "run")
-    assert run_digest(RunFolder(tmp_path / "run")) == DIGESTS[method, decide_on]
+    got = run_digest(RunFolder(tmp_path / "run"))
+    pinned = DIGESTS[method, decide_on].get(floatpath.cpu_class())
+    if pinned is None:             # a processor class never measured: deterministic at least, then say what to pin
+        stage.run(params, method, 0, tmp_path / "scenes", tmp_path / "features", tmp_path / "again")
+        assert run_digest(RunFolder(tmp_path / "again")) == got
+        pytest.skip(f"no digest pinned for {floatpath.cpu_class()}: this run's is {got} (two runs agree)")
+    assert got == pinned
