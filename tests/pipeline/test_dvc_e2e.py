@@ -191,10 +191,16 @@ def test_full_dag_tiny(tiny_repo: Path):
     assert _ran(_run(["dvc", "repro", "--single-item", "parse"], root)) == {"parse"}
     assert not _ran(_run(["dvc", "repro", "--single-item", "parse"], root))
 
+    # The value put back: parse gives the bytes every later stage was built from, so none of them reruns (DVC may
+    # even take validate, parse and the report from its run cache, running nothing).
+    raw["data"]["interpolation"] = "linear"
+    (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
+    assert _ran(_run(["dvc", "repro"], root)) <= {"validate", "parse", "report"}
+    assert "Data and pipelines are up to date" in _run(["dvc", "status"], root)
+
     # A new scene from another format, with a dataset of its own: fetch, parse and the stages that
     # read every scene rerun, but their outputs for the old scenes are byte-identical, so nothing is
     # trained again and only the new dataset is evaluated.
-    _run(["dvc", "repro"], root)
     raw["data"]["scenes"]["s1_sgan"] = {"format": "social_gan", "file": "students001.txt", "frame_step": 10}
     raw["eval"]["datasets"]["s1_sgan"] = ["s1_sgan"]
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
