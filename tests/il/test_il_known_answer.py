@@ -17,6 +17,8 @@ and h), which learns this task where the project's default (tanh, 0.1) does not 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import torch
@@ -64,10 +66,15 @@ def _seeded(seed: int) -> dict:
     return dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
 
 
-def _learns(trainer, iterations: int, rule: str) -> None:
+def _learns(trainer, iterations: int, rule) -> None:
     rows = []
     while trainer.iteration < iterations and not trainer.stopped:
         rows.append(trainer.run_iteration())
+        # Under the goal-rate rule the check below holds exactly when some iteration with an SVF difference
+        # reaches 0.9 (iteration 0 reaches none), so the first one settles it: the rest of the budget changes nothing.
+        last = rows[-1]
+        if getattr(rule, "name", rule) == "goal_rate" and last["goal_rate"] >= 0.9 and not math.isnan(last["svf_diff"]):
+            break
     assert rows[0]["goal_rate"] == 0.0                     # the untrained policy reaches no goal
     best = best_row(rows, rule)                            # the method's own selection rule (`select`)
     assert best["iteration"] > 0 and best["goal_rate"] >= 0.9

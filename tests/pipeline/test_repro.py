@@ -122,6 +122,7 @@ def matrix_repo(tiny_repo):  # noqa: F811 - the fixture imported above
     raw = _tiny_params()
     raw["train"].update(TRAIN)
     raw["irl"].update({"iterations": 3})
+    raw["eval"]["compare_crowds"] = []     # the runner is under test here, not the comparisons (test_dvc_e2e has them)
     (tiny_repo / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     _run(["git", "-c", "user.email=t@t", "-c", "user.name=t", "commit", "-qam", "matrix"], tiny_repo)
     return tiny_repo
@@ -147,6 +148,25 @@ def test_repro_runs_the_whole_pipeline_in_parallel_and_dvc_records_it(matrix_rep
            "--features", "data/features", "--out", str(root / "sequential")]
     _run(cmd, root)
     _same_run(root / "data/models/irl_risk/seeds/seed_1", root / "sequential")
+
+
+@pytest.mark.slow
+def test_models_pushed_to_the_default_remote_come_back_and_nothing_reruns(matrix_repo):
+    # Right after the parallel run (pytest keeps the file's order), the repository is complete and this `dvc repro`
+    # runs nothing; run alone, it builds the pipeline first.
+    root = matrix_repo
+    _run(["dvc", "repro"], root)
+    remote = (root / ".dvc" / "../../socialnav-dvc-remote").resolve()       # .dvc/config's default remote
+    assert "remote" in _run(["dvc", "remote", "list"], root)
+    _run(["dvc", "push"], root)
+    assert remote.is_dir() and any(remote.rglob("*"))
+    shutil.rmtree(root / "data" / "models")
+    shutil.rmtree(root / ".dvc" / "cache")
+    _run(["dvc", "pull"], root)
+    assert (root / "data/models/irl_risk/selected.json").is_file()
+    assert (root / "data/models/rl_risk/seeds/seed_1/history.tsv").is_file()
+    ran = _ran(_run(["dvc", "repro"], root))
+    assert not ran, f"after dvc pull, dvc repro reran {ran}"
 
 
 def _stage_pids(stage: str) -> list[int]:
@@ -193,23 +213,6 @@ def test_a_killed_worker_is_retried_and_ends_as_an_uninterrupted_run(matrix_repo
     _run(["socialnav", "train", "--method", "irl_risk", "--seed", "0", "--scenes", "data/scenes", "--features",
           "data/features", "--out", str(root / "uninterrupted")], root)
     _same_run(root / "data/models/irl_risk/seeds/seed_0", root / "uninterrupted")
-
-
-@pytest.mark.slow
-def test_models_pushed_to_the_default_remote_come_back_and_nothing_reruns(matrix_repo):
-    root = matrix_repo
-    _run(["dvc", "repro"], root)
-    remote = (root / ".dvc" / "../../socialnav-dvc-remote").resolve()       # .dvc/config's default remote
-    assert "remote" in _run(["dvc", "remote", "list"], root)
-    _run(["dvc", "push"], root)
-    assert remote.is_dir() and any(remote.rglob("*"))
-    shutil.rmtree(root / "data" / "models")
-    shutil.rmtree(root / ".dvc" / "cache")
-    _run(["dvc", "pull"], root)
-    assert (root / "data/models/irl_risk/selected.json").is_file()
-    assert (root / "data/models/rl_risk/seeds/seed_1/history.tsv").is_file()
-    ran = _ran(_run(["dvc", "repro"], root))
-    assert not ran, f"after dvc pull, dvc repro reran {ran}"
 
 
 def _shell_repo(tmp_path: Path, stages: dict) -> Path:
