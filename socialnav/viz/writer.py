@@ -130,7 +130,14 @@ class RecordingsWriter:
             if not failed:
                 self._pool.submit(_stop_writer).result()
         finally:
-            # Waits for a batch in progress, so the temporary folder is not removed under it.
+            if failed:
+                # A failure or an interrupt drops the batch in progress instead of waiting for it: the writer runs
+                # at a lower priority, so on a busy machine its batch could take minutes. Ended first, it writes
+                # nothing into the temporary folder once that is removed. (The executor has no public terminate
+                # before Python 3.14.)
+                for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                    process.terminate()
+            # Waits for the writer to end (a batch in progress, when nothing failed).
             self._pool.shutdown(wait=True, cancel_futures=failed)
 
     def submit(self, traces: list[EpisodeTrace], episodes: pd.DataFrame | None = None) -> None:

@@ -280,3 +280,28 @@ def test_record_command(tmp_path, scene, params):
     assert [p.name for p in (tmp_path / "layers").iterdir()] == ["students001.rrd"]
     res = CliRunner().invoke(app, ["record", "--dataset", "students001", "--scenes", str(scenes)])
     assert res.exit_code == 2 and "give --method and --ped" in res.output
+
+
+def _slow_batch(folder, items):
+    import time
+    (Path(folder) / "started").write_text("")
+    time.sleep(300)                      # a batch that a starved, lower-priority writer would take minutes over
+    return []
+
+
+def test_a_failure_ends_the_writer_instead_of_waiting_for_its_batch(tmp_path, params, monkeypatch):
+    import time
+
+    from socialnav.viz import writer as writer_mod
+
+    monkeypatch.setattr(writer_mod, "_write_batch", _slow_batch)     # the writer process is forked after this
+    out = tmp_path / "rec"
+    start = time.monotonic()
+    with pytest.raises(RuntimeError, match="interrupted"):
+        with writer_mod.RecordingsWriter(out, {}, params.env, params.features, processes=1) as w:
+            w.submit([])
+            while not list(tmp_path.rglob("started")):
+                time.sleep(0.05)
+            raise RuntimeError("interrupted")
+    assert time.monotonic() - start < 60          # not the batch's 300 s
+    assert list(tmp_path.iterdir()) == []         # the temporary folder went with it
