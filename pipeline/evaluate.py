@@ -33,7 +33,6 @@ from socialnav.config import CROWDS, METHODS, Params
 from socialnav.errors import InputError
 from socialnav.eval.evaluate import evaluate_method, records_every_episode, select_recorded, summarize_episodes
 from socialnav.io import Staged, ensure_writable_dir
-from socialnav.irl.selection import verified_checkpoints
 from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
@@ -47,6 +46,8 @@ def checkpoints(params: Params, method: str, selection: Path | None,
     if selection is None or runs is None:
         raise InputError(f"{method} is a learned method: give --selection (selected.json) and --runs "
                          "(the folder of its seed_<k> run folders)")
+    from socialnav.irl.selection import verified_checkpoints  # torch (checkpoints): a baseline never imports it
+
     sel = Selection.read(selection, method)
     ck = verified_checkpoints(sel, runs, list(params.train.seeds))   # the very checkpoints select chose
     return ck, sel.best_seed if sel.best_seed in ck else params.train.seeds[0]
@@ -82,12 +83,15 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
         if Path(recordings).exists() and not Path(recordings).is_dir():    # it would replace a file of yours
             raise InputError(f"{recordings}: exists and is not a folder; expected the recordings folder (remove it "
                              "or pick another --recordings)")
-    import torch
-
     from socialnav import floatpath
 
-    floatpath.check()   # the float path asked for is the one in force (socialnav.floatpath)
-    torch.set_num_threads(params.train.num_threads)
+    # The float path asked for is the one in force (socialnav.floatpath). A baseline runs numpy alone: torch,
+    # whose import is most of such a short stage's time, is left out.
+    floatpath.check(torch=is_learned(method))
+    if is_learned(method):
+        import torch
+
+        torch.set_num_threads(params.train.num_threads)
     # All or nothing: the episodes and metrics are written beside their places, then the recordings are
     # finished and put in place, and only then the episodes and metrics; a failure anywhere publishes none.
     with Staged() as staged, ExitStack() as stack:

@@ -103,11 +103,12 @@ def pin() -> None:
         os.environ.update(PORTABLE)
 
 
-def in_force() -> dict[str, str]:
+def in_force(torch: bool = True) -> dict[str, str]:
     """What the imported libraries actually run: torch's ATen level, numpy's widest dispatched group, MKL's
-    branch as set. Imports numpy and torch (call it after :func:`pin`)."""
+    branch as set. Imports numpy and torch (call it after :func:`pin`); ``torch=False`` leaves torch out (a
+    process that runs numpy only, e.g. a baseline's evaluation, need not pay its import): its fields say
+    ``not imported``."""
     import numpy as np
-    import torch
 
     try:
         from numpy._core._multiarray_umath import __cpu_features__ as features
@@ -115,21 +116,26 @@ def in_force() -> dict[str, str]:
         from numpy.core._multiarray_umath import __cpu_features__ as features
     numpy_level = "X86_V4" if features.get("X86_V4") or features.get("AVX512_SKX") else (
         "X86_V3" if features.get("X86_V3") or features.get("AVX2") else "baseline")
-    return {"mode": mode(), "machine": platform.machine(), "aten": torch.backends.cpu.get_cpu_capability(),
-            "numpy": numpy_level, "mkl_cbwr": os.environ.get("MKL_CBWR", ""), "numpy_version": np.__version__,
-            "torch_version": torch.__version__}
+    aten = version = "not imported"
+    if torch:
+        import torch as th
+
+        aten, version = th.backends.cpu.get_cpu_capability(), th.__version__
+    return {"mode": mode(), "machine": platform.machine(), "aten": aten, "numpy": numpy_level,
+            "mkl_cbwr": os.environ.get("MKL_CBWR", ""), "numpy_version": np.__version__, "torch_version": version}
 
 
-def check() -> dict[str, str]:
-    """:func:`in_force`, after making sure the portable path is what runs when it is asked for.
+def check(torch: bool = True) -> dict[str, str]:
+    """:func:`in_force`, after making sure the portable path is what runs when it is asked for (``torch=False``:
+    numpy's only, and torch is not imported).
 
     Raises :class:`FloatPathError` when numpy or torch run wider kernels than the portable path allows (they
     were imported before ``socialnav``, so :func:`pin` came too late). A processor without AVX2 cannot run
     the portable path at all: that is said once on stderr, and the run goes on (deterministic on this CPU)."""
-    found = in_force()
+    found = in_force(torch)
     if found["mode"] != "portable" or not applies():
         return found
-    if found["aten"] not in ("AVX2", "DEFAULT") or found["numpy"] == "X86_V4":
+    if (torch and found["aten"] not in ("AVX2", "DEFAULT")) or found["numpy"] == "X86_V4":
         raise FloatPathError(
             f"the portable float path is not in force (torch kernels {found['aten']}, numpy {found['numpy']}; "
             f"expected AVX2 and X86_V3): numpy or torch was imported before socialnav. Import socialnav first, "

@@ -195,3 +195,23 @@ def test_a_comparison_refuses_recordings_and_an_unknown_crowd(scenes_dir, tmp_pa
         evaluate.run(params, "ground_truth", "students001", scenes_dir, tmp_path / "o", crowd="reacitve",
                      progress=False)
     assert not (tmp_path / "o").exists() and not (tmp_path / "rec").exists()
+
+
+def test_a_baseline_evaluation_never_imports_torch(scenes_dir, tmp_path):
+    """torch's import is most of a short baseline stage's time, and no baseline needs it: the stage runs numpy
+    alone, the float path checked for numpy (there are about a hundred such stages in a full run)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import socialnav; from pathlib import Path; from pipeline import evaluate; "
+            "from socialnav.config import Params; "
+            f"p = Params(**{TINY!r}); "
+            "assert 'torch' not in sys.modules, 'imported with the stage'; "
+            "[evaluate.run(p, m, 'students001', Path(sys.argv[1]), Path(sys.argv[2]) / (m + str(c)), progress=False, "
+            " crowd=c) for m in ('potential_field_k10', 'orca') for c in (None, 'reactive')]; "
+            "print('torch' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code, str(scenes_dir), str(tmp_path)], capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.strip().splitlines()[-1] == "False", proc.stdout
+    assert (tmp_path / "orcareactive" / "metrics.json").exists()
