@@ -87,8 +87,9 @@ def run(params: Params, method: str, dataset: str, scenes: Path, out: Path, sele
 
     # The float path asked for is the one in force (socialnav.floatpath). A baseline runs numpy alone: torch,
     # whose import is most of such a short stage's time, is left out.
-    floatpath.check(torch=is_learned(method))
-    if is_learned(method):
+    learned = is_learned(method)
+    floatpath.check(torch=learned)
+    if learned:
         import torch
 
         torch.set_num_threads(params.train.num_threads)

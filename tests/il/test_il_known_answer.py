@@ -32,7 +32,7 @@ from socialnav.il.bc import BehaviourCloning
 from socialnav.irl.expert import ExpertData
 from socialnav.irl.selection import best_row
 from socialnav.irl.svf import collect_states
-from socialnav.methods import method_spec
+from socialnav.methods import SelectionRule, method_spec
 
 N = 16
 RL = RlConfig(hidden=32)
@@ -66,14 +66,15 @@ def _seeded(seed: int) -> dict:
     return dict(rng=np.random.default_rng(seed), generator=torch.Generator().manual_seed(seed))
 
 
-def _learns(trainer, iterations: int, rule) -> None:
+def _learns(trainer, iterations: int, rule: str | SelectionRule) -> None:
     rows = []
     while trainer.iteration < iterations and not trainer.stopped:
         rows.append(trainer.run_iteration())
         # Under the goal-rate rule the check below holds exactly when some iteration with an SVF difference
         # reaches 0.9 (iteration 0 reaches none), so the first one settles it: the rest of the budget changes nothing.
         last = rows[-1]
-        if getattr(rule, "name", rule) == "goal_rate" and last["goal_rate"] >= 0.9 and not math.isnan(last["svf_diff"]):
+        by_goal_rate = (rule if isinstance(rule, str) else rule.name) == "goal_rate"
+        if by_goal_rate and last["goal_rate"] >= 0.9 and not math.isnan(last["svf_diff"]):
             break
     assert rows[0]["goal_rate"] == 0.0                     # the untrained policy reaches no goal
     best = best_row(rows, rule)                            # the method's own selection rule (`select`)

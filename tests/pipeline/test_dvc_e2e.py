@@ -45,7 +45,8 @@ BENCH_STAGES = {"bench_dataset@f1", "bench_method_params@f1", "bench_evaluate_ba
 
 
 # The results table of the tiny run's reports/summary.md (what `socialnav readme` copies into README): a fresh clone
-# gives these rows byte for byte on every x86-64 machine with AVX2 (the portable float path, socialnav.floatpath).
+# gives these rows byte for byte on both processor classes measured, an Intel Xeon (AVX-512) and an AMD EPYC (AVX2),
+# on the portable float path (socialnav.floatpath: training bytes differ between the two, these rounded rows do not).
 # They move when training, selection or evaluation move: re-pin them with the regression digests, saying why.
 TINY_TABLE = [
     "| `irl_risk` | 0.000 [0.000, 0.000] | 0.750 [0.500, 1.000] | 3.90 [2.30, 5.44] |",
