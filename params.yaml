@@ -78,7 +78,7 @@ env:
   decide_on: any_change      # also decide at once when the risk changes: interval (never) | new_high (a risk bin becomes high) | any_change (a bin changes level); training, SVFs, evaluation and the _k<N> baselines (docs/results.md: any_change won on 3 seeds)
 
 features:
-  sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc]  # feature sets to precompute
+  sets: [risk, risk_ext, sam_gc, vasquez_f1_gc, vasquez_f3_gc, risk_ttc]  # feature sets to precompute
   scenes: [students003, students001, crowds_zara01, crowds_zara02, crowds_zara03, uni_examples, seq_eth, seq_hotel]  # scenes to precompute (train.scenes and the benchmark folds' training scenes)
   r1: 0.8                    # inner risk ring radius, m
   r2: 1.35                   # outer risk ring radius, m
@@ -151,7 +151,7 @@ airl:                        # AIRL, airl_risk (socialnav/il/adversarial.py): f 
 
 train:
   scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)
-  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, bc_risk, gail_risk, airl_risk]  # learned methods (bc_*, gail_*, airl_*: the imitation learners, socialnav/il)
+  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, irl_risk_ttc, bc_risk, gail_risk, airl_risk]  # learned methods (bc_*, gail_*, airl_*: the imitation learners, socialnav/il)
   seeds: [0, 1, 2]           # seeds to train: learned-method intervals are across seeds and episodes (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda

@@ -329,7 +329,7 @@ class FeaturesConfig(Section):
     """Feature extraction (docs/method.md §3). Radii in metres, speeds in m/s."""
 
     sets: FeatureSetNames = Field(default_factory=lambda: list(DEFAULT_FEATURE_SETS), min_length=1,
-                            description="feature sets to precompute (the paper's five; risk_ttc is opt-in)")
+                            description="feature sets to precompute (the paper's five and risk_ttc)")
     scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003", "students001", "crowds_zara01", "crowds_zara02", "crowds_zara03",
                                  "uni_examples", "seq_eth", "seq_hotel"],
@@ -500,8 +500,8 @@ class TrainConfig(Section):
         default_factory=lambda: ["students003"], min_length=1, max_length=MAX_LIST,
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
-                                                        "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "bc_risk",
-                                                        "gail_risk", "airl_risk"],
+                                                        "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "irl_risk_ttc",
+                                                        "bc_risk", "gail_risk", "airl_risk"],
                                min_length=1, max_length=MAX_LIST, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,

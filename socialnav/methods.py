@@ -26,7 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc", "risk_ttc")
-DEFAULT_FEATURE_SETS = FEATURE_SETS[:5]   # features.sets by default: the paper's five (risk_ttc is opt-in)
+DEFAULT_FEATURE_SETS = FEATURE_SETS   # features.sets by default: the paper's five and risk_ttc (irl_risk_ttc, issue 31)
 CONTROLLERS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
 # The velocity controllers (they act through the action adapter), which can also decide on a schedule.
 SCHEDULABLE = ("potential_field", "social_force", "orca", "straight_to_goal")
