@@ -41,8 +41,8 @@ def _validate(tmp_path, text: str):
     ("", "empty params file"),
     ("train: {scenes: [uni_examples]}\nfeatures: {scenes: [students003]}",
      "train.scenes: ['uni_examples'] must also be in features.scenes"),
-    ("features: {sets: [risk]}", "read feature set(s) ['risk_ext', 'risk_ttc', 'sam_gc', 'vasquez_f1_gc', 'vasquez_f3_gc'] "
-                                 "that features.sets (['risk']) does not compute"),
+    ("features: {sets: [risk]}", "read feature set(s) ['risk_ext', 'risk_ttc', 'sam_gc', 'vasquez_f1_gc', "
+                                 "'vasquez_f3_gc'] that features.sets (['risk']) does not compute"),
 ])
 def test_a_bad_params_file_is_refused_naming_the_key(tmp_path, text, expected):
     result, out = _validate(tmp_path, text)
