@@ -151,14 +151,14 @@ airl:                        # AIRL, airl_risk (socialnav/il/adversarial.py): f 
 
 train:
   scenes: [students003]      # training scenes, demonstrations pooled (the paper: students003 alone)
-  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, irl_risk_ttc, bc_risk, gail_risk, airl_risk]  # learned methods (bc_*, gail_*, airl_*: the imitation learners, socialnav/il)
+  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, irl_risk_ttc, irl_risk_ttc_nc, bc_risk, gail_risk, airl_risk]  # learned methods (bc_*, gail_*, airl_*: the imitation learners, socialnav/il)
   seeds: [0, 1, 2]           # seeds to train: learned-method intervals are across seeds and episodes (paper: 21)
   max_peds: null             # use only the first N training pedestrians (null: all)
   device: cpu                # cpu | cuda
   num_threads: 1             # torch threads per process (1 keeps parallel workers from oversubscribing)
-  demonstrations: all        # all | no_contact (without the pedestrians whose own motion touches another disc)
+  demonstrations: all        # all | no_contact (without the pedestrians whose own motion touches another disc); irl_risk_ttc_nc keeps its own: no_contact
   pool_sample: null          # null: every training pedestrian each iteration | N: N solver slots cycling over the pool (order drawn by the seed), each iteration's SVF over N pedestrians drawn afresh (a pool of <= N trains as null)
-  select_by: svf_diff        # checkpoint kept per seed of irl_*, rl_risk: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate); bc_*: lowest held-out loss, gail_*/airl_*: goal_rate (their own rules)
+  select_by: svf_diff        # checkpoint kept per seed of irl_*, rl_risk: svf_diff (smallest, paper Sec. V-B) | goal_rate (highest training goal rate); bc_*: lowest held-out loss, gail_*/airl_*, irl_risk_ttc_nc: goal_rate (their own rules)
 
 baselines:
   potential_field:

@@ -3,4 +3,4 @@
 # `make benchmark PROFILE=profiles/benchmark_all.yaml` writes these values into params.yaml (comments kept;
 # `git checkout params.yaml` goes back) and runs the benchmark's stages. 5 folds x 10 methods x 3 seeds = 150 runs.
 benchmark:
-  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, irl_risk_ttc, bc_risk, gail_risk, airl_risk]
+  methods: [irl_risk, irl_sam_gc, irl_vasquez_f1_gc, irl_vasquez_f3_gc, rl_risk, irl_risk_ext, irl_risk_ttc, irl_risk_ttc_nc, bc_risk, gail_risk, airl_risk]

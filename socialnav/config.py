@@ -501,7 +501,7 @@ class TrainConfig(Section):
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
                                                         "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "irl_risk_ttc",
-                                                        "bc_risk", "gail_risk", "airl_risk"],
+                                                        "irl_risk_ttc_nc", "bc_risk", "gail_risk", "airl_risk"],
                                min_length=1, max_length=MAX_LIST, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
@@ -513,9 +513,9 @@ class TrainConfig(Section):
     num_threads: int = Field(1, ge=1, le=1024, description="torch threads per process, 1 .. 1024 (part of the run "
                              "fingerprint: another number gives other checkpoint bytes)")
     demonstrations: Literal["all", "no_contact"] = Field(
-        "all", description="the demonstrations every learned method trains on: all, or no_contact (without the "
+        "all", description="the demonstrations the learned methods train on: all, or no_contact (without the "
         "pedestrians whose own motion touches another disc, the ground truth's collisions; their episodes leave the "
-        "agent's training set too)")
+        "agent's training set too); a method with its own choice keeps it (irl_risk_ttc_nc: no_contact)")
     pool_sample: int | None = Field(
         None, ge=1, le=MAX_PEDS, description="null: every training pedestrian in every iteration (the paper). N: "
         "a training pool's cost fixed at N pedestrians: the policy solver runs N lock-step episode slots cycling "
@@ -525,7 +525,8 @@ class TrainConfig(Section):
     select_by: Literal["svf_diff", "goal_rate"] = Field(
         "svf_diff", description="checkpoint kept per seed of irl_* and rl_risk: smallest SVF difference (paper Sec. "
         "V-B) or highest training goal rate of the greedy SVF rollout (ties: smaller SVF difference); bc_*, gail_* "
-        "and airl_* keep theirs (socialnav.methods: lowest held-out loss, highest training goal rate)")
+        "and airl_* keep theirs (socialnav.methods: lowest held-out loss, highest training goal rate), as does "
+        "irl_risk_ttc_nc (goal_rate)")
 
 
 class RunnerConfig(Section):

@@ -36,6 +36,9 @@ _SCHEDULED = re.compile(r"(?P<controller>[a-z_]+)_k(?P<every>[1-9][0-9]{0,2})")
 Colour = tuple[int, int, int, int]   # RGBA, 0 .. 255
 # The report's groups of methods, in the order of its tables (MethodSpec.group).
 GROUPS = ("learned reward", "hand-made reward", "imitation", "baseline")
+# The demonstrations a learned method can train on (``train.demonstrations``, MethodSpec.demonstrations): every
+# one, or those whose own motion touches no other disc.
+DEMONSTRATIONS = ("all", "no_contact")
 
 
 @dataclass(frozen=True)
@@ -137,6 +140,8 @@ class MethodSpec:
         controller: the hand-made controller of a baseline (None for learned methods).
         decide_every: frames per decision of a scheduled baseline (None: it decides every frame; a learned
             policy decides every ``env.control_every`` frames).
+        demonstrations: the demonstrations it trains on, its own choice (one of :data:`DEMONSTRATIONS`), None:
+            ``train.demonstrations``.
         select_by: the method's own checkpoint-selection rule (:class:`SelectionRule`), None: ``train.select_by``.
             bc: the lowest held-out loss (behaviour cloning's early stopping); gail, airl: the highest training
             goal rate (their papers keep the final policy; adversarial training is not monotone, so the last
@@ -151,9 +156,15 @@ class MethodSpec:
     trainer: TrainerSpec | None = None
     controller: str | None = None
     decide_every: int | None = None
+    demonstrations: str | None = None
     select_by: SelectionRule | None = None
     colour: Colour = _GREY
     group: str = "baseline"
+
+    def __post_init__(self) -> None:
+        if self.demonstrations is not None and (not self.learned or self.demonstrations not in DEMONSTRATIONS):
+            raise ValueError(f"method {self.name}: demonstrations {self.demonstrations!r}; expected one of "
+                             f"{list(DEMONSTRATIONS)}, on a learned method")
 
     @property
     def learns_reward(self) -> bool:
@@ -176,11 +187,16 @@ class MethodSpec:
         """Its selection rule: its own (``select_by``) or the rule named ``default`` (``train.select_by``)."""
         return self.select_by or SELECTION_RULES[default]
 
+    def trains_on(self, default: str) -> str:
+        """The demonstrations it trains on: its own (``demonstrations``) or ``default`` (``train.demonstrations``)."""
+        return self.demonstrations or default
+
 
 def _learned(name: str, feature_set: str, trainer: str, colour: Colour, group: str,
-             select_by: str | None = None) -> MethodSpec:
+             select_by: str | None = None, demonstrations: str | None = None) -> MethodSpec:
     return MethodSpec(name, True, feature_set=feature_set, trainer=TRAINERS[trainer], colour=colour, group=group,
-                      select_by=None if select_by is None else SELECTION_RULES[select_by])
+                      select_by=None if select_by is None else SELECTION_RULES[select_by],
+                      demonstrations=demonstrations)
 
 
 LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
@@ -190,6 +206,10 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
     _learned("irl_vasquez_f1_gc", "vasquez_f1_gc", "medirl", (200, 160, 255, 255), "learned reward"),
     _learned("irl_vasquez_f3_gc", "vasquez_f3_gc", "medirl", (255, 170, 90, 255), "learned reward"),
     _learned("irl_risk_ttc", "risk_ttc", "medirl", (120, 255, 160, 255), "learned reward"),   # beyond the paper
+    # irl_risk_ttc on the demonstrations that touch no other disc, keeping its best training goal rate: the levers
+    # of issue 31 that won on 3 seeds together (docs/results.md), whatever train.demonstrations and select_by say.
+    _learned("irl_risk_ttc_nc", "risk_ttc", "medirl", (40, 190, 110, 255), "learned reward", "goal_rate",
+             "no_contact"),
     # Its reward is hand-made, so nothing drives its SVF difference down: the paper's rule can keep an untrained
     # iteration (seed 2 of the 2026-12-20 run: iteration 1, success 0.000). It keeps its best training goal rate.
     _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward", "goal_rate"),

@@ -66,7 +66,7 @@ def method_inputs(params: Params, method: str) -> dict:
         "features": params.features.model_dump(mode="json", exclude=set(FEATURES_NOT_READ)),
         section: getattr(params, section).model_dump(mode="json", exclude={budget}),
         "rl": params.rl.model_dump(mode="json"),
-        "train": train_run_keys(params),
+        "train": train_run_keys(params, method),
     }
 
 
@@ -87,10 +87,13 @@ def run_fingerprint(params: Params, method: str, seed: int) -> str:
     return hashlib.sha256(json.dumps(used, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def train_run_keys(params: Params) -> dict:
+def train_run_keys(params: Params, method: str | None = None) -> dict:
     """The ``train.*`` values that change a run's results (:data:`TRAIN_RUN_KEYS`), those of
-    :data:`TRAIN_RUN_KEY_DEFAULTS` only when they differ from it."""
+    :data:`TRAIN_RUN_KEY_DEFAULTS` only when they differ from it. With a learned ``method``, its own choice of
+    demonstrations (``MethodSpec.demonstrations``) stands for ``train.demonstrations``: what its runs train on."""
     keys = params.train.model_dump(mode="json", include=set(TRAIN_RUN_KEYS))
+    if method is not None:
+        keys["demonstrations"] = learned_spec(method).trains_on(keys["demonstrations"])
     return {k: v for k, v in keys.items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
 
 

@@ -127,15 +127,16 @@ def load_training_data(params: Params, method: str | RunSpec, scenes: Path, feat
                              "env.control_every (stale features? rerun `socialnav features`)")
         parts.append(scene)
         experts.append(expert)
-    return chosen_demonstrations(params, parts, experts)
+    return chosen_demonstrations(params, method.method if isinstance(method, RunSpec) else method, parts, experts)
 
 
-def chosen_demonstrations(params: Params, scenes: list[Scene], experts: list[ExpertData]) -> tuple[Scene, ExpertData]:
-    """The training scene (``scenes`` pooled) and the demonstrations ``train.demonstrations`` chooses among
-    ``experts`` (one per scene): all, or :func:`without_contacts`. The `train` stage and ``socialnav ablate`` both
-    come through here."""
+def chosen_demonstrations(params: Params, method: str, scenes: list[Scene],
+                          experts: list[ExpertData]) -> tuple[Scene, ExpertData]:
+    """The training scene (``scenes`` pooled) and the demonstrations that ``method`` trains on among ``experts``
+    (one per scene): its own choice (``MethodSpec.demonstrations``) or ``train.demonstrations``'s; all, or
+    :func:`without_contacts`. The `train` stage and ``socialnav ablate`` both come through here."""
     scene, expert = training_set(scenes, experts, params.env.horizon_factor)
-    if params.train.demonstrations == "no_contact":
+    if learned_spec_of(method).trains_on(params.train.demonstrations) == "no_contact":
         expert = without_contacts(scene, expert, EnvParams.from_config(params.env, scene.fps))
     return scene, expert
 
@@ -192,7 +193,7 @@ def train_run(params: Params, method: str | RunSpec, seed: int | None, trainer: 
         params={
             "env": params.env.model_dump(mode="json"), "features": params.features.model_dump(mode="json"),
             section: spec.section.model_dump(mode="json"), "rl": params.rl.model_dump(mode="json"),
-            "train": train_run_keys(params),
+            "train": train_run_keys(params, method),
         },
         fingerprint=fp,
     )

@@ -95,6 +95,7 @@ def test_the_selection_rules_are_callables_with_known_answers():
     # The hand-made reward drives no SVF difference down: rl_risk keeps its best training goal rate.
     assert method_spec("rl_risk").rule("svf_diff") is SELECTION_RULES["goal_rate"]
     assert method_spec("irl_risk").rule("svf_diff") is SELECTION_RULES["svf_diff"]
+    assert method_spec("irl_risk_ttc_nc").rule("svf_diff") is SELECTION_RULES["goal_rate"]
     with pytest.raises(ValueError, match="no column bc_val_loss"):
         SELECTION_RULES["bc_val_loss"]([{k: v for k, v in r.items() if k != "bc_val_loss"} for r in ROWS])
 
@@ -114,3 +115,16 @@ def test_dvc_yaml_method_params_stage_reads_every_trainer_section_of_the_registr
         params = {p for p in stages[stage]["params"] if isinstance(p, str)}
         missing = {t.section for t in TRAINERS.values()} - params
         assert not missing, (stage, missing)
+
+
+def test_a_method_names_its_own_demonstrations_or_follows_train_demonstrations():
+    from socialnav.methods import MethodSpec
+
+    assert method_spec("irl_risk_ttc_nc").trains_on("all") == "no_contact"
+    assert method_spec("irl_risk_ttc_nc").feature_set == method_spec("irl_risk_ttc").feature_set == "risk_ttc"
+    assert method_spec("irl_risk").trains_on("all") == "all"
+    assert method_spec("irl_risk").trains_on("no_contact") == "no_contact"
+    with pytest.raises(ValueError, match="demonstrations 'some'; expected one of .'all', 'no_contact'."):
+        MethodSpec("x", True, feature_set="risk", demonstrations="some")
+    with pytest.raises(ValueError, match="on a learned method"):
+        MethodSpec("x", False, controller="orca", demonstrations="no_contact")

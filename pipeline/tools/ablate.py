@@ -158,7 +158,7 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     parts = [folder.load(name) for name in params.train.scenes]
     experts = [expert_demonstrations(part, fs_name, params.env, params.features).first(params.train.max_peds)
                for part in parts]
-    scene, expert = chosen_demonstrations(params, parts, experts)      # train.demonstrations, as `train` does
+    scene, expert = chosen_demonstrations(params, method, parts, experts)   # its demonstrations, as `train` does
     t0 = time.perf_counter()
     trainer = build_trainer(params, method, scene, expert, seed)
     # Runs are kept by what determines them, not by variant: variants that differ only in how a checkpoint is

@@ -91,10 +91,30 @@ def test_ablate_chooses_its_demonstrations_as_train_does(real_scene_factory):
     scene = real_scene_factory("students003")
     params = Params.model_validate({"train": {"max_peds": 40, "demonstrations": "no_contact"}})
     expert = expert_demonstrations(scene, "risk", params.env, params.features).first(40)
-    _, kept = chosen_demonstrations(params, [scene], [expert])
-    assert kept.cols.tolist() == np.flatnonzero(~ground_truth_contacts(scene, np.arange(40), ENV)).tolist()
-    _, everything = chosen_demonstrations(Params.model_validate({"train": {"max_peds": 40}}), [scene], [expert])
+    _, kept = chosen_demonstrations(params, "irl_risk", [scene], [expert])
+    untouched = np.flatnonzero(~ground_truth_contacts(scene, np.arange(40), ENV)).tolist()
+    assert kept.cols.tolist() == untouched
+    everything_params = Params.model_validate({"train": {"max_peds": 40}})
+    _, everything = chosen_demonstrations(everything_params, "irl_risk", [scene], [expert])
     assert everything is expert
+    # A method with its own choice keeps it, whatever train.demonstrations says: irl_risk_ttc_nc trains without
+    # contacts under the default `all`, and irl_risk_ttc beside it on every demonstration.
+    _, own = chosen_demonstrations(everything_params, "irl_risk_ttc_nc", [scene], [expert])
+    assert own.cols.tolist() == untouched
+    assert chosen_demonstrations(everything_params, "irl_risk_ttc", [scene], [expert])[1] is expert
+
+
+def test_a_method_with_its_own_demonstrations_records_them_in_its_run_identity():
+    from socialnav.config import train_run_keys
+
+    default, run_wide = Params(), Params.model_validate({"train": {"demonstrations": "no_contact"}})
+    # Its runs train on no_contact either way: the same identity, which says so (run.json, method_params).
+    assert train_run_keys(default, "irl_risk_ttc_nc")["demonstrations"] == "no_contact"
+    assert run_fingerprint(default, "irl_risk_ttc_nc", 0) == run_fingerprint(run_wide, "irl_risk_ttc_nc", 0)
+    # Another method follows train.demonstrations: left out at `all` (the runs of earlier commits), in at no_contact.
+    assert "demonstrations" not in train_run_keys(default, "irl_risk_ttc")
+    assert train_run_keys(run_wide, "irl_risk_ttc")["demonstrations"] == "no_contact"
+    assert run_fingerprint(default, "irl_risk_ttc", 0) != run_fingerprint(run_wide, "irl_risk_ttc", 0)
 
 
 def test_a_scene_where_every_demonstration_touches_is_refused():

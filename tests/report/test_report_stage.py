@@ -355,18 +355,20 @@ def test_the_comparisons_find_the_scheduled_potential_field_and_skip_what_did_no
 
     results = {("irl_risk", "a"): result(0.5, 0.25), ("potential_field_k10", "a"): result(0.75, 0.125),
                ("potential_field", "a"): result(1.0, 0.0), ("bc_risk", "a"): result(0.0625, 0.5),
-               ("irl_risk_ttc", "a"): result(0.625, 0.125)}
+               ("irl_risk_ttc", "a"): result(0.625, 0.125), ("irl_risk_ttc_nc", "b"): result(0.875, 0.0)}
     inp = SimpleNamespace(methods=["irl_risk", "bc_risk", "potential_field", "potential_field_k10", "orca_k10",
-                                   "potential_field_kx", "irl_risk_ttc"], result=lambda m, d: results.get((m, d)))
+                                   "potential_field_kx", "irl_risk_ttc", "irl_risk_ttc_nc"],
+                          result=lambda m, d: results.get((m, d)))
     assert comparisons(inp, ["a", "b"]) == [
         "- learning from the same demonstrations: MEDIRL, GAIL, AIRL, behaviour cloning (`irl_risk` / `bc_risk`): "
         "a 0.500 / 0.062 (collided 0.250 / 0.500); b — / — (collided — / —)",
         "- the paper's method against the potential field on the same schedule, and deciding every frame "
         "(`irl_risk` / `potential_field_k10` / `potential_field`): a 0.500 / 0.750 / 1.000 (collided 0.250 / 0.125 / "
         "0.000); b — / — / — (collided — / — / —)",
-        "- the paper's features against ones that see the time to contact, the same MEDIRL (issue 31), and the "
-        "potential field on the same schedule (`irl_risk` / `irl_risk_ttc` / `potential_field_k10`): a 0.500 / 0.625 / "
-        "0.750 (collided 0.250 / 0.125 / 0.125); b — / — / — (collided — / — / —)"]
+        "- the paper's features against ones that see the time to contact, the same MEDIRL (issue 31) on every "
+        "demonstration and on those without contact (best goal rate kept), and the potential field on the same "
+        "schedule (`irl_risk` / `irl_risk_ttc` / `irl_risk_ttc_nc` / `potential_field_k10`): a 0.500 / 0.625 / — / "
+        "0.750 (collided 0.250 / 0.125 / — / 0.125); b — / — / 0.875 / — (collided — / — / 0.000 / —)"]
     assert comparisons(SimpleNamespace(methods=["irl_risk"], result=lambda m, d: None), ["a"]) == []
 
 
