@@ -497,13 +497,51 @@ stages:
       outs:
         - data/recordings/scenes/${key}
 
+  reward_probe:   # every learned reward on the demonstrations of eval.datasets, by time to contact and φ_R risk
+    cmd: socialnav reward-probe --models data/models --scenes data/scenes --out data/reward_probe.json
+    deps:
+      - data/models
+      - data/scenes
+      - pipeline/reward_probe.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/replay.py
+      - socialnav/features/core.py
+      - socialnav/features/events.py
+      - socialnav/irl/expert.py
+      - socialnav/irl/reward_probe.py
+      - socialnav/irl/selection.py
+      - socialnav/irl/svf.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+    params:
+      - data.fps
+      - env
+      - features
+      - train.methods
+      - train.seeds
+      - train.num_threads
+      - eval.datasets
+    outs:
+      - data/reward_probe.json
+
   report:
     cmd: >-
       socialnav report --eval data/eval --models data/models --recordings data/recordings
-      --scenes data/scenes --out reports
+      --scenes data/scenes --reward-probe data/reward_probe.json --out reports
     deps:
       - data/eval   # with the comparisons' crowd_<crowd>/ folders
       - data/models
+      - data/reward_probe.json
       - data/recordings
       - data/scenes
       - pipeline/report.py

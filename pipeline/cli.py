@@ -401,6 +401,19 @@ def select(
     _run(stage.run, _fold_params(params, fold), method=method, runs=runs or trained.runs, out=out or trained.selection)
 
 
+@app.command("reward-probe")
+def reward_probe(
+    models: Path = typer.Option(Path("data/models"), help="folder with <method>/selected.json and <method>/seeds/"),
+    scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
+    out: Path = typer.Option(Path("data/reward_probe.json"), help="JSON to write"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Every learned reward on the demonstrations of eval.datasets, by time to contact and φ_R risk."""
+    from pipeline import reward_probe as stage
+
+    _run(stage.run, _params(params), models=models, scenes=scenes, out=out)
+
+
 @app.command()
 def evaluate(
     method: str = typer.Option(..., help="method (learned or baseline)"),
@@ -483,6 +496,8 @@ def report(
     models: Path = typer.Option(Path("data/models"), help="folder with trained models"),
     recordings: Path = typer.Option(Path("data/recordings"), help="folder with recordings"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes (for setup facts)"),
+    reward_probe: Optional[Path] = typer.Option(None, help="reward_probe.json of `socialnav reward-probe` (omit: "
+                                                "no table of the learned rewards on the demonstrations)"),
     out: Path = typer.Option(Path("reports"), help="output folder"),
     params: Path = ParamsOpt,
 ) -> None:
@@ -490,7 +505,7 @@ def report(
     from pipeline import report as stage
 
     _run(stage.run, _params(params), eval_dir=eval_dir, models=models, recordings=recordings,
-         scenes=scenes, out=out, params_path=params)
+         scenes=scenes, out=out, params_path=params, reward_probe=reward_probe)
 
 
 @app.command()

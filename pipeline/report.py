@@ -29,6 +29,7 @@ from socialnav.report.results import (
     load_scenes,
     load_training,
 )
+from socialnav.report.reward_probe import load_reward_probe
 
 OUTPUTS = ("report.md", "figures", "plots", "metrics.json", "summary.md")
 PACKAGES = ("numpy", "torch", "pandas", "dvc", "rerun-sdk", "matplotlib")
@@ -55,7 +56,7 @@ def git_commit(cwd: Path | None = None) -> str | None:
 
 
 def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Path, scenes: Path,
-                   params_path: Path | None = None) -> ReportInputs:
+                   params_path: Path | None = None, reward_probe: Path | None = None) -> ReportInputs:
     """Read every input artifact (InputError if ``eval_dir`` is missing or a file is malformed)."""
     known = list(dict.fromkeys(list(params.train.methods) + list(params.eval.baselines)))
     datasets = dict(params.eval.datasets)
@@ -83,6 +84,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         recordings_per_kind=params.report.recordings_per_kind,
         control_every=params.env.control_every,
         fps=params.data.fps,
+        reward_probe=None if reward_probe is None else load_reward_probe(reward_probe),
     )
 
 
@@ -118,12 +120,13 @@ def install(built: Path, out: Path, names: tuple[str, ...] = OUTPUTS) -> None:
 
 
 def run(params: Params, eval_dir: Path, models: Path, recordings: Path, scenes: Path, out: Path,
-        params_path: Path | None = None) -> Path:
+        params_path: Path | None = None, reward_probe: Path | None = None) -> Path:
     """Write ``out``/report.md, figures/, plots/, metrics.json; returns the path of report.md."""
     # The output folder first (a file there, no permission: at once), which also removes the staging folders of
     # reports that died (socialnav.io.remove_stale_temps).
     out = ensure_writable_dir(Path(out), "the report")
-    inputs = collect_inputs(params, Path(eval_dir), Path(models), Path(recordings), Path(scenes), params_path)
+    inputs = collect_inputs(params, Path(eval_dir), Path(models), Path(recordings), Path(scenes), params_path,
+                            reward_probe)
     tmp = Path(tempfile.mkdtemp(prefix=f".report-new.{os.getpid()}.", dir=out))
     try:
         build_report(inputs, tmp, report_dir=out)

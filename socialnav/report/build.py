@@ -25,6 +25,7 @@ from socialnav.report.markdown import (
 )
 from socialnav.report.recordings import KINDS, pick
 from socialnav.report.results import EvalResult, Stat, Training
+from socialnav.report.reward_probe import RewardProbe, probe_metrics, probe_table
 from socialnav.report.summary import summary_markdown
 from socialnav.report.tables import (
     MOTION_METRICS,
@@ -62,6 +63,7 @@ class ReportInputs:
     fps: float = 25.0                          # data.fps
     crowd: str = "replay"                      # eval.crowd: the main evaluation's crowd
     compared: dict[tuple[str, str, str], EvalResult] = field(default_factory=dict)   # (crowd, method, dataset)
+    reward_probe: RewardProbe | None = None    # the learned rewards on the demonstrations (data/reward_probe.json)
 
     def result(self, method: str, dataset: str) -> EvalResult | None:
         return self.results.get((method, dataset))
@@ -99,6 +101,11 @@ def metrics_json(inp: ReportInputs) -> dict:
                     means[f"crowd_{crowd}"] = {k: v for k in c.metrics if (v := c.mean(k)) is not None
                                                and math.isfinite(v)}
             out.setdefault(dataset, {})[method] = means
+    probed = probe_metrics(inp.reward_probe) if inp.reward_probe is not None else {}
+    for dataset, by_method in probed.items():
+        for method, values in by_method.items():
+            if dataset in out and method in out[dataset] and values:
+                out[dataset][method]["reward_on_demonstrations"] = values
     return out
 
 
@@ -208,6 +215,15 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
                     "the agent visited with at least one high-risk bin against those without (risk features, "
                     "docs/method.md §3). A reward that teaches avoidance is lower at high risk.", "",
                     result_table(rewarded, REWARD_METRICS)]
+        probed = probe_table(inp.reward_probe, inp.methods, dataset) if inp.reward_probe is not None else None
+        if probed is not None:
+            out += ["", "**The learned reward on the demonstrations** (`reward_probe`): every method's R on the same "
+                    "states, the humans' own, without terminal ones: those with a pedestrian on course to contact "
+                    "within 1 s in some sector (the `risk_ttc` features' time to contact) against those with no "
+                    "course to contact within 4 s, per seed (mean ± sd across seeds; \"in R's sd\": each seed's "
+                    "contrast over its R's spread on these states). \"at < 1 s\": lower or higher beyond the seeds' "
+                    "spread. The last contrast is φ_R's high-risk bins against none, on the same states.", "",
+                    probed]
         f = figs.get(dataset, {})
         if "outcome" in f:
             out += ["", f"![{dataset}: goal reaching and collisions]({f['outcome']})", "",

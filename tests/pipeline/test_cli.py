@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from pipeline.cli import app
 
 runner = CliRunner()
-COMMANDS = ["fetch", "parse", "features", "train", "select", "evaluate", "record", "report", "bench"]
+COMMANDS = ["fetch", "parse", "features", "train", "select", "evaluate", "record", "report", "bench", "reward-probe"]
 
 
 def test_top_level_help_lists_every_command():

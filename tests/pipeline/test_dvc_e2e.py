@@ -111,7 +111,7 @@ def test_full_dag_tiny(tiny_repo: Path):
                   "evaluate_learned@irl_risk-students001", "evaluate_baseline@potential_field-students001",
                   "evaluate_baseline@ground_truth-students001", "method_params",
                   "compare_learned@irl_risk-students001-reactive",
-                  "compare_baseline@ground_truth-students001-reactive", "report", *BENCH_STAGES):
+                  "compare_baseline@ground_truth-students001-reactive", "reward_probe", "report", *BENCH_STAGES):
         assert stage in ran, f"stage {stage} did not run; ran {sorted(ran)}"
 
     table = [ln for ln in (root / "reports/summary.md").read_text().splitlines() if ln.startswith("| `")]
@@ -158,6 +158,14 @@ def test_full_dag_tiny(tiny_repo: Path):
     assert summary["students001"]["irl_risk"]["crowd_reactive"]["success"] == reactive["metrics"]["success"]["mean"]
     assert "**Both protocols**" in report and "drift_10" not in reactive["metrics"]
     assert "<script" not in report and "cdn" not in report.lower()
+    # The learned reward on students001's demonstrations (every pedestrian, not eval.max_peds), in the report.
+    probe = json.loads((root / "data/reward_probe.json").read_text())
+    entry = probe["methods"]["irl_risk"]["datasets"]["students001"]
+    assert set(probe["methods"]) == {"irl_risk"} and entry["n"]["ttc_soon"] > 0 and entry["n"]["ttc_clear"] > 0
+    seed = entry["seeds"]["0"]
+    assert summary["students001"]["irl_risk"]["reward_on_demonstrations"]["ttc_contrast"] == pytest.approx(
+        seed["ttc_soon"] - seed["ttc_clear"])
+    assert "**The learned reward on the demonstrations**" in report
 
     # Nothing changed: nothing reruns.
     again = _run(["dvc", "repro"], root)
