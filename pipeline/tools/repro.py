@@ -106,7 +106,10 @@ def plan(repo_dir: Path, targets: list[str] | None = None) -> Plan:
         order = [s.addressing for s in reversed(list(nx.topological_sort(graph))) if s.addressing in chosen]
         upstream = {a: {u.addressing for u in graph.successors(stages[a]) if u.addressing in chosen} for a in order}
         frozen = {a for a in order if stages[a].frozen}
-        status = repo.status(targets=[a for a in order if a not in frozen]) if order else {}
+        # Each planned stage's own status, from the graph's stage objects (``repo.status(targets=...)`` resolves
+        # the whole dvc.yaml again for each target it is given: ≈ 1 s a stage here, minutes for a plan).
+        with repo.lock:
+            status = {a for a in order if a not in frozen and stages[a].status(check_updates=True)}
     return Plan(order=[a for a in order if a not in frozen], cmd={a: stages[a].cmd for a in order},
                 upstream={a: upstream[a] - frozen for a in order if a not in frozen},
                 stale={a for a in order if a in status}, skipped_frozen=frozen)
@@ -308,19 +311,26 @@ class _Ray:
 
 
 class _Dvc:
-    """DVC's side of running a stage by hand: remove its outputs first, commit it after, re-check staleness."""
+    """DVC's side of running a stage by hand: remove its outputs first, commit it after, re-check staleness.
+
+    The stages are resolved from dvc.yaml once: DVC resolves the whole file again for every stage named to it
+    (``repo.status(targets=...)``, ``repo.commit(address)``: ≈ 1 s each for ~190 stages, minutes of the runner's
+    core over a run). A stage object stays valid while others run: its status compares the workspace with its
+    own dvc.lock entry, which only its own commit rewrites, and its commit is what ``repo.commit`` does.
+    """
 
     def __init__(self, repo_dir: Path) -> None:
         from dvc.repo import Repo
 
         self.repo = Repo(str(repo_dir))
+        self._stages = {s.addressing: s for s in self.repo.index.stages}
 
     def _stage(self, address: str):
-        (stage,) = self.repo.stage.collect(address)
-        return stage
+        return self._stages[address]
 
     def is_stale(self, address: str) -> bool:
-        return address in self.repo.status(targets=[address])
+        with self.repo.lock:
+            return bool(self._stage(address).status(check_updates=True))
 
     def prepare(self, address: str) -> None:
         """As ``dvc repro`` does before a command: remove the outputs that are not ``persist``."""
@@ -328,8 +338,13 @@ class _Dvc:
             self._stage(address).remove_outs(ignore_remove=False, force=False)
 
     def commit(self, address: str) -> None:
-        """Record the stage in dvc.lock and its outputs in the cache, as ``dvc repro`` does after a command."""
-        self.repo.commit(address, force=True)
+        """Record the stage in dvc.lock and its outputs in the cache, as ``dvc repro`` (``repo.commit(address,
+        force=True)``) does after a command."""
+        stage = self._stage(address)
+        with self.repo.lock:
+            stage.save()
+            stage.commit()
+            stage.dvcfile.dump_stages([stage], update_pipeline=False)
 
     def close(self) -> None:
         self.repo.close()
