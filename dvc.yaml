@@ -517,7 +517,6 @@ stages:
       - socialnav/env/replay.py
       - socialnav/features/core.py
       - socialnav/features/events.py
-      - socialnav/irl/expert.py
       - socialnav/irl/reward_probe.py
       - socialnav/irl/selection.py
       - socialnav/irl/svf.py
@@ -531,6 +530,7 @@ stages:
       - train.seeds
       - train.num_threads
       - eval.datasets
+      - eval.max_peds
     outs:
       - data/reward_probe.json
 

@@ -1,11 +1,12 @@
 """Stage `reward_probe`: every learned reward on the demonstrations of every evaluation dataset, grouped by risk
 (``socialnav.irl.reward_probe``).
 
-Reads params sections train (methods, seeds, num_threads), eval (datasets), env, features and data.fps; inputs:
-each learned-reward method's ``<models>/<method>/selected.json`` and the checkpoints it chose (verified as
-`evaluate` does), and the parsed scenes of eval.datasets (``<scenes>/<scene>.parquet``), whose demonstrations it
-computes in the method's own feature set and in ``risk_ttc`` (whose blocks define the groups), as the `features`
-stage does, so any scene can be probed. Methods that learn no reward (rl_risk, bc_*, gail_*) are left out. Writes
+Reads params sections train (methods, seeds, num_threads), eval (datasets, max_peds), env, features and
+data.fps. Inputs: each learned-reward method's ``<models>/<method>/selected.json`` and the checkpoints it chose
+(verified as `evaluate` does); the parsed scenes of eval.datasets (``<scenes>/<scene>.parquet``). It computes the
+demonstrations of the pedestrians the evaluation replaces (the first eval.max_peds of each scene) in the method's
+own feature set and in ``risk_ttc`` (whose blocks define the groups), as the `features` stage does, so any scene
+can be probed. Methods that learn no reward (rl_risk, bc_*, gail_*) are left out. Writes
 ``out`` (JSON, atomically)::
 
     {"groups": "risk_ttc", "methods": {"<method>": {"feature_set": ..., "datasets": {"<dataset>": {
@@ -26,9 +27,9 @@ from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
-from socialnav.irl.expert import ExpertData, expert_demonstrations
 from socialnav.irl.reward_probe import GROUP_SET, GROUPS, aligned, probe, risk_groups
 from socialnav.irl.selection import verified_checkpoints
+from socialnav.irl.svf import StateTrajectories, collect_states
 from socialnav.methods import learned_spec
 from socialnav.rl.checkpoint import load_policy
 
@@ -38,8 +39,11 @@ def run(params: Params, models: Path, scenes: Path, out: Path) -> dict:
     group_set = make_feature_set(GROUP_SET, params.features, EnvParams.from_config(params.env, params.data.fps))
 
     @cache
-    def demonstrations(feature_set: str, scene: str) -> ExpertData:
-        return expert_demonstrations(folder.load(scene), feature_set, params.env, params.features)
+    def demonstrations(feature_set: str, name: str) -> StateTrajectories:
+        scene = folder.load(name)
+        env = EnvParams.from_config(params.env, scene.fps)
+        n = scene.n_peds if params.eval.max_peds is None else min(params.eval.max_peds, scene.n_peds)
+        return collect_states(scene, np.arange(n), env, make_feature_set(feature_set, params.features, env))
 
     def states(feature_set: str, names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
         """The demonstrations' state rows of the scenes ``names`` (pooled) in ``feature_set`` and in the groups'."""
@@ -48,8 +52,8 @@ def run(params: Params, models: Path, scenes: Path, out: Path) -> dict:
             mine, theirs = demonstrations(feature_set, name), demonstrations(GROUP_SET, name)
             if not aligned(mine, theirs):   # pragma: no cover - one scene, one replay: a guard of the layouts
                 raise InputError(f"{name}: the demonstrations in {feature_set} and {GROUP_SET} differ in their rows")
-            own.append(mine.trajectories.states)
-            ref.append(theirs.trajectories.states)
+            own.append(mine.states)
+            ref.append(theirs.states)
         return np.concatenate(own), np.concatenate(ref)
 
     torch.set_num_threads(params.train.num_threads)

@@ -3,9 +3,9 @@
 The evaluation's reward table (``reward_high_risk`` / ``reward_low_risk``) averages R over the states each policy
 visited, so its contrast mixes what the reward says with where the policy went: a policy that avoids risk visits
 few risky states, and different methods are compared on different states. This probe reads every learned reward
-on the same states: the demonstrations of an evaluation dataset (the expert features the `features` stage wrote,
-every pedestrian of its scenes), their non-terminal rows, grouped by what the ``risk_ttc`` features of those very
-rows say (issue 31):
+on the same states: the demonstrations of an evaluation dataset (its pedestrians' ground-truth episodes, those
+the evaluation replaces: ``eval.max_peds``), their non-terminal rows, grouped by what the ``risk_ttc`` features
+of those very rows say (issue 31):
 
 - ``ttc_soon``: some sector (of 4) holds a pedestrian on course to contact within 1 s (the ttc block's first bin);
 - ``ttc_clear``: no sector holds a course to contact within 4 s (every sector in the block's last bin);
@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from socialnav.features.core import N_RISK_BINS, RISK_LEVELS, FeatureSet
-from socialnav.irl.expert import ExpertData
+from socialnav.irl.svf import StateTrajectories
 
 GROUP_SET = "risk_ttc"          # the feature set whose blocks define the groups
 GROUPS = ("ttc_soon", "ttc_clear", "risk_high", "risk_free")   # the report's contrasts: soon − clear, high − free
@@ -48,11 +48,9 @@ def risk_groups(states: np.ndarray, fs: FeatureSet) -> dict[str, np.ndarray]:
             "risk_high": live & high, "risk_free": live & ~high}
 
 
-def aligned(own: ExpertData, groups: ExpertData) -> bool:
-    """Whether two feature sets' demonstrations of one scene hold the same rows (pedestrians, steps) in one order."""
-    a, b = own.trajectories, groups.trajectories
-    return (own.scene == groups.scene and np.array_equal(own.cols, groups.cols)
-            and np.array_equal(a.offsets, b.offsets) and np.array_equal(a.t, b.t))
+def aligned(own: StateTrajectories, groups: StateTrajectories) -> bool:
+    """Whether two feature sets' demonstrations of one scene hold the same rows (episodes, steps) in one order."""
+    return np.array_equal(own.offsets, groups.offsets) and np.array_equal(own.t, groups.t)
 
 
 def group_means(rewards: np.ndarray, masks: dict[str, np.ndarray]) -> dict[str, float | None]:

@@ -86,7 +86,7 @@ def test_real_demonstrations_in_two_sets_hold_the_same_rows_and_groups_partition
     scene = real_scene_factory("students003")
     ttc = expert_demonstrations(scene, "risk_ttc", PARAMS.env, PARAMS.features).first(60)
     risk = expert_demonstrations(scene, "risk", PARAMS.env, PARAMS.features).first(60)
-    assert aligned(risk, ttc) and not aligned(risk.first(59), ttc)
+    assert aligned(risk.trajectories, ttc.trajectories) and not aligned(risk.first(59).trajectories, ttc.trajectories)
     g = risk_groups(ttc.trajectories.states, FS)
     live = ~ttc.trajectories.states[:, -2:].any(axis=1)
     assert not (g["ttc_soon"] & g["ttc_clear"]).any()

@@ -158,7 +158,7 @@ def test_full_dag_tiny(tiny_repo: Path):
     assert summary["students001"]["irl_risk"]["crowd_reactive"]["success"] == reactive["metrics"]["success"]["mean"]
     assert "**Both protocols**" in report and "drift_10" not in reactive["metrics"]
     assert "<script" not in report and "cdn" not in report.lower()
-    # The learned reward on students001's demonstrations (every pedestrian, not eval.max_peds), in the report.
+    # The learned reward on the demonstrations of the pedestrians evaluated (eval.max_peds: 4), in the report.
     probe = json.loads((root / "data/reward_probe.json").read_text())
     entry = probe["methods"]["irl_risk"]["datasets"]["students001"]
     assert set(probe["methods"]) == {"irl_risk"} and entry["n"]["ttc_soon"] > 0 and entry["n"]["ttc_clear"] > 0
