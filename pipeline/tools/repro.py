@@ -109,10 +109,10 @@ def plan(repo_dir: Path, targets: list[str] | None = None) -> Plan:
         # Each planned stage's own status, from the graph's stage objects (``repo.status(targets=...)`` resolves
         # the whole dvc.yaml again for each target it is given: ≈ 1 s a stage here, minutes for a plan).
         with repo.lock:
-            status = {a for a in order if a not in frozen and stages[a].status(check_updates=True)}
+            stale = {a for a in order if a not in frozen and stages[a].status(check_updates=True)}
     return Plan(order=[a for a in order if a not in frozen], cmd={a: stages[a].cmd for a in order},
                 upstream={a: upstream[a] - frozen for a in order if a not in frozen},
-                stale={a for a in order if a in status}, skipped_frozen=frozen)
+                stale=stale, skipped_frozen=frozen)
 
 
 def _append_time(path: Path, stage: str, seconds: float) -> None:
