@@ -619,7 +619,7 @@ stages:
         - socialnav/errors.py
         - socialnav/io.py
         - socialnav/methods.py
-      params:   # as method_params', with the fold's training scenes and the benchmark's methods and pool sample
+      params:   # as method_params', with the fold's training scenes and the benchmark's methods, pool sample and budgets
         - env
         - features.r1
         - features.r2
@@ -644,6 +644,7 @@ stages:
         - benchmark.folds.${key}.train
         - benchmark.methods
         - benchmark.pool_sample
+        - benchmark.budget
       outs:
         - data/benchmark/${key}/method_params
 

@@ -218,7 +218,8 @@ benchmark:                   # the ETH/UCY leave-one-out benchmark (make benchma
   baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth,  # baselines of every fold
               potential_field_k10, social_force_k10, orca_k10, straight_to_goal_k10]
   seeds: [0, 1, 2]           # seeds per fold and learned method
-  pool_sample: 430           # train.pool_sample of the folds' runs: an iteration costs what 430 pedestrians do (students003's), whatever the pool
+  pool_sample: 430           # train.pool_sample of the folds' runs: an iteration costs what N pedestrians do, whatever the pool (430: students003's; docs/benchmark.md#cost)
+  budget: {}                 # trainer section -> its budget in the folds' runs (irl: irl.iterations, for irl_* and rl_risk; gail, airl: iterations; bc: epochs); {}: the main run's (a smaller one is a quick run, not the numbers: docs/benchmark.md#cost)
   reference: irl_risk        # compared with every other method episode by episode (McNemar, Wilcoxon, Holm-corrected)
 
 runner:                      # how `socialnav repro` (make repro) runs the stale stages of dvc.yaml; no stage reads it

@@ -24,6 +24,7 @@ from socialnav.methods import (
     KNOWN,
     LEARNED,
     SCHEDULED_FORM,
+    TRAINERS,
     is_learned,
     method_spec,
 )
@@ -80,6 +81,9 @@ MAX_FPS = 1000.0               # data.fps, video_fps: frames per second
 MAX_PEDS = 1_000_000           # train.max_peds, eval.max_peds
 MAX_LIST = 1000                # scenes in a list, registered scenes, evaluation datasets, methods in a list
 MAX_ITERATIONS = 10_000        # irl.iterations, bc.epochs, gail.iterations, airl.iterations: a checkpoint each
+# Each trainer section's budget key (socialnav.methods.TrainerSpec: irl.iterations, bc.epochs, ...): what
+# benchmark.budget may set for the folds' runs.
+BUDGET_SECTIONS: dict[str, str] = {t.section: t.budget for t in TRAINERS.values()}
 MAX_UPDATES = 100_000          # policy-solver updates per iteration (irl, gail, airl.rl_updates_per_iter)
 MAX_STEPS = 10_000             # gradient steps per iteration on the same batch (irl.reward_steps, disc_steps)
 MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory: batch x features floats)
@@ -704,9 +708,25 @@ class BenchmarkConfig(Section):
     pool_sample: int | None = Field(430, ge=1, le=MAX_PEDS, description="train.pool_sample of the folds' runs: "
                                     "an iteration costs what one of N pedestrians does, whatever the pool (430: "
                                     "students003's pedestrians, the main run's); null: every pedestrian")
+    budget: dict[str, Annotated[int, Field(ge=1, le=MAX_ITERATIONS)]] = Field(
+        default_factory=dict, max_length=len(BUDGET_SECTIONS),
+        description="trainer section -> its budget in the folds' runs (irl: irl.iterations, for irl_* and rl_risk; "
+        "gail / airl: their iterations; bc: bc.epochs), 1 .. 10000; a section not named keeps the main run's (the "
+        "default: every one). A smaller budget is a quick run of the whole benchmark, not its numbers: "
+        "docs/benchmark.md#cost measures what it costs")
     reference: Annotated[str, _name("method")] = Field(
         "irl_risk", description="the method every other is compared with, episode by episode (McNemar, Wilcoxon, "
         "Holm); one of benchmark.methods")
+
+    @field_validator("budget")
+    @classmethod
+    def _budget_sections(cls, value: dict[str, int]) -> dict[str, int]:
+        unknown = [k for k in value if k not in BUDGET_SECTIONS]
+        if unknown:
+            raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of "
+                             f"{_short(list(BUDGET_SECTIONS))} (each one's budget: "
+                             f"{', '.join(f'{k}.{v}' for k, v in BUDGET_SECTIONS.items())})")
+        return value
 
     @model_validator(mode="after")
     def _reference(self) -> BenchmarkConfig:
@@ -806,7 +826,8 @@ class Params(Section):
 
     def fold(self, name: str) -> Params:
         """The params of benchmark fold ``name``: these, with ``train.scenes`` = the fold's training scenes,
-        ``train.methods``, ``train.seeds`` and ``train.pool_sample`` = ``benchmark``'s, and one evaluation dataset,
+        ``train.methods``, ``train.seeds`` and ``train.pool_sample`` = ``benchmark``'s, each trainer section's budget
+        key (its iterations or epochs) = ``benchmark.budget``'s where it names the section, and one evaluation dataset,
         ``name``, pooling the fold's test scenes, evaluated against ``benchmark.baselines`` without drift (its
         cost; so without ADE/FDE either). Every stage of a fold runs the main pipeline's code on these. InputError
         naming the folds for an unknown one, and :meth:`check_fold`'s for a fold that cannot run."""
@@ -819,7 +840,9 @@ class Params(Section):
         fold, bench = self.benchmark.folds[name], self.benchmark
         train = self.train.model_copy(update={"scenes": list(fold.train), "methods": list(bench.methods),
                                               "seeds": list(bench.seeds), "pool_sample": bench.pool_sample})
+        budgets = {section: getattr(self, section).model_copy(update={BUDGET_SECTIONS[section]: value})
+                   for section, value in bench.budget.items()}
         # No drift segments: a fold's evaluation skips drift and, with it, ADE/FDE (outcomes and per-episode metrics).
         evaluation = self.eval.model_copy(update={"datasets": {name: list(fold.test)},
                                                   "baselines": list(bench.baselines), "drift_segments": []})
-        return self.model_copy(update={"train": train, "eval": evaluation})
+        return self.model_copy(update={"train": train, "eval": evaluation, **budgets})

@@ -31,6 +31,8 @@ TRAIN_RUN_KEYS = ("scenes", "max_peds", "device", "num_threads", "demonstrations
 TRAIN_RUN_KEY_DEFAULTS: dict[str, object] = {"demonstrations": "all", "pool_sample": None}
 # The same for eval.* keys added later (only the params hash reads them): the hash of a default run stays.
 EVAL_KEY_DEFAULTS: dict[str, object] = {"compare_crowds": ["reactive"]}
+# And for benchmark.* keys added later (its report's hash).
+BENCHMARK_KEY_DEFAULTS: dict[str, object] = {"budget": {}}
 
 
 def trainer_of(method: str) -> TrainerSpec:
@@ -98,13 +100,16 @@ def train_run_keys(params: Params, method: str | None = None) -> dict:
 
 
 def params_hash(params: Params, benchmark: bool = False) -> str:
-    """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS` or
-    :data:`EVAL_KEY_DEFAULTS` at its default is left out, so the hash of a run of earlier commits stays what it
-    was. The ``benchmark`` section is the benchmark report's alone (``benchmark=True``): the main run reads none
-    of it, so its report's hash does not move with it."""
+    """A short stable hash of the resolved parameters (for reports); a key of :data:`TRAIN_RUN_KEY_DEFAULTS`,
+    :data:`EVAL_KEY_DEFAULTS` or :data:`BENCHMARK_KEY_DEFAULTS` at its default is left out, so the hash of a run
+    of earlier commits stays what it was. The ``benchmark`` section is the benchmark report's alone
+    (``benchmark=True``): the main run reads none of it, so its report's hash does not move with it."""
     values = params.model_dump(mode="json", by_alias=True)
     if not benchmark:
         del values["benchmark"]
+    else:
+        values["benchmark"] = {k: v for k, v in values["benchmark"].items()
+                               if BENCHMARK_KEY_DEFAULTS.get(k, object()) != v}
     values["train"] = {k: v for k, v in values["train"].items() if TRAIN_RUN_KEY_DEFAULTS.get(k, object()) != v}
     values["eval"] = {k: v for k, v in values["eval"].items() if EVAL_KEY_DEFAULTS.get(k, object()) != v}
     blob = json.dumps(values, sort_keys=True).encode()

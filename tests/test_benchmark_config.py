@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 from pipeline.cli import StageAddressError, app, stage_values
 from socialnav.config import Params, params_hash, run_fingerprint
 from socialnav.errors import InputError
+from socialnav.run_identity import method_params_record
 
 EVERY = ["seq_eth", "seq_hotel", "students001", "students003", "crowds_zara01", "crowds_zara02", "uni_examples",
          "crowds_zara03"]
@@ -32,10 +33,24 @@ def test_a_fold_sees_its_scenes_the_benchmarks_methods_and_no_drift():
     assert univ.train.methods == p.benchmark.methods and univ.train.seeds == [0, 1, 2]
     assert univ.train.pool_sample == 430 and univ.eval.drift_segments == []
     assert univ.eval.baselines == p.benchmark.baselines and univ.irl == p.irl and univ.env == p.env
+    assert univ.gail == p.gail and univ.bc == p.bc and univ.airl == p.airl      # benchmark.budget {}: the main run's
     assert p.train.scenes == ["students003"] and p.train.pool_sample is None     # the main run's own, untouched
     # another training set and pool sample: another run
     assert run_fingerprint(univ, "irl_risk", 0) != run_fingerprint(p.fold("eth"), "irl_risk", 0)
     assert run_fingerprint(univ, "irl_risk", 0) != run_fingerprint(p, "irl_risk", 0)
+
+
+def test_benchmark_budget_sets_the_folds_budget_keys_and_nothing_else():
+    p = Params.model_validate({"benchmark": {"budget": {"irl": 40, "gail": 4}}})
+    eth = p.fold("eth")
+    assert (eth.irl.iterations, eth.gail.iterations, p.irl.iterations, p.gail.iterations) == (40, 4, 100, 10)
+    assert eth.irl.model_dump(exclude={"iterations"}) == p.irl.model_dump(exclude={"iterations"})
+    assert eth.gail.model_dump(exclude={"iterations"}) == p.gail.model_dump(exclude={"iterations"})
+    assert eth.bc == p.bc and eth.airl == p.airl and eth.rl == p.rl
+    # A budget is not a run's identity (a run can be extended): the same fingerprint, another method_params budget.
+    assert run_fingerprint(eth, "irl_risk", 0) == run_fingerprint(Params().fold("eth"), "irl_risk", 0)
+    assert method_params_record(eth, "rl_risk")["budget"] == {"irl.iterations": 40}
+    assert method_params_record(eth, "bc_risk") == method_params_record(Params().fold("eth"), "bc_risk")
 
 
 def test_the_main_runs_hash_ignores_the_benchmark_and_the_benchmarks_does_not():
@@ -43,6 +58,9 @@ def test_the_main_runs_hash_ignores_the_benchmark_and_the_benchmarks_does_not():
     b = Params.model_validate({"benchmark": {"seeds": [0, 1]}})
     assert params_hash(a) == params_hash(b)
     assert params_hash(a, benchmark=True) != params_hash(b, benchmark=True)
+    # benchmark.budget, added later, is in the benchmark's hash only when it names a section
+    budget = Params.model_validate({"benchmark": {"budget": {"irl": 3}}})
+    assert params_hash(budget) == params_hash(a) and params_hash(budget, benchmark=True) != params_hash(a, True)
 
 
 @pytest.mark.parametrize("bench, match", [
@@ -53,6 +71,10 @@ def test_the_main_runs_hash_ignores_the_benchmark_and_the_benchmarks_does_not():
     ({"folds": {"x": {"test": ["students001"]}}}, r"benchmark.folds.x.train"),
     ({"methods": ["irl_risk", "orca"]}, r"benchmark.methods"),
     ({"methods": ["rl_risk"]}, r"reference: 'irl_risk' is not in benchmark.methods"),
+    ({"budget": {"rl": 5}}, r"benchmark.budget\n.*unknown trainer section\(s\) \['rl'\]; expected some of \['irl', "
+                            r"'bc', 'gail', 'airl'\] \(each one's budget: irl.iterations, bc.epochs"),
+    ({"budget": {"gail": 0}}, r"benchmark.budget.gail\n.*greater than or equal to 1"),
+    ({"budget": {"irl": 1.5}}, r"benchmark.budget.irl"),
 ])
 def test_a_bad_benchmark_section_is_named(bench, match):
     with pytest.raises(ValueError, match=match):

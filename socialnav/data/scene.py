@@ -53,6 +53,8 @@ class Scene:
         step_max: ``[P]`` float64 largest distance a pedestrian moves from one frame to the next, m.
         frame_step_max: ``[T + 1, K]`` float32 the same per slot of ``frame_slots_padded`` (NaN: no one).
         by_first, by_last: ``[P]`` int64 columns in order of first / last frame (stable).
+        span_cells: ``([N], [N])`` int64 frame and column of every present cell, pedestrian by pedestrian and each
+            one's frames in order (the layout of :attr:`span_positions`).
     """
 
     name: str
@@ -72,6 +74,7 @@ class Scene:
     frame_step_max: np.ndarray = field(init=False, repr=False)
     by_first: np.ndarray = field(init=False, repr=False)
     by_last: np.ndarray = field(init=False, repr=False)
+    span_cells: tuple[np.ndarray, np.ndarray] = field(init=False, repr=False)
     bounds: tuple[float, float, float, float] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -83,42 +86,50 @@ class Scene:
             raise SceneError(f"scene {self.name}: ped_ids must be [{P}], got {self.ped_ids.shape}")
         if P == 0 or T == 0:
             raise SceneError(f"scene {self.name}: no pedestrians or no frames")
-        any_frame = self.present.any(axis=0)
-        if not any_frame.all():
-            raise SceneError(f"scene {self.name}: pedestrian(s) {self.ped_ids[~any_frame].tolist()} have no frames")
-        first = self.present.argmax(axis=0).astype(np.int64)
-        last = (T - 1 - self.present[::-1].argmax(axis=0)).astype(np.int64)
-        # Presence must be one contiguous span per pedestrian.
-        span = (np.arange(T)[:, None] >= first) & (np.arange(T)[:, None] <= last)
-        if not np.array_equal(span, self.present):
+        # The present cells frame by frame, in column order (one scan of the grid; from here on only the present
+        # cells are touched: a pooled benchmark scene is mostly empty), and pedestrian by pedestrian, each one's
+        # frames in order (its span: a stable sort of the present cells by column).
+        t, p = np.nonzero(self.present)
+        by_col = np.argsort(p, kind="stable")
+        span_t, span_p = t[by_col], p[by_col]
+        per_ped = np.bincount(span_p, minlength=P)
+        if not per_ped.all():
+            raise SceneError(f"scene {self.name}: pedestrian(s) {self.ped_ids[per_ped == 0].tolist()} have no frames")
+        offsets = np.cumsum(per_ped) - per_ped
+        first, last = span_t[offsets].astype(np.int64), span_t[offsets + per_ped - 1].astype(np.int64)
+        # Presence must be one contiguous span per pedestrian: as many frames as from its first to its last.
+        if not np.array_equal(per_ped, last - first + 1):
             raise SceneError(f"scene {self.name}: a pedestrian's frames are not contiguous")
-        counts = self.present.sum(axis=1)
+        object.__setattr__(self, "span_cells", (span_t, span_p))
+        # Cell i is the rank[i]-th pedestrian on screen at frame t[i].
+        counts = np.bincount(t, minlength=T)
         K = int(counts.max())
+        rank = np.arange(t.size) - (np.cumsum(counts) - counts)[t]
         # frame_slots[t, k] = k-th present pedestrian column at frame t, -1 padding.
-        order = np.argsort(~self.present, axis=1, kind="stable")[:, :K]
-        slots = np.where(np.take_along_axis(self.present, order, axis=1), order, -1).astype(np.int32)
-        pts = self.positions[self.present]
+        slots = np.full((T, K), -1, np.int32)
+        slots[t, rank] = p
+        pts = self.positions[t, p]
         bounds = (float(pts[:, 0].min()), float(pts[:, 1].min()), float(pts[:, 0].max()), float(pts[:, 1].max()))
         object.__setattr__(self, "first", first)
         object.__setattr__(self, "last", last)
         object.__setattr__(self, "frame_slots", slots)
         # Compact per-frame copies with one empty frame appended (index T: "after the scene"),
         # so the environment reads everyone on screen with one contiguous row gather.
-        safe = np.where(slots >= 0, slots, 0)
-        t_idx = np.arange(T)[:, None]
-        empty = np.zeros((1, K, 2), np.float32)
-        frame_pos = np.concatenate([np.where((slots >= 0)[..., None], self.positions[t_idx, safe], 0), empty])
-        frame_vel = np.concatenate([np.where((slots >= 0)[..., None], self.velocities[t_idx, safe], 0), empty])
-        object.__setattr__(self, "frame_pos", np.ascontiguousarray(frame_pos, np.float32))
-        object.__setattr__(self, "frame_vel", np.ascontiguousarray(frame_vel, np.float32))
+        frame_pos = np.zeros((T + 1, K, 2), np.float32)
+        frame_vel = np.zeros((T + 1, K, 2), np.float32)
+        frame_pos[t, rank], frame_vel[t, rank] = pts, self.velocities[t, p]
+        object.__setattr__(self, "frame_pos", frame_pos)
+        object.__setattr__(self, "frame_vel", frame_vel)
         object.__setattr__(self, "frame_slots_padded", np.concatenate([slots, np.full((1, K), -1, np.int32)]))
         # What the environment's held frames need to skip pedestrians that cannot be touched in a decision
         # interval (socialnav.env.replay): each pedestrian's largest one-frame displacement (m, float64) and the
         # columns ordered by first and by last frame (those entering, or leaving, inside an interval are one
-        # contiguous run of them).
-        step = np.diff(self.positions, axis=0)
-        moved = np.where(self.present[1:] & self.present[:-1], np.hypot(step[..., 0], step[..., 1]), np.float32(0))
-        step_max = moved.max(axis=0, initial=np.float32(0))
+        # contiguous run of them). Read along each pedestrian's own span (span_positions): the step from one
+        # pedestrian's last frame to the next one's first is no step, and a one-frame pedestrian has 0.
+        step = np.diff(self.span_positions, axis=0)
+        moved = np.append(np.hypot(step[:, 0], step[:, 1]), np.float32(0))
+        moved[self._span_offsets[1:] - 1] = 0
+        step_max = np.maximum.reduceat(moved, self._span_offsets)
         object.__setattr__(self, "step_max", step_max.astype(np.float64))
         object.__setattr__(self, "frame_step_max", np.where(self.frame_slots_padded >= 0,
                                                             step_max[self.frame_slots_padded], np.float32(np.nan)))
@@ -138,12 +149,14 @@ class Scene:
         (N = the present cells), so a pedestrian's consecutive frames are adjacent in memory (the environment reads
         a few pedestrians over a few frames at a time). Ragged, not ``[P, T]``: pooled scenes put their scenes
         back to back in time, where a dense copy would grow with pedestrians x frames (5 GB for a benchmark fold)."""
-        return np.ascontiguousarray(self.positions.transpose(1, 0, 2)[self.present.T])
+        t, p = self.span_cells
+        return self.positions[t, p]
 
     @cached_property
     def span_velocities(self) -> np.ndarray:
         """``[N, 2]`` float32: ``velocities`` laid out as :attr:`span_positions`."""
-        return np.ascontiguousarray(self.velocities.transpose(1, 0, 2)[self.present.T])
+        t, p = self.span_cells
+        return self.velocities[t, p]
 
     def span_cell(self, col: np.ndarray, frame: np.ndarray) -> np.ndarray:
         """Rows of :attr:`span_positions` of pedestrian columns ``col`` at frames ``frame`` (broadcast together); a

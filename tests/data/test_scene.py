@@ -27,6 +27,46 @@ def test_arrays_and_compact_view():
     np.testing.assert_array_equal(s.frame_pos[4, 1], s.positions[4, 1])
 
 
+def test_per_pedestrian_views_by_hand():
+    # Three pedestrians on 5 frames: A (column 0) at frames 1-3 stepping 3-4-5 then 0.6-0.8 m; B (column 1) only at
+    # frame 4; C (column 2) at frames 0-4 moving 0.5 m a frame. On screen: frame 0 C; 1-3 A, C; 4 B, C.
+    T, P = 5, 3
+    pos = np.zeros((T, P, 2), np.float32)
+    present = np.zeros((T, P), bool)
+    pos[1:4, 0] = [[0, 0], [3, 4], [3.6, 4.8]]
+    pos[4, 1] = [9, 9]
+    pos[:, 2] = np.column_stack([np.arange(T) * 0.5, np.full(T, -1.0)])
+    present[1:4, 0] = present[4, 1] = present[:, 2] = True
+    s = Scene(name="hand", fps=25.0, frame0=0, ped_ids=np.array([7, 8, 9]), positions=pos,
+              velocities=pos * 2, present=present)
+    assert s.first.tolist() == [1, 4, 0] and s.last.tolist() == [3, 4, 4]
+    assert s.frame_slots.tolist() == [[2, -1], [0, 2], [0, 2], [0, 2], [1, 2]]
+    # The largest step: A's 5 m (not the 0 m -> (9, 9) jump to B's span, nor C's start); B, one frame, 0.
+    np.testing.assert_allclose(s.step_max, [5.0, 0.0, 0.5], rtol=1e-6)
+    np.testing.assert_array_equal(s.frame_step_max[:, 0], np.float32([0.5, 5, 5, 5, 0, np.nan]))
+    # Spans pedestrian by pedestrian: A's 3 frames, B's 1, C's 5.
+    assert s.span_cells[1].tolist() == [0, 0, 0, 1, 2, 2, 2, 2, 2]
+    assert s.span_cells[0].tolist() == [1, 2, 3, 4, 0, 1, 2, 3, 4]
+    np.testing.assert_array_equal(s.span_positions[:3], pos[1:4, 0])
+    np.testing.assert_array_equal(s.span_velocities[3], [18, 18])
+    np.testing.assert_array_equal(s.frame_pos[4], [[9, 9], [2, -1]])
+    np.testing.assert_array_equal(s.frame_vel[2], [[6, 8], [2, -2]])
+    assert s.bounds == (0.0, -1.0, 9.0, 9.0)
+    assert s.by_first.tolist() == [2, 0, 1] and s.by_last.tolist() == [0, 1, 2]
+
+
+def test_a_gap_in_a_pedestrian_s_frames_is_refused():
+    present = np.ones((4, 1), bool)
+    present[2, 0] = False
+    with pytest.raises(SceneError, match="not contiguous"):
+        Scene(name="gap", fps=25.0, frame0=0, ped_ids=np.array([1]), positions=np.zeros((4, 1, 2), np.float32),
+              velocities=np.zeros((4, 1, 2), np.float32), present=present)
+    with pytest.raises(SceneError, match=r"pedestrian\(s\) \[2\] have no frames"):
+        Scene(name="empty", fps=25.0, frame0=0, ped_ids=np.array([1, 2]), positions=np.zeros((4, 2, 2), np.float32),
+              velocities=np.zeros((4, 2, 2), np.float32),
+              present=np.column_stack([np.ones(4, bool), np.zeros(4, bool)]))
+
+
 def test_velocity_forward_difference_at_first_frame():
     pos = np.zeros((3, 1, 2), np.float32)
     pos[:, 0, 0] = [0.0, 0.04, 0.12]

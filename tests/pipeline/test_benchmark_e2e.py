@@ -33,7 +33,8 @@ TINY = {
     # f2 tests on ETH's hotel and trains on two pooled scenes (12 pedestrians), each iteration sampling 4 of them.
     "benchmark": {"folds": {"f1": {"test": ["students001"], "train": ["students003"]},
                             "f2": {"test": ["seq_hotel"], "train": ["students003", "students001"]}},
-                  "methods": ["irl_risk"], "baselines": ["ground_truth"], "seeds": [0], "pool_sample": 4},
+                  "methods": ["irl_risk"], "baselines": ["ground_truth"], "seeds": [0], "pool_sample": 4,
+                  "budget": {"irl": 3}},   # the folds train 3 iterations, the main run's 2
 }
 
 
@@ -85,6 +86,7 @@ def test_tiny_benchmark(bench_repo: Path):
     assert run["scenes"] == ["students003", "students001"] and run["n_pedestrians"] == 12   # the pool
     hist = pd.read_csv(run_dir / "history.tsv", sep="\t")
     assert ((hist["goal_rate"] * 4).round(9) % 1 == 0).all()               # each iteration's sample: 4 of them
+    assert hist["iteration"].tolist() == [0, 1, 2, 3]                      # benchmark.budget's, not irl.iterations
     text = (root / "reports/benchmark.md").read_text()
     assert "| method | f1 | f2 | mean |" in text and "## Collision floor" in text
     assert (root / "reports/benchmark_summary.md").read_text().startswith("| method | mean success |")
