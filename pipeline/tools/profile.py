@@ -52,6 +52,15 @@ def _comment(rest: str) -> str:
     return m.group(0).rstrip("\n") if m else ""
 
 
+def _merged(tree: dict, path: tuple[str, ...], value: object) -> dict:
+    """A copy of ``tree`` with ``value`` at ``path`` (the maps on the way created as needed)."""
+    out = dict(tree)
+    head, *tail = path
+    below = out.get(head)
+    out[head] = _merged(below if isinstance(below, dict) else {}, tuple(tail), value) if tail else value
+    return out
+
+
 def set_value(lines: list[str], path: tuple[str, ...], value: object, source: Path) -> list[str]:
     """``lines`` of a YAML file with the value at ``path`` replaced (one line, flow style, its comment kept)."""
     start, end, indent = 0, len(lines), 0
@@ -78,10 +87,18 @@ def set_value(lines: list[str], path: tuple[str, ...], value: object, source: Pa
         if depth < len(path) - 1:
             children = [len(ln) - len(ln.lstrip(" ")) for ln in lines[i + 1:block_end]
                         if ln.strip() and not ln.strip().startswith("#")]
-            if not children:
+            if children:
+                start, end, indent = i + 1, block_end, min(children)
+                continue
+            # A map written on its key's line (``budget: {}``, ``a: {b: 1}``): the rest of the path merges into it.
+            rest = m["rest"].removesuffix(_comment(m["rest"]))
+            try:
+                inline = yaml.safe_load(rest) if rest.strip() else None
+            except yaml.YAMLError:
+                inline = None
+            if not isinstance(inline, dict):
                 raise InputError(f"{source}: params.yaml key {'.'.join(path[:depth + 1])} has no keys below it")
-            start, end, indent = i + 1, block_end, min(children)
-            continue
+            value = _merged(inline, path[depth + 1:], value)
         flow = yaml.safe_dump(value, default_flow_style=True, width=10**6, sort_keys=False).strip()
         flow = flow.removesuffix("\n...").removesuffix(" ...")
         new = f"{m['indent']}{key}: {flow}"

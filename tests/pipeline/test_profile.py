@@ -72,3 +72,24 @@ def test_a_map_merges_key_by_key_unless_replaced_whole(tmp_path):
     assert "  baselines: [potential_field" in params.read_text()              # the keys after it are intact
     bad, _ = _apply(tmp_path, "eval:\n  datasets:\n    _replace: yes please\n")
     assert bad.exit_code == 2 and "eval.datasets._replace: expected true" in bad.output, bad.output
+
+
+def test_the_hour_benchmark_profile_merges_into_a_map_written_on_its_key_s_line(tmp_path):
+    result, params = _apply(tmp_path, profile=REPO / "profiles" / "benchmark_hour.yaml")
+    assert result.exit_code == 0, result.output
+    p, shipped = load_params(params), load_params(REPO / "params.yaml")
+    assert shipped.benchmark.budget == {} and p.benchmark.budget == {"irl": 40, "gail": 4}
+    assert p.benchmark.pool_sample == 215 and p.benchmark.methods == shipped.benchmark.methods
+    line = next(ln for ln in params.read_text().splitlines() if ln.startswith("  budget:"))
+    assert line.startswith("  budget: {irl: 40, gail: 4} # trainer section")          # its comment kept
+    # A key merges into the inline map (the others stay); a second key of the same profile adds to it.
+    _, params = _apply(tmp_path, "benchmark:\n  budget:\n    bc: 3\n")
+    text = params.read_text()
+    params.write_text(text.replace("  budget: {bc: 3}", "  budget: {bc: 3, gail: 2}"))
+    again = CliRunner().invoke(app, ["profile", str(tmp_path / "profile.yaml"), "-p", str(params)])
+    assert again.exit_code == 0, again.output
+    assert load_params(params).benchmark.budget == {"bc": 3, "gail": 2}
+    # A scalar is no map to merge into.
+    bad, params = _apply(tmp_path, "benchmark:\n  pool_sample:\n    irl: 3\n")
+    assert bad.exit_code == 2 and "benchmark.pool_sample has no keys below it" in bad.output, bad.output
+    assert params.read_text() == (REPO / "params.yaml").read_text()
