@@ -17,6 +17,7 @@ import hashlib
 import io
 import json
 import math
+import mmap
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -33,6 +34,19 @@ MAX_DENSE_CELLS = 20_000_000
 
 class SceneError(ValueError):
     """A scene file or table that does not have what a Scene needs."""
+
+
+def _sparse_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
+    """Zeros on anonymous memory: a page is allocated when first written, and never as a huge page.
+
+    ``np.zeros`` asks for transparent huge pages on arrays of 4 MB and more, so one write commits 2 MB of
+    zeros around it: the block-diagonal grids of a pooled scene (a benchmark fold's are ~1 GB each, a
+    few percent of it present) would be committed almost whole.
+    """
+    nbytes = math.prod(shape) * np.dtype(dtype).itemsize
+    if nbytes == 0:
+        return np.zeros(shape, dtype)
+    return np.frombuffer(mmap.mmap(-1, nbytes), dtype).reshape(shape)
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,16 +239,19 @@ class Scene:
             raise SceneError(f"concat: expected {len(scenes) - 1} non-negative gaps, got {gaps}")
         T = sum(s.n_frames for s in scenes) + sum(gaps)
         P = sum(s.n_peds for s in scenes)
-        pos = np.zeros((T, P, 2), np.float32)
-        vel = np.zeros((T, P, 2), np.float32)
-        present = np.zeros((T, P), bool)
+        # The grids are block diagonal (a scene's pedestrians in its own frames), mostly empty: only the present
+        # cells are written, into zeros whose pages exist only once written (_sparse_zeros).
+        pos = _sparse_zeros((T, P, 2), np.float32)
+        vel = _sparse_zeros((T, P, 2), np.float32)
+        present = _sparse_zeros((T, P), np.bool_)
         col_off = np.zeros(len(scenes), np.int64)
         id_off = np.zeros(len(scenes), np.int64)
         ids, t0, c0, next_id = [], 0, 0, 0
         for i, s in enumerate(scenes):
             col_off[i], id_off[i] = c0, next_id - int(s.ped_ids.min())
-            sl = (slice(t0, t0 + s.n_frames), slice(c0, c0 + s.n_peds))
-            pos[sl], vel[sl], present[sl] = s.positions, s.velocities, s.present
+            t, p = s.span_cells
+            cell = (t + t0, p + c0)
+            pos[cell], vel[cell], present[cell] = s.span_positions, s.span_velocities, True
             ids.append(s.ped_ids + id_off[i])
             next_id = int(ids[-1].max()) + 1
             t0 += s.n_frames + (gaps[i] if i < len(gaps) else 0)

@@ -55,6 +55,29 @@ def test_per_pedestrian_views_by_hand():
     assert s.by_first.tolist() == [2, 0, 1] and s.by_last.tolist() == [0, 1, 2]
 
 
+def test_concat_puts_scenes_back_to_back_by_hand():
+    # a: 10 frames, pedestrians 0 (frames 0-9) and 1 (3-7); b: one pedestrian, frames 0-2; 2 empty frames between.
+    a = _scene()
+    b = scene_from_tracks([straight_track((5, 5), (6, 5), 3)], starts=[0], name="b", ped_ids=[4])
+    pooled, col_off, id_off = Scene.concat([a, b], "a+b", [2])
+    assert pooled.n_frames == 10 + 2 + 3 and pooled.n_peds == 3
+    # Ids renumbered from 0 in scene order (a's 1, 2 -> 0, 1; b's 4 -> 2), the shift of each scene returned.
+    assert a.ped_ids.tolist() == [1, 2] and col_off.tolist() == [0, 2] and pooled.ped_ids.tolist() == [0, 1, 2]
+    assert id_off.tolist() == [-1, -2]
+    assert pooled.first.tolist() == [0, 3, 12] and pooled.last.tolist() == [9, 7, 14]
+    # Each scene's cells where they were, moved by its frame and column offsets; nothing anywhere else.
+    np.testing.assert_array_equal(pooled.positions[:10, :2], a.positions)
+    np.testing.assert_array_equal(pooled.velocities[12:, 2], b.velocities[:, 0])
+    assert pooled.present.sum() == a.present.sum() + b.present.sum()
+    assert not pooled.present[10:12].any() and not pooled.positions[10:12].any() and not pooled.positions[:10, 2].any()
+    assert pooled.frame_slots[13].tolist() == [2, -1] and (pooled.frame_slots[10:12] == -1).all()
+    # The grids are ordinary arrays: writable, and a copy equals the pooled one.
+    pooled.positions[0, 2] = 1.0
+    assert pooled.positions[0, 2, 0] == 1.0 and np.array_equal(pooled.present.copy(), pooled.present)
+    with pytest.raises(SceneError, match="1 non-negative gaps"):
+        Scene.concat([a, b], "x", [])
+
+
 def test_a_gap_in_a_pedestrian_s_frames_is_refused():
     present = np.ones((4, 1), bool)
     present[2, 0] = False
