@@ -17,6 +17,9 @@ each to an earlier file, measured on the same machine):
   (``irl.rl_updates_per_iter`` A2C updates, the SVF pass, the reward update);
 - ``evaluate_episodes_per_s`` (``eval``): episodes per second of evaluating potential_field on
   students001 with drift at every ``eval.drift_segments``, no recordings;
+- ``pool_s`` (``pool``): pooling the training scenes of the first fold of ``benchmark.folds`` into one scene
+  (``socialnav.irl.expert.training_set``'s ``Scene.concat`` and its views), what every benchmark training
+  process does first; ``details.pool`` has the pooled scene's size and the resident memory it took (MB);
 - ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
   ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``.
@@ -46,9 +49,9 @@ from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
 
-GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym")
+GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool")
 STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_s", "svf_pass_s", "irl_iteration_s",
-               "evaluate_episodes_per_s", "record")
+               "evaluate_episodes_per_s", "record", "pool_s")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
@@ -184,6 +187,7 @@ def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | 
         "irl_iteration_s": training.get("irl_iteration_s"),
         "evaluate_episodes_per_s": evaluation.get("evaluate_episodes_per_s"),
         "record": details.pop("record", None),
+        "pool_s": details.get("pool", {}).get("pool_s"),
         "details": details,
     }
     _print_table(result, old)
@@ -227,7 +231,42 @@ def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: P
         out["record"] = bench_record(_scene(params, scenes, "students001"), params)
     if "gym" in groups:
         out["gym"] = bench_gym(scene, params, steps)
+    if "pool" in groups:
+        out["pool"] = bench_pool(params, scenes)
     return out
+
+
+def _resident_mb() -> float:
+    """This process's resident memory now, MB (Linux ``/proc/self/statm``; NaN elsewhere)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def bench_pool(params: Params, scenes: Path) -> dict:
+    """Seconds to pool the first benchmark fold's training scenes into one (best of 3) and the memory it holds."""
+    import gc
+
+    from socialnav.irl.expert import training_gaps
+
+    fold, spec = next(iter(params.benchmark.folds.items()))
+    parts = [_scene(params, scenes, name) for name in spec.train]
+    gaps = training_gaps(parts, params.env.horizon_factor)
+
+    def once() -> float:
+        t = time.perf_counter()
+        Scene.concat(parts, fold, gaps)
+        return time.perf_counter() - t
+
+    seconds = _best_of(once)
+    gc.collect()
+    before = _resident_mb()
+    pooled, _, _ = Scene.concat(parts, fold, gaps)
+    held = _resident_mb() - before
+    return {"pool_s": seconds, "fold": fold, "scenes": len(parts), "frames": int(pooled.n_frames),
+            "pedestrians": int(pooled.n_peds), "present_cells": int(pooled.span_cells[0].size), "resident_mb": held}
 
 
 def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
@@ -437,7 +476,7 @@ def _print_table(result: dict, old: dict | None = None) -> None:
         print(f"  {key:<24} {text}{ratio}")
     print("  details:")
     rows = [(k, v) for k, v in result["details"].get("agent_steps_per_s", {}).items()]
-    for group in ("svf", "training", "evaluation", "gym"):
+    for group in ("svf", "training", "evaluation", "gym", "pool"):
         rows += [(k, v) for k, v in result["details"].get(group, {}).items() if isinstance(v, float)]
     width = max((len(k) for k, _ in rows), default=10)
     for k, v in rows:

@@ -121,6 +121,16 @@ def pool(experts: list[ExpertData], scene: str, col_offsets: np.ndarray, id_offs
                       trajectories=tr, svf=tr.svf())
 
 
+def training_gaps(scenes: list[Scene], horizon_factor: float) -> list[int]:
+    """The empty frames after each scene but the last when they are pooled: enough that no episode, run to its
+    horizon H_p, reaches the next scene's frames."""
+    gaps = []
+    for sc in scenes[:-1]:
+        end = int((sc.first + horizons(sc, np.arange(sc.n_peds), horizon_factor)).max())
+        gaps.append(max(0, end - sc.n_frames + 1) + 1)
+    return gaps
+
+
 def training_set(scenes: list[Scene], experts: list[ExpertData], horizon_factor: float) -> tuple[Scene, ExpertData]:
     """The scene and demonstrations to train on: one scene as it is, several pooled (``train.scenes``).
 
@@ -131,11 +141,8 @@ def training_set(scenes: list[Scene], experts: list[ExpertData], horizon_factor:
         raise ValueError(f"training_set: {len(scenes)} scenes and {len(experts)} experts")
     if len(scenes) == 1:
         return scenes[0], experts[0]
-    gaps = []
-    for sc in scenes[:-1]:
-        end = int((sc.first + horizons(sc, np.arange(sc.n_peds), horizon_factor)).max())
-        gaps.append(max(0, end - sc.n_frames + 1) + 1)
-    pooled, col_off, id_off = Scene.concat(scenes, "+".join(s.name for s in scenes), gaps)
+    pooled, col_off, id_off = Scene.concat(scenes, "+".join(s.name for s in scenes),
+                                           training_gaps(scenes, horizon_factor))
     return pooled, pool(experts, pooled.name, col_off, id_off)
 
 

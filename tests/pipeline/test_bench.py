@@ -88,3 +88,27 @@ def test_against_figures_must_be_positive_numbers(tmp_path, value, shown):
         _read_against(path)
     path.write_text(json.dumps({"decision_step_per_s": 10.0, "svf_pass_s": None, "record": None}))
     assert _read_against(path)["decision_step_per_s"] == 10.0
+
+
+def test_bench_pool_group_pools_the_first_fold_s_training_scenes(tmp_path, mirror):
+    from pipeline.tools.bench import bench_pool
+    from socialnav.artifacts import ScenesFolder
+    from socialnav.config import Params
+    from socialnav.data.scene import Scene
+    from socialnav.data.vsp import load_vsp_scene
+
+    params = Params.model_validate({"benchmark": {"folds": {
+        "z": {"test": ["crowds_zara01"], "train": ["crowds_zara02", "uni_examples"]},
+        "u": {"test": ["uni_examples"], "train": ["crowds_zara01"]}}}})
+    a, b = (load_vsp_scene(mirror / f"{name}.vsp", name, params.data).scene
+            for name in ("crowds_zara02", "uni_examples"))
+    for sc in (a, b):
+        ScenesFolder(tmp_path / "scenes").save(sc)
+    figures = bench_pool(params, tmp_path / "scenes")
+    # The first fold's two training scenes back to back: every frame of both and the gap between, every pedestrian.
+    assert figures["fold"] == "z" and figures["scenes"] == 2 and figures["pedestrians"] == a.n_peds + b.n_peds
+    assert figures["frames"] > a.n_frames + b.n_frames
+    assert figures["present_cells"] == int(a.present.sum() + b.present.sum())
+    assert figures["pool_s"] > 0 and figures["resident_mb"] == figures["resident_mb"]      # a number, not NaN
+    pooled, _, _ = Scene.concat([a, b], "z", [figures["frames"] - a.n_frames - b.n_frames])
+    assert pooled.n_frames == figures["frames"]
