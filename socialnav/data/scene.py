@@ -39,7 +39,7 @@ class SceneError(ValueError):
 def _sparse_zeros(shape: tuple[int, ...], dtype: type) -> np.ndarray:
     """Zeros on anonymous memory: a page is allocated when first written, and never as a huge page.
 
-    ``np.zeros`` asks for transparent huge pages on arrays of 4 MB and more, so one write commits 2 MB of
+    On Linux ``np.zeros`` asks for transparent huge pages on arrays of 4 MB and more, so one write commits 2 MB of
     zeros around it: the block-diagonal grids of a pooled scene (a benchmark fold's are ~1 GB each, a
     few percent of it present) would be committed almost whole.
     """
@@ -227,7 +227,8 @@ class Scene:
         empty frames (so an episode that runs past its scene's end meets nobody of the next one).
 
         Pedestrians of different scenes never share a frame, so episodes of the pooled scene are
-        exactly the episodes of the scenes it pools (their metric frames may differ). Returns the
+        exactly the episodes of the scenes it pools (their metric frames may differ). Only present cells are
+        copied: the pooled grids are 0 wherever no pedestrian is (as :meth:`from_table` builds them). Returns the
         scene and, per input scene, the offset of its columns and of its pedestrian ids (ids are
         shifted to stay unique). Every scene must have the same fps.
         """
