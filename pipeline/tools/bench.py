@@ -19,7 +19,8 @@ each to an earlier file, measured on the same machine):
   students001 with drift at every ``eval.drift_segments``, no recordings;
 - ``pool_s`` (``pool``): pooling the training scenes of the first fold of ``benchmark.folds`` into one scene
   (``socialnav.irl.expert.training_set``'s ``Scene.concat`` and its views), what every benchmark training
-  process does first; ``details.pool`` has the pooled scene's size and the resident memory it took (MB);
+  process does first; ``details.pool`` has the pooled scene's size and the resident memory it took (MB). Only
+  with ``--what pool``, after `socialnav parse` (it reads the parsed scenes);
 - ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
   ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``.
@@ -50,6 +51,9 @@ from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
 
 GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool")
+# What `socialnav bench` runs without --what: pool reads the benchmark's parsed scenes (ETH's are parsed, not read
+# from the mirror in memory as the .vsp scenes are), so it runs only when asked for.
+DEFAULT_GROUPS = tuple(g for g in GROUPS if g != "pool")
 STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_s", "svf_pass_s", "irl_iteration_s",
                "evaluate_episodes_per_s", "record", "pool_s")
 
@@ -156,7 +160,7 @@ def bench_svf(scene: Scene, params: Params) -> dict:
 
 def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | None,
         json_out: Path | None, against: Path | None = None) -> dict:
-    groups = list(what or GROUPS)
+    groups = list(what or DEFAULT_GROUPS)
     unknown = [g for g in groups if g not in GROUPS]
     if unknown:
         raise InputError(f"unknown bench group(s) {unknown}; expected some of {list(GROUPS)}")

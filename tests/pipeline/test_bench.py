@@ -94,8 +94,8 @@ def test_bench_pool_group_pools_the_first_fold_s_training_scenes(tmp_path, mirro
     from pipeline.tools.bench import bench_pool
     from socialnav.artifacts import ScenesFolder
     from socialnav.config import Params
-    from socialnav.data.scene import Scene
     from socialnav.data.vsp import load_vsp_scene
+    from socialnav.irl.expert import training_gaps
 
     params = Params.model_validate({"benchmark": {"folds": {
         "z": {"test": ["crowds_zara01"], "train": ["crowds_zara02", "uni_examples"]},
@@ -110,5 +110,5 @@ def test_bench_pool_group_pools_the_first_fold_s_training_scenes(tmp_path, mirro
     assert figures["frames"] > a.n_frames + b.n_frames
     assert figures["present_cells"] == int(a.present.sum() + b.present.sum())
     assert figures["pool_s"] > 0 and figures["resident_mb"] == figures["resident_mb"]      # a number, not NaN
-    pooled, _, _ = Scene.concat([a, b], "z", [figures["frames"] - a.n_frames - b.n_frames])
-    assert pooled.n_frames == figures["frames"]
+    # The gap is training's: the pooled scene is the one a fold's training process builds.
+    assert figures["frames"] == a.n_frames + b.n_frames + training_gaps([a, b], params.env.horizon_factor)[0]

@@ -82,9 +82,10 @@ def test_the_hour_benchmark_profile_merges_into_a_map_written_on_its_key_s_line(
     assert p.benchmark.pool_sample == 215 and p.benchmark.methods == shipped.benchmark.methods
     line = next(ln for ln in params.read_text().splitlines() if ln.startswith("  budget:"))
     assert line.startswith("  budget: {irl: 40, gail: 4} # trainer section")          # its comment kept
-    # A key merges into the inline map (the others stay); a second key of the same profile adds to it.
+    # A key merges into the inline map: the keys already there stay.
     _, params = _apply(tmp_path, "benchmark:\n  budget:\n    bc: 3\n")
     text = params.read_text()
+    assert "  budget: {bc: 3}" in text
     params.write_text(text.replace("  budget: {bc: 3}", "  budget: {bc: 3, gail: 2}"))
     again = CliRunner().invoke(app, ["profile", str(tmp_path / "profile.yaml"), "-p", str(params)])
     assert again.exit_code == 0, again.output
