@@ -61,7 +61,7 @@ TEST_WORKERS ?= 2
 test: setup
 	$(BIN)/ruff check socialnav pipeline tests
 	$(BIN)/python -m mypy
-	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 
 # The multi-node test: a 2-node Ray cluster on 127.0.0.1, inside a network namespace (Ray binds to
 # the machine's interface otherwise). Installs the ray extra first (needs the package index).

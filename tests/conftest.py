@@ -26,7 +26,9 @@ os.environ["DVC_NO_ANALYTICS"] = "1"
 REPO = Path(__file__).resolve().parents[1]
 
 # The longest test files (minutes each: whole tiny DAGs, known-answer training runs), collected first so that
-# `pytest -n 2 --dist loadfile` hands them out before the short ones and no worker is left with one at the end.
+# `pytest -n 2 --dist loadfile --no-loadscope-reorder` (the Makefile's) hands them out before the short ones and no
+# worker is left with one at the end. Without the flag pytest-xdist reorders the files by their number of tests,
+# which sends the one-test end-to-end file last (docs/performance.md: 850 s of pytest instead of 634 s).
 LONGEST_FIRST = ("pipeline/test_dvc_e2e.py", "pipeline/test_repro.py", "pipeline/test_benchmark_e2e.py",
                  "il/test_il_known_answer.py",
                  "irl/test_known_answer_avoidance.py", "irl/test_known_answer.py", "pipeline/test_ablate.py")
