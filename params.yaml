@@ -220,6 +220,7 @@ benchmark:                   # the ETH/UCY leave-one-out benchmark (make benchma
   seeds: [0, 1, 2]           # seeds per fold and learned method
   pool_sample: 430           # train.pool_sample of the folds' runs: an iteration costs what N pedestrians do, whatever the pool (430: students003's; docs/benchmark.md#cost)
   budget: {}                 # trainer section -> its budget in the folds' runs (irl: irl.iterations, for irl_* and rl_risk; gail, airl: iterations; bc: epochs); {}: the main run's (a smaller one is a quick run, not the numbers: docs/benchmark.md#cost)
+  updates_per_iter: {}       # trainer section -> its rl_updates_per_iter in the folds' runs (irl: for irl_* and rl_risk; gail; airl); {}: the main run's (profiles/benchmark_hour.yaml: fewer iterations of more updates, docs/benchmark.md#the-benchmark-in-an-hour)
   reference: irl_risk        # compared with every other method episode by episode (McNemar, Wilcoxon, Holm-corrected)
 
 runner:                      # how `socialnav repro` (make repro) runs the stale stages of dvc.yaml; no stage reads it

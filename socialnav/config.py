@@ -85,6 +85,9 @@ MAX_ITERATIONS = 10_000        # irl.iterations, bc.epochs, gail.iterations, air
 # benchmark.budget may set for the folds' runs.
 BUDGET_SECTIONS: dict[str, str] = {t.section: t.budget for t in TRAINERS.values()}
 MAX_UPDATES = 100_000          # policy-solver updates per iteration (irl, gail, airl.rl_updates_per_iter)
+# The trainer sections with a policy-solver budget per iteration (their rl_updates_per_iter): what
+# benchmark.updates_per_iter may set for the folds' runs.
+UPDATE_SECTIONS: tuple[str, ...] = ("irl", "gail", "airl")
 MAX_STEPS = 10_000             # gradient steps per iteration on the same batch (irl.reward_steps, disc_steps)
 MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory: batch x features floats)
 MAX_ROLLOUTS = 100             # gail, airl.agent_rollouts: each a lock-step rollout of every training pedestrian
@@ -714,6 +717,12 @@ class BenchmarkConfig(Section):
         "gail / airl: their iterations; bc: bc.epochs), 1 .. 10000; a section not named keeps the main run's (the "
         "default: every one). A smaller budget is a quick run of the whole benchmark, not its numbers: "
         "docs/benchmark.md#cost measures what it costs")
+    updates_per_iter: dict[str, Annotated[int, Field(ge=1, le=MAX_UPDATES)]] = Field(
+        default_factory=dict, max_length=len(UPDATE_SECTIONS),
+        description="trainer section -> its rl_updates_per_iter in the folds' runs (irl: for irl_* and rl_risk; "
+        "gail; airl), 1 .. 100000; a section not named keeps the main run's (the default: every one). With "
+        "benchmark.budget it shapes a shorter run (profiles/benchmark_hour.yaml: fewer iterations of more policy "
+        "updates each, docs/benchmark.md#the-benchmark-in-an-hour)")
     reference: Annotated[str, _name("method")] = Field(
         "irl_risk", description="the method every other is compared with, episode by episode (McNemar, Wilcoxon, "
         "Holm); one of benchmark.methods")
@@ -726,6 +735,15 @@ class BenchmarkConfig(Section):
             raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of "
                              f"{_short(list(BUDGET_SECTIONS))} (each one's budget: "
                              f"{', '.join(f'{k}.{v}' for k, v in BUDGET_SECTIONS.items())})")
+        return value
+
+    @field_validator("updates_per_iter")
+    @classmethod
+    def _update_sections(cls, value: dict[str, int]) -> dict[str, int]:
+        unknown = [k for k in value if k not in UPDATE_SECTIONS]
+        if unknown:
+            raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of "
+                             f"{_short(list(UPDATE_SECTIONS))} (each one's rl_updates_per_iter)")
         return value
 
     @model_validator(mode="after")
@@ -827,8 +845,9 @@ class Params(Section):
     def fold(self, name: str) -> Params:
         """The params of benchmark fold ``name``: these, with ``train.scenes`` = the fold's training scenes,
         ``train.methods``, ``train.seeds`` and ``train.pool_sample`` = ``benchmark``'s, each trainer section's budget
-        key (its iterations or epochs) = ``benchmark.budget``'s where it names the section, and one evaluation dataset,
-        ``name``, pooling the fold's test scenes, evaluated against ``benchmark.baselines`` without drift (its
+        key (its iterations or epochs) = ``benchmark.budget``'s where it names the section, each one's
+        ``rl_updates_per_iter`` = ``benchmark.updates_per_iter``'s where it names the section, and one evaluation
+        dataset, ``name``, pooling the fold's test scenes, evaluated against ``benchmark.baselines`` without drift (its
         cost; so without ADE/FDE either). Every stage of a fold runs the main pipeline's code on these. InputError
         naming the folds for an unknown one, and :meth:`check_fold`'s for a fold that cannot run."""
         if name not in self.benchmark.folds:
@@ -840,8 +859,12 @@ class Params(Section):
         fold, bench = self.benchmark.folds[name], self.benchmark
         train = self.train.model_copy(update={"scenes": list(fold.train), "methods": list(bench.methods),
                                               "seeds": list(bench.seeds), "pool_sample": bench.pool_sample})
-        budgets = {section: getattr(self, section).model_copy(update={BUDGET_SECTIONS[section]: value})
-                   for section, value in bench.budget.items()}
+        changes: dict[str, dict[str, int]] = {}
+        for section, value in bench.budget.items():
+            changes.setdefault(section, {})[BUDGET_SECTIONS[section]] = value
+        for section, value in bench.updates_per_iter.items():
+            changes.setdefault(section, {})["rl_updates_per_iter"] = value
+        budgets = {section: getattr(self, section).model_copy(update=update) for section, update in changes.items()}
         # No drift segments: a fold's evaluation skips drift and, with it, ADE/FDE (outcomes and per-episode metrics).
         evaluation = self.eval.model_copy(update={"datasets": {name: list(fold.test)},
                                                   "baselines": list(bench.baselines), "drift_segments": []})

@@ -32,7 +32,7 @@ TRAIN_RUN_KEY_DEFAULTS: dict[str, object] = {"demonstrations": "all", "pool_samp
 # The same for eval.* keys added later (only the params hash reads them): the hash of a default run stays.
 EVAL_KEY_DEFAULTS: dict[str, object] = {"compare_crowds": ["reactive"]}
 # And for benchmark.* keys added later (its report's hash).
-BENCHMARK_KEY_DEFAULTS: dict[str, object] = {"budget": {}}
+BENCHMARK_KEY_DEFAULTS: dict[str, object] = {"budget": {}, "updates_per_iter": {}}
 
 
 def trainer_of(method: str) -> TrainerSpec:

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
+from pydantic import ValidationError
 from typer.testing import CliRunner
 
 from pipeline.cli import StageAddressError, app, stage_values
-from socialnav.config import Params, params_hash, run_fingerprint
+from socialnav.config import UPDATE_SECTIONS, Params, params_hash, run_fingerprint
 from socialnav.errors import InputError
 from socialnav.run_identity import method_params_record
 
@@ -51,6 +54,30 @@ def test_benchmark_budget_sets_the_folds_budget_keys_and_nothing_else():
     assert run_fingerprint(eth, "irl_risk", 0) == run_fingerprint(Params().fold("eth"), "irl_risk", 0)
     assert method_params_record(eth, "rl_risk")["budget"] == {"irl.iterations": 40}
     assert method_params_record(eth, "bc_risk") == method_params_record(Params().fold("eth"), "bc_risk")
+
+
+def test_benchmark_updates_per_iter_sets_the_folds_policy_updates_beside_their_budget():
+    p = Params.model_validate({"benchmark": {"budget": {"irl": 30}, "updates_per_iter": {"irl": 10, "gail": 20}}})
+    eth = p.fold("eth")
+    assert (eth.irl.iterations, eth.irl.rl_updates_per_iter, p.irl.iterations, p.irl.rl_updates_per_iter) == (
+        30, 10, 100, 6)
+    assert (eth.gail.iterations, eth.gail.rl_updates_per_iter, p.gail.rl_updates_per_iter) == (10, 20, 60)
+    assert eth.irl.model_dump(exclude={"iterations", "rl_updates_per_iter"}) == p.irl.model_dump(
+        exclude={"iterations", "rl_updates_per_iter"})
+    assert eth.airl == p.airl and eth.bc == p.bc and eth.rl == p.rl
+    # Unlike a budget, the updates per iteration change what a run computes: another run, another method_params.
+    assert run_fingerprint(eth, "irl_risk", 0) != run_fingerprint(Params().fold("eth"), "irl_risk", 0)
+    assert method_params_record(eth, "rl_risk") != method_params_record(Params().fold("eth"), "rl_risk")
+    assert method_params_record(eth, "bc_risk") == method_params_record(Params().fold("eth"), "bc_risk")
+    # Every section named has the key, and the default's report hash is the one before the key existed.
+    assert all(hasattr(getattr(Params(), s), "rl_updates_per_iter") for s in UPDATE_SECTIONS)
+    assert params_hash(Params(), benchmark=True) == params_hash(
+        Params.model_validate({"benchmark": {"updates_per_iter": {}}}), benchmark=True)
+    assert params_hash(p, benchmark=True) != params_hash(
+        Params.model_validate({"benchmark": {"budget": {"irl": 30}}}), benchmark=True)
+    for bad, message in (({"bc": 3}, "unknown trainer section(s) ['bc']"), ({"irl": 0}, "greater than or equal to 1")):
+        with pytest.raises(ValidationError, match=re.escape(message)):
+            Params.model_validate({"benchmark": {"updates_per_iter": bad}})
 
 
 def test_the_main_runs_hash_ignores_the_benchmark_and_the_benchmarks_does_not():
