@@ -15,7 +15,7 @@ import re
 import warnings
 from typing import Annotated, Literal, get_args
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from socialnav.methods import (
     BASELINES,
@@ -727,23 +727,14 @@ class BenchmarkConfig(Section):
         "irl_risk", description="the method every other is compared with, episode by episode (McNemar, Wilcoxon, "
         "Holm); one of benchmark.methods")
 
-    @field_validator("budget")
+    @field_validator("budget", "updates_per_iter")
     @classmethod
-    def _budget_sections(cls, value: dict[str, int]) -> dict[str, int]:
-        unknown = [k for k in value if k not in BUDGET_SECTIONS]
+    def _trainer_sections(cls, value: dict[str, int], info: ValidationInfo) -> dict[str, int]:
+        keys = BUDGET_SECTIONS if info.field_name == "budget" else dict.fromkeys(UPDATE_SECTIONS, "rl_updates_per_iter")
+        unknown = [k for k in value if k not in keys]
         if unknown:
-            raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of "
-                             f"{_short(list(BUDGET_SECTIONS))} (each one's budget: "
-                             f"{', '.join(f'{k}.{v}' for k, v in BUDGET_SECTIONS.items())})")
-        return value
-
-    @field_validator("updates_per_iter")
-    @classmethod
-    def _update_sections(cls, value: dict[str, int]) -> dict[str, int]:
-        unknown = [k for k in value if k not in UPDATE_SECTIONS]
-        if unknown:
-            raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of "
-                             f"{_short(list(UPDATE_SECTIONS))} (each one's rl_updates_per_iter)")
+            raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of {_short(list(keys))} "
+                             f"(each one's {info.field_name}: {', '.join(f'{k}.{v}' for k, v in keys.items())})")
         return value
 
     @model_validator(mode="after")
