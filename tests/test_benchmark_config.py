@@ -9,7 +9,7 @@ from pydantic import ValidationError
 from typer.testing import CliRunner
 
 from pipeline.cli import StageAddressError, app, stage_values
-from socialnav.config import UPDATE_SECTIONS, Params, params_hash, run_fingerprint
+from socialnav.config import BUDGET_SECTIONS, UPDATE_SECTIONS, Params, params_hash, run_fingerprint
 from socialnav.errors import InputError
 from socialnav.run_identity import method_params_record
 
@@ -69,10 +69,10 @@ def test_benchmark_updates_per_iter_sets_the_folds_policy_updates_beside_their_b
     assert run_fingerprint(eth, "irl_risk", 0) != run_fingerprint(Params().fold("eth"), "irl_risk", 0)
     assert method_params_record(eth, "rl_risk") != method_params_record(Params().fold("eth"), "rl_risk")
     assert method_params_record(eth, "bc_risk") == method_params_record(Params().fold("eth"), "bc_risk")
-    # Every section named has the key, and the default's report hash is the one before the key existed.
-    assert all(hasattr(getattr(Params(), s), "rl_updates_per_iter") for s in UPDATE_SECTIONS)
-    assert params_hash(Params(), benchmark=True) == params_hash(
-        Params.model_validate({"benchmark": {"updates_per_iter": {}}}), benchmark=True)
+    # UPDATE_SECTIONS are exactly the trainer sections with the key, and the default's report hash is the one
+    # README's benchmark table carries (run at 79d0d0e, before the key existed): at {} the key is left out of it.
+    assert set(UPDATE_SECTIONS) == {s for s in BUDGET_SECTIONS if hasattr(getattr(Params(), s), "rl_updates_per_iter")}
+    assert params_hash(Params(), benchmark=True) == "d47837b87112"
     assert params_hash(p, benchmark=True) != params_hash(
         Params.model_validate({"benchmark": {"budget": {"irl": 30}}}), benchmark=True)
     for bad, message in (({"bc": 3}, "unknown trainer section(s) ['bc']"), ({"irl": 0}, "greater than or equal to 1")):
