@@ -545,7 +545,7 @@ def bench(
     scene: str = typer.Option("students003", help="scene to benchmark on"),
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
     what: Optional[list[str]] = typer.Option(
-        None, help="only these groups: env, svf, a2c, irl, eval, record, gym, pool"),
+        None, help="only these groups: env, svf, a2c, irl, eval, record, gym, pool, lock"),
     json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file "
                                             "(stable keys: pipeline/tools/bench.py)"),
     against: Optional[Path] = typer.Option(None, help="an earlier --json file: print each figure's ratio to it"),

@@ -23,7 +23,11 @@ each to an earlier file, measured on the same machine):
   with ``--what pool``, after `socialnav parse` (it reads the parsed scenes);
 - ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
-  ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``.
+  ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``;
+- ``lock_commit_s`` (``lock``): recording one finished stage in a dvc.lock of 350 stages shaped like the
+  benchmark's (≈ 0.7 MB) as `socialnav repro` does (:mod:`pipeline.tools.lockfile`); ``details.lock`` has DVC's own
+  re-read and rewrite of the file (``dvc_dump_s``, what ``dump_stages`` does) and the file's size. Only with
+  ``--what lock``.
 
 Every other figure (each feature set, the expert SVF, the Gymnasium adapter, …) is under ``details``.
 Each figure is the best (or, for updates, the median) of a few repeats, single process, one torch
@@ -50,12 +54,13 @@ from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
 
-GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool")
+GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool", "lock")
 # What `socialnav bench` runs without --what: pool reads the benchmark's parsed scenes (ETH's are parsed, not read
-# from the mirror in memory as the .vsp scenes are), so it runs only when asked for.
-DEFAULT_GROUPS = tuple(g for g in GROUPS if g != "pool")
+# from the mirror in memory as the .vsp scenes are), so it runs only when asked for; lock times the runner, not a
+# hot path of the method.
+DEFAULT_GROUPS = tuple(g for g in GROUPS if g not in ("pool", "lock"))
 STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_s", "svf_pass_s", "irl_iteration_s",
-               "evaluate_episodes_per_s", "record", "pool_s")
+               "evaluate_episodes_per_s", "record", "pool_s", "lock_commit_s")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
@@ -192,6 +197,7 @@ def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | 
         "evaluate_episodes_per_s": evaluation.get("evaluate_episodes_per_s"),
         "record": details.pop("record", None),
         "pool_s": details.get("pool", {}).get("pool_s"),
+        "lock_commit_s": details.get("lock", {}).get("lock_commit_s"),
         "details": details,
     }
     _print_table(result, old)
@@ -237,6 +243,8 @@ def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: P
         out["gym"] = bench_gym(scene, params, steps)
     if "pool" in groups:
         out["pool"] = bench_pool(params, scenes)
+    if "lock" in groups:
+        out["lock"] = bench_lock()
     return out
 
 
@@ -271,6 +279,51 @@ def bench_pool(params: Params, scenes: Path) -> dict:
     held = _resident_mb() - before
     return {"pool_s": seconds, "fold": fold, "scenes": len(parts), "frames": int(pooled.n_frames),
             "pedestrians": int(pooled.n_peds), "present_cells": int(pooled.span_cells[0].size), "resident_mb": held}
+
+
+def _lock_entry(i: int) -> dict:
+    """A dvc.lock entry shaped like a benchmark stage's: 8 dependencies, 30 params, 2 outputs (≈ 2 kB)."""
+    md5 = f"{i:032x}"
+    return {f"bench_evaluate_baseline@fold{i % 5}-method{i}": {
+        "cmd": f"socialnav evaluate --fold fold{i % 5} --method method{i} --out data/benchmark/fold{i % 5}/eval/m{i}",
+        "deps": [{"path": f"socialnav/module_{j}.py", "hash": "md5", "md5": md5, "size": 1000 + j} for j in range(8)],
+        "params": {"params.yaml": {f"section_{j // 10}.key_{j}": (1e-06 if j % 3 == 0 else j) for j in range(30)}},
+        "outs": [{"path": f"data/benchmark/fold{i % 5}/eval/m{i}", "hash": "md5", "md5": md5 + ".dir",
+                  "size": 123456, "nfiles": 4}, {"path": f"reports/m{i}.json", "hash": "md5", "md5": md5, "size": 99}],
+    }}
+
+
+def bench_lock(stages: int = 350) -> dict:
+    """Seconds to record one stage in a dvc.lock of ``stages`` entries: this runner's write (``lock_commit_s``,
+    best of 3) and DVC's re-read and rewrite of the whole file (``dvc_dump_s``, best of 3)."""
+    import tempfile
+
+    from dvc.utils.serialize import modify_yaml
+
+    from pipeline.tools.lockfile import LockFile, dumps
+
+    data = {"schema": "2.0", "stages": {}}
+    for i in range(stages):
+        data["stages"].update(_lock_entry(i))
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "dvc.lock"
+        path.write_text(dumps(data))
+        size_kb = path.stat().st_size / 1024
+        lock = LockFile(path)
+        lock.put(_lock_entry(0))                     # the run's one read of the file, then its writes
+
+        def ours() -> float:
+            t = time.perf_counter()
+            lock.put(_lock_entry(stages))
+            return time.perf_counter() - t
+
+        def dvc() -> float:
+            t = time.perf_counter()
+            with modify_yaml(str(path)) as d:
+                d["stages"].update(_lock_entry(stages + 1))
+            return time.perf_counter() - t
+
+        return {"lock_commit_s": _best_of(ours), "dvc_dump_s": _best_of(dvc), "stages": stages, "kb": size_kb}
 
 
 def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
@@ -480,7 +533,7 @@ def _print_table(result: dict, old: dict | None = None) -> None:
         print(f"  {key:<24} {text}{ratio}")
     print("  details:")
     rows = [(k, v) for k, v in result["details"].get("agent_steps_per_s", {}).items()]
-    for group in ("svf", "training", "evaluation", "gym", "pool"):
+    for group in ("svf", "training", "evaluation", "gym", "pool", "lock"):
         rows += [(k, v) for k, v in result["details"].get(group, {}).items() if isinstance(v, float)]
     width = max((len(k) for k, _ in rows), default=10)
     for k, v in rows:

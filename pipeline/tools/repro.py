@@ -46,6 +46,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from pipeline.tools.lockfile import LockFile
 from socialnav.config import Params
 from socialnav.errors import InputError
 
@@ -316,7 +317,9 @@ class _Dvc:
     The stages are resolved from dvc.yaml once: DVC resolves the whole file again for every stage named to it
     (``repo.status(targets=...)``, ``repo.commit(address)``: ≈ 1 s each for ~190 stages, minutes of the runner's
     core over a run). A stage object stays valid while others run: its status compares the workspace with its
-    own dvc.lock entry, which only its own commit rewrites, and its commit is what ``repo.commit`` does.
+    own dvc.lock entry, which only its own commit rewrites, and its commit is what ``repo.commit`` does, but for
+    the write: dvc.lock is held in memory and written whole (:mod:`pipeline.tools.lockfile`), not re-read by DVC
+    at every stage (5–13 s a stage with the benchmark's ~350 entries, against ≈ 0.3 s).
     """
 
     def __init__(self, repo_dir: Path) -> None:
@@ -324,6 +327,7 @@ class _Dvc:
 
         self.repo = Repo(str(repo_dir))
         self._stages = {s.addressing: s for s in self.repo.index.stages}
+        self._locks: dict[str, LockFile] = {}
 
     def _stage(self, address: str):
         return self._stages[address]
@@ -340,11 +344,15 @@ class _Dvc:
     def commit(self, address: str) -> None:
         """Record the stage in dvc.lock and its outputs in the cache, as ``dvc repro`` (``repo.commit(address,
         force=True)``) does after a command."""
+        from dvc.stage.serialize import to_lockfile
+
         stage = self._stage(address)
+        path = stage.dvcfile._lockfile.path       # dvc.yaml's dvc.lock
+        lock = self._locks.setdefault(path, LockFile(Path(path)))
         with self.repo.lock:
             stage.save()
             stage.commit()
-            stage.dvcfile.dump_stages([stage], update_pipeline=False)
+            lock.put(to_lockfile(stage))
 
     def close(self) -> None:
         self.repo.close()

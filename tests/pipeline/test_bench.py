@@ -112,3 +112,16 @@ def test_bench_pool_group_pools_the_first_fold_s_training_scenes(tmp_path, mirro
     assert figures["pool_s"] > 0 and figures["resident_mb"] == figures["resident_mb"]      # a number, not NaN
     # The gap is training's: the pooled scene is the one a fold's training process builds.
     assert figures["frames"] == a.n_frames + b.n_frames + training_gaps([a, b], params.env.horizon_factor)[0]
+
+
+def test_bench_lock_times_both_writers_on_a_lock_of_the_given_size():
+    from dvc.utils.serialize import loads_yaml
+
+    from pipeline.tools.bench import _lock_entry, bench_lock
+    from pipeline.tools.lockfile import dumps
+
+    figures = bench_lock(stages=30)
+    assert figures["stages"] == 30 and figures["lock_commit_s"] > 0 and figures["dvc_dump_s"] > 0
+    # An entry is shaped like a benchmark stage's (≈ 2 kB of dvc.lock), and DVC reads it back as written.
+    entry = _lock_entry(7)
+    assert 1500 < len(dumps(entry)) < 3000 and loads_yaml(dumps(entry)) == entry
