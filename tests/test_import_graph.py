@@ -16,7 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # Bottom up: a module may import its own layer and the ones below. A prefix names a module or a package.
 LAYERS = [
     # pure data, no numpy / torch at import (floatpath imports them only in its checks)
-    ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods"),
+    ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
+     "socialnav.lockfile"),                               # ... and the runner's dvc.lock writer (yaml; dvc when read)
     ("socialnav.config", "socialnav.params_yaml", "socialnav.run_identity"),   # the schema, its reader, run ids
     ("socialnav.data",),
     ("socialnav.artifacts",),

@@ -25,7 +25,7 @@ each to an earlier file, measured on the same machine):
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
   ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``;
 - ``lock_commit_s`` (``lock``): recording one finished stage in a dvc.lock of 350 stages shaped like the
-  benchmark's (≈ 0.7 MB) as `socialnav repro` does (:mod:`pipeline.tools.lockfile`); ``details.lock`` has DVC's own
+  benchmark's (≈ 0.7 MB) as `socialnav repro` does (:mod:`socialnav.lockfile`); ``details.lock`` has DVC's own
   re-read and rewrite of the file (``dvc_dump_s``, what ``dump_stages`` does) and the file's size. Only with
   ``--what lock``.
 
@@ -300,7 +300,7 @@ def bench_lock(stages: int = 350) -> dict:
 
     from dvc.utils.serialize import modify_yaml
 
-    from pipeline.tools.lockfile import LockFile, dumps
+    from socialnav.lockfile import LockFile, dumps
 
     data = {"schema": "2.0", "stages": {}}
     for i in range(stages):

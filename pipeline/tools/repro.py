@@ -46,9 +46,9 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from pipeline.tools.lockfile import LockFile
 from socialnav.config import Params
 from socialnav.errors import InputError
+from socialnav.lockfile import LockFile
 
 RETRIES = 1
 LOG_DIR = ".socialnav-repro"   # one log per stage (git-ignored)
@@ -318,7 +318,7 @@ class _Dvc:
     (``repo.status(targets=...)``, ``repo.commit(address)``: ≈ 1 s each for ~190 stages, minutes of the runner's
     core over a run). A stage object stays valid while others run: its status compares the workspace with its
     own dvc.lock entry, which only its own commit rewrites, and its commit is what ``repo.commit`` does, but for
-    the write: dvc.lock is held in memory and written whole (:mod:`pipeline.tools.lockfile`), not re-read by DVC
+    the write: dvc.lock is held in memory and written whole (:mod:`socialnav.lockfile`), not re-read by DVC
     at every stage (5–13 s a stage with the benchmark's ~350 entries, against ≈ 0.3 s).
     """
 

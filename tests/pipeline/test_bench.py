@@ -118,7 +118,7 @@ def test_bench_lock_times_both_writers_on_a_lock_of_the_given_size():
     from dvc.utils.serialize import loads_yaml
 
     from pipeline.tools.bench import _lock_entry, bench_lock
-    from pipeline.tools.lockfile import dumps
+    from socialnav.lockfile import dumps
 
     figures = bench_lock(stages=30)
     assert figures["stages"] == 30 and figures["lock_commit_s"] > 0 and figures["dvc_dump_s"] > 0

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import os
 from collections import OrderedDict
 
 import pytest
 import yaml
 from dvc.utils.serialize import load_yaml
 
-from pipeline.tools.lockfile import LockFile, dumps
+from socialnav.lockfile import LockFile, dumps
 
 # Strings that YAML 1.1 (the C emitter's resolver) and YAML 1.2 (DVC's reader) read differently, or that need
 # quoting in both, and numbers whose text differs between the two dumpers.
@@ -60,14 +59,13 @@ def test_put_keeps_dvcs_order_and_what_dvc_wrote(tmp_path):
                 "        features.speed_eps: 1e-06\n    outs:\n    - path: \n        data/a/very/long/path\n"
                 "      hash: md5\n      md5: " + "4a" * 16 + "\n")
     path.write_text(dvc_text)
-    os.chmod(path, 0o640)
     written = LockFile(path)
     written.put(_entry("a", "5" * 32))
     data = load_yaml(str(path))
     assert list(data["stages"]) == ["z", "a"]
     assert data["stages"]["z"] == {"cmd": "socialnav z", "params": {"params.yaml": {"features.speed_eps": 1e-06}},
                                    "outs": [{"path": "data/a/very/long/path", "hash": "md5", "md5": "4a" * 16}]}
-    assert path.stat().st_mode & 0o777 == 0o640                # the file's mode is kept
+    assert path.stat().st_mode & 0o777 == 0o644                # an artifact's mode (socialnav.io.atomic_path)
 
 
 def test_a_write_that_fails_keeps_the_last_complete_file(tmp_path):

@@ -1,4 +1,4 @@
-"""dvc.lock held in memory for one `socialnav repro` run, and rewritten whole after each stage.
+"""dvc.lock held in memory for one `socialnav repro` run (pipeline/tools/repro.py), rewritten whole after each stage.
 
 DVC records a stage with ``dump_stages``: it re-reads the whole dvc.lock with ruamel's round-trip parser,
 sets the stage's entry and writes the file back with ruamel's emitter, both pure Python. The benchmark's
@@ -7,11 +7,11 @@ critical path: while it ran no new stage started, and it took CPU from the stage
 
 :class:`LockFile` reads the file once, with DVC's own reader (ruamel, YAML 1.2, so the data are what DVC
 sees), keeps it, and after each stage writes it whole with libyaml's C emitter: ≈ 0.3 s for the same
-file. The file is written atomically (a temporary file, then a rename), so a killed run leaves the last
-complete lock, never half of one. The entry is DVC's own (``dvc.stage.serialize.to_lockfile``) and
-goes where ``dump_stages`` puts it: an existing stage keeps its place, a new one goes last, and a new
-file starts with ``schema: '2.0'``. What differs is only the text's style (a long value stays on its
-key's line; a float is written as ``1.0e-06`` where ruamel writes ``1e-06``): DVC reads the same data.
+file. The file is written atomically (:func:`socialnav.io.atomic_path`), so a killed run leaves the last
+complete lock, never half of one. The entry is DVC's own (``dvc.stage.serialize.to_lockfile``) and goes
+where ``dump_stages`` puts it: an existing stage keeps its place, a new one goes last, and a new file
+starts with ``schema: '2.0'``. What differs is only the text's style (a long value stays on its key's
+line; a float is written as ``1.0e-06`` where ruamel writes ``1e-06``): DVC reads the same data.
 
 The C emitter (PyYAML) resolves plain scalars by YAML 1.1, DVC's reader by YAML 1.2. :class:`_Dumper`
 therefore quotes every string either one would read as something else: a string such as ``1e-06`` or
@@ -20,14 +20,14 @@ therefore quotes every string either one would read as something else: a string 
 
 from __future__ import annotations
 
-import os
 import re
-import tempfile
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from socialnav.io import atomic_path
 
 try:
     from yaml import CSafeDumper as _Base  # libyaml's emitter, where PyYAML was built with it (its wheels are)
@@ -77,13 +77,6 @@ class LockFile:
         data: dict[str, Any] = dict(self._data) if self._data else {"schema": "2.0"}   # a new file: the schema first
         data["stages"] = {**data.get("stages", {}), **entry}                             # a known stage keeps its place
         text = dumps(data)
-        fd, tmp = tempfile.mkstemp(prefix=".dvc.lock.", dir=self.path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as out:
-                out.write(text)
-            os.chmod(tmp, 0o644 if not self.path.exists() else self.path.stat().st_mode & 0o777)
-            os.replace(tmp, self.path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_path(self.path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
         self._data = data                          # kept only once written: a failed put leaves both as they were
