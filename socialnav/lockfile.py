@@ -2,7 +2,7 @@
 
 DVC records a stage with ``dump_stages``: it re-reads the whole dvc.lock with ruamel's round-trip parser,
 sets the stage's entry and writes the file back with ruamel's emitter, both pure Python. The benchmark's
-lock holds ~350 stages (≈ 0.7 MB), so each stage's record took 5–13 s of the runner's core, on the
+lock ends with 195 stages (0.7 MB; 345 with every learned method), so a record took 5–13 s of a core, on the
 critical path: while it ran no new stage started, and it took CPU from the stages running beside it.
 
 :class:`LockFile` reads the file once, with DVC's own reader (ruamel, YAML 1.2, so the data are what DVC

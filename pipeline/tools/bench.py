@@ -24,10 +24,10 @@ each to an earlier file, measured on the same machine):
 - ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
   ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``;
-- ``lock_commit_s`` (``lock``): recording one finished stage in a dvc.lock of 350 stages shaped like the
-  benchmark's (≈ 0.7 MB) as `socialnav repro` does (:mod:`socialnav.lockfile`); ``details.lock`` has DVC's own
-  re-read and rewrite of the file (``dvc_dump_s``, what ``dump_stages`` does) and the file's size. Only with
-  ``--what lock``.
+- ``lock_commit_s`` (``lock``): recording one finished stage, as `socialnav repro` does (:mod:`socialnav.lockfile`),
+  in a dvc.lock of 350 entries of ≈ 2 kB, the size of the benchmark's at its end (0.7 MB); ``details.lock`` has
+  DVC's own re-read and rewrite of the file (``dvc_dump_s``, what ``dump_stages`` does) and the file's size. Only
+  with ``--what lock``.
 
 Every other figure (each feature set, the expert SVF, the Gymnasium adapter, …) is under ``details``.
 Each figure is the best (or, for updates, the median) of a few repeats, single process, one torch
