@@ -2,11 +2,12 @@
 
 DVC records a stage with ``dump_stages``: it re-reads the whole dvc.lock with ruamel's round-trip parser,
 sets the stage's entry and writes the file back with ruamel's emitter, both pure Python. The benchmark's
-lock ends with 195 stages (0.7 MB; 345 with every learned method), so a record took 5–13 s of a core, on the
-critical path: while it ran no new stage started, and it took CPU from the stages running beside it.
+lock ends with 195 stages (0.7 MB; 345 with every learned method), so a record took ≈ 9 s of a core (13–15 s
+beside two training processes), on the critical path: while it ran no new stage started, and it took CPU from
+the stages running beside it.
 
 :class:`LockFile` reads the file once, with DVC's own reader (ruamel, YAML 1.2, so the data are what DVC
-sees), keeps it, and after each stage writes it whole with libyaml's C emitter: ≈ 0.3 s for the same
+sees), keeps it, and after each stage writes it whole with libyaml's C emitter: ≈ 0.4 s for the same
 file. The file is written atomically (:func:`socialnav.io.atomic_path`), so a killed run leaves the last
 complete lock, never half of one. The entry is DVC's own (``dvc.stage.serialize.to_lockfile``) and goes
 where ``dump_stages`` puts it: an existing stage keeps its place, a new one goes last, and a new file

@@ -319,7 +319,7 @@ class _Dvc:
     core over a run). A stage object stays valid while others run: its status compares the workspace with its
     own dvc.lock entry, which only its own commit rewrites, and its commit is what ``repo.commit`` does, but for
     the write: dvc.lock is held in memory and written whole (:mod:`socialnav.lockfile`), not re-read by DVC
-    at every stage (5–13 s a stage once the benchmark's lock nears its 0.7 MB, against ≈ 0.4 s).
+    at every stage (≈ 9 s a stage once the benchmark's lock nears its 0.7 MB, against ≈ 0.4 s).
     """
 
     def __init__(self, repo_dir: Path) -> None:
