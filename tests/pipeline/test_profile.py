@@ -78,13 +78,13 @@ def test_the_hour_benchmark_profile_merges_into_a_map_written_on_its_key_s_line(
     result, params = _apply(tmp_path, profile=REPO / "profiles" / "benchmark_hour.yaml")
     assert result.exit_code == 0, result.output
     p, shipped = load_params(params), load_params(REPO / "params.yaml")
-    assert shipped.benchmark.budget == {} and p.benchmark.budget == {"irl": 30, "gail": 4}
+    assert shipped.benchmark.budget == {} and p.benchmark.budget == {"irl": 30}
     assert shipped.benchmark.updates_per_iter == {} and p.benchmark.updates_per_iter == {"irl": 10}
     assert p.benchmark.pool_sample == 215 and p.benchmark.methods == shipped.benchmark.methods
     assert (p.fold("eth").irl.iterations, p.fold("eth").irl.rl_updates_per_iter) == (30, 10)
     assert p.irl == shipped.irl                                                       # the main run's, untouched
     line = next(ln for ln in params.read_text().splitlines() if ln.startswith("  budget:"))
-    assert line.startswith("  budget: {irl: 30, gail: 4} # trainer section")          # its comment kept
+    assert line.startswith("  budget: {irl: 30}          # trainer section")          # its comment kept, in its column
     # A key merges into the inline map: the keys already there stay.
     _, params = _apply(tmp_path, "benchmark:\n  budget:\n    bc: 3\n")
     text = params.read_text()
