@@ -42,6 +42,10 @@ def test_the_benchmark_profile_with_every_learned_method_of_the_main_run(tmp_pat
     assert result.exit_code == 0, result.output
     p, shipped = load_params(params), load_params(REPO / "params.yaml")
     assert p.benchmark.methods == shipped.train.methods and p.benchmark.folds == shipped.benchmark.folds
+    hour = load_params(_apply(tmp_path, profile=REPO / "profiles" / "benchmark_hour.yaml")[1])
+    def cut(b):
+        return b.pool_sample, b.budget, b.updates_per_iter
+    assert cut(p.benchmark) == cut(hour.benchmark) == (215, {"irl": 30}, {"irl": 10})   # the hour's budget
 
 
 def test_a_multi_line_value_and_a_nested_key(tmp_path):
