@@ -42,14 +42,20 @@ PARAMS = {
 #   setting of MKL's branch, OpenBLAS's core type or numpy's loops there gave the Xeon's. So each processor class
 #   (socialnav.floatpath.cpu_class) that has run them has its own pin; a class not listed checks that two runs give
 #   the same bytes and skips the pin, printing the digest to add.
-INTEL, AMD = "GenuineIntel/avx512", "AuthenticAMD/avx2"
+# - 2026-12-24: an AMD EPYC of family 26 (Zen 5, AVX-512: class AuthenticAMD/avx512) gives the Zen 3 machine's
+#   digests, twice each, so the AMD pins are its too: on the portable path the vendor moves the bytes, not the
+#   vector width.
+INTEL, AMD, AMD_AVX512 = "GenuineIntel/avx512", "AuthenticAMD/avx2", "AuthenticAMD/avx512"
+_AMD_INTERVAL_IRL = "fefbf59c8abd8689b7329e238f40deedcf06cae69a29b61b94637b765f031539"
+_AMD_INTERVAL_RL = "3e2706483441615d9eb972ef1e6781f31b0fa97e408d9383f6a0153f8b1b35c8"
+_AMD_EVENTS_IRL = "721ce2c73ac4d483d7169a107dbda093ff1b4d264e35b874cda0a35cd5ff4081"
 DIGESTS = {
     ("irl_risk", "interval"): {INTEL: "a1721c72b1e38b38dfc3f94840a3a8a49296ff3932a01f956dceae2dfd46f4fa",
-                               AMD: "fefbf59c8abd8689b7329e238f40deedcf06cae69a29b61b94637b765f031539"},
+                               AMD: _AMD_INTERVAL_IRL, AMD_AVX512: _AMD_INTERVAL_IRL},
     ("rl_risk", "interval"): {INTEL: "952a86d18eed77fae6741dd28c8a1f9bce2624edd1f004393431de94118e4380",
-                              AMD: "3e2706483441615d9eb972ef1e6781f31b0fa97e408d9383f6a0153f8b1b35c8"},
+                              AMD: _AMD_INTERVAL_RL, AMD_AVX512: _AMD_INTERVAL_RL},
     ("irl_risk", "any_change"): {INTEL: "c13eef455383cf90bf94f06047550a86daaf7404bf10a6113a2f16cb213751ee",
-                                 AMD: "721ce2c73ac4d483d7169a107dbda093ff1b4d264e35b874cda0a35cd5ff4081"},
+                                 AMD: _AMD_EVENTS_IRL, AMD_AVX512: _AMD_EVENTS_IRL},
 }
 
 
