@@ -545,13 +545,14 @@ def bench(
     scene: str = typer.Option("students003", help="scene to benchmark on"),
     steps: int = typer.Option(200, help="lock-step steps per measurement"),
     what: Optional[list[str]] = typer.Option(
-        None, help="only these groups: env, svf, a2c, irl, eval, record, gym, pool, lock"),
+        None, help="only these groups: env, svf, a2c, irl, eval, record, gym, pool, lock, fold"),
     json_out: Optional[Path] = typer.Option(None, "--json", help="also write the figures to this JSON file "
                                             "(stable keys: pipeline/tools/bench.py)"),
     against: Optional[Path] = typer.Option(None, help="an earlier --json file: print each figure's ratio to it"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Throughput of the hot paths: decisions/s, A2C and PPO updates, SVF pass, IRL iteration, evaluation, recording."""
+    """Throughput of the hot paths: decisions/s, A2C and PPO updates, SVF pass, IRL iteration (also at a fold's scale),
+    evaluation, recording."""
     from pipeline.tools import bench as stage
 
     _run(stage.run, _params(params), scenes=scenes, scene=scene, steps=steps, what=what, json_out=json_out,

@@ -21,6 +21,11 @@ each to an earlier file, measured on the same machine):
   (``socialnav.irl.expert.training_set``'s ``Scene.concat`` and its views), what every benchmark training
   process does first; ``details.pool`` has the pooled scene's size and the resident memory it took (MB). Only
   with ``--what pool``, after `socialnav parse` (it reads the parsed scenes);
+- ``fold_iteration_s`` (``fold``): one MEDIRL iteration of irl_risk at a benchmark fold's scale: the first fold of
+  ``benchmark.folds`` pooled (its training scenes, :meth:`Params.fold`), ``benchmark.pool_sample`` slots, the
+  params' ``env.decide_on`` and ``irl.rl_updates_per_iter`` A2C updates, then one SVF pass of a ``pool_sample``
+  draw and the reward step: the median of 3 iterations after the first (``details.fold`` has the A2C update and
+  the SVF pass of that scale apart). Only with ``--what fold``, after `socialnav parse`;
 - ``record`` (``record``): the evaluate stage (``socialnav evaluate``, one process each, start-up
   included) on students001 (potential_field, 410 episodes) with ``record.episodes: all`` against
   ``none``: ``off_s``, ``on_s``, ``ratio`` (on / off), ``files``, ``mean_kb``;
@@ -54,13 +59,13 @@ from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
 
-GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool", "lock")
+GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool", "lock", "fold")
 # What `socialnav bench` runs without --what: pool reads the benchmark's parsed scenes (ETH's are parsed, not read
 # from the mirror in memory as the .vsp scenes are), so it runs only when asked for; lock times the runner, not a
-# hot path of the method.
-DEFAULT_GROUPS = tuple(g for g in GROUPS if g not in ("pool", "lock"))
+# hot path of the method; fold, like pool, reads the parsed scenes of a benchmark fold.
+DEFAULT_GROUPS = tuple(g for g in GROUPS if g not in ("pool", "lock", "fold"))
 STABLE_KEYS = ("decision_step_per_s", "a2c_decisions_per_s", "ppo_decisions_per_s", "svf_pass_s", "irl_iteration_s",
-               "evaluate_episodes_per_s", "record", "pool_s", "lock_commit_s")
+               "evaluate_episodes_per_s", "record", "pool_s", "lock_commit_s", "fold_iteration_s")
 
 
 def _scene(params: Params, scenes: Path, name: str) -> Scene:
@@ -198,6 +203,7 @@ def run(params: Params, scenes: Path, scene: str, steps: int, what: list[str] | 
         "record": details.pop("record", None),
         "pool_s": details.get("pool", {}).get("pool_s"),
         "lock_commit_s": details.get("lock", {}).get("lock_commit_s"),
+        "fold_iteration_s": details.get("fold", {}).get("fold_iteration_s"),
         "details": details,
     }
     _print_table(result, old)
@@ -245,7 +251,46 @@ def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: P
         out["pool"] = bench_pool(params, scenes)
     if "lock" in groups:
         out["lock"] = bench_lock()
+    if "fold" in groups:
+        out["fold"] = bench_fold(params, scenes)
     return out
+
+
+def bench_fold(params: Params, scenes: Path, iterations: int = 3) -> dict:
+    """A MEDIRL iteration of irl_risk at the scale of the first benchmark fold (see the module docstring): the median
+    of ``iterations`` after the first, then one A2C update and one SVF pass of that trainer apart (medians of 3)."""
+    from socialnav.irl.expert import expert_demonstrations
+    from socialnav.runs import build_trainer, chosen_demonstrations
+
+    fold = next(iter(params.benchmark.folds))
+    fp = params.fold(fold)
+    fp = fp.model_copy(update={"rl": fp.rl.model_copy(update={"solver": "a2c"})})
+    parts = [_scene(fp, scenes, name) for name in fp.train.scenes]
+    experts = [expert_demonstrations(part, "risk", fp.env, fp.features) for part in parts]
+    scene, expert = chosen_demonstrations(fp, "irl_risk", parts, experts)
+    trainer = build_trainer(fp, "irl_risk", scene, expert, seed=0)
+    trainer.run_iteration()            # iteration 0: the SVF of the initial policy only
+    times = []
+    for _ in range(iterations):
+        t0 = time.perf_counter()
+        trainer.run_iteration()
+        times.append(time.perf_counter() - t0)
+
+    def update() -> float:
+        t = time.perf_counter()
+        trainer.solver.train(1)
+        return time.perf_counter() - t
+
+    def svf() -> float:
+        cols, _ = trainer.iteration_sample()
+        t = time.perf_counter()
+        trainer.agent_trajectories(cols).svf()
+        return time.perf_counter() - t
+
+    return {"fold_iteration_s": float(np.median(times)), "fold": fold, "fold_pedestrians": int(scene.n_peds),
+            "fold_slots": int(trainer.solver.batch), "fold_updates_per_iter": float(fp.irl.rl_updates_per_iter),
+            "fold_a2c_update_s": float(np.median([update() for _ in range(3)])),
+            "fold_svf_pass_s": float(np.median([svf() for _ in range(3)]))}
 
 
 def _resident_mb() -> float:
@@ -533,7 +578,7 @@ def _print_table(result: dict, old: dict | None = None) -> None:
         print(f"  {key:<24} {text}{ratio}")
     print("  details:")
     rows = [(k, v) for k, v in result["details"].get("agent_steps_per_s", {}).items()]
-    for group in ("svf", "training", "evaluation", "gym", "pool", "lock"):
+    for group in ("svf", "training", "evaluation", "gym", "pool", "lock", "fold"):
         rows += [(k, v) for k, v in result["details"].get(group, {}).items() if isinstance(v, float)]
     width = max((len(k) for k, _ in rows), default=10)
     for k, v in rows:
