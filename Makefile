@@ -19,6 +19,7 @@ $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -c $(LOCK) -e '$(EXTRAS)'
+	$(BIN)/python -m socialnav.env.warm
 	touch $(STAMP)
 
 setup: $(STAMP)

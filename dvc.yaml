@@ -515,6 +515,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env/actions.py
       - socialnav/env/replay.py
+      - socialnav/env/kernels.py
       - socialnav/features/core.py
       - socialnav/features/events.py
       - socialnav/irl/reward_probe.py

@@ -172,6 +172,21 @@ class Scene:
         t, p = self.span_cells
         return self.velocities[t, p]
 
+    @cached_property
+    def first_sorted(self) -> np.ndarray:
+        """``[P]`` int64: ``first[by_first]``, the first frames in order (who enters in a run of frames: one search)."""
+        return self.first[self.by_first]
+
+    @cached_property
+    def last_sorted(self) -> np.ndarray:
+        """``[P]`` int64: ``last[by_last]``, the last frames in order."""
+        return self.last[self.by_last]
+
+    @property
+    def span_offsets(self) -> np.ndarray:
+        """``[P]`` int64: where each pedestrian's span starts in :attr:`span_positions`."""
+        return self._span_offsets
+
     def span_cell(self, col: np.ndarray, frame: np.ndarray) -> np.ndarray:
         """Rows of :attr:`span_positions` of pedestrian columns ``col`` at frames ``frame`` (broadcast together); a
         frame outside a pedestrian's span reads its nearest end (callers mask those by the span)."""

@@ -35,6 +35,7 @@ import numpy as np
 
 from socialnav.config import EnvConfig
 from socialnav.data.scene import Scene
+from socialnav.env import kernels
 from socialnav.env.actions import N_ACTIONS, ActionTable
 
 SPEED_EPS = 1e-6  # m/s: below this a pedestrian stands still (heading is held)
@@ -202,9 +203,12 @@ def make_observation(pos, heading, prev_heading, speed, goal, ped_pos, ped_vel, 
 
 
 def _observe(scene: Scene, s: EnvState) -> Observation:
-    ped_pos, ped_vel, mask = neighbours(scene, s.frame, s.col)
-    return make_observation(s.pos, s.heading, s.prev_heading, s.speed, s.goal, ped_pos, ped_vel, mask,
-                            s.at_goal, s.collided, s.done)
+    """The observation of ``s``: :func:`neighbours` and :func:`make_observation` in one compiled pass (the same
+    arrays, bit for bit)."""
+    ped_pos, ped_vel, mask, rel, d2 = kernels.observe(scene, s.frame, s.col, s.pos)
+    return Observation(pos=s.pos, heading=s.heading, prev_heading=s.prev_heading, speed=s.speed, goal=s.goal,
+                       ped_pos=ped_pos, ped_vel=ped_vel, ped_mask=mask, ped_rel=rel, ped_d2=d2, at_goal=s.at_goal,
+                       collided=s.collided, done=s.done)
 
 
 def in_contact(obs: Observation, params: EnvParams) -> np.ndarray:
@@ -317,60 +321,47 @@ _PEDESTRIAN_FIELDS = ("ped_pos", "ped_vel", "ped_mask", "ped_rel", "ped_d2")
 _REACH_MARGIN = 1e-3   # m
 
 
-def _held_contacts(scene: Scene, s: EnvState, frames: HeldMotion, idx: np.ndarray, after: Observation,
-                   params: EnvParams) -> np.ndarray:
+def _held_contacts(scene: Scene, s: EnvState, frames: HeldMotion, idx: np.ndarray, params: EnvParams) -> np.ndarray:
     """``[k − 1, B]`` bool: the agent of episode ``idx`` overlaps a pedestrian at the held frame f + j, j < k.
 
-    ``frames``: the agents' motion over f + 1 … f + k (f = ``s.frame``); ``after``: the observation at
-    f + k. Exactly the test of :func:`in_contact` (float32 distances, < r_a + r_p), but only for the
-    few pedestrians that can be reached rather than everyone on screen at every frame: a pedestrian
-    at distance d from the agent's position at f + k, on screen then (or at its last frame, if it
-    leaves inside the interval), cannot touch the agent at a held frame when
-    d ≥ r + (k − 1)·(its largest one-frame step + the agent's).
+    ``frames``: the agents' motion over f + 1 … f + k (f = ``s.frame``). Exactly the test of
+    :func:`in_contact` (float32 distances, < r_a + r_p), compiled (``socialnav.env.kernels.held_contacts``),
+    for the few pedestrians that can be reached rather than everyone on screen at every frame: a pedestrian at
+    distance d from the agent's position at f + k, on screen then (or at its last frame, if it leaves inside
+    the interval), cannot touch the agent at a held frame when d ≥ r + (k − 1)·(its largest one-frame step +
+    the agent's).
     """
-    pos = frames.pos
-    k, B = pos.shape[:2]
-    m = k - 1
-    contact = np.zeros((m, B), bool)
-    if idx.size == 0 or m == 0:
-        return contact
-    T = scene.n_frames
-    r = params.agent_radius + params.ped_radius
-    every = idx.size == B
-    f0, col, stride = (s.frame, s.col, frames.stride) if every else (s.frame[idx], s.col[idx], frames.stride[idx])
-    end_pos = pos[-1] if every else pos[-1, idx]                                          # [n, 2]
-    reach = m * stride + r + _REACH_MARGIN                                               # [n] m
-    # Everyone on screen at f + k (a padding slot's step is NaN, a masked one's distance inf) ...
-    fr = np.minimum(f0 + k, T)
-    bound = reach[:, None].astype(np.float32) + np.float32(m) * scene.frame_step_max[fr]
-    row, slot = np.nonzero((after.ped_d2 if every else after.ped_d2[idx]) < bound * bound)
-    pair_row, pair_col = [row], [scene.frame_slots_padded[fr[row], slot].astype(np.int64)]
-    # ... and whoever leaves in f + 1 … f + k − 1: one contiguous run of the columns ordered by last frame.
-    last_sorted = scene.last[scene.by_last]
-    lo = np.searchsorted(last_sorted, f0 + 1, side="left")
-    count = np.searchsorted(last_sorted, f0 + m, side="right") - lo
-    if count.any():
-        row = np.repeat(np.arange(idx.size), count)
-        gone = scene.by_last[np.repeat(lo, count) + np.arange(row.size) - np.repeat(np.cumsum(count) - count, count)]
-        d = scene.positions[scene.last[gone], gone].astype(np.float64) - end_pos[row]
-        keep = (gone != col[row]) & (np.hypot(d[:, 0], d[:, 1]) < reach[row] + m * scene.step_max[gone])
-        pair_row.append(row[keep])
-        pair_col.append(gone[keep])
-    row, c = np.concatenate(pair_row), np.concatenate(pair_col)
-    if row.size == 0:
-        return contact
-    ep = row if every else idx[row]
-    at = f0[row][:, None] + np.arange(1, k)                                             # [M, k − 1]
-    present = (at >= scene.first[c][:, None]) & (at <= scene.last[c][:, None])           # a span per pedestrian
-    cell = scene.span_cell(c[:, None], at)                                               # [column, frame]: adjacent
-    rel = scene.span_positions[cell] - pos[:-1, ep].transpose(1, 0, 2).astype(np.float32)
-    hit = present & (rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1] < r * r)
-    where = (np.arange(m)[None, :] * B + ep[:, None])[hit]
-    return np.bincount(where, minlength=m * B).reshape(m, B) > 0
+    k, B = frames.pos.shape[:2]
+    if idx.size == 0 or k == 1:
+        return np.zeros((k - 1, B), bool)
+    return kernels.held_contacts(scene, idx, s.frame[idx], s.col[idx], frames.stride[idx], frames.pos,
+                                 params.agent_radius + params.ped_radius, _REACH_MARGIN, B)
 
 
 def _advance(scene: Scene, s: EnvState, frames: HeldMotion, params: EnvParams,
              terminate_on_collision: bool, events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
+    """Move every running episode through frames f + 1 … f + k and absorb it at its first terminal frame: the
+    compiled step (:func:`socialnav.env.kernels.advance`, one episode at a time) when ``events`` is None or
+    compiled (``events.compiled``: the event rule's constants, as :class:`socialnav.features.events.RiskEvents`
+    gives them), otherwise :func:`_advance_arrays`. Both give the same bits."""
+    compiled = None if events is None else getattr(events, "compiled", None)
+    if events is not None and compiled is None:
+        return _advance_arrays(scene, s, frames, params, terminate_on_collision, events)
+    (frame, t, pos, heading, speed, done, reason, at_goal, collided, contact, contacts, ever, ped_pos, ped_vel,
+     mask, rel, d2) = kernels.advance(
+        scene, tuple(getattr(s, f) for f in EnvState.__dataclass_fields__),
+        (frames.pos, frames.heading, frames.speed, frames.stride), params.goal_radius ** 2,
+        params.agent_radius + params.ped_radius, terminate_on_collision, compiled, _REACH_MARGIN)
+    new = EnvState(col=s.col, frame=frame, t=t, horizon=s.horizon, pos=pos, heading=heading, prev_heading=s.heading,
+                   speed=speed, goal=s.goal, done=done, reason=reason, at_goal=at_goal, collided=collided,
+                   in_contact=contact, contacts=contacts, ever_collided=ever)
+    return new, Observation(pos=pos, heading=heading, prev_heading=s.heading, speed=speed, goal=s.goal,
+                            ped_pos=ped_pos, ped_vel=ped_vel, ped_mask=mask, ped_rel=rel, ped_d2=d2, at_goal=at_goal,
+                            collided=collided, done=done)
+
+
+def _advance_arrays(scene: Scene, s: EnvState, frames: HeldMotion, params: EnvParams,
+                    terminate_on_collision: bool, events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
     """Move every running episode through frames f + 1 … f + k and absorb it at its first terminal frame.
 
     ``frames``: where each running episode would be at each frame. Contacts, the goal and the horizon
@@ -399,7 +390,7 @@ def _advance(scene: Scene, s: EnvState, frames: HeldMotion, params: EnvParams,
     obs = _observe(scene, new)                    # at f + k: the result of every episode that does not stop earlier
     early = np.zeros((k - 1, B), bool)            # contact at the held frames f + 1 … f + k − 1
     if k > 1:
-        early = _held_contacts(scene, s, frames, cols if every else np.flatnonzero(alive), obs, params)
+        early = _held_contacts(scene, s, frames, cols if every else np.flatnonzero(alive), params)
         dg = pos[:-1] - s.goal
         ends = (np.einsum("jbc,jbc->jb", dg, dg) <= g2) | (s.t + np.arange(1, k)[:, None] >= s.horizon)
         if terminate_on_collision:
@@ -466,37 +457,13 @@ def _held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvPara
     """``actions`` at the first frame, then the keep action, for ``frames`` frames.
 
     h ← wrap(h + Δh), v ← clip(v + Δv, 0, v_max), p ← clip(p + v·dt·(cos h, sin h)) to the scene
-    bounds, frame after frame: the float operations of one-frame steps. When the keep action leaves
-    heading and speed exactly as they are (a fixed point, the usual case), the held positions are
-    one cumulative sum of the same displacement: sequential additions, and a bound once crossed
-    stays the clipped value, so the result is the same to the bit.
+    bounds, frame after frame: the float operations of one-frame steps, compiled
+    (:func:`socialnav.env.kernels.held_motion`).
     """
-    lo, hi = np.array(scene.bounds[:2]), np.array(scene.bounds[2:])
-    table, keep = params.actions, params.actions.keep
-
-    def one(h, v, p, a):
-        h = wrap_angle(h + table.dh[a])
-        v = np.clip(v + table.dv[a], 0.0, params.v_max)
-        d = (v * params.dt)[:, None] * np.stack([np.cos(h), np.sin(h)], axis=1)
-        return h, v, d, np.clip(p + d, lo, hi)
-
-    h, v, d, p = one(s.heading, s.speed, s.pos, actions)
-    stride = v * params.dt                          # the keep action holds the speed; clipping only shortens a step
-    if frames == 1:
-        return HeldMotion(p[None], h[None], v[None], stride)
-    h2, v2, d2, _ = one(h, v, p, keep)
-    if np.array_equal(h2, h) and np.array_equal(v2, v):
-        steps = np.broadcast_to(d, (frames, *d.shape)).copy()
-        steps[0] = p
-        return HeldMotion(np.clip(np.cumsum(steps, axis=0), lo, hi), np.broadcast_to(h, (frames, h.size)),
-                       np.broadcast_to(v, (frames, v.size)), stride)
-    pos, heading, speed = [p], [h], [v]
-    for _ in range(frames - 1):
-        h, v, _, p = one(h, v, p, keep)
-        pos.append(p)
-        heading.append(h)
-        speed.append(v)
-    return HeldMotion(np.stack(pos), np.stack(heading), np.stack(speed), stride)
+    table = params.actions
+    pos, heading, speed, stride = kernels.held_motion(s.pos, s.heading, s.speed, actions, table.dh, table.dv,
+                                                      table.keep, params.v_max, params.dt, scene.bounds, frames)
+    return HeldMotion(pos, heading, speed, stride)
 
 
 def held_motion(scene: Scene, s: EnvState, actions: np.ndarray, params: EnvParams, frames: int) -> HeldMotion:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from socialnav.config import FEATURE_SETS, FeaturesConfig
+from socialnav.env import kernels
 from socialnav.env.replay import EnvParams, HeldEvents, Observation, wrap_angle
 from socialnav.errors import InputError
 
@@ -160,6 +161,25 @@ def risk_bins(pairs: Pairs, cfg: FeaturesConfig) -> tuple[np.ndarray, np.ndarray
     high = ~o_zero & (dot > 0) & (cross * pairs.dist < cfg.tau * dot)
     low = ~o_zero & (dot < 0)
     return binned_count(pairs, bins, high, 16) > 0, binned_count(pairs, bins, ~low, 16) > 0
+
+
+def risk_constants(cfg: FeaturesConfig) -> tuple:
+    """``(r1, tau, speed_eps, speed_eps², sector width)``: the constants of :func:`risk_bins` as its float32 arithmetic
+    meets them (numpy casts a Python float to float32 there)."""
+    f32 = np.float32
+    return f32(cfg.r1), f32(cfg.tau), f32(cfg.speed_eps), f32(cfg.speed_eps ** 2), f32(TWO_PI / 8)
+
+
+def observation_risk_levels(obs: Observation, cfg: FeaturesConfig) -> np.ndarray:
+    """``[B, 16]`` int8 risk level of each bin of ``obs`` (0 high, 1 medium, 2 low): ``risk_bin_levels(Pairs.of(obs,
+    r2))``, bit for bit, in one compiled pass over the observation (``socialnav.env.kernels``)."""
+    return kernels.risk_levels(obs.ped_rel, obs.ped_vel, obs.ped_d2, obs.heading, obs.speed, cfg.r2,
+                               risk_constants(cfg))
+
+
+def levels_one_hot(levels: np.ndarray) -> np.ndarray:
+    """φ_R ``[B, 48]`` uint8 from the risk levels ``[B, 16]`` (:func:`risk_block`'s layout)."""
+    return one_hot(levels, len(RISK_LEVELS)).reshape(levels.shape[0], N_RISK_BINS * len(RISK_LEVELS))
 
 
 TTC_RADIUS = 4.0                                   # m: pedestrians the time-to-collision block looks at
@@ -315,22 +335,23 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
     r_ext = max(cfg.r2, cfg.intimate)
     r_f3 = f3_radius(params, cfg)
 
+    # φ_R of every risk set: the compiled levels of the pedestrians within r2 (risk_block's numbers, bit for bit).
+    def risk_onehot(obs: Observation) -> np.ndarray:
+        return levels_one_hot(observation_risk_levels(obs, cfg))
+
     def risk(obs: Observation) -> np.ndarray:
-        return np.concatenate([goal_block(obs), risk_block(Pairs.of(obs, r2), cfg)], axis=1)
+        return np.concatenate([goal_block(obs), risk_onehot(obs)], axis=1)
 
     def risk_ext(obs: Observation) -> np.ndarray:
         pairs = Pairs.of(obs, r_ext)
-        ring = pairs if r_ext == r2 else _subset(pairs, pairs.dist <= r2)
-        return np.concatenate([goal_block(obs), risk_block(ring, cfg), speed_block(obs, params.v_max),
+        return np.concatenate([goal_block(obs), risk_onehot(obs), speed_block(obs, params.v_max),
                                intimate_block(pairs, cfg.intimate)], axis=1)
 
     contact = params.agent_radius + params.ped_radius
     r_ttc = max(cfg.r2, TTC_RADIUS)
 
     def risk_ttc(obs: Observation) -> np.ndarray:
-        pairs = Pairs.of(obs, r_ttc)
-        ring = _subset(pairs, pairs.dist <= r2)
-        return np.concatenate([goal_block(obs), risk_block(ring, cfg), ttc_block(pairs, contact)], axis=1)
+        return np.concatenate([goal_block(obs), risk_onehot(obs), ttc_block(Pairs.of(obs, r_ttc), contact)], axis=1)
 
     def sam_gc(obs: Observation) -> np.ndarray:
         return np.concatenate([sam_block(Pairs.of(obs, r2), cfg), goal_block(obs)], axis=1)
@@ -367,8 +388,9 @@ def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | No
     otherwise computes :func:`risk_block` of ``obs``.
     """
     sl = None if features is None or feature_set is None else feature_set.block_slice("risk")
-    block = risk_block(Pairs.of(obs, cfg.r2), cfg) if sl is None else features[:, sl]
-    return block.reshape(-1, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=2).astype(np.int8)
+    if sl is None:
+        return observation_risk_levels(obs, cfg)
+    return features[:, sl].reshape(-1, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=2).astype(np.int8)
 
 
 def _subset(p: Pairs, keep: np.ndarray) -> Pairs:

@@ -1,0 +1,154 @@
+"""The compiled kernels (socialnav.env.kernels) give the bits of the numpy code they replaced, on real scenes.
+
+Each kernel is compared with a numpy reference: the array form of the decision step (``_advance_arrays``,
+which the step keeps for event rules that are not compiled), the risk levels of ``Pairs.of`` + ``risk_bins``,
+the neighbour gather + ``make_observation``, and the held motion of one-frame steps (below, as it was written
+in numpy before it was compiled).
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+
+import numpy as np
+import pytest
+
+from socialnav.config import EnvConfig, FeaturesConfig
+from socialnav.env import kernels, replay
+from socialnav.env.replay import EnvParams, make_observation, neighbours, reset, wrap_angle
+from socialnav.features.core import Pairs, observation_risk_levels, risk_bin_levels
+from socialnav.features.events import RiskEvents
+
+
+class _Plain:
+    """An event rule without ``compiled``: the decision step takes its array path (``_advance_arrays``)."""
+
+    def __init__(self, rule: RiskEvents) -> None:
+        self.rule = rule
+
+    def __call__(self, scene, s, motion):
+        return self.rule(scene, s, motion)
+
+
+def _same(a, b, where: str) -> None:
+    for x, y in zip(a, b):
+        for f in fields(x):
+            u, v = getattr(x, f.name), getattr(y, f.name)
+            assert u.dtype == v.dtype and u.shape == v.shape, (where, f.name)
+            assert np.array_equal(u, v), (where, f.name)
+
+
+@pytest.fixture(scope="module")
+def students003(real_scene_factory):
+    return real_scene_factory("students003")
+
+
+@pytest.mark.parametrize(("decide_on", "toc"), [("interval", True), ("any_change", True), ("new_high", False)])
+def test_the_compiled_step_is_the_array_step(students003, decide_on, toc):
+    params = EnvParams.from_config(EnvConfig(decide_on=decide_on), fps=students003.fps)
+    rule = None if decide_on == "interval" else RiskEvents(decide_on, FeaturesConfig())
+    plain = None if rule is None else _Plain(rule)
+    rng = np.random.default_rng(5)
+    s, _ = reset(students003, np.arange(students003.n_peds), params)
+    ended = 0
+    for d in range(60):
+        a = rng.integers(0, 35, s.batch)
+        motion = replay.held_motion(students003, s, a, params, params.control_every)
+        new = replay._advance(students003, s, motion, params, toc, rule)
+        old = replay._advance_arrays(students003, s, motion, params, toc, plain)
+        _same(new, old, f"decision {d}")
+        ended += int((new[0].done & ~s.done).sum())
+        s = new[0]
+    assert ended > 50 and s.contacts.sum() > 0
+
+
+def test_compiled_risk_levels_are_risk_bins(students003):
+    cfg = FeaturesConfig()
+    rng = np.random.default_rng(1)
+    cols = np.arange(students003.n_peds)
+    for frame in (students003.first[cols], students003.first[cols] + 40):
+        ped_pos, ped_vel, mask = neighbours(students003, frame, cols)
+        pos = students003.positions[np.minimum(frame, students003.last[cols]), cols].astype(np.float64)
+        pos += rng.normal(0, 0.3, pos.shape)
+        heading, speed = rng.uniform(-np.pi, np.pi, cols.size), rng.choice([0.0, 0.005, 0.8, 1.4], cols.size)
+        obs = make_observation(pos, heading, heading, speed, pos, ped_pos, ped_vel, mask)
+        want = risk_bin_levels(Pairs.of(obs, cfg.r2), cfg)
+        got = observation_risk_levels(obs, cfg)
+        assert got.dtype == np.int8 and np.array_equal(got, want)
+        assert (got == 0).any() and (got == 1).any()      # high and medium bins both met
+
+
+def test_compiled_observation_is_the_gather(students003):
+    cols = np.arange(students003.n_peds)
+    frame = np.concatenate([students003.first[cols][:-5], np.full(5, students003.n_frames + 3)])  # past the end too
+    pos = np.random.default_rng(2).normal(0, 5, (cols.size, 2))
+    want = make_observation(pos, np.zeros(cols.size), np.zeros(cols.size), np.zeros(cols.size), pos,
+                            *neighbours(students003, frame, cols))
+    got = kernels.observe(students003, frame, cols, pos)
+    for name, value in zip(("ped_pos", "ped_vel", "ped_mask", "ped_rel", "ped_d2"), got):
+        ref = getattr(want, name)
+        assert value.dtype == ref.dtype and np.array_equal(value, ref), name
+
+
+def _numpy_held_motion(scene, s, actions, params, frames):
+    """The held motion as numpy computed it: one-frame updates, the keep action's fixed point as a cumulative sum."""
+    lo, hi = np.array(scene.bounds[:2]), np.array(scene.bounds[2:])
+    table, keep = params.actions, params.actions.keep
+
+    def one(h, v, p, a):
+        h = wrap_angle(h + table.dh[a])
+        v = np.clip(v + table.dv[a], 0.0, params.v_max)
+        d = (v * params.dt)[:, None] * np.stack([np.cos(h), np.sin(h)], axis=1)
+        return h, v, d, np.clip(p + d, lo, hi)
+
+    h, v, d, p = one(s.heading, s.speed, s.pos, actions)
+    h2, v2, _, _ = one(h, v, p, keep)
+    if np.array_equal(h2, h) and np.array_equal(v2, v):
+        steps = np.broadcast_to(d, (frames, *d.shape)).copy()
+        steps[0] = p
+        return np.clip(np.cumsum(steps, axis=0), lo, hi), np.broadcast_to(h, (frames, h.size)), v * params.dt
+    pos, heading = [p], [h]
+    for _ in range(frames - 1):
+        h, v, _, p = one(h, v, p, keep)
+        pos.append(p)
+        heading.append(h)
+    return np.stack(pos), np.stack(heading), None
+
+
+def test_compiled_held_motion_is_the_numpy_one(students003):
+    params = EnvParams.from_config(EnvConfig(), fps=students003.fps)
+    rng = np.random.default_rng(4)
+    s, _ = reset(students003, np.arange(students003.n_peds), params)
+    # Headings on the wrap (±π), agents pushed against the scene's bounds, standing still.
+    s = replay.replace(s, heading=np.resize([np.pi, -np.pi, 0.0, 3.0], s.batch),
+                       pos=np.where(rng.random((s.batch, 1)) < 0.2, np.array(students003.bounds[2:]), s.pos),
+                       speed=np.resize([0.0, 1.0, 1.6], s.batch))
+    for _ in range(3):
+        a = rng.integers(0, 35, s.batch)
+        motion = replay.held_motion(students003, s, a, params, params.control_every)
+        pos, heading, stride = _numpy_held_motion(students003, s, a, params, params.control_every)
+        assert np.array_equal(motion.pos, pos) and np.array_equal(motion.heading, heading)
+        assert stride is None or np.array_equal(motion.stride, stride)
+        s, _ = replay.step_decision(students003, s, a, params)
+
+
+def test_a_warm_up_compiles_every_kernel():
+    from socialnav.env.warm import warm
+
+    warm()
+    for name in ("_observe", "_held_motion", "_held_contacts", "_interval_events", "_advance", "_risk_levels"):
+        assert len(getattr(kernels, name).signatures) == 1, name      # one signature each: the wrappers' types
+
+
+def test_a_kernel_that_cannot_compile_stops_with_one_line(monkeypatch):
+    import numba.core.errors
+
+    def broken(*args):
+        raise numba.core.errors.TypingError("Failed in nopython mode pipeline (step: nopython frontend)\nmore")
+
+    monkeypatch.setattr(kernels, "_risk_levels", broken)
+    obs = np.zeros((1, 1, 2), np.float32)
+    with pytest.raises(kernels.KernelError) as err:
+        kernels.risk_levels(obs, obs, np.zeros((1, 1), np.float32), np.zeros(1), np.zeros(1), 1.35, (0.45,) * 5)
+    message = str(err.value)
+    assert "\n" not in message and "risk_levels: numba could not compile it (Failed in nopython mode" in message
