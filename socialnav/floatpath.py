@@ -12,9 +12,10 @@ variable                    portable value                   what it pins
 ==========================  ===============================  ==============================================
 ``ATEN_CPU_CAPABILITY``     ``avx2``                         torch's vectorised kernels (same code on every
                                                              AVX2 CPU, whatever the vendor)
-``MKL_CBWR``                ``COMPATIBLE``                   MKL's conditional-numerical-reproducibility
-                                                             branch: one code path on Intel and AMD alike
-                                                             (its AVX2 branch is vendor-dispatched)
+``MKL_CBWR``                ``AVX2``                         MKL's conditional-numerical-reproducibility
+                                                             branch: its AVX2 code path (chosen by vendor:
+                                                             the bytes are per processor class anyway;
+                                                             ``COMPATIBLE`` was 3x slower)
 ``NPY_DISABLE_CPU_FEATURES``  ``X86_V4 AVX512_ICL AVX512_SPR``  numpy's AVX-512 loops, so numpy runs its
                                                              AVX2 (``X86_V3``) ones
 ``ONEDNN_MAX_CPU_ISA``      ``AVX2``                         oneDNN's JIT kernels, if torch uses them
@@ -51,7 +52,7 @@ SWITCH = "SOCIALNAV_FLOAT_PATH"
 MODES = ("portable", "native")
 PORTABLE = {
     "ATEN_CPU_CAPABILITY": "avx2",
-    "MKL_CBWR": "COMPATIBLE",
+    "MKL_CBWR": "AVX2",
     "NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR",
     "ONEDNN_MAX_CPU_ISA": "AVX2",
 }

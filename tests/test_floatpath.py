@@ -27,11 +27,11 @@ REPORT = "import json; from socialnav import floatpath; print(json.dumps(floatpa
 
 @x86_avx2
 def test_import_socialnav_pins_the_portable_path_over_the_shells_settings():
-    # The shell asks for torch's scalar kernels and MKL's AVX2 branch: the portable path wins.
-    proc = _python("import socialnav, numpy, torch; " + REPORT, ATEN_CPU_CAPABILITY="default", MKL_CBWR="AVX2")
+    # The shell asks for torch's scalar kernels and MKL's compatible branch: the portable path wins.
+    proc = _python("import socialnav, numpy, torch; " + REPORT, ATEN_CPU_CAPABILITY="default", MKL_CBWR="COMPATIBLE")
     assert proc.returncode == 0, proc.stderr
     found = json.loads(proc.stdout)
-    assert found["mode"] == "portable" and found["mkl_cbwr"] == "COMPATIBLE" and found["numpy"] != "X86_V4"
+    assert found["mode"] == "portable" and found["mkl_cbwr"] == "AVX2" and found["numpy"] != "X86_V4"
     assert found["aten"] in ("AVX2", "DEFAULT")               # DEFAULT only on a CPU without AVX2 (with a warning)
 
 

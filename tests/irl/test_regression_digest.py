@@ -45,17 +45,16 @@ PARAMS = {
 # - 2026-12-24: an AMD EPYC of family 26 (Zen 5, AVX-512: class AuthenticAMD/avx512) gives the Zen 3 machine's
 #   digests, twice each, so the AMD pins are its too: on the portable path the vendor moves the bytes, not the
 #   vector width.
-INTEL, AMD, AMD_AVX512 = "GenuineIntel/avx512", "AuthenticAMD/avx2", "AuthenticAMD/avx512"
-_AMD_INTERVAL_IRL = "fefbf59c8abd8689b7329e238f40deedcf06cae69a29b61b94637b765f031539"
-_AMD_INTERVAL_RL = "3e2706483441615d9eb972ef1e6781f31b0fa97e408d9383f6a0153f8b1b35c8"
-_AMD_EVENTS_IRL = "721ce2c73ac4d483d7169a107dbda093ff1b4d264e35b874cda0a35cd5ff4081"
-DIGESTS = {
-    ("irl_risk", "interval"): {INTEL: "a1721c72b1e38b38dfc3f94840a3a8a49296ff3932a01f956dceae2dfd46f4fa",
-                               AMD: _AMD_INTERVAL_IRL, AMD_AVX512: _AMD_INTERVAL_IRL},
-    ("rl_risk", "interval"): {INTEL: "952a86d18eed77fae6741dd28c8a1f9bce2624edd1f004393431de94118e4380",
-                              AMD: _AMD_INTERVAL_RL, AMD_AVX512: _AMD_INTERVAL_RL},
-    ("irl_risk", "any_change"): {INTEL: "c13eef455383cf90bf94f06047550a86daaf7404bf10a6113a2f16cb213751ee",
-                                 AMD: _AMD_EVENTS_IRL, AMD_AVX512: _AMD_EVENTS_IRL},
+# - issue 48: MKL's code path is its AVX2 branch (socialnav.floatpath, MKL_CBWR=AVX2, about 3x faster matrix
+#   products here than COMPATIBLE), which moved all three digests. The compiled kernels of the decision step
+#   (socialnav.env.kernels) moved none: with MKL_CBWR=COMPATIBLE they gave the earlier AMD digests, all three.
+#   Only AuthenticAMD/avx512 (a Zen 5 EPYC) has been measured on the new path; the Intel and Zen 3 pins are
+#   dropped, not guessed: those classes check that two runs agree and print the digest to pin.
+AMD_AVX512 = "AuthenticAMD/avx512"
+DIGESTS: dict[tuple[str, str], dict[str, str]] = {
+    ("irl_risk", "interval"): {AMD_AVX512: "a7deb87c62eb804bd2ff24cf9c59d3c24a662b632286aa5deeb5a750086539b7"},
+    ("rl_risk", "interval"): {AMD_AVX512: "81ea7edcb0355b1499ca7c9eb4eea5a64767758fecea8fc22bd838a6089db72f"},
+    ("irl_risk", "any_change"): {AMD_AVX512: "728b121f891cb6e4dbbde40f6ef5aa1af7e6be02e46c6602dd005170442878b6"},
 }
 
 
