@@ -11,6 +11,7 @@ import math
 
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from socialnav.env.actions import N_ACTIONS
 
@@ -117,6 +118,9 @@ class PolicyNet(nn.Module):
 
     @torch.no_grad()
     def greedy(self, features: torch.Tensor) -> torch.Tensor:
-        """Deterministic (argmax) actions ``[N]`` int64."""
-        logits, _ = self(features)
-        return logits.argmax(dim=-1)
+        """Deterministic (argmax) actions ``[N]`` int64: the logits of :meth:`forward` (the same kernels, so the same
+        bits) without the value head or the modules' call overhead, which a greedy rollout's tail of a few episodes
+        pays at every decision."""
+        linear, act = self.shared[0], self.action_head
+        hidden = F.elu(F.linear(features, linear.weight, linear.bias))
+        return F.linear(hidden, act.weight, act.bias).argmax(dim=-1)
