@@ -460,9 +460,15 @@ def _guarded(fn: Callable) -> Callable:
             return fn(*args, **kwargs)
         except SystemError as e:
             # A signal whose handler raised (Ctrl-C's KeyboardInterrupt, the stages' SIGTERM) while a kernel ran is
-            # reported by CPython as this SystemError around it: raise what the handler raised.
-            cause = e.__cause__ or e.__context__
-            if cause is not None and "exception set" in str(e):
+            # reported by CPython as a SystemError around it, or around another such SystemError (numba's
+            # dispatcher calls back into Python): raise what the handler raised.
+            cause: BaseException = e
+            while isinstance(cause, SystemError) and "exception set" in str(cause):
+                inner = cause.__cause__ or cause.__context__
+                if inner is None:
+                    break
+                cause = inner
+            if cause is not e:
                 raise cause from None
             raise
         except numba.core.errors.NumbaError as e:

@@ -152,3 +152,20 @@ def test_a_kernel_that_cannot_compile_stops_with_one_line(monkeypatch):
         kernels.risk_levels(obs, obs, np.zeros((1, 1), np.float32), np.zeros(1), np.zeros(1), 1.35, (0.45,) * 5)
     message = str(err.value)
     assert "\n" not in message and "risk_levels: numba could not compile it (Failed in nopython mode" in message
+
+
+def test_an_interrupt_inside_a_kernel_is_raised_as_itself(monkeypatch):
+    # CPython reports a signal handler's exception raised during a compiled call as nested SystemErrors.
+    def interrupted(*args):
+        try:
+            try:
+                raise KeyboardInterrupt
+            except KeyboardInterrupt as ki:
+                raise SystemError("<function _numba_unpickle> returned a result with an exception set") from ki
+        except SystemError as inner:
+            raise SystemError("CPUDispatcher(<function _observe>) returned a result with an exception set") from inner
+
+    monkeypatch.setattr(kernels, "_risk_levels", interrupted)
+    obs = np.zeros((1, 1, 2), np.float32)
+    with pytest.raises(KeyboardInterrupt):
+        kernels.risk_levels(obs, obs, np.zeros((1, 1), np.float32), np.zeros(1), np.zeros(1), 1.35, (0.45,) * 5)
