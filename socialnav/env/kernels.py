@@ -164,47 +164,59 @@ def _observe_row(b, fr, own, px64, py64, slots_padded, frame_pos, frame_vel, ped
 
 
 @numba.njit(**_INLINE)
+def _candidates(fr, own, x, y, reach, m, f0, slots_padded, frame_pos, frame_step_max, order, order_frame, at_last,
+                first, last, step_max, offsets, span_pos, margin, cand):
+    """Fill ``cand`` with the pedestrians (but ``own``) that may come within ``reach`` of the point (x, y) within m
+    frames, and return how many: those on screen at scene row ``fr`` closer than ``reach`` + m·(their largest
+    step), in float32 as numpy tests them, and those whose first (or, ``at_last``, last) frame lies in
+    f0 + 1 … f0 + m (one run of ``order``, the columns sorted by that frame, ``order_frame``) whose position then
+    is closer than that plus ``margin``. A conservative test: it decides the work, never a result."""
+    K = slots_padded.shape[1]
+    fm = np.float32(m)
+    reach32 = np.float32(reach)
+    x32, y32 = np.float32(x), np.float32(y)
+    nc = 0
+    for slot in range(K):
+        c = slots_padded[fr, slot]
+        if c < 0:                               # a frame's pedestrians fill its first slots: the rest is padding
+            break
+        if c == own:
+            continue
+        dx = frame_pos[fr, slot, 0] - x32
+        dy = frame_pos[fr, slot, 1] - y32
+        bound = reach32 + fm * frame_step_max[fr, slot]
+        if dx * dx + dy * dy < bound * bound:
+            cand[nc] = c
+            nc += 1
+    lo = np.searchsorted(order_frame, f0 + 1, side="left")
+    hi = np.searchsorted(order_frame, f0 + m, side="right")
+    for q in range(lo, hi):
+        g = order[q]
+        if g == own:
+            continue
+        cell = offsets[g] + (last[g] - first[g] if at_last else 0)
+        ex = np.float64(span_pos[cell, 0]) - x
+        ey = np.float64(span_pos[cell, 1]) - y
+        if np.sqrt(ex * ex + ey * ey) < reach + m * step_max[g] + margin:
+            cand[nc] = g
+            nc += 1
+    return nc
+
+
+@numba.njit(**_INLINE)
 def _episode_contacts(f0, own, stride, mpos, b, n_frames, slots_padded, frame_pos, frame_step_max, first, last,
                       by_last, last_sorted, step_max, offsets, span_pos, r, margin, cand, early):
     """``early[j]`` (j = 1 … k − 1): episode ``b``'s agent overlaps a pedestrian at held frame f + j (the held
     contacts of :func:`held_contacts`, for one episode whose motion is ``mpos[:, b]``)."""
     k = mpos.shape[0]
     m = k - 1
-    K = slots_padded.shape[1]
     rr = np.float32(r * r)
-    fm = np.float32(m)
     for j in range(k):
         early[j] = False
-    reach = m * stride + r + margin
-    fr = min(f0 + k, n_frames)
-    reach32 = np.float32(reach)
-    ex, ey = mpos[k - 1, b, 0], mpos[k - 1, b, 1]
-    ex32, ey32 = np.float32(ex), np.float32(ey)
-    nc = 0
-    for slot in range(K):
-        c = slots_padded[fr, slot]
-        if c < 0:
-            break
-        if c == own:
-            continue
-        rx = frame_pos[fr, slot, 0] - ex32
-        ry = frame_pos[fr, slot, 1] - ey32
-        bound = reach32 + fm * frame_step_max[fr, slot]
-        if rx * rx + ry * ry < bound * bound:
-            cand[nc] = c
-            nc += 1
-    lo = np.searchsorted(last_sorted, f0 + 1, side="left")
-    hi = np.searchsorted(last_sorted, f0 + m, side="right")
-    for q in range(lo, hi):
-        g = by_last[q]
-        if g == own:
-            continue
-        cell = offsets[g] + (last[g] - first[g])
-        dx = np.float64(span_pos[cell, 0]) - ex
-        dy = np.float64(span_pos[cell, 1]) - ey
-        if np.sqrt(dx * dx + dy * dy) < reach + m * step_max[g] + margin:
-            cand[nc] = g
-            nc += 1
+    # Who can be reached: seen from the agent's position at f + k, those on screen then and those who leave inside.
+    nc = _candidates(min(f0 + k, n_frames), own, mpos[k - 1, b, 0], mpos[k - 1, b, 1], m * stride + r + margin, m,
+                     f0, slots_padded, frame_pos, frame_step_max, by_last, last_sorted, True, first, last, step_max,
+                     offsets, span_pos, margin, cand)
     for q in range(nc):
         c = cand[q]
         for j in range(1, k):
@@ -233,42 +245,15 @@ def _episode_events(f0, own, p0x, p0y, h0, v0, stride, mpos, mheading, mspeed, b
     agent's): only the others are read."""
     k = mpos.shape[0]
     m = k - 1
-    K = slots_padded.shape[1]
     rr = np.float32(r2 * r2)
-    fm = np.float32(m)
     for j in range(k):
         fired[j] = False
         for q in range(16):
             levels[j, q] = 2
-    reach = r2 + m * stride + margin
-    fr = min(f0, n_frames)
-    reach32 = np.float32(reach)
-    px, py = np.float32(p0x), np.float32(p0y)
-    nc = 0
-    for slot in range(K):
-        c = slots_padded[fr, slot]
-        if c < 0:
-            break
-        if c == own:
-            continue
-        dx = frame_pos[fr, slot, 0] - px
-        dy = frame_pos[fr, slot, 1] - py
-        bound = reach32 + fm * frame_step_max[fr, slot]
-        if dx * dx + dy * dy < bound * bound:
-            cand[nc] = c
-            nc += 1
-    lo = np.searchsorted(first_sorted, f0 + 1, side="left")
-    hi = np.searchsorted(first_sorted, f0 + m, side="right")
-    for q in range(lo, hi):
-        g = by_first[q]
-        if g == own:
-            continue
-        cell = offsets[g]
-        ex = np.float64(span_pos[cell, 0]) - p0x
-        ey = np.float64(span_pos[cell, 1]) - p0y
-        if np.sqrt(ex * ex + ey * ey) < reach + m * step_max[g] + margin:
-            cand[nc] = g
-            nc += 1
+    # Who can come within r2: seen from the agent's position at f, those on screen then and those who enter inside.
+    nc = _candidates(min(f0, n_frames), own, p0x, p0y, r2 + m * stride + margin, m, f0, slots_padded, frame_pos,
+                     frame_step_max, by_first, first_sorted, False, first, last, step_max, offsets, span_pos, margin,
+                     cand)
     if nc == 0:
         return
     h_last = np.nan
