@@ -187,13 +187,6 @@ class Scene:
         """``[P]`` int64: where each pedestrian's span starts in :attr:`span_positions`."""
         return self._span_offsets
 
-    def span_cell(self, col: np.ndarray, frame: np.ndarray) -> np.ndarray:
-        """Rows of :attr:`span_positions` of pedestrian columns ``col`` at frames ``frame`` (broadcast together); a
-        frame outside a pedestrian's span reads its nearest end (callers mask those by the span)."""
-        col = np.asarray(col, np.int64)
-        inside = np.clip(np.asarray(frame, np.int64) - self.first[col], 0, (self.last - self.first)[col])
-        return self._span_offsets[col] + inside
-
     @property
     def n_frames(self) -> int:
         return self.present.shape[0]

@@ -55,7 +55,8 @@ _INLINE = dict(_JIT, inline="always")
 
 @numba.njit(**_INLINE)
 def _risk_pair(lx, ly, dist, vx, vy, agent_moving, r1, tau, eps, eps2, width):
-    """One pair's risk bin (0 … 15) and level bits (high, not low), in float32 (``features.core.risk_bins``)."""
+    """One pair's risk bin (0 … 15) and level bits (high, not low), in float32: the rule of
+    ``socialnav.features.core.observation_risk_levels``."""
     theta = np.arctan2(ly, lx)
     sec = np.int64(np.floor((theta + width / np.float32(2)) / width)) % 8
     b = sec + (8 if dist > r1 else 0)
@@ -75,7 +76,7 @@ def _risk_pair(lx, ly, dist, vx, vy, agent_moving, r1, tau, eps, eps2, width):
 @numba.njit(**_JIT)
 def _risk_levels(rel, vel, d2, heading, speed, r2sq, r1, tau, eps, eps2, width):
     """``[B, 16]`` int8 risk level of each bin of every pedestrian within r2 (``d2 <= r2sq``) of an observation's
-    ``[B, K]`` arrays: ``Pairs.build``, then ``risk_bins``' level of each pair's bin (:func:`_risk_pair`), the
+    ``[B, K]`` arrays: each pair in the agent's frame (``Pairs.build``), its bin and level (:func:`_risk_pair`), the
     highest of a bin's pairs."""
     B, K = d2.shape
     levels = np.full((B, 16), np.int8(2))
@@ -239,7 +240,7 @@ def _episode_events(f0, own, p0x, p0y, h0, v0, stride, mpos, mheading, mspeed, b
     its first event (the frame a decision stops at; later ones are left False).
 
     Every pedestrian within r2 of the agent at one of the frames f … f + k − 1 is a pair of ``Pairs.build`` whose
-    bin and level are ``risk_bins``' (:func:`_risk_pair`); a bin takes its pairs' highest level, and a held
+    bin and level are :func:`_risk_pair`'s; a bin takes its pairs' highest level, and a held
     frame fires where its levels differ from the decision's (``RiskEvents.fires``). A pedestrian d away at f,
     or at its first frame, is farther than r2 all along when d ≥ r2 + (k − 1)·(its largest one-frame step + the
     agent's): only the others are read."""

@@ -123,63 +123,36 @@ def goal_block(obs: Observation) -> np.ndarray:
     return np.concatenate([one_hot(gv, 8), one_hot(ga, 4), one_hot(oc, 6)], axis=1)
 
 
-def risk_block(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
-    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, docs/method.md §3 worked cases); see
-    :func:`risk_bins`."""
-    any_high, any_mid_or_high = risk_bins(pairs, cfg)
-    out = np.stack([any_high, any_mid_or_high & ~any_high, ~any_mid_or_high], axis=2)
-    return out.reshape(pairs.B, N_RISK_BINS * len(RISK_LEVELS)).astype(np.uint8)
-
-
-def risk_bin_levels(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
-    """``[B, 16]`` int8 risk level of each bin (0 high, 1 medium, 2 low: the argmax of :func:`risk_block`)."""
-    any_high, any_mid_or_high = risk_bins(pairs, cfg)
-    return (2 - any_mid_or_high.astype(np.int8) - any_high.astype(np.int8)).astype(np.int8)
-
-
-def risk_bins(pairs: Pairs, cfg: FeaturesConfig) -> tuple[np.ndarray, np.ndarray]:
-    """``(any_high, any_medium_or_high)``, each ``[B, 16]`` bool: which bins hold a high-risk pedestrian, and one
-    that is not low.
-
-    p_ap = p_a − p_p, o_ap = û(v_p) − û(v_a), α = ∠(p_ap, o_ap). With dot = p_ap·o_ap and
-    cross = p_ap × o_ap: α < 90° ⟺ dot > 0, and tan(α)·‖p_ap‖ < τ ⟺ |cross|·‖p_ap‖ < τ·dot,
-    so no trigonometry is needed. Low ⟺ dot < 0; medium otherwise (α = 90°, o_ap ≈ 0).
-    A bin takes the highest risk among its pedestrians; an empty bin is low.
-    """
-    outer = pairs.dist > cfg.r1
-    bins = sector(pairs.theta, 8) + 8 * outer
-    vn = np.sqrt(pairs.vx * pairs.vx + pairs.vy * pairs.vy)
-    moving = vn > cfg.speed_eps
-    inv = np.where(moving, 1.0 / np.where(moving, vn, 1.0), 0.0).astype(np.float32)
-    agent_moving = (pairs.speed > cfg.speed_eps).astype(np.float32)[pairs.b]
-    ox = pairs.vx * inv - agent_moving                                  # û(v_a) = (1, 0) in the agent frame
-    oy = pairs.vy * inv
-    px, py = -pairs.lx, -pairs.ly                                       # p_ap
-    dot = px * ox + py * oy
-    cross = np.abs(px * oy - py * ox)
-    o_zero = (ox * ox + oy * oy) < cfg.speed_eps ** 2
-    high = ~o_zero & (dot > 0) & (cross * pairs.dist < cfg.tau * dot)
-    low = ~o_zero & (dot < 0)
-    return binned_count(pairs, bins, high, 16) > 0, binned_count(pairs, bins, ~low, 16) > 0
-
-
 def risk_constants(cfg: FeaturesConfig) -> tuple:
-    """``(r1, tau, speed_eps, speed_eps², sector width)``: the constants of :func:`risk_bins` as its float32 arithmetic
-    meets them (numpy casts a Python float to float32 there)."""
+    """``(r1, tau, speed_eps, speed_eps², sector width)``: the constants of the risk rule (:func:`risk_block`) as its
+    float32 arithmetic meets them, cast as numpy casts a Python float that meets a float32 array."""
     f32 = np.float32
     return f32(cfg.r1), f32(cfg.tau), f32(cfg.speed_eps), f32(cfg.speed_eps ** 2), f32(TWO_PI / 8)
 
 
 def observation_risk_levels(obs: Observation, cfg: FeaturesConfig) -> np.ndarray:
-    """``[B, 16]`` int8 risk level of each bin of ``obs`` (0 high, 1 medium, 2 low): ``risk_bin_levels(Pairs.of(obs,
-    r2))``, bit for bit, in one compiled pass over the observation (``socialnav.env.kernels``)."""
+    """``[B, 16]`` int8 risk level of each bin of ``obs`` (0 high, 1 medium, 2 low), from every pedestrian within r2,
+    in one compiled pass (``socialnav.env.kernels.risk_levels``; ``tests/env/test_kernels.py`` holds its numpy form).
+
+    Each pedestrian falls in a bin (its sector of 8 relative to the heading, inner ring within r1, else outer).
+    p_ap = p_a − p_p, o_ap = û(v_p) − û(v_a), α = ∠(p_ap, o_ap). With dot = p_ap·o_ap and
+    cross = p_ap × o_ap: α < 90° ⟺ dot > 0, and tan(α)·‖p_ap‖ < τ ⟺ |cross|·‖p_ap‖ < τ·dot,
+    so no trigonometry is needed: high ⟺ both. Low ⟺ dot < 0; medium otherwise (α = 90°, o_ap ≈ 0).
+    A bin takes the highest risk among its pedestrians; an empty bin is low.
+    """
     return kernels.risk_levels(obs.ped_rel, obs.ped_vel, obs.ped_d2, obs.heading, obs.speed, cfg.r2,
                                risk_constants(cfg))
 
 
 def levels_one_hot(levels: np.ndarray) -> np.ndarray:
-    """φ_R ``[B, 48]`` uint8 from the risk levels ``[B, 16]`` (:func:`risk_block`'s layout)."""
+    """φ_R ``[B, 48]`` uint8 from the risk levels ``[B, 16]``: each bin one-hot [high, medium, low]."""
     return one_hot(levels, len(RISK_LEVELS)).reshape(levels.shape[0], N_RISK_BINS * len(RISK_LEVELS))
+
+
+def risk_block(obs: Observation, cfg: FeaturesConfig) -> np.ndarray:
+    """φ_R: ``[B, 48]``, 16 bins × [high, medium, low] (Eq. 6, docs/method.md §3 worked cases) of
+    :func:`observation_risk_levels`."""
+    return levels_one_hot(observation_risk_levels(obs, cfg))
 
 
 TTC_RADIUS = 4.0                                   # m: pedestrians the time-to-collision block looks at
@@ -335,23 +308,19 @@ def make_feature_set(name: str, cfg: FeaturesConfig, params: EnvParams) -> Featu
     r_ext = max(cfg.r2, cfg.intimate)
     r_f3 = f3_radius(params, cfg)
 
-    # φ_R of every risk set: the compiled levels of the pedestrians within r2 (risk_block's numbers, bit for bit).
-    def risk_onehot(obs: Observation) -> np.ndarray:
-        return levels_one_hot(observation_risk_levels(obs, cfg))
-
     def risk(obs: Observation) -> np.ndarray:
-        return np.concatenate([goal_block(obs), risk_onehot(obs)], axis=1)
+        return np.concatenate([goal_block(obs), risk_block(obs, cfg)], axis=1)
 
     def risk_ext(obs: Observation) -> np.ndarray:
         pairs = Pairs.of(obs, r_ext)
-        return np.concatenate([goal_block(obs), risk_onehot(obs), speed_block(obs, params.v_max),
+        return np.concatenate([goal_block(obs), risk_block(obs, cfg), speed_block(obs, params.v_max),
                                intimate_block(pairs, cfg.intimate)], axis=1)
 
     contact = params.agent_radius + params.ped_radius
     r_ttc = max(cfg.r2, TTC_RADIUS)
 
     def risk_ttc(obs: Observation) -> np.ndarray:
-        return np.concatenate([goal_block(obs), risk_onehot(obs), ttc_block(Pairs.of(obs, r_ttc), contact)], axis=1)
+        return np.concatenate([goal_block(obs), risk_block(obs, cfg), ttc_block(Pairs.of(obs, r_ttc), contact)], axis=1)
 
     def sam_gc(obs: Observation) -> np.ndarray:
         return np.concatenate([sam_block(Pairs.of(obs, r2), cfg), goal_block(obs)], axis=1)
@@ -391,11 +360,6 @@ def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | No
     if sl is None:
         return observation_risk_levels(obs, cfg)
     return features[:, sl].reshape(-1, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=2).astype(np.int8)
-
-
-def _subset(p: Pairs, keep: np.ndarray) -> Pairs:
-    return Pairs(B=p.B, b=p.b[keep], lx=p.lx[keep], ly=p.ly[keep], dist=p.dist[keep], theta=p.theta[keep],
-                 vx=p.vx[keep], vy=p.vy[keep], speed=p.speed)
 
 
 def with_terminal_bits(phi: np.ndarray, obs: Observation, keep_features: bool = False) -> np.ndarray:

@@ -1,9 +1,9 @@
 """The compiled kernels (socialnav.env.kernels) give the bits of the numpy code they replaced, on real scenes.
 
 Each kernel is compared with a numpy reference: the array form of the decision step (``_advance_arrays``,
-which the step keeps for event rules that are not compiled), the risk levels of ``Pairs.of`` + ``risk_bins``,
-the neighbour gather + ``make_observation``, and the held motion of one-frame steps (below, as it was written
-in numpy before it was compiled).
+which the step keeps for event rules that are not compiled), the neighbour gather + ``make_observation``, and
+(below, as they were written in numpy before they were compiled) the risk levels of ``Pairs.of`` and the held
+motion of one-frame steps.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import pytest
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.env import kernels, replay
 from socialnav.env.replay import EnvParams, make_observation, neighbours, reset, wrap_angle
-from socialnav.features.core import Pairs, observation_risk_levels, risk_bin_levels
+from socialnav.features.core import Pairs, binned_count, observation_risk_levels, sector
 from socialnav.features.events import RiskEvents
 
 
@@ -62,7 +62,25 @@ def test_the_compiled_step_is_the_array_step(students003, decide_on, toc):
     assert ended > 50 and s.contacts.sum() > 0
 
 
-def test_compiled_risk_levels_are_risk_bins(students003):
+def _numpy_risk_levels(pairs: Pairs, cfg: FeaturesConfig) -> np.ndarray:
+    """The risk levels as numpy computed them (``socialnav.features.core.risk_bins`` before it was compiled)."""
+    outer = pairs.dist > cfg.r1
+    bins = sector(pairs.theta, 8) + 8 * outer
+    vn = np.sqrt(pairs.vx * pairs.vx + pairs.vy * pairs.vy)
+    moving = vn > cfg.speed_eps
+    inv = np.where(moving, 1.0 / np.where(moving, vn, 1.0), 0.0).astype(np.float32)
+    agent_moving = (pairs.speed > cfg.speed_eps).astype(np.float32)[pairs.b]
+    ox, oy = pairs.vx * inv - agent_moving, pairs.vy * inv
+    px, py = -pairs.lx, -pairs.ly
+    dot = px * ox + py * oy
+    cross = np.abs(px * oy - py * ox)
+    o_zero = (ox * ox + oy * oy) < cfg.speed_eps ** 2
+    high = binned_count(pairs, bins, ~o_zero & (dot > 0) & (cross * pairs.dist < cfg.tau * dot), 16) > 0
+    not_low = binned_count(pairs, bins, ~(~o_zero & (dot < 0)), 16) > 0
+    return (2 - not_low.astype(np.int8) - high.astype(np.int8)).astype(np.int8)
+
+
+def test_compiled_risk_levels_are_the_numpy_ones(students003):
     cfg = FeaturesConfig()
     rng = np.random.default_rng(1)
     cols = np.arange(students003.n_peds)
@@ -72,7 +90,7 @@ def test_compiled_risk_levels_are_risk_bins(students003):
         pos += rng.normal(0, 0.3, pos.shape)
         heading, speed = rng.uniform(-np.pi, np.pi, cols.size), rng.choice([0.0, 0.005, 0.8, 1.4], cols.size)
         obs = make_observation(pos, heading, heading, speed, pos, ped_pos, ped_vel, mask)
-        want = risk_bin_levels(Pairs.of(obs, cfg.r2), cfg)
+        want = _numpy_risk_levels(Pairs.of(obs, cfg.r2), cfg)
         got = observation_risk_levels(obs, cfg)
         assert got.dtype == np.int8 and np.array_equal(got, want)
         assert (got == 0).any() and (got == 1).any()      # high and medium bins both met
