@@ -61,7 +61,7 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
     known = list(dict.fromkeys(list(params.train.methods) + list(params.eval.baselines)))
     datasets = dict(params.eval.datasets)
     methods = discover_methods(eval_dir, known)
-    results = load_eval(eval_dir, methods, list(datasets))
+    results = load_eval(eval_dir, methods, list(datasets), params.eval.confidence)
     learned = [m for m in methods if is_learned(m)]
     scene_names = list(dict.fromkeys(list(params.train.scenes) + [s for v in datasets.values() for s in v]))
     return ReportInputs(
@@ -70,7 +70,8 @@ def collect_inputs(params: Params, eval_dir: Path, models: Path, recordings: Pat
         segments=list(params.eval.drift_segments),
         results=results,
         crowd=params.eval.crowd,
-        compared=load_crowds(eval_dir, methods, list(datasets), list(params.eval.compare_crowds)),
+        compared=load_crowds(eval_dir, methods, list(datasets), list(params.eval.compare_crowds),
+                             params.eval.confidence),
         training=load_training(models, learned, list(params.train.seeds)),
         recordings=load_recordings(recordings, methods, list(datasets)),
         scenes=load_scenes(scenes, scene_names),

@@ -1,15 +1,17 @@
 """The leave-one-out benchmark's tables (``reports/benchmark.md``): methods × folds, the mean, paired tests, floors.
 
 Inputs are the episodes of every (fold, method) evaluation (``data/benchmark_eval/<fold>/<method>/``). Per
-fold a learned method's cell is the mean over its seeds and episodes with the hierarchical interval across
-seeds and episodes (:func:`socialnav.eval.stats.summarize`), a baseline's the mean of its one deterministic
-run; the mean column is the mean of the fold means (the literature's AVG: every fold weighs the same,
-whatever its number of pedestrians), with each seed's own mean of fold means for a learned method.
+fold a learned method's cell is the mean of its seeds' means with the seed-level intervals
+(:func:`socialnav.eval.stats.seed_interval`: the t confidence interval and the prediction interval of a rerun's
+mean), a baseline's the mean of its one deterministic run; the mean column is the mean of the fold means (the
+literature's AVG: every fold weighs the same, whatever its number of pedestrians), with the same two intervals
+over each seed's own mean of fold means for a learned method.
 
 Paired comparisons pool the five folds' episodes (a scene is the test scene of one fold only, so
-(seed, scene, ped_id) names one episode): the reference method (``benchmark.reference``) against every other
-method, McNemar on the rates and Wilcoxon on the continuous metrics (:mod:`socialnav.eval.paired`), with one
-Holm correction over every comparison of the table.
+(seed, scene, ped_id) names one episode): each reference method (``benchmark.reference`` and the learned
+methods of :data:`SECOND_REFERENCES` that ran) against every other method, McNemar on the rates and Wilcoxon on
+the continuous metrics, with the seed as the unit (:func:`socialnav.eval.paired.seed_unit_test`: each seed's
+pairs tested apart, p the largest of the seeds'), and one Holm correction over every comparison of the table.
 
 The collision floor: the ground truth baseline replays each pedestrian as recorded, so the fraction of its
 episodes that touch another disc is the collision rate the data itself imposes on a scene.
@@ -23,9 +25,19 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from socialnav.eval.paired import holm, mcnemar, pair_episodes, wilcoxon
+from socialnav.eval.paired import holm
 from socialnav.eval.stats import summarize
 from socialnav.methods import is_learned
+from socialnav.report.seeds import (
+    SEPARATED,
+    SeedInterval,
+    metric_bounds,
+    order_verdict,
+    pair_by_seed,
+    seed_interval,
+    seed_unit_test,
+)
+from socialnav.report.summary import ORDER_PAIRS, ORDER_REFERENCES, ORDER_RESAMPLES
 from socialnav.report.tables import Metric, fmt, markdown_table
 
 TABLE_METRICS = (
@@ -42,44 +54,71 @@ RATES = ("success", "collided", "collided_by_agent")            # McNemar
 CONTINUOUS = ("orientation_change_deg", "spl", "path_length_ratio", "jerk_mean")   # Wilcoxon
 SUMMARY_METRICS = ("success", "collided", "orientation_change_deg")   # README's mean row per method
 FLOOR_METHOD = "ground_truth"
+# Learned methods that are also compared with every other method when they ran, after benchmark.reference:
+# the project's best against the baselines, beside the paper's method.
+SECOND_REFERENCES = ("irl_risk_ttc_nc",)
 BEGIN = "<!-- benchmark:begin -->"
 END = "<!-- benchmark:end -->"
 
 
 @dataclass(frozen=True)
 class Cell:
-    """One method on one fold (or the mean over folds): ``mean``, the interval across seeds and episodes
-    (``lo``, ``hi``; None for a baseline or the mean column) and each seed's value."""
+    """One method on one fold (or the mean over folds): ``mean``, the seed-level confidence interval (``lo``,
+    ``hi``) and prediction interval (``pred_lo``, ``pred_hi``; all None for a baseline or a single seed) and each
+    seed's value."""
 
     mean: float
     lo: float | None = None
     hi: float | None = None
     per_seed: dict[int, float] = field(default_factory=dict)
+    pred_lo: float | None = None
+    pred_hi: float | None = None
 
-    def text(self, digits: int) -> str:
+    @classmethod
+    def of_seeds(cls, per_seed: dict[int, float], key: str, confidence: float) -> Cell:
+        """A learned method's cell from its seeds' values of metric ``key``: their mean and seed intervals."""
+        iv = seed_interval(per_seed.values(), confidence, metric_bounds(key))
+        return cls(iv.mean, _finite(iv.lo), _finite(iv.hi), dict(per_seed), _finite(iv.pred_lo), _finite(iv.pred_hi))
+
+    @property
+    def interval(self) -> SeedInterval | None:
+        """The seed intervals as a :class:`SeedInterval` (None without them)."""
+        if None in (self.lo, self.hi, self.pred_lo, self.pred_hi):
+            return None
+        n = sum(math.isfinite(v) for v in self.per_seed.values())
+        return SeedInterval(self.mean, self.lo, self.hi, self.pred_lo, self.pred_hi, n, n)
+
+    def text(self, digits: int, prediction: bool = True) -> str:
         out = fmt(self.mean, digits)
         if self.lo is not None and self.hi is not None:
             out += f" [{fmt(self.lo, digits)}, {fmt(self.hi, digits)}]"
+        if prediction and self.pred_lo is not None and self.pred_hi is not None:
+            out += f" ⟨{fmt(self.pred_lo, digits)}, {fmt(self.pred_hi, digits)}⟩"
         return out
 
     def to_json(self) -> dict:
-        return {"mean": _finite(self.mean), "lo": self.lo, "hi": self.hi,
-                "per_seed": {str(s): _finite(v) for s, v in sorted(self.per_seed.items())}}
+        return {"mean": _finite(self.mean), "lo": self.lo, "hi": self.hi, "pred_lo": self.pred_lo,
+                "pred_hi": self.pred_hi, "per_seed": {str(s): _finite(v) for s, v in sorted(self.per_seed.items())}}
 
 
 @dataclass(frozen=True)
 class Comparison:
-    """The reference against ``method`` on ``metric`` over the pooled folds: ``n`` pairs, the effect (the
-    reference's rate minus the method's, or the median paired difference), the raw and Holm-adjusted p."""
+    """``reference`` against ``method`` on ``metric`` over the pooled folds, the seed as the unit: ``seeds``
+    tested, ``n`` pairs in all, the mean and median paired difference (the reference's value minus the
+    method's; for a rate the mean is the difference of the rates), the discordant pairs for a rate, p (the
+    largest of the seeds' p-values) and its Holm adjustment."""
 
     method: str
     metric: str
     test: str
     n: int
-    effect: float
+    effect: float            # the mean paired difference
     detail: str
     p: float
     p_holm: float = math.nan
+    reference: str = ""
+    median: float = math.nan
+    seeds: int = 0
 
 
 @dataclass(frozen=True)
@@ -97,7 +136,7 @@ class Benchmark:
     n_episodes: dict[str, int]                       # fold -> evaluated pedestrians
 
 
-def _finite(x: float) -> float | None:
+def _finite(x: float | None) -> float | None:
     return float(x) if x is not None and math.isfinite(x) else None
 
 
@@ -109,37 +148,36 @@ def fold_cells(episodes: pd.DataFrame, learned: bool, n_resamples: int, confiden
     for key, st in stats.items():
         mean = math.nan if st["mean"] is None else float(st["mean"])
         per_seed = {int(s): (math.nan if v is None else float(v)) for s, v in st["per_seed"].items()}
-        if learned:
-            out[key] = Cell(mean, st["seed_lo"], st["seed_hi"], per_seed)
+        if learned and sum(math.isfinite(v) for v in per_seed.values()) > 1:
+            out[key] = Cell.of_seeds(per_seed, key, confidence)
         else:
             out[key] = Cell(mean, per_seed=per_seed)
     return out
 
 
-def mean_cell(cells: list[Cell]) -> Cell:
-    """The mean over folds: the mean of the fold means, and per seed the mean of that seed's fold means
-    (seeds every fold has)."""
+def mean_cell(cells: list[Cell], key: str = "", confidence: float = 0.95) -> Cell:
+    """The mean over folds: the mean of the fold means and, with 2 or more seeds that every fold has, per seed the
+    mean of that seed's fold means, with the seed intervals of ``key`` over those."""
     mean = float(np.mean([c.mean for c in cells])) if cells else math.nan
     seeds = set.intersection(*(set(c.per_seed) for c in cells)) if cells else set()
     per_seed = {s: float(np.mean([c.per_seed[s] for c in cells])) for s in sorted(seeds)}
-    return Cell(mean, per_seed=per_seed if len(per_seed) > 1 else {})
+    if sum(math.isfinite(v) for v in per_seed.values()) > 1:
+        seeded = Cell.of_seeds(per_seed, key, confidence)
+        return Cell(mean, seeded.lo, seeded.hi, per_seed, seeded.pred_lo, seeded.pred_hi)
+    return Cell(mean)
 
 
-def compare(reference: pd.DataFrame, other: pd.DataFrame, method: str) -> list[Comparison]:
-    """The reference's pooled episodes against ``method``'s, one comparison per metric both have."""
+def compare(reference: pd.DataFrame, other: pd.DataFrame, method: str, reference_name: str = "") -> list[Comparison]:
+    """The reference's pooled episodes against ``method``'s, one comparison per metric both have, each seed's pairs
+    tested apart (:func:`~socialnav.eval.paired.seed_unit_test`)."""
     out = []
     for key in RATES + CONTINUOUS:
         if key not in reference.columns or key not in other.columns:
             continue
-        a, b = pair_episodes(reference, other, key)
-        if key in RATES:
-            t = mcnemar(a.astype(bool), b.astype(bool))
-            effect = (t.a_only - t.b_only) / t.n if t.n else math.nan
-            out.append(Comparison(method, key, "McNemar", t.n, effect,
-                                  f"{t.a_only} / {t.b_only}", t.p))
-        else:
-            w = wilcoxon(a.astype(np.float64), b.astype(np.float64))
-            out.append(Comparison(method, key, "Wilcoxon", w.n, w.median_diff, "", w.p))
+        t = seed_unit_test(pair_by_seed(reference, other, key), rate=key in RATES)
+        detail = f"{t.a_only} / {t.b_only}" if key in RATES else ""
+        out.append(Comparison(method, key, t.test, t.n, t.mean_diff, detail, t.p, reference=reference_name,
+                              median=t.median_diff, seeds=t.seeds))
     return out
 
 
@@ -155,14 +193,18 @@ def build(episodes: dict[tuple[str, str], pd.DataFrame], folds: list[str], metho
         for metric in TABLE_METRICS:
             if all(metric.key in per_fold[f] for f in folds):
                 row = {f: per_fold[f][metric.key] for f in folds}
-                row["mean"] = mean_cell([row[f] for f in folds])
+                row["mean"] = mean_cell([row[f] for f in folds], metric.key, confidence)
                 cells[metric.key][method] = row
     comparisons: list[Comparison] = []
-    if reference in methods:
+    references = [r for r in dict.fromkeys((reference, *SECOND_REFERENCES)) if r in methods]
+    if references:
         pooled = {m: pd.concat([episodes[(f, m)] for f in folds], ignore_index=True) for m in methods}
-        for method in methods:
-            if method != reference:
-                comparisons += compare(pooled[reference], pooled[method], method)
+        done: set[frozenset] = set()
+        for ref in references:
+            for method in methods:
+                if method != ref and frozenset((ref, method)) not in done:
+                    done.add(frozenset((ref, method)))
+                    comparisons += compare(pooled[ref], pooled[method], method, ref)
         adjusted = holm([c.p for c in comparisons])
         comparisons = [Comparison(**{**c.__dict__, "p_holm": float(p)}) for c, p in zip(comparisons, adjusted)]
     floor_rows = []
@@ -190,7 +232,7 @@ def metric_table(b: Benchmark, metric: Metric) -> str:
     rows = []
     for method, row in b.cells[metric.key].items():
         mean = row["mean"]
-        text = fmt(mean.mean, metric.digits)
+        text = mean.text(metric.digits)
         if mean.per_seed:
             text += " (" + " / ".join(fmt(v, metric.digits) for _, v in sorted(mean.per_seed.items())) + ")"
         rows.append([f"`{method}`"] + [row[f].text(metric.digits) for f in b.folds] + [text])
@@ -211,10 +253,11 @@ def seed_table(b: Benchmark, key: str = "success") -> str:
 
 
 def comparison_table(b: Benchmark) -> str:
-    header = ["method", "metric", "test", "pairs", f"`{b.reference}` − method", "discordant (ref only / method only)",
-              "p", "p (Holm)"]
-    rows = [[f"`{c.method}`", c.metric, c.test, str(c.n), fmt(c.effect, 3, signed=True), c.detail or "—", _p(c.p),
-             _p(c.p_holm)] for c in b.comparisons]
+    header = ["reference", "method", "metric", "test", "seeds", "pairs", "mean (reference − method)", "median",
+              "discordant (ref only / method only)", "p (every seed)", "p (Holm)"]
+    rows = [[f"`{c.reference or b.reference}`", f"`{c.method}`", c.metric, c.test, str(c.seeds), str(c.n),
+             fmt(c.effect, 3, signed=True), fmt(c.median, 3, signed=True), c.detail or "—", _p(c.p), _p(c.p_holm)]
+            for c in b.comparisons]
     return markdown_table(header, rows)
 
 
@@ -232,9 +275,12 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
         f"Generated by `socialnav benchmark-report` (params {params_hash}, commit {git_commit or 'unknown'}). "
         f"Folds {', '.join(b.folds)}: each trains on the other scenes and tests on its own "
         f"({', '.join(f'{f} {n} pedestrians' for f, n in b.n_episodes.items())}); docs/benchmark.md has the split "
-        "and the protocol. Learned methods: mean over seeds "
-        f"{', '.join(map(str, b.seeds))} [{conf} interval across seeds and episodes]; the mean column is the mean "
-        "of the fold means (each seed's own in brackets); baselines are deterministic.",
+        f"and the protocol. Learned methods, seeds {', '.join(map(str, b.seeds))}, with the seed as the unit: the "
+        f"mean of the seeds' means, its {conf} confidence interval (t over the seeds) as `[lo, hi]` and the {conf} "
+        f"prediction interval as `⟨lo, hi⟩`, where the mean of {len(b.seeds)} new seeds (or of these seeds on "
+        "another processor) should fall; both clipped to a metric's range. The mean column is the mean of the fold "
+        "means, its intervals over each seed's own mean of fold means (in parentheses); baselines are "
+        "deterministic.",
     ]
     for metric in TABLE_METRICS:
         if b.cells[metric.key]:
@@ -242,12 +288,15 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
     if any(is_learned(m) for m in b.cells["success"]):
         parts += ["", "## Success per seed", "", seed_table(b)]
     if b.comparisons:
-        parts += ["", f"## `{b.reference}` against every other method, episode by episode", "",
-                  "The five folds' episodes pooled, each pair the same pedestrian (and seed: a deterministic "
-                  "baseline's one episode is paired with every seed of a learned method). Rates: exact McNemar "
-                  "test on the discordant pairs; continuous metrics: Wilcoxon signed-rank test, the effect the "
-                  "median paired difference. p (Holm): Holm–Bonferroni over every row of this table.", "",
-                  comparison_table(b)]
+        refs = sorted({c.reference or b.reference for c in b.comparisons}, key=lambda r: r != b.reference)
+        parts += ["", f"## {' and '.join(f'`{r}`' for r in refs)} against every other method, episode by episode", "",
+                  "The five folds' episodes pooled, each pair the same pedestrian and seed (a deterministic "
+                  "baseline's one episode is paired with every seed of a learned method). The seed is the unit: "
+                  "each seed's pairs are tested on their own (rates: exact McNemar test on the discordant pairs; "
+                  "continuous metrics: Wilcoxon signed-rank test) and p (every seed) is the largest of the seeds' "
+                  "p-values, small only when the difference shows in every seed (an intersection–union test). "
+                  "mean and median: of the paired differences, over every pair. p (Holm): Holm–Bonferroni over "
+                  "every row of this table.", "", comparison_table(b)]
     if len(b.floor):
         parts += ["", "## Collision floor", "",
                   "The ground truth replays each pedestrian as recorded: the fraction of its episodes that touch "
@@ -269,15 +318,50 @@ def summary(b: Benchmark, *, params_hash: str) -> str:
             if cell is None:
                 row.append("—")
                 continue
-            text = fmt(cell.mean, digits[key])
+            text = cell.text(digits[key])
             if key == "success" and cell.per_seed:
                 text += " (" + " / ".join(fmt(v) for _, v in sorted(cell.per_seed.items())) + ")"
             row.append(text)
         rows.append(row)
+    ordered = mean_orders(b)
     note = (f"Generated by `socialnav benchmark-report` (params {params_hash}): the mean over the folds "
-            f"{', '.join(b.folds)} (each seed's success in brackets); per fold, intervals and paired tests: "
-            "reports/benchmark.md.")
-    return markdown_table(header, rows) + "\n\n" + note + "\n"
+            f"{', '.join(b.folds)}; learned methods with the {round(100 * b.confidence)}% confidence interval of "
+            "that mean over their seeds `[lo, hi]`, the prediction interval of a rerun's mean with as many new seeds "
+            "`⟨lo, hi⟩`, and each seed's success in parentheses; per fold and the paired tests: reports/benchmark.md.")
+    text = markdown_table(header, rows) + "\n\n" + note + "\n"
+    if ordered:
+        text += (f"\nWhich orders of mean success hold (stated where they hold in at least {SEPARATED:.0%} of "
+                 "resamples of the seeds; the share in parentheses):\n\n" + "\n".join(ordered) + "\n")
+    return text
+
+
+def mean_orders(b: Benchmark, key: str = "success") -> list[str]:
+    """The learned methods' mean over folds against each of :data:`~socialnav.report.summary.ORDER_REFERENCES`
+    and the :data:`~socialnav.report.summary.ORDER_PAIRS`, by resampling each seed's mean of fold means."""
+    row = b.cells.get(key, {})
+
+    def values(method: str) -> list[float]:
+        cell = row.get(method, {}).get("mean")
+        if cell is None:
+            return []
+        return [v for v in cell.per_seed.values() if math.isfinite(v)] or [cell.mean]
+
+    learned = [m for m in b.methods if is_learned(m) and values(m)]
+    refs = [m for w in ORDER_REFERENCES for m in b.methods
+            if (m == w or (w.endswith("*") and m.startswith(w[:-1]) and m[len(w) - 1:].isdigit())) and values(m)]
+    out = []
+    for ref in refs:
+        groups: dict[str, list[str]] = {"above": [], "below": [], "not separated": []}
+        for m in learned:
+            verdict, share = order_verdict(values(m), values(ref), ORDER_RESAMPLES)
+            groups[verdict].append(f"`{m}` ({share:.2f})")
+        out.append(f"- against `{ref}` ({fmt(values(ref)[0], 3)}): "
+                   + "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items() if v))
+    for a, c in ORDER_PAIRS:
+        if values(a) and values(c):
+            verdict, share = order_verdict(values(a), values(c), ORDER_RESAMPLES)
+            out.append(f"- `{a}` {verdict} `{c}` ({share:.2f})")
+    return out
 
 
 def to_json(b: Benchmark) -> dict:
@@ -286,7 +370,8 @@ def to_json(b: Benchmark) -> dict:
         "n_episodes": b.n_episodes,
         "metrics": {metric: {method: {k: c.to_json() for k, c in row.items()} for method, row in by_method.items()}
                     for metric, by_method in b.cells.items() if by_method},
-        "paired": [{"method": c.method, "metric": c.metric, "test": c.test, "n": c.n, "effect": _finite(c.effect),
+        "paired": [{"reference": c.reference or b.reference, "method": c.method, "metric": c.metric, "test": c.test,
+                    "seeds": c.seeds, "n": c.n, "mean_diff": _finite(c.effect), "median_diff": _finite(c.median),
                     "p": _finite(c.p), "p_holm": _finite(c.p_holm)} for c in b.comparisons],
         "floor": [{"fold": r.fold, "scene": r.scene, "episodes": int(r.episodes), "touching": float(r.touching)}
                   for r in b.floor.itertuples()],

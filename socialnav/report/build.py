@@ -163,10 +163,12 @@ def training_table(training: Training) -> pd.DataFrame:
 def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
     conf = f"{round(100 * inp.confidence)}%"
     out = ["## Results", "",
-           f"Mean and {conf} confidence interval as `mean [lo, hi]`. For a learned method evaluated with several "
-           "seeds the interval is the hierarchical bootstrap over seeds and their episodes (column CI: `seeds × "
-           "episodes, k seeds`), so a rate's interval stays inside [0, 1]; otherwise it is the bootstrap interval "
-           "across episodes (`bootstrap`). One deterministic episode per pedestrian, "
+           f"Mean and {conf} confidence interval as `mean [lo, hi]`. A learned method evaluated with several seeds "
+           "has the seed as its unit (column CI: `t over k seeds`): the mean of its seeds' means, the t interval of "
+           f"that mean over the seeds and, as `⟨lo, hi⟩`, the {conf} prediction interval, where the mean of k new "
+           "seeds (or of these seeds trained on another processor) should fall; both clipped to a metric's range "
+           "([0, 1] for a rate). A deterministic baseline's interval is the bootstrap across its episodes "
+           "(`bootstrap`). One deterministic episode per pedestrian, "
            "collisions counted but not terminating (docs/method.md §6). `ground_truth` replays the demonstrations "
            "and is the reference row. Methods without results read *not run*."]
     drift_cols = drift_metrics(inp.segments)

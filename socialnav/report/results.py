@@ -26,6 +26,7 @@ from socialnav.artifacts import (
 )
 from socialnav.errors import InputError
 from socialnav.methods import is_learned
+from socialnav.report.seeds import metric_bounds, seed_interval
 
 SEED_INTERVAL = "seeds"
 BOOTSTRAP_INTERVAL = "bootstrap"
@@ -42,14 +43,18 @@ def _number(x: object) -> float:
 class Stat:
     """One metric of one method on one dataset: mean and a confidence interval ``[lo, hi]``.
 
-    ``interval`` says where the interval comes from: ``"seeds"`` (hierarchical bootstrap over seeds and episodes) or
-    ``"bootstrap"`` (bootstrap across episodes); lo/hi are NaN when the input had none.
+    ``interval`` says where the interval comes from: ``"seeds"`` (a learned method's t interval over its seeds'
+    means, :func:`~socialnav.eval.stats.seed_interval`; then ``pred_lo``, ``pred_hi`` are the prediction interval
+    of the mean of as many new seeds) or ``"bootstrap"`` (bootstrap across episodes: a deterministic run, no
+    prediction interval); NaN bounds when the input had none.
     """
 
     mean: float
     lo: float
     hi: float
     interval: str
+    pred_lo: float = math.nan
+    pred_hi: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -62,25 +67,30 @@ class EvalResult:
     seeds: tuple[int, ...]
     metrics: dict[str, dict]
     path: Path
+    confidence: float = 0.95     # eval.confidence: the level of the seed intervals
 
     @property
     def learned(self) -> bool:
         return is_learned(self.method)
 
     def uses_seed_interval(self, name: str) -> bool:
-        """Learned methods with several seeds show the interval across seeds and episodes (docs/method.md §6)."""
-        m = self.metrics.get(name, {})
-        n_seeds = m.get("n_seeds") or len(self.seeds)
-        return (self.learned and n_seeds > 1 and math.isfinite(_number(m.get("seed_lo")))
-                and math.isfinite(_number(m.get("seed_hi"))))
+        """Learned methods with 2 or more seeds that measured the metric show intervals over the seeds
+        (docs/method.md §6)."""
+        return self.learned and sum(math.isfinite(v) for v in self.per_seed(name).values()) > 1
 
     def stat(self, name: str) -> Stat | None:
-        """The metric ``name`` with the interval the report shows for it, or None if not measured."""
+        """The metric ``name`` with the interval the report shows for it, or None if not measured.
+
+        A learned method with several seeds: the mean of its seeds' means, with the seed-level confidence and
+        prediction intervals at :attr:`confidence`; otherwise the pooled mean and the episode bootstrap of
+        ``metrics.json``.
+        """
         m = self.metrics.get(name)
         if m is None or not math.isfinite(_number(m.get("mean"))):
             return None
         if self.uses_seed_interval(name):
-            return Stat(_number(m["mean"]), _number(m["seed_lo"]), _number(m["seed_hi"]), SEED_INTERVAL)
+            iv = seed_interval(self.per_seed(name).values(), self.confidence, metric_bounds(name))
+            return Stat(iv.mean, iv.lo, iv.hi, SEED_INTERVAL, iv.pred_lo, iv.pred_hi)
         return Stat(_number(m["mean"]), _number(m.get("boot_lo")), _number(m.get("boot_hi")), BOOTSTRAP_INTERVAL)
 
     def mean(self, name: str) -> float | None:
@@ -93,9 +103,9 @@ class EvalResult:
         return {int(k): _number(v) for k, v in values.items() if str(k).lstrip("-").isdigit()}
 
 
-def eval_result(metrics: EvalMetrics, path: Path) -> EvalResult:
+def eval_result(metrics: EvalMetrics, path: Path, confidence: float = 0.95) -> EvalResult:
     return EvalResult(method=metrics.method, dataset=metrics.dataset, n_episodes=metrics.n_episodes,
-                      seeds=metrics.seeds, metrics=metrics.metrics, path=path)
+                      seeds=metrics.seeds, metrics=metrics.metrics, path=path, confidence=confidence)
 
 
 def _require_eval_dir(eval_dir: Path) -> None:
@@ -111,20 +121,22 @@ def discover_methods(eval_dir: Path, known: list[str]) -> list[str]:
     return list(known) + [m for m in found if m not in known]
 
 
-def load_eval(eval_dir: Path, methods: list[str], datasets: list[str]) -> dict[tuple[str, str], EvalResult]:
-    """Every ``(method, dataset)`` that has a metrics.json; a missing ``eval_dir`` is an InputError."""
+def load_eval(eval_dir: Path, methods: list[str], datasets: list[str],
+              confidence: float = 0.95) -> dict[tuple[str, str], EvalResult]:
+    """Every ``(method, dataset)`` that has a metrics.json (seed intervals at ``confidence``); a missing
+    ``eval_dir`` is an InputError."""
     _require_eval_dir(eval_dir)
     out = {}
     for method in methods:
         for dataset in datasets:
             folder = eval_folder(eval_dir, method, dataset)
             if folder.metrics_path.is_file():
-                out[method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path)
+                out[method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path, confidence)
     return out
 
 
-def load_crowds(eval_dir: Path, methods: list[str], datasets: list[str],
-                crowds: list[str]) -> dict[tuple[str, str, str], EvalResult]:
+def load_crowds(eval_dir: Path, methods: list[str], datasets: list[str], crowds: list[str],
+                confidence: float = 0.95) -> dict[tuple[str, str, str], EvalResult]:
     """Every ``(crowd, method, dataset)`` comparison (``eval.compare_crowds``) that has a metrics.json."""
     out = {}
     for crowd in crowds:
@@ -132,7 +144,8 @@ def load_crowds(eval_dir: Path, methods: list[str], datasets: list[str],
             for dataset in datasets:
                 folder = crowd_folder(eval_dir, method, dataset, crowd)
                 if folder.metrics_path.is_file():
-                    out[crowd, method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path)
+                    out[crowd, method, dataset] = eval_result(folder.read_metrics(), folder.metrics_path,
+                                                               confidence)
     return out
 
 

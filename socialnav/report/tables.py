@@ -73,12 +73,16 @@ def fmt(x: float | None, digits: int = 3, signed: bool = False) -> str:
 
 
 def fmt_stat(s: Stat | None, digits: int = 3) -> str:
-    """``mean [lo, hi]``; the mean alone when the input had no interval."""
+    """``mean [lo, hi]``, then ``⟨lo, hi⟩`` where the interval is over seeds (the prediction interval of a rerun's
+    mean); the mean alone when the input had no interval."""
     if s is None:
         return "—"
     if not (math.isfinite(s.lo) and math.isfinite(s.hi)):
         return fmt(s.mean, digits)
-    return f"{fmt(s.mean, digits)} [{fmt(s.lo, digits)}, {fmt(s.hi, digits)}]"
+    text = f"{fmt(s.mean, digits)} [{fmt(s.lo, digits)}, {fmt(s.hi, digits)}]"
+    if math.isfinite(s.pred_lo) and math.isfinite(s.pred_hi):
+        text += f" ⟨{fmt(s.pred_lo, digits)}, {fmt(s.pred_hi, digits)}⟩"
+    return text
 
 
 def markdown_table(header: list[str], rows: list[list[str]]) -> str:
@@ -95,7 +99,7 @@ def markdown_table(header: list[str], rows: list[list[str]]) -> str:
 def interval_kind(result: EvalResult, metrics: tuple[Metric, ...]) -> str:
     """Which interval the row shows: across seeds if any of its metrics uses one, else bootstrap."""
     if any(result.uses_seed_interval(m.key) for m in metrics):
-        return f"seeds × episodes, {len(result.seeds)} seeds"
+        return f"t over {len(result.seeds)} seeds"
     return "bootstrap"
 
 

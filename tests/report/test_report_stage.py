@@ -18,9 +18,15 @@ from socialnav.errors import InputError
 from socialnav.io import check_json_digest, with_json_digest
 from socialnav.report import figures
 from socialnav.report.markdown import SECTIONS
+from socialnav.report.seeds import metric_bounds, seed_interval
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-CELL = re.compile(r"^(-?\d+\.\d+)(?: \[(-?\d+\.\d+), (-?\d+\.\d+)\])?$")
+CELL = re.compile(r"^(-?\d+\.\d+)(?: \[(-?\d+\.\d+), (-?\d+\.\d+)\])?(?: ⟨(-?\d+\.\d+), (-?\d+\.\d+)⟩)?$")
+
+
+def seed_stat(m: dict, key: str):
+    """What a learned row prints for the metrics.json entry ``m``: the t intervals over its seeds' means."""
+    return seed_interval([float(v) for v in m["per_seed"].values()], 0.95, metric_bounds(key))
 
 
 def tables_under(md: str, heading: str) -> list[list[dict[str, str]]]:
@@ -107,8 +113,9 @@ def test_numbers_equal_the_eval_metrics(report):
         rows = dataset_rows(md.split("## The paper's claims")[0], dataset)
         for method in LEARNED + BASELINES:
             src = json.loads((report.eval / method / dataset / "metrics.json").read_text())
-            for name, m in src["metrics"].items():
-                assert summary[dataset][method][name] == m["mean"], (dataset, method, name)
+            for name, m in src["metrics"].items():      # a learned row's mean is its seeds' mean
+                expected = seed_stat(m, name).mean if method in LEARNED and m.get("per_seed") else m["mean"]
+                assert summary[dataset][method][name] == expected, (dataset, method, name)
             assert summary[dataset][method]["n_episodes"] == src["n_episodes"]
             learned = method in LEARNED
             for header, key in (("Goal-reaching rate", "success"), ("Collision rate", "collided"),
@@ -123,15 +130,23 @@ def test_numbers_equal_the_eval_metrics(report):
                 cell = CELL.match(rows[method][header])
                 assert cell, rows[method][header]
                 m = src["metrics"][key]
-                lo, hi = (m["seed_lo"], m["seed_hi"]) if learned else (m["boot_lo"], m["boot_hi"])
-                parsed = tuple(float(g) for g in cell.groups())
-                assert parsed == pytest.approx((m["mean"], lo, hi), abs=5.001e-4)   # printed to 3 decimals
-                assert rows[method][header] == f"{m['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
-            assert rows[method]["CI"] == ("seeds × episodes, 2 seeds" if learned else "bootstrap")
+                parsed = tuple(float(g) for g in cell.groups() if g is not None)
+                if learned:        # the mean of the seeds' means, its t interval and the prediction interval
+                    iv = seed_stat(m, key)
+                    expected = (iv.mean, iv.lo, iv.hi, iv.pred_lo, iv.pred_hi)
+                    text = f"{iv.mean:.3f} [{iv.lo:.3f}, {iv.hi:.3f}] ⟨{iv.pred_lo:.3f}, {iv.pred_hi:.3f}⟩"
+                    assert iv.pred_lo <= iv.lo <= iv.mean <= iv.hi <= iv.pred_hi
+                else:
+                    expected = (m["mean"], m["boot_lo"], m["boot_hi"])
+                    text = f"{m['mean']:.3f} [{m['boot_lo']:.3f}, {m['boot_hi']:.3f}]"
+                assert parsed == pytest.approx(expected, abs=5.001e-4)   # printed to 3 decimals
+                assert rows[method][header] == text
+            assert rows[method]["CI"] == ("t over 2 seeds" if learned else "bootstrap")
     drift = pd.read_csv(report.out / "plots" / "drift.csv")
     row = drift[(drift.method == "irl_risk") & (drift.dataset == "zara") & (drift.segment_frames == 50)].iloc[0]
     src = json.loads((report.eval / "irl_risk" / "zara" / "metrics.json").read_text())["metrics"]["drift_50"]
-    assert (row.drift_m, row.lo, row.hi) == pytest.approx((src["mean"], src["seed_lo"], src["seed_hi"]))
+    iv = seed_stat(src, "drift_50")
+    assert (row.drift_m, row.lo, row.hi) == pytest.approx((iv.mean, iv.lo, iv.hi))
 
 
 def claim_verdicts(md: str) -> dict[str, str]:
@@ -287,7 +302,7 @@ def test_extra_method_folders_are_reported(fake_tree):
     md = (tree.out / "report.md").read_text()
     rows = dataset_rows(md.split("## The paper's claims")[0], "students001")
     assert rows["irl_risk_ext"]["Goal-reaching rate"].startswith("0.650 [")
-    assert rows["irl_risk_ext"]["CI"] == "seeds × episodes, 2 seeds"
+    assert rows["irl_risk_ext"]["CI"] == "t over 2 seeds"
     assert json.loads((tree.out / "metrics.json").read_text())["students001"]["irl_risk_ext"]["success"] == 0.65
 
 
@@ -302,14 +317,19 @@ def test_the_summary_table_is_what_readme_shows(report, tmp_path):
                                           for c in ("success", "collided", "deg/step")}
     metrics = json.loads((report.eval / "irl_risk" / "students001" / "metrics.json").read_text())["metrics"]
     s = metrics["success"]
-    assert rows["irl_risk"]["students001 success"] == (f"{s['mean']:.3f} [{s['seed_lo']:.3f}, {s['seed_hi']:.3f}] "
+    iv = seed_stat(s, "success")
+    assert rows["irl_risk"]["students001 success"] == (f"{iv.mean:.3f} [{iv.lo:.3f}, {iv.hi:.3f}] "
+                                                       f"⟨{iv.pred_lo:.3f}, {iv.pred_hi:.3f}⟩ "
                                                        f"({s['per_seed']['0']:.3f} / {s['per_seed']['1']:.3f})")
     pf = json.loads((report.eval / "potential_field" / "zara" / "metrics.json").read_text())["metrics"]
     assert rows["potential_field"]["zara collided"] == f"{pf['collided']['mean']:.3f}"
     # Under the table, the comparisons with the same numbers: those whose methods ran (no GAIL / AIRL / BC here).
     rl = json.loads((report.eval / "rl_risk" / "students001" / "metrics.json").read_text())["metrics"]
-    bullets = [ln for ln in summary.splitlines() if ln.startswith("- ")]
+    bullets = [ln for ln in summary.splitlines() if ln.startswith("- the ")]
     assert len(bullets) == 2 and "gail" not in summary
+    # The orders of success against the references that ran, per held-out dataset, from the same seeds.
+    orders = [ln for ln in summary.splitlines() if ", against `" in ln]
+    assert [ln.split(",")[0] for ln in orders if "`potential_field` (" in ln] == ["- students001", "- zara"]
     assert bullets[0].startswith("- the learned reward against a hand-made one, all else equal "
                                  "(`irl_risk` / `rl_risk`): "
                                  f"students001 {s['mean']:.3f} / {rl['success']['mean']:.3f} (collided "
