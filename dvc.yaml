@@ -835,6 +835,122 @@ stages:
     metrics:
       - data/benchmark_eval/${item.fold}/${item.method}/metrics.json
 
+  bench_compare_learned:   # every fold's learned methods against each crowd of eval.compare_crowds, as compare_learned
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.methods}
+      crowd: ${eval.compare_crowds}
+    cmd: >-
+      socialnav evaluate --fold '{fold}' --method '{method}' --dataset '{fold}'
+      --scenes 'data/benchmark/{fold}/dataset' --selection 'data/benchmark/{fold}/models/{method}/selected.json'
+      --runs 'data/benchmark/{fold}/models/{method}/seeds' --out 'data/benchmark_eval/{fold}/{method}/crowd_{crowd}' --crowd '{crowd}'
+    deps:
+      - data/benchmark/${item.fold}/dataset
+      - data/benchmark/${item.fold}/models/${item.method}/selected.json
+      - data/benchmark/${item.fold}/models/${item.method}/seeds
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:   # as bench_evaluate_learned's, less eval.crowd (the comparison's crowd is its own)
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+      - train.device
+      - benchmark.folds.${item.fold}.test
+      - benchmark.seeds
+    outs:
+      - data/benchmark_eval/${item.fold}/${item.method}/crowd_${item.crowd}/episodes.parquet
+    metrics:
+      - data/benchmark_eval/${item.fold}/${item.method}/crowd_${item.crowd}/metrics.json
+
+  bench_compare_baseline:   # the same for the baselines: benchmark.md sets both protocols side by side
+    matrix:
+      fold: ${benchmark.folds}
+      method: ${benchmark.baselines}
+      crowd: ${eval.compare_crowds}
+    cmd: >-
+      socialnav evaluate --fold '{fold}' --method '{method}' --dataset '{fold}'
+      --scenes 'data/benchmark/{fold}/dataset' --out 'data/benchmark_eval/{fold}/{method}/crowd_{crowd}' --crowd '{crowd}'
+    deps:
+      - data/benchmark/${item.fold}/dataset
+      - pipeline/evaluate.py
+      - socialnav/__init__.py
+      - socialnav/floatpath.py
+      - socialnav/artifacts.py
+      - socialnav/config.py
+      - socialnav/params_yaml.py
+      - socialnav/run_identity.py
+      - socialnav/errors.py
+      - socialnav/io.py
+      - socialnav/methods.py
+      - socialnav/data/scene.py
+      - socialnav/env
+      - socialnav/features
+      - socialnav/irl/selection.py
+      - socialnav/rl/checkpoint.py
+      - socialnav/rl/networks.py
+      - socialnav/control
+      - socialnav/eval
+      - socialnav/viz
+    params:
+      - env
+      - features.r1
+      - features.r2
+      - features.tau
+      - features.intimate
+      - features.speed_eps
+      - features.count_cap
+      - features.sf_a
+      - features.sf_b
+      - features.sf_lambda
+      - features.sf_threshold
+      - features.terminal_features
+      - baselines
+      - eval.intimate
+      - eval.personal
+      - eval.bootstrap
+      - eval.confidence
+      - eval.max_peds
+      - eval.crowd_reaction_distance
+      - eval.crowd_rejoin_time
+      - benchmark.folds.${item.fold}.test
+    outs:
+      - data/benchmark_eval/${item.fold}/${item.method}/crowd_${item.crowd}/episodes.parquet
+    metrics:
+      - data/benchmark_eval/${item.fold}/${item.method}/crowd_${item.crowd}/metrics.json
+
   bench_report:   # reports/benchmark.md: per-fold tables with the mean, paired tests against benchmark.reference
     cmd: socialnav benchmark-report --eval data/benchmark_eval --out reports
     deps:
@@ -857,6 +973,8 @@ stages:
       - benchmark
       - eval.bootstrap
       - eval.confidence
+      - eval.crowd
+      - eval.compare_crowds
     outs:
       - reports/benchmark.md
       - reports/benchmark_summary.md   # README's benchmark table (socialnav readme --benchmark)

@@ -214,14 +214,14 @@ benchmark:                   # the ETH/UCY leave-one-out benchmark (make benchma
     univ:  {test: [students001, students003], train: [seq_eth, seq_hotel, crowds_zara01, crowds_zara02, uni_examples, crowds_zara03]}  # fold UNIV (students001 + students003)
     zara1: {test: [crowds_zara01], train: [seq_eth, seq_hotel, students001, students003, crowds_zara02, uni_examples, crowds_zara03]}  # fold ZARA1
     zara2: {test: [crowds_zara02], train: [seq_eth, seq_hotel, students001, students003, crowds_zara01, uni_examples, crowds_zara03]}  # fold ZARA2
-  methods: [irl_risk, irl_sam_gc, rl_risk, bc_risk, gail_risk]  # learned methods of every fold (3 seeds each)
+  methods: [irl_risk, irl_sam_gc, rl_risk, bc_risk, gail_risk, irl_risk_ttc_nc]  # learned methods of every fold
   baselines: [potential_field, social_force, orca, straight_to_goal, keep_course, ground_truth,  # baselines of every fold
               potential_field_k10, social_force_k10, orca_k10, straight_to_goal_k10]
-  seeds: [0, 1, 2]           # seeds per fold and learned method
+  seeds: [0, 1, 2, 3, 4]     # seeds per fold and learned method: 5, so that the seed-level intervals hold (docs/benchmark.md#intervals)
   pool_sample: 430           # train.pool_sample of the folds' runs: an iteration costs what N pedestrians do, whatever the pool (430: students003's; docs/benchmark.md#cost)
   budget: {}                 # trainer section -> its budget in the folds' runs (irl: irl.iterations, for irl_* and rl_risk; gail, airl: iterations; bc: epochs); {}: the main run's (a smaller one is a quick run, not the numbers: docs/benchmark.md#cost)
   updates_per_iter: {}       # trainer section -> its rl_updates_per_iter in the folds' runs (irl: for irl_* and rl_risk; gail; airl); {}: the main run's (profiles/benchmark_hour.yaml: fewer iterations of more updates, docs/benchmark.md#the-benchmark-in-an-hour)
-  reference: irl_risk        # compared with every other method episode by episode (McNemar, Wilcoxon, Holm-corrected)
+  reference: irl_risk        # compared with every other method episode by episode (McNemar, Wilcoxon, Holm-corrected, the seed as the unit); irl_risk_ttc_nc is the second reference when it runs
 
 runner:                      # how `socialnav repro` (make repro) runs the stale stages of dvc.yaml; no stage reads it
   executor: local            # local (worker processes on this machine) | ray (one task per stage on a Ray cluster)

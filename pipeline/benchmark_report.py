@@ -2,9 +2,10 @@
 ``benchmark.json``.
 
 Reads ``<eval>/<fold>/<method>/`` (episodes.parquet, metrics.json checked by its digest) for every fold of
-``benchmark.folds`` and every method of ``benchmark.methods`` and ``benchmark.baselines``, and builds the tables
-of :mod:`socialnav.report.benchmark`. The three files are written beside their places and put there together,
-so a failure leaves the previous ones as they were.
+``benchmark.folds`` and every method of ``benchmark.methods`` and ``benchmark.baselines``, and the same under
+``crowd_<crowd>/`` for each crowd of ``eval.compare_crowds`` (stages bench_compare_*), and builds the tables of
+:mod:`socialnav.report.benchmark`: one benchmark per protocol. The three files are written beside their places
+and put there together, so a failure leaves the previous ones as they were.
 """
 
 from __future__ import annotations
@@ -21,8 +22,9 @@ from socialnav.report import benchmark
 OUTPUTS = ("benchmark.md", "benchmark_summary.md", "benchmark.json")
 
 
-def load(params: Params, eval_dir: Path) -> dict[tuple[str, str], object]:
-    """``{(fold, method): episodes}`` of every fold and method; InputError naming the first missing folder."""
+def load(params: Params, eval_dir: Path, crowd: str | None = None) -> dict[tuple[str, str], object]:
+    """``{(fold, method): episodes}`` of every fold and method (against ``crowd``: its comparison's); InputError
+    naming the first missing folder and its stage."""
     bench = params.benchmark
     if not bench.folds:
         raise InputError("benchmark.folds is empty: nothing to report (the default is the literature's five folds)")
@@ -30,11 +32,14 @@ def load(params: Params, eval_dir: Path) -> dict[tuple[str, str], object]:
     out = {}
     for fold in bench.folds:
         for method in methods:
-            folder = EvalFolder(Path(eval_dir) / fold / method)
+            where = Path(eval_dir) / fold / method
+            folder = EvalFolder(where if crowd is None else where / f"crowd_{crowd}")
             if not folder.episodes_path.is_file():
                 kind = "learned" if method in bench.methods else "baseline"
+                stage = (f"bench_evaluate_{kind}@{fold}-{method}" if crowd is None
+                         else f"bench_compare_{kind}@{fold}-{method}-{crowd}")
                 raise InputError(f"{folder.episodes_path}: not found (run `make benchmark`, or the dvc.yaml stage "
-                                 f"bench_evaluate_{kind}@{fold}-{method})")
+                                 f"{stage})")
             folder.read_metrics()   # its digest: a half-written or edited evaluation is refused here
             out[(fold, method)] = folder.read_episodes()
     return out
@@ -47,6 +52,10 @@ def run(params: Params, eval_dir: Path, out: Path, git_commit: str | None = None
     methods = list(bench.methods) + list(bench.baselines)
     result = benchmark.build(episodes, list(bench.folds), methods, bench.reference, params.eval.bootstrap,
                              params.eval.confidence)
+    crowds = {crowd: benchmark.build(load(params, Path(eval_dir), crowd), list(bench.folds), methods, bench.reference,
+                                     params.eval.bootstrap, params.eval.confidence, paired=False)
+              for crowd in params.eval.compare_crowds}
+    result = benchmark.with_crowds(result, params.eval.crowd, crowds)
     h = params_hash(params, benchmark=True)
     ensure_writable_dir(Path(out), "the benchmark report")
     with Staged() as staged:

@@ -74,6 +74,8 @@ STAGE_FIELDS = {
     "bench_select": ("fold", "method"),
     "bench_evaluate_learned": ("fold", "method"),
     "bench_evaluate_baseline": ("fold", "method"),
+    "bench_compare_learned": ("fold", "method", "crowd"),
+    "bench_compare_baseline": ("fold", "method", "crowd"),
 }
 _FIELD = re.compile(r"\{(dataset|feature_set|method|seed|crowd|fold)\}")
 _STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record", "method-params"}

@@ -6,6 +6,7 @@
 # `make benchmark PROFILE=profiles/benchmark_hour.yaml` writes these values into params.yaml (comments kept;
 # `git checkout params.yaml` goes back) and runs the benchmark's stages.
 benchmark:
+  seeds: [0, 1, 2]           # 3 of the default 5: a quick check; the seed intervals need the 5
   pool_sample: 215
   budget: {irl: 30}
   updates_per_iter: {irl: 10}

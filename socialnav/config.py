@@ -698,7 +698,7 @@ class BenchmarkConfig(Section):
         description="fold name -> {test, train} scenes; names: NAME_PATTERN without '-' (a fold is part of a dvc.yaml "
         "stage address); the default is the literature's five folds")
     methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk",
-                                                        "gail_risk"],
+                                                        "gail_risk", "irl_risk_ttc_nc"],
                                max_length=MAX_LIST, description="learned methods trained and evaluated per fold")
     baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
                                                           "straight_to_goal", "keep_course", "ground_truth",
@@ -706,8 +706,9 @@ class BenchmarkConfig(Section):
                                                           "straight_to_goal_k10"],
                                  max_length=MAX_LIST, description="baselines evaluated per fold")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
-        default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
-        description="seeds per fold and learned method, 1 .. 64 distinct")
+        default_factory=lambda: [0, 1, 2, 3, 4], min_length=1, max_length=MAX_SEEDS,
+        description="seeds per fold and learned method, 1 .. 64 distinct (5 by default: with 3, a t interval over "
+        "the seeds is wide and a resampled one too narrow)")
     pool_sample: int | None = Field(430, ge=1, le=MAX_PEDS, description="train.pool_sample of the folds' runs: "
                                     "an iteration costs what one of N pedestrians does, whatever the pool (430: "
                                     "students003's pedestrians, the main run's); null: every pedestrian")

@@ -24,7 +24,9 @@ def test_the_default_split_is_the_literatures_five_folds():
                      "zara1": ["crowds_zara01"], "zara2": ["crowds_zara02"]}
     for f in folds.values():   # every other scene of the eight, uni_examples and crowds_zara03 training-only
         assert sorted(f.train) == sorted(s for s in EVERY if s not in f.test)
-    assert Params().benchmark.methods == ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk", "gail_risk"]
+    assert Params().benchmark.methods == ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk", "gail_risk",
+                                          "irl_risk_ttc_nc"]
+    assert Params().benchmark.seeds == [0, 1, 2, 3, 4]
 
 
 def test_a_fold_sees_its_scenes_the_benchmarks_methods_and_no_drift():
@@ -33,7 +35,7 @@ def test_a_fold_sees_its_scenes_the_benchmarks_methods_and_no_drift():
     assert univ.train.scenes == ["seq_eth", "seq_hotel", "crowds_zara01", "crowds_zara02", "uni_examples",
                                  "crowds_zara03"]
     assert univ.eval.datasets == {"univ": ["students001", "students003"]}
-    assert univ.train.methods == p.benchmark.methods and univ.train.seeds == [0, 1, 2]
+    assert univ.train.methods == p.benchmark.methods and univ.train.seeds == [0, 1, 2, 3, 4]
     assert univ.train.pool_sample == 430 and univ.eval.drift_segments == []
     assert univ.eval.baselines == p.benchmark.baselines and univ.irl == p.irl and univ.env == p.env
     assert univ.gail == p.gail and univ.bc == p.bc and univ.airl == p.airl      # benchmark.budget {}: the main run's
@@ -69,10 +71,10 @@ def test_benchmark_updates_per_iter_sets_the_folds_policy_updates_beside_their_b
     assert run_fingerprint(eth, "irl_risk", 0) != run_fingerprint(Params().fold("eth"), "irl_risk", 0)
     assert method_params_record(eth, "rl_risk") != method_params_record(Params().fold("eth"), "rl_risk")
     assert method_params_record(eth, "bc_risk") == method_params_record(Params().fold("eth"), "bc_risk")
-    # UPDATE_SECTIONS are exactly the trainer sections with the key, and the default's report hash is the one
-    # README's benchmark table carries (run at 79d0d0e, before the key existed): at {} the key is left out of it.
+    # UPDATE_SECTIONS are exactly the trainer sections with the key, and the default's report hash is pinned (the
+    # defaults of issue 49: 5 seeds, irl_risk_ttc_nc), so a change to what the hash covers shows here.
     assert set(UPDATE_SECTIONS) == {s for s in BUDGET_SECTIONS if hasattr(getattr(Params(), s), "rl_updates_per_iter")}
-    assert params_hash(Params(), benchmark=True) == "d47837b87112"
+    assert params_hash(Params(), benchmark=True) == "eecccf7d5197"
     assert params_hash(p, benchmark=True) != params_hash(
         Params.model_validate({"benchmark": {"budget": {"irl": 30}}}), benchmark=True)
     for bad, message in (({"bc": 3}, "unknown trainer section(s) ['bc']"), ({"irl": 0}, "greater than or equal to 1")):
@@ -119,7 +121,8 @@ def test_a_fold_that_cannot_run_fails_where_its_stage_starts_naming_the_key():
     with pytest.raises(InputError, match=r"unknown benchmark fold 'etj'; benchmark.folds has \['eth', 'hotel'"):
         Params().fold("etj")
     no_sets = Params.model_validate({"features": {"sets": ["risk"]}, "train": {"methods": ["irl_risk"]}})
-    with pytest.raises(InputError, match=r"benchmark.methods: \['irl_sam_gc'\] read feature set\(s\) \['sam_gc'\]"):
+    with pytest.raises(InputError, match=r"benchmark.methods: \['irl_risk_ttc_nc', 'irl_sam_gc'\] read feature "
+                                         r"set\(s\) \['risk_ttc', 'sam_gc'\]"):
         no_sets.fold("eth")
 
 

@@ -20,7 +20,7 @@ episodes that touch another disc is the collision rate the data itself imposes o
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -53,6 +53,7 @@ TABLE_METRICS = (
 RATES = ("success", "collided", "collided_by_agent")            # McNemar
 CONTINUOUS = ("orientation_change_deg", "spl", "path_length_ratio", "jerk_mean")   # Wilcoxon
 SUMMARY_METRICS = ("success", "collided", "orientation_change_deg")   # README's mean row per method
+CROWD_METRICS = ("success", "collided", "collided_by_agent")            # the tables of another crowd
 FLOOR_METHOD = "ground_truth"
 # Learned methods that are also compared with every other method when they ran, after benchmark.reference:
 # the project's best against the baselines, beside the paper's method.
@@ -134,6 +135,13 @@ class Benchmark:
     comparisons: list[Comparison]
     floor: pd.DataFrame                              # fold, scene, episodes, touching (ground truth)
     n_episodes: dict[str, int]                       # fold -> evaluated pedestrians
+    crowd: str = "replay"                            # the crowd of these cells (eval.crowd)
+    crowds: dict[str, Benchmark] = field(default_factory=dict)   # the same folds against each other crowd
+
+
+def with_crowds(b: Benchmark, crowd: str, crowds: dict[str, Benchmark]) -> Benchmark:
+    """``b`` (the main protocol, against ``crowd``) with the benchmarks of the other crowds beside it."""
+    return replace(b, crowd=crowd, crowds={c: replace(x, crowd=c) for c, x in crowds.items()})
 
 
 def _finite(x: float | None) -> float | None:
@@ -182,8 +190,9 @@ def compare(reference: pd.DataFrame, other: pd.DataFrame, method: str, reference
 
 
 def build(episodes: dict[tuple[str, str], pd.DataFrame], folds: list[str], methods: list[str], reference: str,
-          n_resamples: int, confidence: float) -> Benchmark:
-    """The benchmark of ``episodes[(fold, method)]`` (every fold × method must be there; KeyError otherwise)."""
+          n_resamples: int, confidence: float, paired: bool = True) -> Benchmark:
+    """The benchmark of ``episodes[(fold, method)]`` (every fold × method must be there; KeyError otherwise);
+    ``paired=False`` leaves out the paired tests (another crowd's benchmark shows its tables only)."""
     cells: dict[str, dict[str, dict[str, Cell]]] = {m.key: {} for m in TABLE_METRICS}
     seeds: set[int] = set()
     for method in methods:
@@ -196,7 +205,7 @@ def build(episodes: dict[tuple[str, str], pd.DataFrame], folds: list[str], metho
                 row["mean"] = mean_cell([row[f] for f in folds], metric.key, confidence)
                 cells[metric.key][method] = row
     comparisons: list[Comparison] = []
-    references = [r for r in dict.fromkeys((reference, *SECOND_REFERENCES)) if r in methods]
+    references = [r for r in dict.fromkeys((reference, *SECOND_REFERENCES)) if r in methods] if paired else []
     if references:
         pooled = {m: pd.concat([episodes[(f, m)] for f in folds], ignore_index=True) for m in methods}
         done: set[frozenset] = set()
@@ -297,6 +306,13 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
                   "p-values, small only when the difference shows in every seed (an intersection–union test). "
                   "mean and median: of the paired differences, over every pair. p (Holm): Holm–Bonferroni over "
                   "every row of this table.", "", comparison_table(b)]
+    for crowd, other in b.crowds.items():
+        parts += ["", f"## Against the {crowd} crowd", "",
+                  f"The same policies and folds evaluated again with pedestrians that step round the agent (the "
+                  f"{crowd} crowd; the tables above: the {b.crowd} one; training always replays). Outcomes only."]
+        for metric in TABLE_METRICS:
+            if metric.key in CROWD_METRICS and other.cells[metric.key]:
+                parts += ["", f"### {metric.header}, {crowd} crowd", "", metric_table(other, metric)]
     if len(b.floor):
         parts += ["", "## Collision floor", "",
                   "The ground truth replays each pedestrian as recorded: the fraction of its episodes that touch "
@@ -306,28 +322,37 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
 
 
 def summary(b: Benchmark, *, params_hash: str) -> str:
-    """README's block: the mean over folds per method of success, collided and orientation change."""
+    """README's block: the mean over folds per method of success, collided and orientation change, then success
+    and collided against each other crowd (both protocols side by side), and the orders that hold."""
     labels = {"success": "success", "collided": "collided", "orientation_change_deg": "deg/step"}
-    header = ["method"] + [f"mean {labels[k]}" for k in SUMMARY_METRICS]
+    columns = [(b, k, f"mean {labels[k]}") for k in SUMMARY_METRICS]
+    columns += [(other, k, f"{crowd}: {labels[k]}") for crowd, other in b.crowds.items()
+                for k in ("success", "collided")]
+    header = ["method"] + [label for _, _, label in columns]
     digits = {m.key: m.digits for m in TABLE_METRICS}
     rows = []
     for method in b.methods:
         row = [f"`{method}`"]
-        for key in SUMMARY_METRICS:
-            cell = b.cells[key].get(method, {}).get("mean")
+        for source, key, _ in columns:
+            cell = source.cells[key].get(method, {}).get("mean")
             if cell is None:
                 row.append("—")
                 continue
             text = cell.text(digits[key])
-            if key == "success" and cell.per_seed:
+            if key == "success" and cell.per_seed and source is b:
                 text += " (" + " / ".join(fmt(v) for _, v in sorted(cell.per_seed.items())) + ")"
             row.append(text)
         rows.append(row)
     ordered = mean_orders(b)
+    for crowd, other in b.crowds.items():
+        ordered += [f"{line[:2]}{crowd} crowd: {line[2:]}" for line in mean_orders(other)]
     note = (f"Generated by `socialnav benchmark-report` (params {params_hash}): the mean over the folds "
             f"{', '.join(b.folds)}; learned methods with the {round(100 * b.confidence)}% confidence interval of "
             "that mean over their seeds `[lo, hi]`, the prediction interval of a rerun's mean with as many new seeds "
-            "`⟨lo, hi⟩`, and each seed's success in parentheses; per fold and the paired tests: reports/benchmark.md.")
+            "`⟨lo, hi⟩`, and each seed's success in parentheses"
+            + (f"; against the {b.crowd} crowd, then the " + ", ".join(b.crowds) + " one (pedestrians that step "
+               "round the agent; training always replays)" if b.crowds else "")
+            + "; per fold and the paired tests: reports/benchmark.md.")
     text = markdown_table(header, rows) + "\n\n" + note + "\n"
     if ordered:
         text += (f"\nWhich orders of mean success hold (stated where they hold in at least {SEPARATED:.0%} of "
@@ -375,4 +400,6 @@ def to_json(b: Benchmark) -> dict:
                     "p": _finite(c.p), "p_holm": _finite(c.p_holm)} for c in b.comparisons],
         "floor": [{"fold": r.fold, "scene": r.scene, "episodes": int(r.episodes), "touching": float(r.touching)}
                   for r in b.floor.itertuples()],
+        "crowd": b.crowd,
+        "crowds": {crowd: to_json(other) for crowd, other in b.crowds.items()},
     }

@@ -75,6 +75,14 @@ def test_tiny_benchmark(bench_repo: Path):
         assert [(r["scene"], r["episodes"]) for r in floor] == [(gt["scene"].iloc[0], 4)]
         assert floor[0]["touching"] == pytest.approx(gt["collided"].mean())
     assert set(pd.read_parquet(root / "data/benchmark_eval/f2/irl_risk/episodes.parquet")["scene"]) == {"seq_hotel"}
+    # Both protocols: every fold and method also against the reactive crowd (eval.compare_crowds), side by side.
+    assert bench["crowd"] == "replay" and list(bench["crowds"]) == ["reactive"]
+    for fold in ("f1", "f2"):
+        for method in ("irl_risk", "ground_truth"):
+            crowd = pd.read_parquet(root / "data/benchmark_eval" / fold / method / "crowd_reactive/episodes.parquet")
+            assert len(crowd) == 4
+            assert (bench["crowds"]["reactive"]["metrics"]["success"][method][fold]["mean"]
+                    == pytest.approx(crowd["success"].mean()))
     assert bench["metrics"]["success"]["irl_risk"]["mean"]["mean"] == pytest.approx(sum(means) / 2)
     paired = bench["paired"]
     assert [(p["method"], p["metric"]) for p in paired][:3] == [("ground_truth", "success"),
@@ -89,7 +97,9 @@ def test_tiny_benchmark(bench_repo: Path):
     assert hist["iteration"].tolist() == [0, 1, 2, 3]                      # benchmark.budget's, not irl.iterations
     text = (root / "reports/benchmark.md").read_text()
     assert "| method | f1 | f2 | mean |" in text and "## Collision floor" in text
-    assert (root / "reports/benchmark_summary.md").read_text().startswith("| method | mean success |")
+    assert (root / "reports/benchmark_summary.md").read_text().startswith(
+        "| method | mean success | mean collided | mean deg/step | reactive: success | reactive: collided |")
+    assert "## Against the reactive crowd" in text
 
     # One fold's training scenes: that fold's training and evaluation rerun, and the benchmark's report; nothing else.
     raw = yaml.safe_load((root / "params.yaml").read_text())
@@ -97,7 +107,8 @@ def test_tiny_benchmark(bench_repo: Path):
     (root / "params.yaml").write_text(yaml.safe_dump(raw, sort_keys=False))
     again = _done(_run(["socialnav", "repro", "bench_report", "--workers", "1"], root))
     assert again == {"validate", "bench_method_params@f1", "bench_train@f1-irl_risk-0", "bench_select@f1-irl_risk",
-                     "bench_evaluate_learned@f1-irl_risk", "bench_report"}, again
+                     "bench_evaluate_learned@f1-irl_risk", "bench_compare_learned@f1-irl_risk-reactive",
+                     "bench_report"}, again
     run = json.loads((root / "data/benchmark/f1/models/irl_risk/seeds/seed_0/run.json").read_text())
     assert run["scenes"] == ["students003", "uni_examples"] and run["n_pedestrians"] == 12
     assert "0 of" in _run(["socialnav", "repro", "bench_report"], root)

@@ -41,7 +41,7 @@ TINY = {
                   "baselines": ["ground_truth"], "seeds": [0]},
 }
 BENCH_STAGES = {"bench_dataset@f1", "bench_method_params@f1", "bench_evaluate_baseline@f1-ground_truth",
-                "bench_report"}
+                "bench_compare_baseline@f1-ground_truth-reactive", "bench_report"}
 
 
 # The results table of the tiny run's reports/summary.md (what `socialnav readme` copies into README): a fresh clone
@@ -181,7 +181,8 @@ def test_full_dag_tiny(tiny_repo: Path):
                        "compare_learned@irl_risk-students001-reactive",
                        "compare_baseline@potential_field-students001-reactive",
                        "compare_baseline@ground_truth-students001-reactive", "report",
-                       "bench_evaluate_baseline@f1-ground_truth", "bench_report"}, changed
+                       "bench_evaluate_baseline@f1-ground_truth", "bench_compare_baseline@f1-ground_truth-reactive",
+                       "bench_report"}, changed
 
     # Another trainer's param (GAIL's; this run trains irl_risk only) reruns the stage that writes each method's
     # values, whose irl_risk file keeps its bytes: no train stage reruns.

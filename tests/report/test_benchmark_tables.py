@@ -148,3 +148,22 @@ def test_a_missing_evaluation_names_its_stage(tmp_path):
     with pytest.raises(InputError, match=r"eth/irl_risk/episodes.parquet: not found \(run `make benchmark`, or the "
                                          r"dvc.yaml stage bench_evaluate_learned@eth-irl_risk\)"):
         load(params, tmp_path)
+
+
+def test_the_other_crowd_sits_beside_the_main_protocol(episodes):
+    reactive = dict(episodes)
+    reactive[("a", "ground_truth")] = _episodes("ground_truth", "sa", [T, T, F, T], collided=[F, F, T, F])
+    main = benchmark.build(episodes, ["a", "b"], ["irl_risk", "ground_truth"], "irl_risk", 200, 0.95)
+    other = benchmark.build(reactive, ["a", "b"], ["irl_risk", "ground_truth"], "irl_risk", 200, 0.95, paired=False)
+    assert other.comparisons == []                       # another crowd's benchmark: its tables only
+    b = benchmark.with_crowds(main, "replay", {"reactive": other})
+    summary = benchmark.summary(b, params_hash="h")
+    assert summary.splitlines()[0] == ("| method | mean success | mean collided | mean deg/step | reactive: success | "
+                                       "reactive: collided |")
+    # ground truth against the reactive crowd: fold a 3/4, fold b 1 -> 0.875; collided (1/4 + 0) / 2 = 0.125
+    assert summary.splitlines()[3] == "| `ground_truth` | 1.000 | 0.125 | 1.50 | 0.875 | 0.125 |"
+    md = benchmark.markdown(b, params_hash="h", git_commit="c")
+    assert "## Against the reactive crowd" in md and "### Goal-reaching rate (success), reactive crowd" in md
+    data = json.loads(json.dumps(benchmark.to_json(b)))
+    assert data["crowd"] == "replay"
+    assert data["crowds"]["reactive"]["metrics"]["success"]["ground_truth"]["mean"]["mean"] == 0.875
