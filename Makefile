@@ -13,7 +13,7 @@ LOCK := constraints.txt
 SOCIALNAV_DATA_MIRROR ?= $(if $(wildcard ../shared/data/ucy/students003.vsp),$(abspath ../shared/data/ucy))
 export SOCIALNAV_DATA_MIRROR
 
-.PHONY: setup lock repro benchmark test test-ray lint bench screenshot clean
+.PHONY: setup lock repro benchmark replicate test test-ray lint bench screenshot clean
 
 $(STAMP): pyproject.toml $(LOCK)
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -54,6 +54,12 @@ benchmark: setup
 	$(if $(PROFILE),PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav profile $(PROFILE))
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav repro bench_report
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav readme --benchmark
+
+# Replication, measured (after `make benchmark`): the benchmark again on new seeds and on the native float path, each
+# in its clone under replicas/, then reports/replication.md: does each rerun's mean fall inside the first run's
+# prediction interval (docs/benchmark.md#replication)? Costs two more benchmarks; a second call resumes.
+replicate: setup
+	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav replicate
 
 # The guards first (seconds): ruff over the code and the tests, mypy over the typed core ([tool.mypy] in
 # pyproject.toml: the registry, the training layer and its protocols). Then two workers (the CI machine has

@@ -511,6 +511,30 @@ def report(
 
 
 @app.command()
+def replicate(
+    replica: Optional[list[str]] = typer.Option(None, "--replica", help="seeds (new seeds) and/or native (the native "
+                                                "float path); default: both"),
+    seeds: Optional[str] = typer.Option(None, help="the seed replica's seeds, comma-separated (default: as many as "
+                                        "benchmark.seeds, after its largest)"),
+    report_only: bool = typer.Option(False, "--report-only", help="run nothing: only the report from the replicas' "
+                                     "benchmark.json"),
+    out: Path = typer.Option(Path("reports"), help="folder for replication.md and replication.json"),
+    params: Path = ParamsOpt,
+) -> None:
+    """Rerun the benchmark on new seeds and on the native float path; check the first run's prediction intervals."""
+    from pipeline.tools import replicate as stage
+
+    chosen = None
+    if seeds is not None:
+        try:
+            chosen = [int(s) for s in seeds.split(",") if s.strip()]
+        except ValueError:
+            _fail(f"--seeds {seeds!r}: expected comma-separated integers, e.g. 5,6,7,8,9")
+    _run(stage.run, _params(params), repo=Path("."), replicas=replica or None, seeds=chosen, out=out,
+         report_only=report_only)
+
+
+@app.command()
 def profile(
     path: Path = typer.Argument(..., help="a params profile, e.g. profiles/paper.yaml"),
     params: Path = ParamsOpt,
