@@ -556,6 +556,7 @@ stages:
       - socialnav/io.py
       - socialnav/methods.py
       - socialnav/data/scene.py
+      - socialnav/eval/paired.py   # the seed-level paired tests (socialnav/report/seeds.py)
       - socialnav/report
     params:   # every section: the report prints the params hash of the whole file
       - data

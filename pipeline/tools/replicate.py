@@ -24,10 +24,10 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from pipeline.tools.profile import set_value
 from socialnav.config import Params, load_params
 from socialnav.errors import InputError
 from socialnav.io import Staged
+from socialnav.params_edit import set_value
 
 REPLICAS = {"seeds": "new seeds, disjoint from the first run's", "native": "the native float path, the same seeds"}
 ROOT = Path("replicas")

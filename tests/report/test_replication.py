@@ -11,9 +11,9 @@ import pytest
 import yaml
 
 from pipeline.tools import replicate
-from pipeline.tools.profile import set_value
 from socialnav.config import load_params
 from socialnav.errors import InputError
+from socialnav.params_edit import set_value
 from socialnav.report import replication
 
 REPO = Path(__file__).resolve().parents[2]
