@@ -26,7 +26,7 @@ from socialnav.report.markdown import (
 from socialnav.report.recordings import KINDS, pick
 from socialnav.report.results import EvalResult, Stat, Training
 from socialnav.report.reward_probe import RewardProbe, probe_metrics, probe_table
-from socialnav.report.summary import summary_markdown
+from socialnav.report.summary import comparisons, summary_markdown
 from socialnav.report.tables import (
     MOTION_METRICS,
     OUTCOME_METRICS,
@@ -171,6 +171,11 @@ def _results_section(inp: ReportInputs, figs: dict[str, dict[str, str]]) -> str:
            "(`bootstrap`). One deterministic episode per pedestrian, "
            "collisions counted but not terminating (docs/method.md §6). `ground_truth` replays the demonstrations "
            "and is the reference row. Methods without results read *not run*."]
+    held_out = [d for d in inp.datasets_run() if not set(inp.datasets[d]) <= set(inp.train_scenes)]
+    lines = comparisons(inp, held_out)
+    if lines:
+        out += ["", "The comparisons that say which part limits the paper's method (success, then collided, on the "
+                "held-out datasets):", "", *lines]
     drift_cols = drift_metrics(inp.segments)
     drift_acc_cols = tuple(Metric(f"drift_acc_{s}", f"S_T={s}", "m") for s in inp.segments)
     for dataset, scenes in inp.datasets.items():

@@ -323,17 +323,21 @@ def test_the_summary_table_is_what_readme_shows(report, tmp_path):
                                                        f"({s['per_seed']['0']:.3f} / {s['per_seed']['1']:.3f})")
     pf = json.loads((report.eval / "potential_field" / "zara" / "metrics.json").read_text())["metrics"]
     assert rows["potential_field"]["zara collided"] == f"{pf['collided']['mean']:.3f}"
-    # Under the table, the comparisons with the same numbers: those whose methods ran (no GAIL / AIRL / BC here).
+    # In report.md's results, the comparisons with the same numbers: those whose methods ran (no GAIL / AIRL / BC
+    # here); README's summary has the orders instead.
     rl = json.loads((report.eval / "rl_risk" / "students001" / "metrics.json").read_text())["metrics"]
-    bullets = [ln for ln in summary.splitlines() if ln.startswith("- the ")]
+    md = (report.out / "report.md").read_text()
+    bullets = [ln for ln in md.splitlines() if ln.startswith("- the ")]
     assert len(bullets) == 2 and "gail" not in summary
+    assert not any(ln.startswith("- the ") for ln in summary.splitlines())
     # The orders of success against the references that ran, per held-out dataset, from the same seeds.
     orders = [ln for ln in summary.splitlines() if ", against `" in ln]
     assert [ln.split(",")[0] for ln in orders if "`potential_field` (" in ln] == ["- students001", "- zara"]
     assert bullets[0].startswith("- the learned reward against a hand-made one, all else equal "
                                  "(`irl_risk` / `rl_risk`): "
-                                 f"students001 {s['mean']:.3f} / {rl['success']['mean']:.3f} (collided "
-                                 f"{metrics['collided']['mean']:.3f} / {rl['collided']['mean']:.3f}); zara ")
+                                 f"students001 {iv.mean:.3f} / {rl['success']['mean']:.3f} (collided "
+                                 f"{seed_stat(metrics['collided'], 'collided').mean:.3f} / "
+                                 f"{rl['collided']['mean']:.3f}); zara ")
     assert "(`irl_risk` / `potential_field`)" in bullets[1]
     # socialnav readme puts it between README's markers, and --check says whether they agree.
     from typer.testing import CliRunner
