@@ -37,7 +37,7 @@ from socialnav.report.seeds import (
     seed_interval,
     seed_unit_test,
 )
-from socialnav.report.summary import ORDER_PAIRS, ORDER_REFERENCES, ORDER_RESAMPLES
+from socialnav.report.summary import ORDER_PAIRS, ORDER_REFERENCES, ORDER_RESAMPLES, pair_text
 from socialnav.report.tables import Metric, fmt, markdown_table
 
 TABLE_METRICS = (
@@ -356,7 +356,8 @@ def summary(b: Benchmark, *, params_hash: str) -> str:
     text = markdown_table(header, rows) + "\n\n" + note + "\n"
     if ordered:
         text += (f"\nWhich orders of mean success hold (stated where they hold in at least {SEPARATED:.0%} of "
-                 "resamples of the seeds; the share in parentheses):\n\n" + "\n".join(ordered) + "\n")
+                 "resamples of the seeds, the share in parentheses, and the prediction intervals do not overlap):"
+                 "\n\n" + "\n".join(ordered) + "\n")
     return text
 
 
@@ -378,14 +379,16 @@ def mean_orders(b: Benchmark, key: str = "success") -> list[str]:
     for ref in refs:
         groups: dict[str, list[str]] = {"above": [], "below": [], "not separated": []}
         for m in learned:
-            verdict, share = order_verdict(values(m), values(ref), ORDER_RESAMPLES)
+            verdict, share = order_verdict(values(m), values(ref), ORDER_RESAMPLES, confidence=b.confidence,
+                                           bounds=metric_bounds(key))
             groups[verdict].append(f"`{m}` ({share:.2f})")
         out.append(f"- against `{ref}` ({fmt(values(ref)[0], 3)}): "
                    + "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items() if v))
     for a, c in ORDER_PAIRS:
         if values(a) and values(c):
-            verdict, share = order_verdict(values(a), values(c), ORDER_RESAMPLES)
-            out.append(f"- `{a}` {verdict} `{c}` ({share:.2f})")
+            verdict, share = order_verdict(values(a), values(c), ORDER_RESAMPLES, confidence=b.confidence,
+                                           bounds=metric_bounds(key))
+            out.append(f"- {pair_text(a, c, verdict)} ({share:.2f})")
     return out
 
 

@@ -9,7 +9,7 @@ its seeds' means (docs/method.md §6 "Statistics"):
 - the **prediction interval** of a rerun: where the mean of S' new seeds (S' = S by default) falls,
   ``m ± t(S−1) · s · √(1/S + 1/S')``. A replication is checked against it;
 - an **order** between two methods (:func:`order_verdict`) is stated where it holds in at least
-  :data:`SEPARATED` of the resamples of each side's seeds;
+  :data:`SEPARATED` of the resamples of each side's seeds and their prediction intervals do not overlap;
 - a **paired test** (:func:`seed_unit_test`) tests each seed's pairs on their own and combines them as an
   intersection–union test: its p is the largest of the per-seed p-values, small only when the difference shows
   in every seed. That is valid whatever the dependence between the seeds (they share the pedestrians and a
@@ -123,17 +123,39 @@ def order_share(a: Iterable[float], b: Iterable[float], n_resamples: int, rng: n
     return float(np.mean(ma > mb))
 
 
-def order_verdict(a: Iterable[float], b: Iterable[float], n_resamples: int, seed: int = 0) -> tuple[str, float]:
-    """``("above" | "below" | "not separated", share)``: ``a`` against ``b`` by :func:`order_share` (one Generator
-    seeded with ``seed`` for both directions, so the verdict is deterministic); the share is that of the stated
-    direction, or of "above" when not separated."""
+def _predicted(values: list[float], confidence: float, bounds: tuple[float, float] | None) -> tuple[float, float]:
+    """Where a rerun's mean should fall: a learned side's prediction interval, a deterministic side's one value."""
+    finite = [v for v in values if v is not None and math.isfinite(v)]
+    if len(finite) == 1:
+        return finite[0], finite[0]
+    iv = seed_interval(finite, confidence, bounds)
+    return iv.pred_lo, iv.pred_hi
+
+
+def order_verdict(a: Iterable[float], b: Iterable[float], n_resamples: int, seed: int = 0,
+                  confidence: float | None = 0.95,
+                  bounds: tuple[float, float] | None = UNIT_RANGE) -> tuple[str, float]:
+    """``("above" | "below" | "not separated", share)``: ``a`` against ``b``.
+
+    An order is stated when it holds in at least :data:`SEPARATED` of the seed resamples (:func:`order_share`, one
+    Generator seeded with ``seed`` for both directions, so the verdict is deterministic) and, unless
+    ``confidence`` is None, a rerun would keep it: ``a``'s prediction interval lies wholly beyond ``b``'s (a
+    deterministic side's is its value). With 3 seeds all on one side of a baseline the resample share is 1
+    whatever their spread, so the share alone would state orders a rerun can reverse. The share returned is that
+    of the stated direction, or of "above" when not separated.
+    """
     a, b = list(a), list(b)
     rng = np.random.default_rng(seed)
     above = order_share(a, b, n_resamples, rng)
     below = order_share(b, a, n_resamples, rng)
-    if above >= SEPARATED:
+    if confidence is None:
+        apart_above = apart_below = True
+    else:
+        (a_lo, a_hi), (b_lo, b_hi) = _predicted(a, confidence, bounds), _predicted(b, confidence, bounds)
+        apart_above, apart_below = a_lo > b_hi, a_hi < b_lo
+    if above >= SEPARATED and apart_above:
         return "above", above
-    if below >= SEPARATED:
+    if below >= SEPARATED and apart_below:
         return "below", below
     return "not separated", above
 

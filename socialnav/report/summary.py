@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 from socialnav.errors import InputError
-from socialnav.report.seeds import SEPARATED, order_verdict
+from socialnav.report.seeds import SEPARATED, metric_bounds, order_verdict
 from socialnav.report.tables import fmt, fmt_stat, markdown_table
 
 BEGIN = "<!-- results:begin -->"
@@ -58,8 +58,9 @@ def summary_markdown(inp, datasets: list[str]) -> str:
     text = markdown_table(header, rows) + "\n\n" + note + "\n"
     ordered = orders(inp, datasets)
     if ordered:
-        text += (f"\nWhich orders of success hold (an order is stated where it holds in at least {SEPARATED:.0%} of "
-                 "resamples of the seeds, each side's seeds drawn with replacement; the share in parentheses):\n\n")
+        text += (f"\nWhich orders of success hold: an order is stated where it holds in at least {SEPARATED:.0%} of "
+                 "resamples of the seeds (each side's drawn with replacement; the share in parentheses) and the "
+                 "prediction intervals do not overlap (a baseline's is its value), so that a rerun keeps it:\n\n")
         text += "\n".join(ordered) + "\n"
     return text
 
@@ -127,6 +128,10 @@ def seed_values(r, key: str) -> list[float]:
     return values or [st.mean]
 
 
+def pair_text(a: str, b: str, verdict: str) -> str:
+    return f"`{a}` and `{b}` not separated" if verdict == "not separated" else f"`{a}` {verdict} `{b}`"
+
+
 def orders(inp, datasets: list[str], key: str = "success") -> list[str]:
     """One bullet per dataset and reference: the learned methods whose ``key`` is above it, below it, or not
     separated from it (:func:`socialnav.eval.stats.order_verdict`), then the :data:`ORDER_PAIRS`."""
@@ -141,15 +146,17 @@ def orders(inp, datasets: list[str], key: str = "success") -> list[str]:
             for m in learned:
                 values = seed_values(inp.result(m, d), key)
                 if values:
-                    verdict, share = order_verdict(values, base, ORDER_RESAMPLES)
+                    verdict, share = order_verdict(values, base, ORDER_RESAMPLES, confidence=inp.confidence,
+                                                   bounds=metric_bounds(key))
                     groups[verdict].append(f"`{m}` ({share:.2f})")
             parts = [f"{k}: {', '.join(v)}" for k, v in groups.items() if v]
             out.append(f"- {d}, against `{ref}` ({fmt(base[0], 3)}): " + "; ".join(parts))
         for a, b in ORDER_PAIRS:
             va, vb = seed_values(inp.result(a, d), key), seed_values(inp.result(b, d), key)
             if va and vb:
-                verdict, share = order_verdict(va, vb, ORDER_RESAMPLES)
-                out.append(f"- {d}: `{a}` {verdict} `{b}` ({share:.2f})")
+                verdict, share = order_verdict(va, vb, ORDER_RESAMPLES, confidence=inp.confidence,
+                                               bounds=metric_bounds(key))
+                out.append(f"- {d}: {pair_text(a, b, verdict)} ({share:.2f})")
     return out
 
 

@@ -95,11 +95,12 @@ def test_orders_on_the_mean_and_the_second_reference(episodes):
                                                     ignore_index=True)
     b = benchmark.build(more, ["a", "b"], ["irl_risk", "irl_risk_ttc_nc", "potential_field"], "irl_risk", 200, 0.95)
     # potential_field's mean success (3/4 + 1/2) / 2 = 0.625; irl_risk's seeds 0.5 / 0.875 straddle it; irl_risk_ttc_nc
-    # succeeds everywhere: above both, always
+    # succeeds everywhere: above it, always. Above irl_risk in every resample too, but irl_risk's two seeds predict a
+    # rerun anywhere in [0, 1]: not separated.
     lines = benchmark.mean_orders(b)
     assert lines[0].startswith("- against `potential_field` (0.625): above: `irl_risk_ttc_nc` (1.00); not separated: "
                                "`irl_risk` (0.")
-    assert lines[1] == "- `irl_risk_ttc_nc` above `irl_risk` (1.00)"
+    assert lines[1] == "- `irl_risk_ttc_nc` and `irl_risk` not separated (1.00)"
     # irl_risk_ttc_nc is a second reference: compared with potential_field too, and with irl_risk once
     pairs = [(c.reference, c.method) for c in b.comparisons if c.metric == "success"]
     assert pairs == [("irl_risk", "irl_risk_ttc_nc"), ("irl_risk", "potential_field"),

@@ -57,10 +57,10 @@ def test_the_summary_shows_both_intervals_and_each_seed_for_learned_rows_only():
 
 
 def test_orders_are_stated_only_where_the_seed_resamples_agree():
-    results = {"irl_risk": _result("irl_risk", {0: 0.5, 1: 0.6, 2: 0.7}),
-               "irl_risk_ttc_nc": _result("irl_risk_ttc_nc", {0: 0.85, 1: 0.9, 2: 0.88}),
+    results = {"irl_risk": _result("irl_risk", {0: 0.50, 1: 0.51, 2: 0.52}),
+               "irl_risk_ttc_nc": _result("irl_risk_ttc_nc", {0: 0.90, 1: 0.91, 2: 0.92}),
                "potential_field": EvalResult("potential_field", "a", 10, (0,), {"success": {"mean": 0.8}}, Path("x")),
-               "orca": EvalResult("orca", "a", 10, (0,), {"success": {"mean": 0.55}}, Path("x"))}
+               "orca": EvalResult("orca", "a", 10, (0,), {"success": {"mean": 0.51}}, Path("x"))}
 
     class Inp:
         methods = list(results)
@@ -72,10 +72,10 @@ def test_orders_are_stated_only_where_the_seed_resamples_agree():
 
     text = summary_markdown(Inp(), ["a"])
     lines = [ln for ln in text.splitlines() if ln.startswith("- a")]
-    # every irl_risk seed is below the potential field and every irl_risk_ttc_nc seed above: always (1.00);
-    # against orca (0.55) irl_risk's seeds 0.5 / 0.6 / 0.7 straddle it: not separated
+    # every irl_risk seed is below the potential field and every irl_risk_ttc_nc seed above, and their prediction
+    # intervals (± 4.3027 · 0.01 · √(2/3) = ± 0.035) exclude it; orca's 0.51 lies inside irl_risk's: not separated
     assert lines[0] == ("- a, against `potential_field` (0.800): above: `irl_risk_ttc_nc` (1.00); "
                         "below: `irl_risk` (1.00)")
-    assert lines[1].startswith("- a, against `orca` (0.550): above: `irl_risk_ttc_nc` (1.00); not separated: "
+    assert lines[1].startswith("- a, against `orca` (0.510): above: `irl_risk_ttc_nc` (1.00); not separated: "
                                "`irl_risk` (0.")
     assert lines[2] == "- a: `irl_risk_ttc_nc` above `irl_risk` (1.00)"

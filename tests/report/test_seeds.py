@@ -34,8 +34,11 @@ def test_order_share_against_an_exact_enumeration_and_verdicts():
     exact = np.mean([sum(d) / 3 > b for d in itertools.product(a, repeat=3)])    # 27 equally likely resamples
     assert exact == pytest.approx(23 / 27)          # all but 0.4·3 and the three orders of 0.4, 0.4, 0.6
     assert order_share(a, [b], 40_000, np.random.default_rng(0)) == pytest.approx(exact, abs=0.01)
-    assert order_verdict([0.6, 0.7, 0.8], [0.5], 2000) == ("above", 1.0)          # every seed above: always
-    assert order_verdict([0.1, 0.2], [0.5, 0.6], 2000) == ("below", 1.0)
+    assert order_verdict([0.80, 0.81, 0.82], [0.5], 2000) == ("above", 1.0)       # every seed above, tightly
+    assert order_verdict([0.10, 0.11, 0.12], [0.50, 0.51, 0.52], 2000) == ("below", 1.0)
+    # Every resample above 0.5, yet a rerun's mean may fall below it: 0.7 ± 4.3027 · 0.1 · √(2/3) = [0.349, 1.051].
+    assert order_verdict([0.6, 0.7, 0.8], [0.5], 2000) == ("not separated", 1.0)
+    assert order_verdict([0.6, 0.7, 0.8], [0.5], 2000, confidence=None) == ("above", 1.0)   # the share alone
     verdict, share = order_verdict(a, [b], 2000)
     assert verdict == "not separated" and 0.8 < share < 0.9
     assert order_verdict(a, [b], 2000) == order_verdict(a, [b], 2000)               # deterministic
