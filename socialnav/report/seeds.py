@@ -142,7 +142,7 @@ def order_verdict(a: Iterable[float], b: Iterable[float], n_resamples: int, seed
     ``confidence`` is None, a rerun would keep it: ``a``'s prediction interval lies wholly beyond ``b``'s (a
     deterministic side's is its value). With 3 seeds all on one side of a baseline the resample share is 1
     whatever their spread, so the share alone would state orders a rerun can reverse. The share returned is that
-    of the stated direction, or of "above" when not separated.
+    of the stated direction or, when not separated, of the direction most resamples take.
     """
     a, b = list(a), list(b)
     rng = np.random.default_rng(seed)
@@ -157,7 +157,7 @@ def order_verdict(a: Iterable[float], b: Iterable[float], n_resamples: int, seed
         return "above", above
     if below >= SEPARATED and apart_below:
         return "below", below
-    return "not separated", above
+    return "not separated", max(above, below)
 
 
 def pair_by_seed(a: pd.DataFrame, b: pd.DataFrame, column: str) -> dict[int, tuple[np.ndarray, np.ndarray]]:

@@ -40,6 +40,6 @@ def test_order_share_against_an_exact_enumeration_and_verdicts():
     assert order_verdict([0.6, 0.7, 0.8], [0.5], 2000) == ("not separated", 1.0)
     assert order_verdict([0.6, 0.7, 0.8], [0.5], 2000, confidence=None) == ("above", 1.0)   # the share alone
     verdict, share = order_verdict(a, [b], 2000)
-    assert verdict == "not separated" and 0.8 < share < 0.9
+    assert verdict == "not separated" and 0.8 < share < 0.9        # above in 23 of 27
     assert order_verdict(a, [b], 2000) == order_verdict(a, [b], 2000)               # deterministic
     assert np.isnan(order_share([np.nan], [0.5], 10, np.random.default_rng(0)))
