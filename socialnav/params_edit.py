@@ -46,7 +46,10 @@ def set_value(lines: list[str], path: tuple[str, ...], value: object, source: Pa
         while block_end < end:
             line = lines[block_end]
             stripped = line.strip()
-            if stripped and not stripped.startswith("#") and len(line) - len(line.lstrip(" ")) <= indent:
+            depth_here = len(line) - len(line.lstrip(" "))
+            # A block sequence may sit at its key's own indent (``seeds:`` then ``- 0``, as yaml.safe_dump writes).
+            item = depth_here == indent and (stripped == "-" or stripped.startswith("- "))
+            if stripped and not stripped.startswith("#") and depth_here <= indent and not item:
                 break
             block_end += 1
         while block_end > i + 1 and not lines[block_end - 1].strip():        # keep blank lines after the block

@@ -24,7 +24,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from socialnav.config import Params, load_params
+from socialnav.config import ConfigError, Params, load_params
 from socialnav.errors import InputError
 from socialnav.io import Staged
 from socialnav.params_edit import set_value
@@ -70,7 +70,10 @@ def prepare(repo: Path, name: str, overrides: dict[tuple[str, ...], object]) -> 
     for path, value in overrides.items():
         lines = set_value(lines, path, value, repo / "params.yaml")
     (where / "params.yaml").write_text("".join(lines), encoding="utf-8")
-    load_params(where / "params.yaml")
+    try:
+        load_params(where / "params.yaml")
+    except ConfigError as e:
+        raise InputError(f"replica {name}: its params.yaml does not validate:\n{e}") from None
     return where
 
 

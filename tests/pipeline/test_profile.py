@@ -101,3 +101,11 @@ def test_the_hour_benchmark_profile_merges_into_a_map_written_on_its_key_s_line(
     bad, params = _apply(tmp_path, "benchmark:\n  pool_sample:\n    irl: 3\n")
     assert bad.exit_code == 2 and "benchmark.pool_sample has no keys below it" in bad.output, bad.output
     assert params.read_text() == (REPO / "params.yaml").read_text()
+
+
+def test_a_block_sequence_at_its_keys_indent_is_replaced_whole(tmp_path):
+    from socialnav.params_edit import set_value
+
+    lines = ["benchmark:\n", "  seeds:\n", "  - 0\n", "  - 1\n", "  reference: irl_risk\n"]
+    assert set_value(lines, ("benchmark", "seeds"), [2, 3], tmp_path) == [
+        "benchmark:\n", "  seeds: [2, 3]\n", "  reference: irl_risk\n"]
