@@ -161,3 +161,30 @@ def test_the_checks_catch_what_they_are_for(tmp_path):
     assert missing_paths("see `tests/nothere.py` and socialnav/Replay-v0", REPO_PATH, tmp_path) == ["tests/nothere.py"]
     assert slug("2b. Social-GAN .txt: 2.5 fps, `metres`") == "2b-social-gan-txt-25-fps-metres"
     assert slug("Ablations: why the paper's method stood still") == "ablations-why-the-papers-method-stood-still"
+
+
+README_LINES = 120
+HASH = re.compile(r"\b(?=[0-9a-f]*\d)(?=[0-9a-f]*[a-f])[0-9a-f]{7,40}\b")
+DATE = re.compile(r"\b20\d\d-\d\d-\d\d\b")
+PROCESSOR = re.compile(r"\b(EPYC|Xeon|Zen ?\d|Ryzen|Core i\d)\b")
+
+
+def outside_generated(text: str) -> str:
+    """README without its generated blocks (``<!-- x:begin -->`` … ``<!-- x:end -->``)."""
+    return re.sub(r"<!-- (\w+):begin -->.*?<!-- \1:end -->", "", text, flags=re.S)
+
+
+def test_readme_is_short_and_names_no_commit_date_or_processor_outside_its_generated_blocks():
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= README_LINES, f"README.md: {len(text.splitlines())} lines, at most {README_LINES}"
+    prose = outside_generated(text)
+    for what, pattern in (("commit hash", HASH), ("date", DATE), ("processor name", PROCESSOR)):
+        found = pattern.findall(prose)
+        assert not found, f"README.md names a {what} outside its generated blocks: {found[:3]} (the ledger has those)"
+
+
+def test_the_readme_check_finds_what_it_must():
+    block = "<!-- results:begin -->\nparams 51e8cdea19dc, 2026-12-25\n<!-- results:end -->"
+    assert outside_generated(f"a\n{block}\nb") == "a\n\nb"
+    assert HASH.findall("at 85a58fa the run") == ["85a58fa"] and not HASH.findall("a deadbeef-free make repro")
+    assert DATE.findall("on 2026-12-25") and PROCESSOR.findall("an AMD EPYC")
