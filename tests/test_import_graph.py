@@ -18,7 +18,8 @@ LAYERS = [
     # pure data, no numpy / torch at import (floatpath imports them only in its checks)
     ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
      "socialnav.lockfile"),                               # ... and the runner's dvc.lock writer (yaml; dvc when read)
-    ("socialnav.config", "socialnav.params_yaml", "socialnav.run_identity"),   # the schema, its reader, run ids
+    # the schema, its reader and writer, run ids
+    ("socialnav.config", "socialnav.params_yaml", "socialnav.params_edit", "socialnav.run_identity"),
     ("socialnav.data",),
     ("socialnav.artifacts",),
     ("socialnav.env",),
