@@ -188,3 +188,15 @@ def test_the_readme_check_finds_what_it_must():
     assert outside_generated(f"a\n{block}\nb") == "a\n\nb"
     assert HASH.findall("at 85a58fa the run") == ["85a58fa"] and not HASH.findall("a deadbeef-free make repro")
     assert DATE.findall("on 2026-12-25") and PROCESSOR.findall("an AMD EPYC")
+
+
+WRITES_PNG = re.compile(r"--(?:plot|screenshot)\s+(docs/[\w./-]+\.png)")
+
+
+def test_every_picture_under_docs_is_written_by_a_named_command():
+    # A figure in docs/ is generated: a command in the Makefile or in a page's code block writes it (`--plot`,
+    # `--screenshot`), so it can be redrawn, never only pasted in.
+    commands = (ROOT / "Makefile").read_text() + "".join(p.read_text() for p in PAGES)
+    written = set(WRITES_PNG.findall(commands.replace("\\\n", " ")))
+    pictures = {p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").rglob("*.png")}
+    assert pictures and not pictures - written, f"no command writes {sorted(pictures - written)}"
