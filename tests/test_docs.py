@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from pipeline.tools import readme
+
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 CODE = [p for d in ("socialnav", "pipeline", "tests") for p in sorted((ROOT / d).rglob("*.py"))]
@@ -197,6 +199,6 @@ def test_every_picture_under_docs_is_written_by_a_named_command():
     # A figure in docs/ is generated: a command in the Makefile or in a page's code block writes it (`--plot`,
     # `--screenshot`), so it can be redrawn, never only pasted in.
     commands = (ROOT / "Makefile").read_text() + "".join(p.read_text() for p in PAGES)
-    written = set(WRITES_PNG.findall(commands.replace("\\\n", " ")))
+    written = set(WRITES_PNG.findall(commands.replace("\\\n", " "))) | {readme.FIGURE.as_posix()}   # socialnav readme
     pictures = {p.relative_to(ROOT).as_posix() for p in (ROOT / "docs").rglob("*.png")}
     assert pictures and not pictures - written, f"no command writes {sorted(pictures - written)}"

@@ -74,3 +74,22 @@ def test_the_benchmark_block_is_its_own(tmp_path):
     only_main = _readme(tmp_path, f"{results}\n")
     res = CliRunner().invoke(app, [*only_main, "--benchmark"])
     assert res.exit_code == 2 and f"expected the markers {B_BEGIN} and {B_END}" in res.output
+
+
+def test_the_main_block_brings_the_reports_picture_and_check_compares_it(tmp_path):
+    table = "| method | zara success | zara collided |\n|---|---|---|\n| orca | 0.650 | 0.2 |\n"
+    args = _readme(tmp_path, f"# x\n{BEGIN}\nold\n{END}\n", table)
+    (tmp_path / "figures").mkdir()
+    (tmp_path / "figures/outcomes_zara.png").write_bytes(b"\x89PNG zara")
+    (tmp_path / "figures/outcomes_other.png").write_bytes(b"\x89PNG other")
+    assert CliRunner().invoke(app, args).exit_code == 0
+    assert (tmp_path / "docs/outcomes.png").read_bytes() == b"\x89PNG zara"      # the table's first dataset's
+    assert CliRunner().invoke(app, [*args, "--check"]).exit_code == 0
+    (tmp_path / "figures/outcomes_zara.png").write_bytes(b"\x89PNG a newer run")
+    res = CliRunner().invoke(app, [*args, "--check"])
+    assert res.exit_code == 1 and "differ from" in res.output                      # a stale picture is a difference
+    # The benchmark's block has no picture: nothing is copied.
+    (tmp_path / "docs/outcomes.png").unlink()
+    bench = ["readme", "--benchmark", "--summary", str(tmp_path / "summary.md"), "--readme", str(tmp_path / "R.md")]
+    (tmp_path / "R.md").write_text("<!-- benchmark:begin -->\nold\n<!-- benchmark:end -->\n")
+    assert CliRunner().invoke(app, bench).exit_code == 0 and not (tmp_path / "docs/outcomes.png").exists()
