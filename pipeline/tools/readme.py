@@ -1,7 +1,8 @@
 """Command `readme`: README's results table is the report's ``reports/summary.md`` (not a DVC stage).
 
 ``make repro`` runs it after the pipeline, so README shows the numbers of the run that produced the
-report, and its picture (:data:`FIGURE`, the report's outcomes figure of the table's first dataset); ``--check`` only compares (exit 1 when they differ), for a test or a CI step after ``make repro``.
+report, and its picture (:data:`FIGURE`, the report's outcomes figure of the table's first dataset);
+``--check`` only compares (exit 1 when they differ), for a test or a CI step after ``make repro``.
 Every results block is replaced (and checked), and a summary that holds a marker itself is refused.
 """
 
