@@ -30,14 +30,12 @@ from socialnav.eval.stats import summarize
 from socialnav.methods import is_learned
 from socialnav.report.seeds import (
     SEPARATED,
-    SeedInterval,
     metric_bounds,
-    order_verdict,
     pair_by_seed,
     seed_interval,
     seed_unit_test,
 )
-from socialnav.report.summary import ORDER_PAIRS, ORDER_REFERENCES, ORDER_RESAMPLES, pair_text
+from socialnav.report.summary import order_lines
 from socialnav.report.tables import Metric, fmt, markdown_table
 
 TABLE_METRICS = (
@@ -80,14 +78,6 @@ class Cell:
         """A learned method's cell from its seeds' values of metric ``key``: their mean and seed intervals."""
         iv = seed_interval(per_seed.values(), confidence, metric_bounds(key))
         return cls(iv.mean, _finite(iv.lo), _finite(iv.hi), dict(per_seed), _finite(iv.pred_lo), _finite(iv.pred_hi))
-
-    @property
-    def interval(self) -> SeedInterval | None:
-        """The seed intervals as a :class:`SeedInterval` (None without them)."""
-        if None in (self.lo, self.hi, self.pred_lo, self.pred_hi):
-            return None
-        n = sum(math.isfinite(v) for v in self.per_seed.values())
-        return SeedInterval(self.mean, self.lo, self.hi, self.pred_lo, self.pred_hi, n, n)
 
     def text(self, digits: int, prediction: bool = True) -> str:
         out = fmt(self.mean, digits)
@@ -362,8 +352,8 @@ def summary(b: Benchmark, *, params_hash: str) -> str:
 
 
 def mean_orders(b: Benchmark, key: str = "success") -> list[str]:
-    """The learned methods' mean over folds against each of :data:`~socialnav.report.summary.ORDER_REFERENCES`
-    and the :data:`~socialnav.report.summary.ORDER_PAIRS`, by resampling each seed's mean of fold means."""
+    """The learned methods' mean over folds ordered against the references
+    (:func:`~socialnav.report.summary.order_lines`), by resampling each seed's mean of fold means."""
     row = b.cells.get(key, {})
 
     def values(method: str) -> list[float]:
@@ -372,24 +362,7 @@ def mean_orders(b: Benchmark, key: str = "success") -> list[str]:
             return []
         return [v for v in cell.per_seed.values() if math.isfinite(v)] or [cell.mean]
 
-    learned = [m for m in b.methods if is_learned(m) and values(m)]
-    refs = [m for w in ORDER_REFERENCES for m in b.methods
-            if (m == w or (w.endswith("*") and m.startswith(w[:-1]) and m[len(w) - 1:].isdigit())) and values(m)]
-    out = []
-    for ref in refs:
-        groups: dict[str, list[str]] = {"above": [], "below": [], "not separated": []}
-        for m in learned:
-            verdict, share = order_verdict(values(m), values(ref), ORDER_RESAMPLES, confidence=b.confidence,
-                                           bounds=metric_bounds(key))
-            groups[verdict].append(f"`{m}` ({share:.2f})")
-        out.append(f"- against `{ref}` ({fmt(values(ref)[0], 3)}): "
-                   + "; ".join(f"{k}: {', '.join(v)}" for k, v in groups.items() if v))
-    for a, c in ORDER_PAIRS:
-        if values(a) and values(c):
-            verdict, share = order_verdict(values(a), values(c), ORDER_RESAMPLES, confidence=b.confidence,
-                                           bounds=metric_bounds(key))
-            out.append(f"- {pair_text(a, c, verdict)} ({share:.2f})")
-    return out
+    return order_lines(values, b.methods, [m for m in b.methods if is_learned(m)], b.confidence, key)
 
 
 def to_json(b: Benchmark) -> dict:

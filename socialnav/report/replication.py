@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from socialnav.errors import InputError
-from socialnav.report.seeds import metric_bounds, seed_interval
+from socialnav.report.seeds import SeedInterval, metric_bounds, seed_interval
 from socialnav.report.tables import fmt, markdown_table
 
 METRICS = ("success", "collided")
@@ -23,22 +23,35 @@ TARGET = 0.90
 
 @dataclass(frozen=True)
 class Row:
-    """One learned method on one fold (or ``"mean"``) and metric: the first run's mean and prediction interval for
-    ``n_new`` seeds, and the replica's mean."""
+    """One learned method on one fold (or ``"mean"``) and metric: the first run's seed intervals for ``n_new`` new
+    seeds, and the replica's mean."""
 
     replica: str
     method: str
     fold: str
     metric: str
-    first: float
-    pred_lo: float
-    pred_hi: float
-    n_new: int
+    interval: SeedInterval
     mean: float
 
     @property
+    def first(self) -> float:
+        return self.interval.mean
+
+    @property
+    def pred_lo(self) -> float:
+        return self.interval.pred_lo
+
+    @property
+    def pred_hi(self) -> float:
+        return self.interval.pred_hi
+
+    @property
+    def n_new(self) -> int:
+        return self.interval.n_new
+
+    @property
     def inside(self) -> bool:
-        return math.isfinite(self.mean) and self.pred_lo <= self.mean <= self.pred_hi
+        return self.interval.contains(self.mean)
 
 
 def _cells(bench: dict, source: str) -> dict:
@@ -77,8 +90,7 @@ def rows(first: dict, replicas: dict[str, dict], confidence: float) -> list[Row]
                     n_new = max(1, len(other.get("per_seed") or {}) or len(rep_seeds))
                     iv = seed_interval(values, confidence, metric_bounds(metric), n_new=n_new)
                     mean = other.get("mean")
-                    out.append(Row(name, method, fold, metric, iv.mean, iv.pred_lo, iv.pred_hi, n_new,
-                                   math.nan if mean is None else float(mean)))
+                    out.append(Row(name, method, fold, metric, iv, math.nan if mean is None else float(mean)))
     return out
 
 

@@ -44,7 +44,7 @@ class Stat:
     """One metric of one method on one dataset: mean and a confidence interval ``[lo, hi]``.
 
     ``interval`` says where the interval comes from: ``"seeds"`` (a learned method's t interval over its seeds'
-    means, :func:`~socialnav.eval.stats.seed_interval`; then ``pred_lo``, ``pred_hi`` are the prediction interval
+    means, :func:`~socialnav.report.seeds.seed_interval`; then ``pred_lo``, ``pred_hi`` are the prediction interval
     of the mean of as many new seeds) or ``"bootstrap"`` (bootstrap across episodes: a deterministic run, no
     prediction interval); NaN bounds when the input had none.
     """

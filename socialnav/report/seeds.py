@@ -202,13 +202,12 @@ def seed_unit_test(pairs: dict[int, tuple[np.ndarray, np.ndarray]], rate: bool) 
     per_seed, a_only, b_only, diffs = {}, 0, 0, []
     for seed, (x, y) in pairs.items():
         if rate:
-            t = mcnemar(x, y)
+            t = mcnemar(x, y)        # checks both sides are 0 / 1
             per_seed[seed] = t.p
             a_only, b_only = a_only + t.a_only, b_only + t.b_only
-            diffs.append(np.asarray(x, np.float64) - np.asarray(y, np.float64))   # mcnemar checked 0 / 1
         else:
             per_seed[seed] = wilcoxon(x, y).p
-            diffs.append(np.asarray(x, np.float64) - np.asarray(y, np.float64))
+        diffs.append(np.asarray(x, np.float64) - np.asarray(y, np.float64))
     d = np.concatenate(diffs)
     mean, median = (float(d.mean()), float(np.median(d))) if d.size else (float("nan"), float("nan"))
     return SeedUnitTest("McNemar" if rate else "Wilcoxon", len(pairs), int(d.size), mean, median, per_seed,

@@ -8,6 +8,7 @@ number moves README in the same run, and ``socialnav readme --check`` says wheth
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 from socialnav.errors import InputError
@@ -83,12 +84,7 @@ def comparisons(inp, datasets: list[str]) -> list[str]:
     success and collision rate on each of ``datasets``, from the same results as the table."""
     out = []
     for label, wanted in COMPARISONS:
-        names = []
-        for w in wanted:
-            if w.endswith("*"):
-                names += [m for m in inp.methods if m.startswith(w[:-1]) and m[len(w) - 1:].isdigit()]
-            elif w in inp.methods:
-                names.append(w)
+        names = [m for w in wanted for m in expand(inp.methods, w)]
         names = [m for m in names if any(inp.result(m, d) is not None for d in datasets)]
         if len(names) < 2:
             continue
@@ -114,10 +110,12 @@ ORDER_PAIRS = (("irl_risk_ttc_nc", "irl_risk"),)
 ORDER_RESAMPLES = 10_000
 
 
-def _expand(inp, wanted: str) -> list[str]:
+def expand(methods: list[str], wanted: str) -> list[str]:
+    """The methods ``wanted`` names: itself if it is one of ``methods``; for ``"<name>_k*"`` every
+    ``<name>_k<N>`` among them (a baseline on the learned schedule)."""
     if wanted.endswith("*"):
-        return [m for m in inp.methods if m.startswith(wanted[:-1]) and m[len(wanted) - 1:].isdigit()]
-    return [wanted] if wanted in inp.methods else []
+        return [m for m in methods if m.startswith(wanted[:-1]) and m[len(wanted) - 1:].isdigit()]
+    return [wanted] if wanted in methods else []
 
 
 def seed_values(r, key: str) -> list[float]:
@@ -132,32 +130,38 @@ def pair_text(a: str, b: str, verdict: str) -> str:
     return f"`{a}` and `{b}` not separated" if verdict == "not separated" else f"`{a}` {verdict} `{b}`"
 
 
-def orders(inp, datasets: list[str], key: str = "success") -> list[str]:
-    """One bullet per dataset and reference: the learned methods whose ``key`` is above it, below it, or not
-    separated from it (:func:`socialnav.eval.stats.order_verdict`), then the :data:`ORDER_PAIRS`."""
-    learned = [m for m in inp.methods if any((r := inp.result(m, d)) is not None and r.learned for d in datasets)]
+def order_lines(values: Callable[[str], list[float]], methods: list[str], learned: list[str], confidence: float,
+                key: str = "success", dataset: str | None = None) -> list[str]:
+    """One bullet per :data:`ORDER_REFERENCES` method that ran: the ``learned`` methods whose ``key`` is above it,
+    below it, or not separated from it (:func:`socialnav.report.seeds.order_verdict` on ``values(method)``, the
+    seed values resampling draws from), then one per :data:`ORDER_PAIRS`; ``dataset`` prefixes each line."""
+    bounds = metric_bounds(key)
+    ranked = [m for m in learned if values(m)]
     out = []
-    for d in datasets:
-        for ref in (name for w in ORDER_REFERENCES for name in _expand(inp, w)):
-            base = seed_values(inp.result(ref, d), key)
-            if not base or not learned:
-                continue
-            groups: dict[str, list[str]] = {"above": [], "below": [], "not separated": []}
-            for m in learned:
-                values = seed_values(inp.result(m, d), key)
-                if values:
-                    verdict, share = order_verdict(values, base, ORDER_RESAMPLES, confidence=inp.confidence,
-                                                   bounds=metric_bounds(key))
-                    groups[verdict].append(f"`{m}` ({share:.2f})")
-            parts = [f"{k}: {', '.join(v)}" for k, v in groups.items() if v]
-            out.append(f"- {d}, against `{ref}` ({fmt(base[0], 3)}): " + "; ".join(parts))
-        for a, b in ORDER_PAIRS:
-            va, vb = seed_values(inp.result(a, d), key), seed_values(inp.result(b, d), key)
-            if va and vb:
-                verdict, share = order_verdict(va, vb, ORDER_RESAMPLES, confidence=inp.confidence,
-                                               bounds=metric_bounds(key))
-                out.append(f"- {d}: {pair_text(a, b, verdict)} ({share:.2f})")
+    for ref in (m for w in ORDER_REFERENCES for m in expand(methods, w)):
+        base = values(ref)
+        if not base or not ranked:
+            continue
+        groups: dict[str, list[str]] = {"above": [], "below": [], "not separated": []}
+        for m in ranked:
+            verdict, share = order_verdict(values(m), base, ORDER_RESAMPLES, confidence=confidence, bounds=bounds)
+            groups[verdict].append(f"`{m}` ({share:.2f})")
+        parts = [f"{k}: {', '.join(v)}" for k, v in groups.items() if v]
+        out.append(f"- {dataset + ', ' if dataset else ''}against `{ref}` ({fmt(base[0], 3)}): " + "; ".join(parts))
+    for a, b in ORDER_PAIRS:
+        va, vb = values(a), values(b)
+        if va and vb:
+            verdict, share = order_verdict(va, vb, ORDER_RESAMPLES, confidence=confidence, bounds=bounds)
+            out.append(f"- {dataset + ': ' if dataset else ''}{pair_text(a, b, verdict)} ({share:.2f})")
     return out
+
+
+def orders(inp, datasets: list[str], key: str = "success") -> list[str]:
+    """:func:`order_lines` on each of ``datasets``, from the results of the table."""
+    learned = [m for m in inp.methods if any((r := inp.result(m, d)) is not None and r.learned for d in datasets)]
+    return [line for d in datasets
+            for line in order_lines(lambda m, d=d: seed_values(inp.result(m, d), key), inp.methods, learned,
+                                    inp.confidence, key, d)]
 
 
 def replace_block(readme: str, summary: str, path: Path, begin: str = BEGIN, end_marker: str = END) -> str:
