@@ -78,6 +78,14 @@ MAX_COUNT_CAP = 255            # features.count_cap: counts are stored as uint8
 MAX_SEGMENTS = 32              # eval.drift_segments: one drift rollout of every episode each
 MAX_SEGMENT_FRAMES = 10_000    # a drift segment of 400 s at 25 fps
 MAX_FPS = 1000.0               # data.fps, video_fps: frames per second
+# Bounds a float32 optimiser can take. A learning rate above 10 moves every weight by more than its scale in one
+# step, so nothing trains; the float32 weights overflow within a few steps above ~1e30, and torch refuses a
+# scalar above 3.4e38 outright (an exception, not a message). Loss weights (L2, entropy, value) multiply a loss
+# of order 1: 1e4 keeps their product far inside float32. Every other float is finite and |x| <= 1e6 unless its
+# own Field says less (Section._bounded), so no product of two of them overflows float32.
+MAX_LR = 10.0
+MAX_WEIGHT = 1e4
+MAX_FLOAT = 1e6
 MAX_PEDS = 1_000_000           # train.max_peds, eval.max_peds
 MAX_LIST = 1000                # scenes in a list, registered scenes, evaluation datasets, methods in a list
 MAX_ITERATIONS = 10_000        # irl.iterations, bc.epochs, gail.iterations, airl.iterations: a checkpoint each
@@ -146,10 +154,11 @@ def _short(value: object, limit: int = 200) -> str:
     return shown(value, limit)
 
 
-def check_name(name: object, what: str) -> str:
-    """``name`` if it matches :data:`NAME_PATTERN` and has no '..'; ValueError naming what it is otherwise."""
-    if not isinstance(name, str) or not re.fullmatch(NAME_PATTERN, name) or ".." in name:
-        raise ValueError(f"{what} name {_short(name, 80)}: expected {NAME_RULE}")
+def check_name(name: object, what: str, pattern: str = NAME_PATTERN, rule: str = NAME_RULE) -> str:
+    """``name`` if it matches ``pattern`` (:data:`NAME_PATTERN`) and has no '..'; ValueError naming what it is and
+    ``rule`` otherwise."""
+    if not isinstance(name, str) or not re.fullmatch(pattern, name) or ".." in name:
+        raise ValueError(f"{what} name {_short(name, 80)}: expected {rule}")
     return name
 
 
@@ -181,6 +190,17 @@ class Section(BaseModel):
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+    @field_validator("*")
+    @classmethod
+    def _bounded(cls, value: object) -> object:
+        """Every float (alone or in a list) is within ±:data:`MAX_FLOAT`: 1e300 fails here, not in torch."""
+        items = value if isinstance(value, (list, tuple)) else [value]
+        big = [v for v in items if isinstance(v, float) and abs(v) > MAX_FLOAT]
+        if big:
+            raise ValueError(f"{big[0]:g} is out of range: every float parameter is within ±{MAX_FLOAT:g} (a "
+                             "float32 network must take the products of two of them)")
+        return value
 
 
 class PixelToMetre(Section):
@@ -372,21 +392,22 @@ class IrlConfig(Section):
                             "(a checkpoint each)")
     rl_updates_per_iter: int = Field(6, ge=0, le=MAX_UPDATES, description="A2C updates before each SVF rollout, "
                                      "0 .. 100000")
-    reward_lr: float = Field(0.005, gt=0, description="SGD learning rate of the reward net (paper: 5e-4 over 72 h; "
-                             "at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
+    reward_lr: float = Field(0.005, gt=0, le=MAX_LR, description="SGD learning rate of the reward net, <= 10 "
+                             "(paper: 5e-4 over 72 h; at 10 iterations 5e-4 moves the reward by ~3e-4 per iteration)")
     reward_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="reward net hidden units, 1 .. 4096")
     reward_output: Literal["tanh", "linear"] = Field("tanh", description="reward net output: tanh (bounded, "
                                                      "docs/method.md §4) or linear (scale held by reward_l2)")
     reward_optimizer: Literal["sgd", "adam"] = Field("sgd", description="optimiser of the reward net")
     reward_steps: int = Field(1, ge=1, le=MAX_STEPS, description="reward-net gradient steps per IRL iteration (same "
                               "SVFs), 1 .. 10000")
-    reward_l2: float = Field(0.0, ge=0, description="L2 penalty on the reward net's weights (added to Eq. 3's loss)")
+    reward_l2: float = Field(0.0, ge=0, le=MAX_WEIGHT, description="L2 penalty on the reward net's weights (added to "
+                             "Eq. 3's loss), <= 1e4")
 
 
 class RlConfig(Section):
     """Batched A2C policy solver (docs/method.md §4)."""
 
-    lr: float = Field(1e-3, gt=0, description="Adam learning rate (paper: 1e-4, for a 72 h budget)")
+    lr: float = Field(1e-3, gt=0, le=MAX_LR, description="Adam learning rate, <= 10 (paper: 1e-4, for a 72 h budget)")
     hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="shared hidden units, 1 .. 4096")
     gamma: float | None = Field(None, gt=0, le=1, description="discount per decision; null: from horizon_s "
                                 "(0.99 per 1/25 s step lets the absorbing tail weight terminal rewards 100x and "
@@ -397,8 +418,8 @@ class RlConfig(Section):
     gae_lambda: float = Field(1.0, ge=0, le=1, description="GAE(lambda) of the advantages (1: n-step returns)")
     n_steps: int = Field(16, ge=1, le=10_000, description="rollout length per update, decisions (n-step returns), "
                          "1 .. 10000 (sizes the rollout buffers)")
-    entropy_coef: float = Field(0.01, ge=0, description="entropy bonus weight")
-    value_coef: float = Field(0.5, ge=0, description="value loss weight")
+    entropy_coef: float = Field(0.01, ge=0, le=MAX_WEIGHT, description="entropy bonus weight, <= 1e4")
+    value_coef: float = Field(0.5, ge=0, le=MAX_WEIGHT, description="value loss weight, <= 1e4")
     max_grad_norm: float = Field(0.5, gt=0, description="gradient-norm clip")
     goal_reward: float = Field(1.0, description="rl baseline: reward at the goal")
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
@@ -441,7 +462,7 @@ class BcConfig(Section):
     epochs: int = Field(30, ge=1, le=MAX_ITERATIONS, description="most training epochs over the demonstrations (one "
                         "checkpoint each), 1 .. 10000")
     batch_size: int = Field(256, ge=1, le=MAX_BATCH, description="decisions per minibatch, 1 .. 1e6")
-    lr: float = Field(1e-3, gt=0, description="Adam learning rate")
+    lr: float = Field(1e-3, gt=0, le=MAX_LR, description="Adam learning rate, <= 10")
     holdout: float = Field(0.2, ge=0, lt=1, description="fraction of the training pedestrians held out (drawn by "
                            "the seed) for the early-stopping loss; 0: no held-out set (the training loss instead)")
     patience: int = Field(5, ge=1, le=MAX_ITERATIONS, description="stop after this many epochs without a lower "
@@ -457,7 +478,7 @@ class AdversarialConfig(Section):
                                      "iteration, 0 .. 100000")
     disc_steps: int = Field(10, ge=1, le=MAX_STEPS, description="discriminator gradient steps per iteration (full "
                             "batch), 1 .. 10000")
-    disc_l2: float = Field(0.0, ge=0, description="L2 penalty on the discriminator's weights")
+    disc_l2: float = Field(0.0, ge=0, le=MAX_WEIGHT, description="L2 penalty on the discriminator's weights, <= 1e4")
     agent_rollouts: int = Field(1, ge=1, le=MAX_ROLLOUTS, description="sampled lock-step rollouts of every "
                                 "training pedestrian per iteration: the agent's samples for the discriminator, "
                                 "1 .. 100 (each as long as MEDIRL's SVF rollout; their states are kept)")
@@ -467,7 +488,7 @@ class GailConfig(AdversarialConfig):
     """GAIL, ``gail_*`` (socialnav.il.adversarial, Ho & Ermon 2016): a state-only discriminator D(s)."""
 
     disc_hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="discriminator hidden units, 1 .. 4096")
-    disc_lr: float = Field(0.01, gt=0, description="Adam learning rate of the discriminator")
+    disc_lr: float = Field(0.01, gt=0, le=MAX_LR, description="Adam learning rate of the discriminator, <= 10")
     reward: Literal["positive", "logit"] = Field(
         "positive", description="policy reward of a reached state: positive = -log(1 - D) (>= 0; states only the "
         "agent visits pay ~0); logit = log D - log(1 - D) (they pay < 0, which can trap the agent before the states "
@@ -485,8 +506,9 @@ class AirlConfig(AdversarialConfig):
     reward_output: Literal["tanh", "linear"] = Field(
         "tanh", description="output of g and h: tanh (bounded in (-1, 1) like MEDIRL's reward, docs/method.md §4) or "
         "linear (unbounded, Fu et al.)")
-    disc_lr: float = Field(1e-3, gt=0, description="Adam learning rate of g and h")
-    entropy_weight: float = Field(0.1, ge=0, description="weight of -log pi(a|s) in the policy's reward "
+    disc_lr: float = Field(1e-3, gt=0, le=MAX_LR, description="Adam learning rate of g and h, <= 10")
+    entropy_weight: float = Field(0.1, ge=0, le=MAX_WEIGHT, description="weight of -log pi(a|s) in the policy's reward "
+                                  "(<= 1e4) "
                                   "f(s, s') - w log pi(a|s): 1 = Fu et al.'s log D - log(1 - D); 0 = f alone (the "
                                   "solver's rl.entropy_coef applies either way)")
 
@@ -658,7 +680,11 @@ BENCHMARK_TEST = {
     "zara2": ["crowds_zara02"],
 }
 BENCHMARK_TRAIN_ONLY = ["uni_examples", "crowds_zara03"]
-FoldName = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.]{0,63}$"), _name("fold")]
+# A fold name is a scene name without '-': dvc.yaml's stage addresses join a fold and a method with it.
+FOLD_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.]{0,63}"
+FOLD_RULE = ("1-64 letters, digits, '_', '.', starting with a letter or digit, no '-' (it joins a fold and a method in "
+             "a DVC stage's address) and no '..'")
+FoldName = Annotated[str, AfterValidator(lambda v: check_name(v, "fold", FOLD_PATTERN, FOLD_RULE))]
 
 
 def literature_folds() -> dict[str, Fold]:
@@ -737,6 +763,18 @@ class BenchmarkConfig(Section):
             raise ValueError(f"unknown trainer section(s) {_short(unknown)}; expected some of {_short(list(keys))} "
                              f"(each one's {info.field_name}: {', '.join(f'{k}.{v}' for k, v in keys.items())})")
         return value
+
+    @model_validator(mode="after")
+    def _one_fold_per_scene(self) -> BenchmarkConfig:
+        """The paired tests and the five-fold means read each scene's episodes once: no scene is tested twice."""
+        seen: dict[str, str] = {}
+        for name, fold in self.folds.items():
+            for scene in fold.test:
+                if scene in seen:
+                    raise ValueError(f"folds: scene {scene!r} is tested by both fold {seen[scene]!r} and fold "
+                                     f"{name!r}; each scene is tested by one fold at most")
+                seen[scene] = name
+        return self
 
     @model_validator(mode="after")
     def _reference(self) -> BenchmarkConfig:
@@ -833,6 +871,12 @@ class Params(Section):
                                  ("benchmark.methods", self.benchmark.methods))
         except ValueError as e:
             raise InputError(str(e)) from None
+
+    def check_benchmark(self) -> None:
+        """Every benchmark fold can run (:meth:`check_fold`): what `socialnav validate` checks, since dvc.yaml holds
+        the benchmark's stages beside the main run's. InputError naming the first fold's key that cannot."""
+        for name in self.benchmark.folds:
+            self.check_fold(name)
 
     def fold(self, name: str) -> Params:
         """The params of benchmark fold ``name``: these, with ``train.scenes`` = the fold's training scenes,

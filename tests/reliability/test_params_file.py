@@ -58,5 +58,6 @@ def test_a_valid_file_writes_the_same_marker_whatever_it_holds(tmp_path):
     first = out.read_bytes()
     result, out = _validate(tmp_path, "{}")            # `{}`: every default, said on purpose
     assert result.exit_code == 0 and out.read_bytes() == first == OK.encode()
-    result, _ = _validate(tmp_path, "features: {sets: [risk]}\ntrain: {methods: [irl_risk, rl_risk]}")
+    result, _ = _validate(tmp_path, "features: {sets: [risk]}\ntrain: {methods: [irl_risk, rl_risk]}\n"
+                              "benchmark: {methods: [irl_risk, rl_risk, bc_risk, gail_risk]}")
     assert result.exit_code == 0, result.output       # rl_risk reads the risk set too

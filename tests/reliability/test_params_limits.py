@@ -78,9 +78,12 @@ def test_a_hostile_scene_of_a_dataset_is_refused(tmp_path, name):
 
 
 def test_good_names_still_validate(tmp_path):
-    raw = {"data": {"scenes": {"my-scene.v2": {"format": "social_gan", "file": "students003.txt"}}},
+    raw = {"data": {"scenes": {"my-scene.v2": {"format": "social_gan", "file": "students003.txt"},
+                               "other_1": {"format": "social_gan", "file": "students001.txt"}}},
            "features": {"scenes": ["my-scene.v2"]}, "train": {"scenes": ["my-scene.v2"]},
-           "eval": {"datasets": {"Zara_all.2": ["my-scene.v2"]}}}
+           "eval": {"datasets": {"Zara_all.2": ["my-scene.v2"]}},
+           # validate checks every benchmark fold too: the default folds name scenes this registry lacks
+           "benchmark": {"folds": {"f.1": {"test": ["other_1"], "train": ["my-scene.v2"]}}}}
     result, out, _ = _validate(tmp_path, _dump(raw))
     assert result.exit_code == 0, result.output
     assert out.exists()
