@@ -137,8 +137,10 @@ def sigint_blocked() -> Iterator[None]:
 
 
 def ignore_sigint() -> None:
-    """In a worker process: ignore SIGINT from now on (then unblock it, see :func:`sigint_blocked`)."""
+    """In a worker process: ignore SIGINT from now on (then unblock it, see :func:`sigint_blocked`), and let SIGTERM
+    end it at once, as by default (the CLI's SIGTERM handler, inherited by the fork, is the parent's)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
 
 
@@ -471,6 +473,12 @@ def describe_write_failure(exc: OSError, fallback: str | Path | None = None) -> 
     ``fallback`` (the stage's output folder).
     """
     name = (artifact_of_temp(exc.filename) or exc.filename) if exc.filename else None
+    if isinstance(exc, (FileExistsError, NotADirectoryError)) and name:
+        # mkdir met a file where the output's path needs a folder: the system says only "File exists" or
+        # "Not a directory", naming the file or the folder below it
+        blocker = next((p for p in (Path(name), *Path(name).parents) if p.is_file()), None)
+        if blocker is not None:
+            return f"{fallback or name}: cannot be written: {blocker} is a file, and the path needs a folder there"
     return f"{name or fallback or 'output'}: {os_reason(exc)}"
 
 

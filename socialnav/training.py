@@ -22,6 +22,7 @@ from typing import Protocol
 
 import numpy as np
 import torch
+from pydantic import BaseModel
 
 from socialnav.artifacts import RunFolder
 from socialnav.config import RlConfig
@@ -70,8 +71,30 @@ class Diverged(InputError):
     """Training produced a non-finite loss, return or weight (too large a learning rate, usually)."""
 
 
+# The rl keys that can make the policy diverge, each named by a divergence message when it is the one set highest.
+POLICY_KEYS = ("lr", "entropy_coef", "value_coef")
+
+
+def suspect(section: str, cfg: BaseModel, *keys: str) -> tuple[str, float]:
+    """The key of ``cfg`` (params section ``section``) that stands furthest above its default, as a ratio (a zero
+    default: the value itself), with that ratio: what a divergence hint names, so that a huge L2 or entropy weight
+    is named as itself and not as the learning rate beside it."""
+    def ratio(key: str) -> float:
+        value, default = float(getattr(cfg, key)), type(cfg).model_fields[key].default
+        return value / default if default else value
+
+    key = max(keys, key=ratio)
+    return f"{section}.{key}", ratio(key)
+
+
+def hint(*suspects: tuple[str, float]) -> str:
+    """The ``(key, ratio)`` of :func:`suspect` most above its default: the key a divergence message says to lower."""
+    return max(suspects, key=lambda s: s[1])[0]
+
+
 def check_finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
-    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``."""
+    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``; ``lr_key`` is the key
+    the message says to lower (:func:`hint`)."""
     bad = [name for name, v in values.items() if not np.isfinite(v)]
     bad += [f"{what} weight {name}" for name, p in net.named_parameters() if not torch.isfinite(p).all()]
     if bad:

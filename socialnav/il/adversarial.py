@@ -73,7 +73,16 @@ from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, uni
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition, transition_weight
 from socialnav.rl.solver import make_solver
-from socialnav.training import TrainerBase, check_finite, load_solver_state, outcome_row, solver_state
+from socialnav.training import (
+    POLICY_KEYS,
+    TrainerBase,
+    check_finite,
+    hint,
+    load_solver_state,
+    outcome_row,
+    solver_state,
+    suspect,
+)
 
 
 def _tensor(x: np.ndarray, device: torch.device) -> torch.Tensor:
@@ -170,13 +179,17 @@ class Adversarial(TrainerBase):
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.cfg.rl_updates_per_iter > 0:
             checked |= {"solver policy loss": losses[0], "solver value loss": losses[1], "solver entropy": losses[2]}
-        check_finite(k, checked, self.policy, "policy", "rl.lr")
+        policy_keys = [suspect("rl", self.rl, *POLICY_KEYS)]
+        if "entropy_weight" in type(self.cfg).model_fields:       # AIRL's -w log pi term is the policy's reward
+            policy_keys.append(suspect(self.section, self.cfg, "entropy_weight"))
+        check_finite(k, checked, self.policy, "policy", hint(*policy_keys))
         samples = self.agent_samples(cols)
         row["sample_goal_rate"] = float(np.mean([np.mean(s.reason == Reason.GOAL) for s in samples]))
         row["sample_collision_rate"] = float(np.mean([np.mean(s.reason == Reason.COLLISION) for s in samples]))
         row |= self.discriminator_update(samples, expert)
         for net, name in zip(self.nets, self.net_names):
-            check_finite(k, {"discriminator loss": row["disc_loss"]}, net, name, f"{self.section}.disc_lr")
+            check_finite(k, {"discriminator loss": row["disc_loss"]}, net, name,
+                         hint(suspect(self.section, self.cfg, "disc_lr", "disc_l2")))
         self.iteration = k
         return row
 

@@ -40,13 +40,16 @@ from socialnav.rl.networks import RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
 from socialnav.rl.solver import make_solver
 from socialnav.training import (  # noqa: F401 - Diverged, check_finite, return_per_episode, train: importable here
+    POLICY_KEYS,
     Diverged,
     TrainerBase,
     check_finite,
+    hint,
     load_solver_state,
     outcome_row,
     return_per_episode,
     solver_state,
+    suspect,
     train,
 )
 
@@ -137,10 +140,10 @@ class Medirl(TrainerBase):
         checked = {"mean return": row["mean_return"], "SVF difference": row["svf_diff"]}
         if k > 0 and self.irl.rl_updates_per_iter > 0:   # no update: NaN losses by design
             checked |= {"policy loss": losses[0], "value loss": losses[1], "entropy": losses[2]}
-        check_finite(k, checked, self.policy, "policy", "rl.lr")
+        check_finite(k, checked, self.policy, "policy", hint(suspect("rl", self.rl, *POLICY_KEYS)))
         if k > 0 and self.reward_net is not None:
             self.reward_update(states, mu_pi, mu_d)
-            check_finite(k, {}, self.reward_net, "reward net", "irl.reward_lr")
+            check_finite(k, {}, self.reward_net, "reward net", hint(suspect("irl", self.irl, "reward_lr", "reward_l2")))
         self.iteration = k
         return row
 

@@ -37,6 +37,10 @@ class CheckpointFormatError(InputError):
     """A socialnav checkpoint of another format: never loaded (`train` discards a run's and starts it afresh)."""
 
 
+class NewerCheckpointError(InputError):
+    """A checkpoint a newer socialnav wrote: refused, never discarded (it may be another version's finished run)."""
+
+
 def save_checkpoint(path: str | Path, checkpoint: dict) -> None:
     """Write a checkpoint dict atomically (temporary file + rename); same dict, same bytes."""
     buf = io.BytesIO()
@@ -67,6 +71,11 @@ def read_checkpoint(path: str | Path) -> tuple[dict, str]:
         raise InputError(f"{path}: not a readable checkpoint ({' '.join(str(e).split())[:200]})") from None
     if not isinstance(ck, dict) or "format" not in ck:
         raise InputError(f"{path}: not a socialnav checkpoint (no format key)")
+    if isinstance(ck["format"], int) and not isinstance(ck["format"], bool) and ck["format"] > FORMAT:
+        raise NewerCheckpointError(
+            f"{path}: written by a newer socialnav (checkpoint format {ck['format']}; this one reads format {FORMAT}): "
+            f"upgrade socialnav, or retrain with this one (remove {path.parent}, then `socialnav train` or "
+            "`dvc repro`)")
     if ck["format"] != FORMAT:
         raise CheckpointFormatError(
             f"{path}: a checkpoint of format {ck['format']!r}, this code reads format {FORMAT} (the solver's state "

@@ -14,6 +14,7 @@ import sys
 import time
 
 import pytest
+import torch
 import yaml
 from typer.testing import CliRunner
 
@@ -117,12 +118,36 @@ def test_non_finite_params_are_refused_by_name(inputs, tmp_path):
         assert r.exit_code == 2 and f"{section}.{key}: Input should be a finite number" in r.stderr, r.stderr
 
 
-def test_divergence_stops_training_at_the_first_non_finite_value(inputs, tmp_path):
-    _params(inputs, {**TINY, "rl": {**TINY["rl"], "lr": 1e30}}, "huge_lr.yaml")   # finite, but it blows up
+@pytest.mark.parametrize(("raw", "named"), [({}, "irl.reward_lr"), ({"irl": {"reward_l2": 50.0}}, "irl.reward_l2")])
+def test_divergence_stops_training_at_the_first_non_finite_value(inputs, tmp_path, monkeypatch, raw, named):
+    # Validate bounds the learning rates and weights (socialnav.config.MAX_LR, MAX_WEIGHT), so a NaN is put into the
+    # reward net by hand: the check must stop the run, write no NaN model, and name the key set furthest above its
+    # default (the learning rate when none is).
+    from socialnav.irl.medirl import Medirl
+
+    def poisoned(self, *args):
+        with torch.no_grad():
+            next(self.reward_net.parameters()).fill_(float("nan"))
+
+    monkeypatch.setattr(Medirl, "reward_update", poisoned)
+    _params(inputs, {**TINY, "irl": {**TINY.get("irl", {}), **raw.get("irl", {})}}, "poisoned.yaml")
     run = tmp_path / "run"
-    line = error_line(_train(inputs, run, params="huge_lr.yaml"))
-    assert line.startswith("error: iteration 1: ") and "is not finite" in line and "rl.lr" in line
+    line = error_line(_train(inputs, run, params="poisoned.yaml"))
+    assert line.startswith("error: iteration 1: reward net weight ") and "is not finite" in line, line
+    assert line.endswith(f"(lower {named}?)"), line
     assert list(RunFolder(run).checkpoints()) == [0]                       # no NaN model was written
+
+
+def test_divergence_hint_names_the_key_furthest_above_its_default():
+    from socialnav.config import AirlConfig, GailConfig, RlConfig
+    from socialnav.training import POLICY_KEYS, hint, suspect
+
+    assert hint(suspect("rl", RlConfig(), *POLICY_KEYS)) == "rl.lr"                  # all defaults: the rate
+    assert hint(suspect("rl", RlConfig(entropy_coef=5.0), *POLICY_KEYS)) == "rl.entropy_coef"   # 500x its default
+    assert hint(suspect("gail", GailConfig(disc_l2=1e3), "disc_lr", "disc_l2")) == "gail.disc_l2"
+    assert hint(suspect("gail", GailConfig(disc_lr=1.0, disc_l2=50.0), "disc_lr", "disc_l2")) == "gail.disc_lr"
+    assert hint(suspect("rl", RlConfig(lr=0.01), *POLICY_KEYS),                      # 10x against 1000x
+                suspect("airl", AirlConfig(entropy_weight=100.0), "entropy_weight")) == "airl.entropy_weight"
 
 
 def test_a_second_run_into_a_locked_run_folder_fails_at_once_naming_the_holder(inputs, tmp_path):
