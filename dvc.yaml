@@ -53,6 +53,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -75,6 +76,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/floatpath.py
         - socialnav/artifacts.py
+        - socialnav/stages.py
         - socialnav/config.py
         - socialnav/params_yaml.py
         - socialnav/run_identity.py
@@ -97,6 +99,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/floatpath.py
         - socialnav/artifacts.py
+        - socialnav/stages.py
         - socialnav/config.py
         - socialnav/params_yaml.py
         - socialnav/run_identity.py
@@ -170,6 +173,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -209,6 +213,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/floatpath.py
         - socialnav/artifacts.py
+        - socialnav/stages.py
         - socialnav/config.py
         - socialnav/params_yaml.py
         - socialnav/run_identity.py
@@ -242,6 +247,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -302,6 +308,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -365,6 +372,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -422,6 +430,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -476,6 +485,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/floatpath.py
         - socialnav/artifacts.py
+        - socialnav/stages.py
         - socialnav/config.py
         - socialnav/params_yaml.py
         - socialnav/run_identity.py
@@ -506,6 +516,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -549,6 +560,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -594,6 +606,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/floatpath.py
         - socialnav/artifacts.py
+        - socialnav/stages.py
         - socialnav/config.py
         - socialnav/params_yaml.py
         - socialnav/run_identity.py
@@ -667,6 +680,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -703,6 +717,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -736,6 +751,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -793,6 +809,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -853,6 +870,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -910,6 +928,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py
@@ -960,6 +979,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/floatpath.py
       - socialnav/artifacts.py
+      - socialnav/stages.py
       - socialnav/config.py
       - socialnav/params_yaml.py
       - socialnav/run_identity.py

@@ -25,6 +25,8 @@ from __future__ import annotations
 import dataclasses
 import errno
 import fcntl
+import hashlib
+import io
 import json
 import math
 import os
@@ -54,6 +56,7 @@ from socialnav.io import (
     Staged,
     atomic_path,
     check_json_digest,
+    read_bytes,
     read_text,
     read_verified_zip,
     sha256_file,
@@ -80,6 +83,7 @@ RUN_FILE = "run.json"
 LOCK_FILE = ".socialnav.lock"   # .dvcignore'd: never part of an output's hash
 SELECTION_FILE = "selected.json"
 EPISODES_FILE = "episodes.parquet"
+EPISODES_DIGEST_KEY = "episodes_sha256"   # in metrics.json: the sha256 of the episodes.parquet beside it
 METRICS_FILE = "metrics.json"
 RECORDINGS_INDEX = "index.parquet"
 METRIC_STATS = ("mean", "boot_lo", "boot_hi", "seed_lo", "seed_hi", "n_seeds", "per_seed")
@@ -560,7 +564,7 @@ class Selection:
                 "best_seed": self.best_seed}
 
     def write(self, path: str | Path) -> None:
-        write_json(path, self.to_json())
+        write_json(path, with_json_digest(self.to_json()))   # with its content digest, checked where it is read
 
     @classmethod
     def read(cls, path: str | Path, method: str | None = None) -> Selection:
@@ -569,7 +573,10 @@ class Selection:
         if not path.is_file():
             hint = f"; run `socialnav select --method {method}` first" if method else ""
             raise InputError(f"{path}: selection not found{hint}")
-        selection = validate_json(cls, read_json(path), path)
+        from socialnav.stages import rebuild_with, stage_of_selection
+
+        obj = check_json_digest(read_json(path), path, rebuild_with(stage_of_selection(path)))
+        selection = validate_json(cls, obj, path)
         if method is not None and selection.method != method:
             raise InputError(f"{path}: selection of method {selection.method!r}, expected {method!r}")
         return selection
@@ -641,32 +648,48 @@ class EvalFolder:
             self.stage(staged, episodes, metrics)
 
     def stage(self, staged: Staged, episodes: pd.DataFrame, metrics: EvalMetrics) -> None:
-        """Write both files beside their places (``staged.commit()`` puts them there, episodes first)."""
-        staged.write(self.episodes_path, lambda p: episodes.to_parquet(p, index=False))
-        staged.write(self.metrics_path,      # with its content digest, checked where it is read
-                     lambda p: p.write_text(json.dumps(with_json_digest(metrics.to_json()), indent=2) + "\n"))
+        """Write both files beside their places (``staged.commit()`` puts them there, episodes first). metrics.json
+        carries the episodes table's sha256 (:data:`EPISODES_DIGEST_KEY`) under its own content digest, so a
+        changed byte of either is refused where it is read."""
+        buf = io.BytesIO()
+        episodes.to_parquet(buf, index=False)
+        table = buf.getvalue()
+        staged.write(self.episodes_path, lambda p: p.write_bytes(table))
+        obj = with_json_digest({**metrics.to_json(), EPISODES_DIGEST_KEY: hashlib.sha256(table).hexdigest()})
+        staged.write(self.metrics_path, lambda p: p.write_text(json.dumps(obj, indent=2) + "\n"))
+
+    def _checked_metrics(self) -> dict:
+        return check_json_digest(read_json(self.metrics_path), self.metrics_path, evaluate_stage_of(self.path))
 
     def read_metrics(self) -> EvalMetrics:
-        obj = check_json_digest(read_json(self.metrics_path), self.metrics_path, evaluate_stage_of(self.path))
+        obj = self._checked_metrics()
+        obj.pop(EPISODES_DIGEST_KEY, None)
         return EvalMetrics.from_json(obj, self.metrics_path)
 
     def read_episodes(self) -> pd.DataFrame:
+        """The episodes table, checked against the sha256 its verified metrics.json holds; InputError naming the
+        file and the stage that rewrites it otherwise."""
+        remedy = evaluate_stage_of(self.path)
+        data = read_bytes(self.episodes_path, "an episodes table", hint=f"rebuild it with {remedy}")
+        expected = self._checked_metrics().get(EPISODES_DIGEST_KEY)
+        if not isinstance(expected, str):
+            raise InputError(f"{self.metrics_path}: no {EPISODES_DIGEST_KEY} (written by an older socialnav), so "
+                             f"{self.episodes_path.name} cannot be checked; rebuild both with {remedy}")
+        if hashlib.sha256(data).hexdigest() != expected:
+            raise InputError(f"{self.episodes_path}: content does not match the {EPISODES_DIGEST_KEY} of "
+                             f"{self.metrics_path.name} (damaged or edited); rebuild it with {remedy}")
         try:
-            return pd.read_parquet(self.episodes_path)
-        except FileNotFoundError:
-            raise InputError(f"{self.episodes_path}: not found (run `socialnav evaluate`)") from None
+            return pd.read_parquet(io.BytesIO(data))
         except Exception as e:  # pyarrow raises several types for a corrupt file
             raise InputError(f"{self.episodes_path}: cannot read episodes table: {e}") from None
 
 
 def evaluate_stage_of(folder: str | Path) -> str:
-    """What rebuilds ``<root>/<method>/<dataset>`` (an evaluation or recordings folder), for messages."""
-    from socialnav.methods import is_learned
+    """What rebuilds an evaluation or recordings folder (:func:`socialnav.stages.stage_of_eval_folder`), for
+    messages."""
+    from socialnav.stages import rebuild_with, stage_of_eval_folder
 
-    method, dataset = Path(folder).parent.name, Path(folder).name
-    kind = "learned" if is_learned(method) else "baseline"
-    stage = f"evaluate_{kind}@{method}-{dataset}"
-    return f"`socialnav repro` (the dvc.yaml stage {stage}; `dvc repro -f -s {stage}` if DVC finds it up to date)"
+    return rebuild_with(stage_of_eval_folder(folder))
 
 
 def eval_folder(eval_root: str | Path, method: str, dataset: str) -> EvalFolder:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import zipfile
@@ -12,6 +13,7 @@ import pandas as pd
 import pytest
 
 from socialnav.artifacts import (
+    EPISODES_DIGEST_KEY,
     HISTORY_COLUMNS,
     EvalFolder,
     EvalMetrics,
@@ -99,7 +101,7 @@ def test_selection_round_trip_names_iterations_only(tmp_path):
     obj = json.loads((tmp_path / "selected.json").read_text())
     assert obj["seeds"]["0"] == {"iteration": 3, "svf_diff": 1.25, "goal_rate": 0.5, "checkpoint_sha256": "a" * 64,
                                  "fingerprint": "fp0"}
-    assert sel.to_json() == obj
+    assert with_json_digest(sel.to_json()) == obj                    # with its content digest (checked on read)
 
 
 @pytest.mark.parametrize("edit, match", [
@@ -123,7 +125,7 @@ def test_bad_selection_names_the_file_and_key(tmp_path, edit, match):
     obj = _selection().to_json()
     edit(obj)
     path = tmp_path / "selected.json"
-    path.write_text(json.dumps(obj))
+    path.write_text(json.dumps(with_json_digest(obj)))       # a bad writer: the content digest agrees
     with pytest.raises(InputError, match=match) as e:
         Selection.read(path, "irl_risk")
     assert str(path) in str(e.value)
@@ -180,9 +182,20 @@ def test_eval_folder_round_trip_and_bad_metrics(tmp_path):
     folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))
     with pytest.raises(InputError, match=r"metrics.json: key 'n_rows': expected int, got nothing \(missing\)"):
         folder.read_metrics()
+    with pytest.raises(InputError, match="no episodes_sha256 .written by an older socialnav"):
+        folder.read_episodes()                                 # a metrics.json without the table's digest
+    metrics = EvalMetrics(method="orca", dataset="zara", n_episodes=2, n_rows=2, seeds=(0,),   # afresh: the edits
+                          metrics={"success": {"mean": 0.5, "boot_lo": 0.0, "boot_hi": 1.0, "seed_lo": None,  # above
+                                               "seed_hi": None, "n_seeds": 1}})          # shared its dicts
+    folder.write(episodes, metrics)
     folder.episodes_path.write_bytes(b"PAR1 truncated")
+    with pytest.raises(InputError, match="episodes.parquet: content does not match the episodes_sha256 of metrics"):
+        folder.read_episodes()
+    obj = {**metrics.to_json(), EPISODES_DIGEST_KEY: hashlib.sha256(b"PAR1 truncated").hexdigest()}
+    folder.metrics_path.write_text(json.dumps(with_json_digest(obj)))  # a bad writer: every digest agrees
     with pytest.raises(InputError, match="episodes.parquet: cannot read"):
         folder.read_episodes()
+    assert folder.read_metrics() == metrics                   # the table's digest is not one of the metrics
 
 
 def test_recordings_index_paths_and_bad_index(tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 import torch
 
 from pipeline import evaluate
-from socialnav.artifacts import ScenesFolder, run_folder
+from socialnav.artifacts import EPISODES_DIGEST_KEY, ScenesFolder, run_folder
 from socialnav.config import Params
 from socialnav.errors import InputError
 from socialnav.eval.metrics import METRIC_COLUMNS, OUTCOMES, drift_columns
@@ -48,7 +49,8 @@ def test_ground_truth_evaluation(scenes_dir, tmp_path):
     for s in params.eval.drift_segments:
         assert np.nan_to_num(ep[f"drift_{s}"]).max() == pytest.approx(0.0, abs=1e-6)
     on_disk = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    assert on_disk == json.loads(json.dumps(with_json_digest(m)))       # with its content digest
+    table = hashlib.sha256((tmp_path / "out" / "episodes.parquet").read_bytes()).hexdigest()
+    assert on_disk == json.loads(json.dumps(with_json_digest({**m, EPISODES_DIGEST_KEY: table})))   # both digests
     assert on_disk["seeds"] == [0] and on_disk["n_episodes"] == 12
     assert set(SHARED_COLUMNS) | {"ade", "fde"} <= set(on_disk["metrics"])
     g = on_disk["metrics"]["goal_reached"]

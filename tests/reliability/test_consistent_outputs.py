@@ -98,8 +98,6 @@ def test_a_full_recordings_disk_publishes_nothing_and_names_the_recording(tree, 
 
 @pytest.mark.parametrize("failing", ["metrics.json", "episodes.parquet"])
 def test_a_full_out_disk_names_the_file_that_failed(tree, evaluated, monkeypatch, failing):
-    import pandas as pd
-
     def full(path, *args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
 
@@ -107,9 +105,10 @@ def test_a_full_out_disk_names_the_file_that_failed(tree, evaluated, monkeypatch
         real = Path.write_text
         monkeypatch.setattr(Path, "write_text", lambda self, *a, **k: full(self) if self.name.startswith(
             ".metrics.json.") else real(self, *a, **k))
-    else:
-        monkeypatch.setattr(pd.DataFrame, "to_parquet", lambda self, path, *a, **k: full(path) if Path(
-            path).name.startswith(".episodes.parquet.") else pd.io.parquet.to_parquet(self, path, *a, **k))
+    else:   # the table is serialised in memory (its sha256 goes into metrics.json), then written
+        real = Path.write_bytes
+        monkeypatch.setattr(Path, "write_bytes", lambda self, *a, **k: full(self) if self.name.startswith(
+            ".episodes.parquet.") else real(self, *a, **k))
     line = error_line(_evaluate(tree))
     assert line == f"error: {tree / 'eval' / failing}: No space left on device", line
     assert _outputs(tree) == evaluated and _temps(tree) == []

@@ -24,6 +24,7 @@ from typer.testing import CliRunner
 from pipeline.cli import app
 from socialnav.artifacts import RunFolder, ScenesFolder, run_folder
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.io import JSON_DIGEST_KEY, with_json_digest
 from tests.support import error_line, write_trained_run
 
 runner = CliRunner()
@@ -177,6 +178,10 @@ def test_an_edited_selection_is_refused_by_evaluate(tree, runs, edit):
     obj = json.loads(path.read_text())
     obj["seeds"]["0"][edit] = 1 if edit == "iteration" else 0.5
     path.write_text(json.dumps(obj))
+    line = error_line(_evaluate_learned(tree, runs))             # the edit, under selected.json's own digest
+    assert "selected.json: content does not match its content_sha256" in line, line
+    obj.pop(JSON_DIGEST_KEY)
+    path.write_text(json.dumps(with_json_digest(obj)))          # a bad writer: the digest agrees
     line = error_line(_evaluate_learned(tree, runs))
     expected = ("not the checkpoint selected.json chose" if edit == "iteration" else
                 "seeds['0'].svf_diff 0.5 but checkpoint iter_2.pt carries")
