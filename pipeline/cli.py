@@ -22,6 +22,8 @@ from typing import Optional
 import typer
 from typer.core import TyperGroup
 
+from socialnav import stages
+
 INTERRUPTED = 130   # the shell's code for a command ended by SIGINT (128 + 2)
 
 
@@ -31,52 +33,36 @@ class Interrupted(BaseException):
     temporaries, a process pool waits for its workers) up to :class:`_App`, which prints one line."""
 
 
-def _on_sigint(signum: int, frame: object) -> None:
-    raise Interrupted
+def _on_signal(signum: int, frame: object) -> None:
+    raise Interrupted(signum)
 
 
 class _App(typer.Typer):
-    """The CLI: every command ends on SIGINT with one ``error:`` line and exit code 130, no traceback.
+    """The CLI: every command ends on SIGINT or SIGTERM with one ``error:`` line and exit code 130 or 143 (the shell's
+    128 + the signal), no traceback; both leave what the other leaves (the atomic writers' temporaries removed).
 
     Worker processes a command starts ignore SIGINT (a terminal sends it to the whole process group):
     the command stops them itself.
     """
 
     def __call__(self, *args, **kwargs):
-        previous = signal.signal(signal.SIGINT, _on_sigint)
+        previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             return super().__call__(*args, **kwargs)
-        except Interrupted:
-            sys.stderr.write("error: interrupted (SIGINT); nothing half-written was kept (run the command again to "
-                             "finish)\n")
-            sys.exit(INTERRUPTED)
+        except Interrupted as e:
+            signum = e.args[0] if e.args else signal.SIGINT
+            sys.stderr.write(f"error: interrupted ({signal.Signals(signum).name}); nothing half-written was kept "
+                             "(run the command again to finish)\n")
+            sys.exit(128 + signum)
         finally:
-            signal.signal(signal.SIGINT, previous)
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
 
 
 # The fields of each foreach / matrix stage's address (``<stage>@<key>``; a matrix joins its values with '-'),
 # in dvc.yaml's order. A method name never holds a '-' (socialnav.methods), so `<method>-<dataset>` splits at
 # the first one and `<method>-<seed>` at the last.
-STAGE_FIELDS = {
-    "dataset": ("dataset",),
-    "features": ("feature_set",),
-    "train": ("method", "seed"),
-    "select": ("method",),
-    "evaluate_learned": ("method", "dataset"),
-    "evaluate_baseline": ("method", "dataset"),
-    "compare_learned": ("method", "dataset", "crowd"),
-    "compare_baseline": ("method", "dataset", "crowd"),
-    "record_scenes": ("dataset",),
-    # The benchmark's fold axis (make benchmark): neither a fold nor a method holds a '-', so the key splits at each.
-    "bench_dataset": ("fold",),
-    "bench_method_params": ("fold",),
-    "bench_train": ("fold", "method", "seed"),
-    "bench_select": ("fold", "method"),
-    "bench_evaluate_learned": ("fold", "method"),
-    "bench_evaluate_baseline": ("fold", "method"),
-    "bench_compare_learned": ("fold", "method", "crowd"),
-    "bench_compare_baseline": ("fold", "method", "crowd"),
-}
+STAGE_FIELDS = stages.STAGE_FIELDS   # dvc.yaml's stage names and key fields: one table, socialnav/stages.py
 _FIELD = re.compile(r"\{(dataset|feature_set|method|seed|crowd|fold)\}")
 _STAGE_COMMANDS = {"dataset", "features", "train", "select", "evaluate", "record", "method-params"}
 
@@ -238,10 +224,18 @@ def validate(
                                        "(dvc.yaml: data/params.valid)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Validate the whole params file (every section, key and value); exit 2 naming every bad key."""
+    """Validate the whole params file (every section, key and value, every benchmark fold, the float path); exit 2
+    naming the bad key."""
     from pipeline import validate as stage
+    from socialnav import floatpath
+    from socialnav.errors import InputError
 
     loaded = _params(params)
+    _run(floatpath.mode)
+    try:
+        loaded.check_benchmark()
+    except InputError as e:
+        _fail(f"{params}: {e} (dvc.yaml holds every fold's stages beside the main run's, so they are checked too)")
     if out is not None:
         _run(stage.run, loaded, out=out)
     typer.echo(f"{params}: valid")

@@ -90,15 +90,16 @@ def _start(args: list) -> subprocess.Popen:
                             stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
-def _interrupt(proc: subprocess.Popen, ready, timeout: float = 180) -> tuple[int, str]:
-    """Wait for ``ready()``, then SIGINT the whole process group (as Ctrl-C does); its exit code and stderr."""
+def _interrupt(proc: subprocess.Popen, ready, timeout: float = 180, sig: int = signal.SIGINT) -> tuple[int, str]:
+    """Wait for ``ready()``, then send ``sig`` to the whole process group (SIGINT: as Ctrl-C does; SIGTERM: as `kill`
+    or a job scheduler does); its exit code and stderr."""
     end = time.monotonic() + timeout
     try:
         while not ready():
             assert proc.poll() is None, "the command ended before it could be interrupted: " + proc.stderr.read()
             assert time.monotonic() < end, "the command never got there"
             time.sleep(0.05)
-        os.killpg(proc.pid, signal.SIGINT)
+        os.killpg(proc.pid, sig)
         _, err = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
@@ -107,11 +108,11 @@ def _interrupt(proc: subprocess.Popen, ready, timeout: float = 180) -> tuple[int
     return proc.returncode, err
 
 
-def _one_interrupted_line(code: int, err: str) -> None:
-    assert code == 130, (code, err[-3000:])
+def _one_interrupted_line(code: int, err: str, sig: int = signal.SIGINT) -> None:
+    assert code == 128 + sig, (code, err[-3000:])                  # 130 for SIGINT, 143 for SIGTERM, as a shell's
     lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
-    assert lines == ["error: interrupted (SIGINT); nothing half-written was kept (run the command again to "
-                     "finish)"], err[-3000:]
+    assert lines == [f"error: interrupted ({signal.Signals(sig).name}); nothing half-written was kept (run the "
+                     "command again to finish)"], err[-3000:]
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
 
 
@@ -129,7 +130,8 @@ def test_sigint_during_an_evaluation_with_its_recordings_writer(tmp_path, real_s
     assert not list(tmp_path.rglob(".*.tmp"))                      # the writer's folder removed on the way out
 
 
-def test_sigint_during_training(tmp_path, mirror):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_sigint_or_sigterm_during_training(tmp_path, mirror, sig):
     from socialnav.config import Params
     from socialnav.data.vsp import load_vsp_scene
 
@@ -143,8 +145,8 @@ def test_sigint_during_training(tmp_path, mirror):
     run = RunFolder(tmp_path / "run")
     proc = _start(["train", "--method", "irl_risk", "--seed", "0", "--scenes", tmp_path / "scenes", "--features",
                    tmp_path / "features", "--out", run.path, "--params", tmp_path / "params.yaml"])
-    code, err = _interrupt(proc, lambda: run.checkpoint(1).exists())
-    _one_interrupted_line(code, err)
+    code, err = _interrupt(proc, lambda: run.checkpoint(1).exists(), sig=sig)
+    _one_interrupted_line(code, err, sig)
     found = list(run.checkpoints())
     assert found == list(range(len(found))) and not list(tmp_path.rglob(".*.tmp"))
     assert not run.summary_path.exists()                          # an interrupted run is not a finished one
