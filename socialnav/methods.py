@@ -26,7 +26,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 FEATURE_SETS = ("risk", "risk_ext", "sam_gc", "vasquez_f1_gc", "vasquez_f3_gc", "risk_ttc")
-DEFAULT_FEATURE_SETS = FEATURE_SETS   # features.sets by default: the paper's five and risk_ttc (irl_risk_ttc, issue 31)
+DEFAULT_FEATURE_SETS = FEATURE_SETS   # features.sets by default: the paper's five and risk_ttc (irl_risk_ttc)
 CONTROLLERS = ("potential_field", "social_force", "orca", "straight_to_goal", "keep_course", "ground_truth")
 # The velocity controllers (they act through the action adapter), which can also decide on a schedule.
 SCHEDULABLE = ("potential_field", "social_force", "orca", "straight_to_goal")
@@ -113,8 +113,13 @@ class TrainerSpec:
 
     def load(self) -> Callable:
         """The trainer class named by ``factory``."""
-        module, _, attr = self.factory.partition(":")
-        return getattr(importlib.import_module(module), attr)
+        return _load(self.factory)
+
+
+def _load(ref: str) -> Callable:
+    """The object ``"module:attribute"`` names."""
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(module), attr)
 
 
 TRAINERS: dict[str, TrainerSpec] = {t.name: t for t in (
@@ -148,6 +153,11 @@ class MethodSpec:
             iteration is a draw of the oscillation, and the goal rate is this project's alternative rule).
         colour: its RGBA colour in recordings and the viewer (each registry method its own).
         group: its group in the report (:data:`GROUPS`).
+        factory: a baseline controller's class, ``"module:attribute"``, imported only when it is built
+            (``socialnav.control.registry.make_controller``). It is called as ``factory(env)``, or as
+            ``factory(env, <section>)`` with ``params_section``.
+        params_section: the key of params.yaml's ``baselines`` section that configures a baseline controller
+            (``potential_field``, ``social_force``, ``orca``), None: it takes no parameters.
     """
 
     name: str
@@ -160,6 +170,8 @@ class MethodSpec:
     select_by: SelectionRule | None = None
     colour: Colour = _GREY
     group: str = "baseline"
+    factory: str | None = None
+    params_section: str | None = None
 
     def __post_init__(self) -> None:
         if self.demonstrations is not None and (not self.learned or self.demonstrations not in DEMONSTRATIONS):
@@ -170,6 +182,13 @@ class MethodSpec:
     def learns_reward(self) -> bool:
         """Its checkpoints carry a learned reward net (recorded in the recordings): MEDIRL's R, AIRL's g."""
         return self.trainer is not None and self.trainer.learns_reward
+
+    def load_controller(self) -> Callable:
+        """A baseline's controller class (``factory``); ValueError for a learned method or a scheduled name."""
+        if self.factory is None:
+            raise ValueError(f"{self.name} has no controller class of its own (a learned method, or a scheduled "
+                             "baseline: its controller's)")
+        return _load(self.factory)
 
     def trained_by(self) -> TrainerSpec:
         """Its trainer; ValueError for a baseline (it is evaluated, not trained)."""
@@ -206,12 +225,12 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
     _learned("irl_vasquez_f1_gc", "vasquez_f1_gc", "medirl", (200, 160, 255, 255), "learned reward"),
     _learned("irl_vasquez_f3_gc", "vasquez_f3_gc", "medirl", (255, 170, 90, 255), "learned reward"),
     _learned("irl_risk_ttc", "risk_ttc", "medirl", (120, 255, 160, 255), "learned reward"),   # beyond the paper
-    # irl_risk_ttc on the demonstrations that touch no other disc, keeping its best training goal rate: the levers
-    # of issue 31 that won on 3 seeds together (docs/results.md), whatever train.demonstrations and select_by say.
+    # irl_risk_ttc on the demonstrations that touch no other disc, keeping its best training goal rate, whatever
+    # train.demonstrations and select_by say: the two levers that helped together (docs/ablations.md).
     _learned("irl_risk_ttc_nc", "risk_ttc", "medirl", (40, 190, 110, 255), "learned reward", "goal_rate",
              "no_contact"),
     # Its reward is hand-made, so nothing drives its SVF difference down: the paper's rule can keep an untrained
-    # iteration (seed 2 of the 2026-12-20 run: iteration 1, success 0.000). It keeps its best training goal rate.
+    # iteration (one that never reaches a goal). It keeps its best training goal rate.
     _learned("rl_risk", "risk", "rl", (255, 255, 255, 255), "hand-made reward", "goal_rate"),
     _learned("bc_risk", "risk", "bc", (140, 220, 110, 255), "imitation", "bc_val_loss"),
     _learned("bc_risk_ext", "risk_ext", "bc", (100, 170, 255, 255), "imitation", "bc_val_loss"),
@@ -220,10 +239,14 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
 )}
 _BASELINE_COLOURS = dict(zip(CONTROLLERS, [(170, 120, 80, 255), (160, 160, 160, 255), (90, 200, 170, 255),
                                             (230, 140, 60, 255), (150, 110, 200, 255), (210, 210, 210, 255)]))
-BASELINES: dict[str, MethodSpec] = {c: MethodSpec(c, False, controller=c, colour=_BASELINE_COLOURS[c])
-                                    for c in CONTROLLERS}
-# Known names in the order of tables and colours: learned methods, then the baselines.
-KNOWN = (*LEARNED, *BASELINES)
+_CONTROLLER_CLASSES = {"potential_field": "PotentialField", "social_force": "SocialForce", "orca": "Orca",
+                       "straight_to_goal": "StraightToGoal", "keep_course": "KeepCourse", "ground_truth": "GroundTruth"}
+_CONFIGURED = ("potential_field", "social_force", "orca")     # each has its own key in params.yaml's baselines
+BASELINES: dict[str, MethodSpec] = {
+    c: MethodSpec(c, False, controller=c, colour=_BASELINE_COLOURS[c],
+                  factory=f"socialnav.control.baselines:{_CONTROLLER_CLASSES[c]}",
+                  params_section=c if c in _CONFIGURED else None)
+    for c in CONTROLLERS}
 
 
 def scheduled_name(controller: str, every: int) -> str:
@@ -277,3 +300,75 @@ def method_order(name: str) -> tuple[int, int]:
     spec = method_spec(name)
     base = (spec.controller or name) if spec.decide_every else name
     return [*LEARNED, *BASELINES].index(base), spec.decide_every or 0    # the registry as it is now
+
+
+# ----------------------------------------------------------------------------- methods from other packages
+# A package outside this repository adds methods through this entry point group: in its pyproject.toml,
+#     [project.entry-points."socialnav.methods"]
+#     mine = "my_package.socialnav_methods:methods"
+# where ``methods()`` returns its MethodSpecs (learned methods on a registered trainer, or with their own trainer
+# class on an existing params section; baselines with their own controller class). docs/architecture.md.
+PLUGIN_GROUP = "socialnav.methods"
+# The trainers' params sections (socialnav.config.Params): a plugin's trainer reads one of them.
+TRAINER_SECTIONS = ("irl", "bc", "gail", "airl")
+_PLUGIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.]{0,63}")     # a method name: the name rule without '-'
+PLUGIN_ERRORS: list[str] = []    # what went wrong loading plugins: `socialnav validate` (load_params) stops on it
+PLUGINS: dict[str, str] = {}     # method -> the plugin (entry point) that registered it
+
+
+def _check_plugin_spec(spec: object, plugin: str) -> MethodSpec:
+    """``spec`` if a plugin may register it; ValueError saying what is wrong otherwise."""
+    if not isinstance(spec, MethodSpec):
+        raise ValueError(f"returned {type(spec).__name__}, expected socialnav.methods.MethodSpec")
+    name = spec.name
+    if not isinstance(name, str) or not _PLUGIN_NAME.fullmatch(name) or ".." in name:
+        raise ValueError(f"method name {name!r}: expected 1-64 letters, digits, '_', '.', no '-' or '..'")
+    if name in LEARNED or name in BASELINES or _SCHEDULED.fullmatch(name):
+        owner = PLUGINS.get(name)
+        raise ValueError(f"method {name!r} is already registered ({'by plugin ' + owner if owner else 'built in'})")
+    if spec.group not in GROUPS:
+        raise ValueError(f"method {name!r}: group {spec.group!r}, expected one of {list(GROUPS)}")
+    if spec.learned:
+        if spec.feature_set not in FEATURE_SETS:
+            raise ValueError(f"method {name!r}: feature set {spec.feature_set!r}, expected one of "
+                             f"{list(FEATURE_SETS)}")
+        if not isinstance(spec.trainer, TrainerSpec) or spec.trainer.section not in TRAINER_SECTIONS:
+            section = getattr(spec.trainer, "section", None)
+            raise ValueError(f"method {name!r}: its trainer reads params section {section!r}, which params.yaml "
+                             f"does not have (a trainer reads one of {list(TRAINER_SECTIONS)})")
+    elif spec.factory is None or spec.controller != name:
+        raise ValueError(f"baseline {name!r}: expected controller={name!r} and a factory 'module:Class'")
+    return spec
+
+
+def load_plugins(entry_points: Sequence | None = None) -> None:
+    """Register the methods of every installed plugin (:data:`PLUGIN_GROUP`), once, at import. A plugin that fails
+    to load, returns something else than MethodSpecs, or names a method already registered is skipped, and what
+    went wrong is kept in :data:`PLUGIN_ERRORS`, naming the plugin (the params loader turns the first into one
+    error line, so every command stops on it)."""
+    if entry_points is None:
+        from importlib.metadata import entry_points as installed
+
+        entry_points = list(installed(group=PLUGIN_GROUP))
+    for ep in entry_points:
+        where = f"plugin {ep.name} ({ep.value}, entry point group {PLUGIN_GROUP})"
+        try:
+            specs = list(ep.load()())
+        except Exception as e:  # noqa: BLE001 - any failure of a plugin's own code is that plugin's error
+            PLUGIN_ERRORS.append(f"{where}: cannot be loaded: {type(e).__name__}: {' '.join(str(e).split())[:200]}")
+            continue
+        for spec in specs:
+            try:
+                _check_plugin_spec(spec, ep.name)
+            except ValueError as e:
+                PLUGIN_ERRORS.append(f"{where}: {e}")
+                continue
+            (LEARNED if spec.learned else BASELINES)[spec.name] = spec
+            PLUGINS[spec.name] = ep.name
+
+
+# Known names in the order of tables and colours: learned methods, then the baselines (a plugin's after the
+# built-in ones of its kind). Set before the plugins load, so that a plugin importing this module sees it.
+KNOWN: tuple[str, ...] = (*LEARNED, *BASELINES)
+load_plugins()
+KNOWN = (*LEARNED, *BASELINES)

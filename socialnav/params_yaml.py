@@ -187,6 +187,11 @@ def load_params(path: str | Path = "params.yaml") -> Params:
     run the pipeline silently (write ``{}`` for every default).
     """
     path = Path(path)
+    from socialnav.methods import PLUGIN_ERRORS
+
+    if PLUGIN_ERRORS:   # the registry's methods are what the params are checked against: a broken plugin first
+        more = f" (and {len(PLUGIN_ERRORS) - 1} more)" if len(PLUGIN_ERRORS) > 1 else ""
+        raise ConfigError(PLUGIN_ERRORS[0] + more)
     raw = read_yaml(path)
     if raw is None:
         raise ConfigError(f"{path}: empty params file (expected a mapping of sections; `{{}}` for all defaults)")

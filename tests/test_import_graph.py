@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYERS = [
     # pure data, no numpy / torch at import (floatpath imports them only in its checks)
     ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
-     "socialnav.lockfile"),                               # ... and the runner's dvc.lock writer (yaml; dvc when read)
+     "socialnav.lockfile", "socialnav.stages"),           # ... the runner's dvc.lock writer, dvc.yaml's stage names
     # the schema, its reader and writer, run ids
     ("socialnav.config", "socialnav.params_yaml", "socialnav.params_edit", "socialnav.run_identity"),
     ("socialnav.data",),

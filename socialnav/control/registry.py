@@ -1,4 +1,5 @@
-"""``make_controller``: any evaluated method's controller by name (the registry: ``socialnav.methods``)."""
+"""``make_controller``: any evaluated method's controller by name, from its registry entry (``socialnav.methods``:
+a baseline names its controller class and params section, a learned method loads its checkpoint)."""
 
 from __future__ import annotations
 
@@ -6,15 +7,7 @@ from pathlib import Path
 
 from socialnav.config import BaselinesConfig, FeaturesConfig
 from socialnav.control.base import Controller
-from socialnav.control.baselines import (
-    GroundTruth,
-    KeepCourse,
-    Orca,
-    PotentialField,
-    Scheduled,
-    SocialForce,
-    StraightToGoal,
-)
+from socialnav.control.baselines import Scheduled
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.methods import method_spec
@@ -41,15 +34,10 @@ def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, fea
     except ValueError as e:
         raise InputError(str(e)) from None
     if not spec.learned:
-        table = {
-            "potential_field": lambda: PotentialField(env, baselines.potential_field),
-            "social_force": lambda: SocialForce(env, baselines.social_force),
-            "orca": lambda: Orca(env, baselines.orca),
-            "straight_to_goal": lambda: StraightToGoal(env),
-            "keep_course": lambda: KeepCourse(env),
-            "ground_truth": lambda: GroundTruth(env),
-        }
-        controller = table[spec.controller]()
+        base = method_spec(spec.controller)      # a scheduled baseline's controller is its base method's
+        cls = base.load_controller()
+        section = base.params_section
+        controller = cls(env) if section is None else cls(env, getattr(baselines, section))
         if spec.decide_every is None:
             return controller
         from socialnav.features.core import make_feature_set
