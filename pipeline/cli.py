@@ -22,6 +22,7 @@ from typing import Optional
 import typer
 from typer.core import TyperGroup
 
+from socialnav import methods as registry
 from socialnav import stages
 
 INTERRUPTED = 130   # the shell's code for a command ended by SIGINT (128 + 2)
@@ -309,7 +310,7 @@ def features(
 
 @app.command()
 def train(
-    method: str = typer.Option(..., help="learned method: irl_<feature_set> or rl_risk"),
+    method: str = typer.Option(..., help="learned method: " + ", ".join(registry.LEARNED)),
     seed: int = typer.Option(..., min=0, max=2**32 - 1, help="random seed"),
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes"),
     features_dir: Path = typer.Option(Path("data/features"), "--features", help="folder with precomputed features"),
@@ -602,7 +603,7 @@ def ablate(
                                         "time per method, one point per variant (PNG)"),
     params: Path = ParamsOpt,
 ) -> None:
-    """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/results.md's ablations."""
+    """Train + evaluate params variants x methods x seeds (not a stage): the numbers of docs/ablations.md."""
     from pipeline.tools import ablate as stage
     from socialnav.config import ConfigError, read_yaml
 
