@@ -411,7 +411,7 @@ class RlConfig(Section):
     hidden: int = Field(256, ge=1, le=MAX_HIDDEN, description="shared hidden units, 1 .. 4096")
     gamma: float | None = Field(None, gt=0, le=1, description="discount per decision; null: from horizon_s "
                                 "(0.99 per 1/25 s step lets the absorbing tail weight terminal rewards 100x and "
-                                "A2C does not learn; see docs/results.md)")
+                                "A2C does not learn; see docs/ablations.md)")
     horizon_s: float | None = Field(8.0, gt=0, le=1e6, description="discount as a time horizon, s (<= 1e6): "
                                     "gamma = 1 - decision interval / horizon_s (0.95 at 2.5 Hz), so it keeps its "
                                     "meaning when env.control_every changes; null: use gamma")
@@ -424,7 +424,7 @@ class RlConfig(Section):
     goal_reward: float = Field(1.0, description="rl baseline: reward at the goal")
     collision_reward: float = Field(-1.0, description="rl baseline: reward at a collision")
     progress_reward: float = Field(1.0, description="rl baseline: reward per metre of decrease of the distance "
-                                   "to the goal (docs/method.md §4: 0.001; too weak to learn, see docs/results.md)")
+                                   "to the goal (docs/method.md §4: 0.001; too weak to learn, see docs/ablations.md)")
     solver: Literal["a2c", "sb3_ppo"] = Field(
         "a2c", description="policy solver of the RL baseline and of MEDIRL's inner loop: a2c (ours) or sb3_ppo "
         "(Stable-Baselines3 PPO on the same slots, rewards and PolicyNet; the sb3 extra). One update of either "

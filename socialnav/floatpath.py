@@ -4,7 +4,7 @@ Training is deterministic on one machine, but the bytes it writes depend on the 
 for the processor they run on: torch's ATen vector level (AVX-512 or AVX2), MKL's code path (which MKL also
 picks by vendor) and numpy's own dispatched loops (numpy's ``X86_V4`` group, AVX-512, sums and
 transcendentals in other orders and approximations than its ``X86_V3`` loops). On two AVX-512 machines, one
-Intel, one AMD, the same run gave other digests natively (issue 27). The **portable** path (the default)
+Intel, one AMD, the same run gave other digests natively. The **portable** path (the default)
 pins every one of them to a level that every x86-64 machine with AVX2 can run:
 
 ==========================  ===============================  ==============================================
@@ -32,9 +32,9 @@ project, the ``socialnav`` command, the tests' conftest) calls :func:`pin` first
 clearly when something imported them earlier. On other processors (ARM, x86 without AVX2) and on a GPU the
 results are deterministic but not the same bytes: docs/performance.md.
 
-What it does not give: the same bytes on every x86-64 machine. On 2026-12-23 an AMD EPYC (Zen 3, AVX2, no
-AVX-512) ran the regression digests' three tiny runs deterministically but to other bytes than the Intel Xeon
-(AVX-512) they were pinned on, and no setting of MKL's branch, OpenBLAS's core type or numpy's loops there
+What it does not give: the same bytes on every x86-64 machine. An AMD EPYC without AVX-512 ran the
+regression digests' three tiny runs deterministically but to other bytes than an Intel Xeon (AVX-512),
+and no setting of MKL's branch, OpenBLAS's core type or numpy's loops there
 gave the Xeon's. Results hold per :func:`cpu_class`; tests/irl/test_regression_digest.py pins one digest per
 class measured.
 """

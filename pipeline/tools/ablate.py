@@ -1,6 +1,6 @@
 """`socialnav ablate`: train and evaluate params variants × methods × seeds, one table row each.
 
-Not a DVC stage: a research tool for choosing defaults (docs/results.md, "Ablations"). Each job
+Not a DVC stage: a research tool for choosing defaults (docs/ablations.md). Each job
 (variant, method, seed) runs in its own worker process with one torch thread:
 
 1. the variant is params.yaml with ``--set section.key=value`` overrides (validated like params.yaml);
@@ -257,7 +257,7 @@ def summary(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def markdown(table: pd.DataFrame, variants: list[str] | None = None) -> str:
-    """docs/results.md's ablation table: per (variant, method), mean ± sd over seeds on each dataset, the learned
+    """docs/ablations.md's tables: per (variant, method), mean ± sd over seeds on each dataset, the learned
     reward's contrast (high- minus low-risk visited states, each seed's mean over the datasets; "—" without a learned
     reward) and train time."""
     order = variants or list(dict.fromkeys(table["variant"]))

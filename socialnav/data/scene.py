@@ -338,7 +338,7 @@ class Scene:
         """Load ``<scene>.parquet`` and its frame rate from the ``<scene>.json`` beside it (both written by
         `socialnav parse`). SceneError naming the file for anything missing, unreadable or malformed.
 
-        Nothing damaged or edited is used (issue 23): the parquet's sha256 must be the one the json
+        Nothing damaged or edited is used: the parquet's sha256 must be the one the json
         records (``parquet_sha256``, written with it), and the json's ``fps`` must be ``fps``
         (``data.fps`` of the params, when given).
         """

@@ -196,7 +196,7 @@ def load_text_scene(
 ) -> TextScene:
     """Read a frame-indexed metre file and resample every pedestrian to ``fps`` (``method``).
 
-    Messy real data (issue 23): a track is split where consecutive rows are more than ``max_gap_s``
+    Messy real data: a track is split where consecutive rows are more than ``max_gap_s``
     apart (:func:`~socialnav.data.interpolate.split_at_gaps`), pieces with fewer than ``min_rows``
     rows are dropped, and steps faster than ``max_speed`` m/s are reported; all of it counted in the
     returned :class:`TextScene`.

@@ -1,4 +1,4 @@
-"""A reactive crowd (issue 30 item 3): replayed pedestrians that step around the agent and rejoin their recorded
+"""A reactive crowd: replayed pedestrians that step around the agent and rejoin their recorded
 paths (``socialnav.eval.rollout.rollout_scene(crowd=…)``).
 
 In replay (:mod:`socialnav.env.replay`) every pedestrian is where the data puts it. Here each pedestrian of

@@ -368,7 +368,7 @@ def with_terminal_bits(phi: np.ndarray, obs: Observation, keep_features: bool = 
     A terminal state is absorbing. With ``keep_features`` (``features.terminal_features: last``)
     it is the features of the state where the episode ended plus its bit; otherwise it is
     canonical: all features zero, one bit set, so the goal state and the collision state are
-    each one state in the SVF. Why ``last`` is the default (docs/results.md, "Ablations"): with zeroed
+    each one state in the SVF. Why ``last`` is the default (docs/ablations.md): with zeroed
     terminal features every non-terminal state shares ~19 always-on input bits that no
     terminal state has, so those bits act as an "alive" indicator whose reward MEDIRL raises
     ~19x faster than the goal bit's whenever the agent collides more than the expert.

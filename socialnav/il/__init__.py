@@ -1,4 +1,4 @@
-"""Imitation-learning baselines on the project's environment, features and policy net (issue 24).
+"""Imitation-learning baselines on the project's environment, features and policy net.
 
 - :mod:`socialnav.il.bc`: behaviour cloning (``bc_risk``, ``bc_risk_ext``);
 - :mod:`socialnav.il.adversarial`: GAIL (Ho & Ermon 2016, ``gail_risk``) and AIRL (Fu et al. 2018,

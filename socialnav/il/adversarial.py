@@ -36,7 +36,7 @@ whose optimum is l(s) = log μ_D(s)/μ_π(s). The policy's reward of a reached s
 ``gail.reward: positive`` (the default), −log(1 − D) = softplus(l(s)) ≥ 0 (Ho & Ermon's cost log D with
 the labels swapped), or ``logit``, log D − log(1 − D) = l(s), that log-ratio: negative on every state
 only the agent visits, including those between its start and the expert's, which can trap the policy
-short of them (docs/results.md, "Imitation-learning baselines").
+short of them (docs/ablations.md, "Imitation-learning baselines").
 
 **AIRL** (:class:`Airl`): state-only reward g(s) and shaping h(s), two RewardNet-shaped nets
 (``airl.reward_output``: tanh by default, bounded like MEDIRL's reward; linear as Fu et al.),
@@ -48,7 +48,7 @@ the behaviour-cloning mapping (:mod:`socialnav.il.demos`); agent samples: the sa
 transitions. An absorbing self-transition s_T → s_T is chosen by no action (π = 1, log π = 0) and
 weighs the m − 1 decisions its terminal state is counted beyond the first. The policy's reward of a
 transition is f(s, s') − w·log π(a|s), w = ``airl.entropy_weight`` (w = 1: log D − log(1 − D), Fu et
-al.'s; the default 0.1, measured in docs/results.md); a transition into a terminal state s_T is
+al.'s; the default 0.1, measured in docs/ablations.md); a transition into a terminal state s_T is
 paid its own reward and then, discounted, the absorbing tail's g(s_T) + (γ − 1)·h(s_T) per decision
 left. **The learned g is the method's reward**: the checkpoint's ``reward`` net, recorded along the
 evaluation episodes like MEDIRL's R (``MethodSpec.learns_reward``).

@@ -5,7 +5,7 @@ visited, so its contrast mixes what the reward says with where the policy went: 
 few risky states, and different methods are compared on different states. This probe reads every learned reward
 on the same states: the demonstrations of an evaluation dataset (its pedestrians' ground-truth episodes, those
 the evaluation replaces: ``eval.max_peds``), their non-terminal rows, grouped by what the ``risk_ttc`` features
-of those very rows say (issue 31):
+of those very rows say:
 
 - ``ttc_soon``: some sector (of 4) holds a pedestrian on course to contact within 1 s (the ttc block's first bin);
 - ``ttc_clear``: no sector holds a course to contact within 4 s (every sector in the block's last bin);

@@ -7,7 +7,7 @@ SVF difference is nearly flat between standing and walking policies. ``"bc_val_l
 held-out cross-entropy of behaviour cloning (its own early-stopping rule, ``socialnav.il.bc``). Ties go
 to the earliest iteration; the best seed is the best of the seeds' choices, ties to the smallest seed.
 
-Nothing damaged or mismatched is used (issue 23). A run is selected from only when it is complete
+Nothing damaged or mismatched is used. A run is selected from only when it is complete
 and of one piece (:func:`checked_run`): its ``run.json`` is there (train writes it last) and names
 this method and seed, its checkpoints are exactly iterations 0 … ``run.json``'s ``iterations``, every
 one of them stores this method, seed, its own iteration and ``run.json``'s fingerprint, and

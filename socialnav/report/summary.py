@@ -73,7 +73,7 @@ COMPARISONS = (
      ("irl_risk", "gail_risk", "airl_risk", "bc_risk")),
     ("the paper's method against the potential field on the same schedule, and deciding every frame",
      ("irl_risk", "potential_field_k*", "potential_field")),
-    ("the paper's features against ones that see the time to contact, the same MEDIRL (issue 31) on every "
+    ("the paper's features against ones that see the time to contact, the same MEDIRL on every "
      "demonstration and on those without contact (best goal rate kept), and the potential field on the same schedule",
      ("irl_risk", "irl_risk_ttc", "irl_risk_ttc_nc", "potential_field_k*")),
 )

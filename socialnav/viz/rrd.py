@@ -1,6 +1,6 @@
 """Byte-identical ``.rrd`` files for identical content, the viewer's environment, and file checks (rerun 0.41).
 
-What differs between two writes of the same data with rerun-sdk 0.41 (measured, issue 23):
+What differs between two writes of the same data with rerun-sdk 0.41 (measured):
 
 1. every row id and chunk id: a TUID, wall-clock nanoseconds and a random counter;
 2. the row id of each ``SetStoreInfo`` message (the same kind of TUID);
