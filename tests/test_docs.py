@@ -6,12 +6,17 @@
   with a file extension) exists;
 - every ``docs/…`` path in the code, its comments and docstrings (socialnav/, pipeline/, tests/,
   the yaml files, the Makefile) exists, and every "docs/<page>.md §N" names a section of that page;
-- no file cites the specification or data notes that once lived outside the repository.
+- no file cites the specification or data notes that once lived outside the repository;
+- no commit of this repository is named in README.md (outside its generated blocks) or a docs/ page other than
+  the ledger, docs/runs.md: the ledger has which commit measured what (other hex ids, such as the upstream data's
+  commits and checksums, are not this repository's and stay);
+- every cell of the ledger's tables is at most 200 characters: the long details are its notes.
 """
 
 from __future__ import annotations
 
 import re
+import subprocess
 import unicodedata
 from pathlib import Path
 
@@ -190,6 +195,54 @@ def test_the_readme_check_finds_what_it_must():
     assert outside_generated(f"a\n{block}\nb") == "a\n\nb"
     assert HASH.findall("at 85a58fa the run") == ["85a58fa"] and not HASH.findall("a deadbeef-free make repro")
     assert DATE.findall("on 2026-12-25") and PROCESSOR.findall("an AMD EPYC")
+
+
+LEDGER = ROOT / "docs" / "runs.md"
+LEDGER_CELL = 200
+
+
+def commits_of(tokens: set[str], root: Path = ROOT) -> set[str]:
+    """Those of ``tokens`` that name a commit of the repository at ``root`` (one ``git cat-file`` for all)."""
+    order = sorted(tokens)
+    if not order:
+        return set()
+    out = subprocess.run(["git", "cat-file", "--batch-check"], cwd=root, capture_output=True, text=True, check=True,
+                         input="".join(f"{t}^{{commit}}\n" for t in order)).stdout.splitlines()
+    assert len(out) == len(order), out
+    return {t for t, line in zip(order, out) if line.split()[1:2] == ["commit"]}
+
+
+def test_no_commit_of_this_repository_outside_the_ledger():
+    # A reference page states the current facts; which commit measured what is the ledger's (docs/runs.md).
+    # Hex tokens that are not commits here (the upstream data's commits, blob ids, sha256 prefixes) stay.
+    if not (ROOT / ".git").exists():
+        pytest.skip("not a git checkout: no commits to look up")
+    texts = {_rel(p): outside_generated(p.read_text()) if p.name == "README.md" else p.read_text()
+             for p in PAGES if p.resolve() != LEDGER.resolve()}
+    tokens = {page: set(HASH.findall(text)) for page, text in texts.items()}
+    commits = commits_of(set().union(*tokens.values()))
+    found = {page: sorted(t & commits) for page, t in tokens.items() if t & commits}
+    assert not found, f"commits of this repository outside docs/runs.md (move the measurement there): {found}"
+
+
+def table_cells(text: str) -> list[str]:
+    """Every cell of every Markdown table row of ``text`` (a ``|`` escaped as ``\\|`` stays inside its cell)."""
+    return [cell.strip() for line in text.splitlines() if line.lstrip().startswith("|")
+            for cell in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
+
+
+def test_every_ledger_cell_is_short():
+    # The ledger's table holds each run's short facts; the long ones are its notes, under the tables.
+    long = [f"{len(c)} chars: {c[:60]}…" for c in table_cells(LEDGER.read_text()) if len(c) > LEDGER_CELL]
+    assert not long, f"docs/runs.md: {len(long)} table cells over {LEDGER_CELL} characters: {long[:3]}"
+
+
+def test_the_ledger_checks_find_what_they_must():
+    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    if not head:
+        pytest.skip("not a git checkout: no commits to look up")
+    assert commits_of({head[:12], "0000000deadbeef"}) == {head[:12]}
+    assert table_cells("| a | b \\| c |\n|---|---|\ntext | not a row") == ["a", "b \\| c", "---", "---"]
 
 
 WRITES_PNG = re.compile(r"--(?:plot|screenshot)\s+(docs/[\w./-]+\.png)")
