@@ -19,7 +19,10 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInf
 
 from socialnav.methods import (
     BASELINES,
+    BENCHMARK_LEARNED,
+    DEFAULT_BASELINES,
     DEFAULT_FEATURE_SETS,
+    DEFAULT_LEARNED,
     FEATURE_SETS,
     KNOWN,
     LEARNED,
@@ -528,9 +531,7 @@ class TrainConfig(Section):
     scenes: Annotated[list[SceneName], AfterValidator(_unique("scene"))] = Field(
         default_factory=lambda: ["students003"], min_length=1, max_length=MAX_LIST,
         description="training scenes, their demonstrations pooled (the paper: students003 alone)")
-    methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc",
-                                                        "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext", "irl_risk_ttc",
-                                                        "irl_risk_ttc_nc", "bc_risk", "gail_risk", "airl_risk"],
+    methods: LearnedNames = Field(default_factory=lambda: list(DEFAULT_LEARNED),
                                min_length=1, max_length=MAX_LIST, description="learned methods to train")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2], min_length=1, max_length=MAX_SEEDS,
@@ -622,11 +623,7 @@ class EvalConfig(Section):
         description="evaluation dataset -> scenes pooled in it; names: NAME_PATTERN (a dataset is a dvc.yaml "
         "stage and a folder)",
     )
-    baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
-                                                          "straight_to_goal", "keep_course", "ground_truth",
-                                                          "potential_field_k10", "social_force_k10", "orca_k10",
-                                                          "straight_to_goal_k10"],
-                                 max_length=MAX_LIST,
+    baselines: BaselineNames = Field(default_factory=lambda: list(DEFAULT_BASELINES), max_length=MAX_LIST,
                                  description="baseline controllers to evaluate (learned methods: train.methods)")
     drift_segments: Annotated[list[Annotated[int, Field(ge=1, le=MAX_SEGMENT_FRAMES)]],
                               AfterValidator(_unique("drift segment"))] = Field(
@@ -723,14 +720,10 @@ class BenchmarkConfig(Section):
         default_factory=literature_folds, min_length=1, max_length=MAX_LIST,
         description="fold name -> {test, train} scenes; names: NAME_PATTERN without '-' (a fold is part of a dvc.yaml "
         "stage address); the default is the literature's five folds")
-    methods: LearnedNames = Field(default_factory=lambda: ["irl_risk", "irl_sam_gc", "rl_risk", "bc_risk",
-                                                        "gail_risk", "irl_risk_ttc_nc"],
-                               max_length=MAX_LIST, description="learned methods trained and evaluated per fold")
-    baselines: BaselineNames = Field(default_factory=lambda: ["potential_field", "social_force", "orca",
-                                                          "straight_to_goal", "keep_course", "ground_truth",
-                                                          "potential_field_k10", "social_force_k10", "orca_k10",
-                                                          "straight_to_goal_k10"],
-                                 max_length=MAX_LIST, description="baselines evaluated per fold")
+    methods: LearnedNames = Field(default_factory=lambda: list(BENCHMARK_LEARNED), max_length=MAX_LIST,
+                               description="learned methods trained and evaluated per fold")
+    baselines: BaselineNames = Field(default_factory=lambda: list(DEFAULT_BASELINES), max_length=MAX_LIST,
+                                 description="baselines evaluated per fold")
     seeds: Annotated[list[Annotated[int, Field(ge=0, le=MAX_SEED)]], AfterValidator(_unique("seed"))] = Field(
         default_factory=lambda: [0, 1, 2, 3, 4], min_length=1, max_length=MAX_SEEDS,
         description="seeds per fold and learned method, 1 .. 64 distinct (5 by default: with 3, a t interval over "

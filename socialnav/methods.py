@@ -237,8 +237,16 @@ LEARNED: dict[str, MethodSpec] = {s.name: s for s in (
     _learned("gail_risk", "risk", "gail", (240, 90, 90, 255), "imitation", "goal_rate"),
     _learned("airl_risk", "risk", "airl", (190, 190, 120, 255), "learned reward", "goal_rate"),
 )}
-_BASELINE_COLOURS = dict(zip(CONTROLLERS, [(170, 120, 80, 255), (160, 160, 160, 255), (90, 200, 170, 255),
-                                            (230, 140, 60, 255), (150, 110, 200, 255), (210, 210, 210, 255)]))
+_BASELINE_COLOURS: dict[str, Colour] = {
+    "potential_field": (170, 120, 80, 255), "social_force": (160, 160, 160, 255), "orca": (90, 200, 170, 255),
+    "straight_to_goal": (230, 140, 60, 255), "keep_course": (150, 110, 200, 255), "ground_truth": (210, 210, 210, 255)}
+# The defaults of params.yaml's method lists, here once (socialnav.config reads them; params.yaml spells them, and
+# tests/test_params_complete.py checks that it does): train.methods, eval.baselines and benchmark.baselines, and
+# benchmark.methods (the learned methods whose cost a five-fold run can carry).
+DEFAULT_LEARNED = ("irl_risk", "irl_sam_gc", "irl_vasquez_f1_gc", "irl_vasquez_f3_gc", "rl_risk", "irl_risk_ext",
+                   "irl_risk_ttc", "irl_risk_ttc_nc", "bc_risk", "gail_risk", "airl_risk")
+BENCHMARK_LEARNED = ("irl_risk", "irl_sam_gc", "rl_risk", "bc_risk", "gail_risk", "irl_risk_ttc_nc")
+DEFAULT_BASELINES = (*CONTROLLERS, *(f"{c}_k10" for c in SCHEDULABLE))
 _CONTROLLER_CLASSES = {"potential_field": "PotentialField", "social_force": "SocialForce", "orca": "Orca",
                        "straight_to_goal": "StraightToGoal", "keep_course": "KeepCourse", "ground_truth": "GroundTruth"}
 _CONFIGURED = ("potential_field", "social_force", "orca")     # each has its own key in params.yaml's baselines
