@@ -3,7 +3,7 @@ reads either stops the read with an InputError naming the file, or leaves what i
 
 Each kind of artefact a stage reads is swept: an evaluation's episodes.parquet and metrics.json (the benchmark
 report and the paired tests read them), a selected.json, a scene parquet and its json, an expert-features .npz
-and a recordings index. Before each had a digest, about one flip in seven of an episodes table changed a
+and a recordings index (its sidecar sha256). Before each had a digest, about one flip in seven of an episodes table changed a
 number (ped_id, success, spl, min_ttc_s) with exit code 0.
 """
 
@@ -106,6 +106,35 @@ def test_every_flip_in_a_scene_is_refused_or_harmless(tmp_path):
 
     assert _flipped_reads(folder.parquet("s"), read)[0] == FLIPS
     assert _flipped_reads(folder.parquet("s").with_suffix(".json"), read, flips=80)[0] > 0
+
+
+def test_every_flip_in_expert_features_is_refused_or_harmless(tmp_path):
+    from socialnav.config import Params
+    from socialnav.env.replay import EnvParams
+    from socialnav.features.core import make_feature_set
+    from socialnav.irl.expert import load_expert, save_expert
+    from socialnav.irl.svf import collect_states
+
+    scene = scene_from_tracks([straight_track((0, 0), (1, 0), 40), straight_track((0, 3), (0.5, 0.2), 50),
+                               straight_track((5, 5), (-1, 0), 30)], starts=[0, 5, 10], name="s")
+    params = Params()
+    env = EnvParams.from_config(params.env, scene.fps)
+    fs = make_feature_set("risk", params.features, env)
+    cols = np.arange(3)
+    path = tmp_path / "risk" / "s.npz"
+    path.parent.mkdir()
+    save_expert(path, "s", "risk", fs.dim, scene.ped_ids[cols], cols, collect_states(scene, cols, env, fs))
+
+    def read():
+        e = load_expert(path)
+        t = e.trajectories
+        return (e.scene, e.feature_set, e.dim, e.ped_ids.tobytes(), e.cols.tobytes(), t.states.tobytes(),
+                t.weights.tobytes(), t.offsets.tobytes(), e.svf.states.tobytes(), e.svf.mass.tobytes())
+
+    refused, unchanged = _flipped_reads(path, read)
+    # Every member's CRC-32 refuses a flip in its data; a flip in a zip header's time or attribute fields reads
+    # the same arrays (checked above), so some flips are harmless, none is silent.
+    assert refused > FLIPS // 2 and refused + unchanged == FLIPS
 
 
 def test_every_flip_in_a_recordings_index_is_refused(tmp_path):
