@@ -3,8 +3,8 @@ reads either stops the read with an InputError naming the file, or leaves what i
 
 Each kind of artefact a stage reads is swept: an evaluation's episodes.parquet and metrics.json (the benchmark
 report and the paired tests read them), a selected.json, a scene parquet and its json, an expert-features .npz
-and a recordings index (its sidecar sha256). Before each had a digest, about one flip in seven of an episodes table changed a
-number (ped_id, success, spl, min_ttc_s) with exit code 0.
+and a recordings index (its sidecar sha256). Before each had a digest, about one flip in seven of an episodes
+table changed a number (ped_id, success, spl, min_ttc_s) with exit code 0.
 """
 
 from __future__ import annotations
