@@ -87,7 +87,7 @@ def cpu_class(cpuinfo: str | None = None) -> str:
             cpuinfo = Path("/proc/cpuinfo").read_text()
         except OSError:
             return platform.machine().lower() or "unknown"
-    fields = {}
+    fields: dict[str, str] = {}
     for line in cpuinfo.splitlines():
         key, _, value = line.partition(":")
         fields.setdefault(key.strip(), value.strip())
@@ -114,7 +114,8 @@ def in_force(torch: bool = True) -> dict[str, str]:
     try:
         from numpy._core._multiarray_umath import __cpu_features__ as features
     except ImportError:   # numpy < 2
-        from numpy.core._multiarray_umath import __cpu_features__ as features
+        # the same name from numpy 1's module path: a fallback import, not a second definition
+        from numpy.core._multiarray_umath import __cpu_features__ as features  # type: ignore[no-redef]
     numpy_level = "X86_V4" if features.get("X86_V4") or features.get("AVX512_SKX") else (
         "X86_V3" if features.get("X86_V3") or features.get("AVX2") else "baseline")
     aten = version = "not imported"

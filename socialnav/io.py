@@ -368,7 +368,7 @@ def row_digest(fields: list[str]) -> str:
     return hashlib.sha256("\t".join(fields).encode()).hexdigest()[:ROW_DIGEST_CHARS]
 
 
-def write_atomic(path: str | Path, writer: Callable[[Path], None]) -> None:
+def write_atomic(path: str | Path, writer: Callable[[Path], object]) -> None:
     with atomic_path(path) as tmp:
         writer(tmp)
 
@@ -540,7 +540,7 @@ def read_npz(path: str | Path, hint: str = "") -> dict[str, object]:
     path = Path(path)
     tail = f"; {hint}" if hint else ""
     try:
-        arrays = {}
+        arrays: dict[str, object] = {}
         with zipfile.ZipFile(path) as zf:
             for info in zf.infolist():
                 if not info.filename.endswith(".npy") or info.is_dir():

@@ -24,6 +24,7 @@ import shutil
 import urllib.request
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 from socialnav.config import SceneSource
@@ -81,7 +82,7 @@ class _Mismatch(Exception):
     """A copied file whose hash is not the pinned one (aborts the atomic copy)."""
 
 
-def _copy_verified(write: Callable[[Path], None], target: Path, expected: str | None) -> str:
+def _copy_verified(write: Callable[[Path], object], target: Path, expected: str | None) -> str:
     """Write to a temporary file beside ``target``; rename it into place only if its hash matches (if pinned)."""
     with atomic_path(target) as tmp:
         write(tmp)
@@ -119,7 +120,7 @@ def fetch_scene(
     if target.exists() and not target.is_file():
         raise InputError(f"{target}: is a folder (or another non-file) where the raw file of scene {scene} goes; "
                          "expected a file or nothing there (remove it)")
-    if target.is_file() and pinned:
+    if target.is_file() and expected is not None:   # pinned
         got = sha256_file(target)
         if got == expected:
             return Fetched(scene, target, "out", str(target), got, pinned), tried
@@ -129,7 +130,7 @@ def fetch_scene(
     for label, src in local_candidates(source, mirror):
         if src.is_file():
             try:
-                got = _copy_verified(lambda tmp, src=src: shutil.copyfile(src, tmp), target, expected)
+                got = _copy_verified(partial(shutil.copyfile, src), target, expected)
                 return Fetched(scene, target, label, str(src), got, pinned), tried
             except _Mismatch as e:
                 tried.append(f"{src}: {e}")
@@ -141,9 +142,10 @@ def fetch_scene(
         got = sha256_file(target)   # an unpinned earlier copy, its registered file gone: keep it
         return Fetched(scene, target, "out", str(target), got, pinned), tried
     if source.url is not None:
+        url = source.url
         if download:
             try:
-                got = _copy_verified(lambda tmp: downloader(source.url, tmp), target, expected)
+                got = _copy_verified(lambda tmp: downloader(url, tmp), target, expected)
                 return Fetched(scene, target, "url", source.url, got, pinned), tried
             except _Mismatch as e:
                 tried.append(f"{source.url}: {e}")

@@ -16,8 +16,8 @@ from pathlib import Path
 
 from socialnav.config import DataConfig, SceneSource
 from socialnav.data.scene import Scene
-from socialnav.data.text_formats import OBSMAT, SOCIAL_GAN, load_text_scene
-from socialnav.data.vsp import VSP_VIDEO_FPS, load_vsp_scene
+from socialnav.data.text_formats import OBSMAT, SOCIAL_GAN, TextScene, load_text_scene
+from socialnav.data.vsp import VSP_VIDEO_FPS, VspScene, load_vsp_scene
 from socialnav.errors import InputError
 from socialnav.io import sha256_file
 
@@ -51,6 +51,7 @@ def parse_registered(name: str, source: SceneSource, path: str | Path, cfg: Data
     common = {"format": source.format, "source_file": path.name, "registered_file": source.file,
               "url": source.url, "sha256": digest, "pinned": source.sha256 is not None,
               "interpolation": cfg.interpolation, "resampled_fps": cfg.fps}
+    parsed: VspScene | TextScene
     if source.format == "vsp":
         parsed = load_vsp_scene(path, name, cfg, pixel_to_metre=source.metres)   # the pin is checked above
         provenance = {**common, "video_fps": VSP_VIDEO_FPS, "annotation": "splines (control points)",

@@ -159,7 +159,8 @@ def parse_vsp_text(path: Path, data: bytes) -> list[Spline]:
         lineno, text = nxt
         header = lineno
         k = _count(path, lineno, text, "Num of control points")
-        pts, point_lines = [], []
+        pts: list[tuple[float, float, int, float]] = []
+        point_lines: list[int] = []
         for j in range(k):
             nxt = next(it, None)
             if nxt is None:

@@ -27,9 +27,10 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal, TypedDict
 
 import numpy as np
+import numpy.typing as npt
 
 from socialnav.errors import InputError
 
@@ -47,10 +48,20 @@ try:
 except ImportError as e:   # pragma: no cover - numba is a dependency of the package
     raise KernelError(f"socialnav's compiled kernels need numba ({e}); run `make setup`") from None
 
-_JIT = dict(cache=True, nogil=True, boundscheck=False)
+
+class _JitOptions(TypedDict, total=False):
+    """The keyword arguments given to ``numba.njit`` (typed, so mypy checks them against numba's signature)."""
+
+    cache: bool
+    nogil: bool
+    boundscheck: bool
+    inline: Literal["never", "always"]
+
+
+_JIT: _JitOptions = {"cache": True, "nogil": True, "boundscheck": False}
 # Helpers called once per episode are inlined: a call between compiled functions passes every array as a
 # reference-counted struct, which costs more than a helper's own work.
-_INLINE = dict(_JIT, inline="always")
+_INLINE: _JitOptions = {**_JIT, "inline": "always"}
 
 
 @numba.njit(**_INLINE)
@@ -466,19 +477,19 @@ def _guarded(fn: Callable) -> Callable:
     return call
 
 
-def _i64(a: np.ndarray) -> np.ndarray:
+def _i64(a: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(a, np.int64)
 
 
-def _f64(a: np.ndarray) -> np.ndarray:
+def _f64(a: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(a, np.float64)
 
 
-def _f32(a: np.ndarray) -> np.ndarray:
+def _f32(a: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(a, np.float32)
 
 
-def _b(a: np.ndarray) -> np.ndarray:
+def _b(a: npt.ArrayLike) -> np.ndarray:
     return np.ascontiguousarray(a, np.bool_)
 
 
@@ -555,12 +566,13 @@ def advance(scene: Scene, state: tuple, motion: tuple, goal_r2: float, r_contact
      ever) = state
     mpos, mheading, mspeed, stride = motion
     new_high, r2, *constants = NO_RULE if rule is None else rule
+    r1, tau, eps, eps2, width = (np.float32(c) for c in constants)   # named: mypy counts the kernel's arguments
     n, slots, fpos, fvel, fstep = _frames(scene)
     return _advance(_i64(col), _i64(frame), _i64(t), _i64(horizon), _f64(pos), _f64(heading), _f64(speed), _f64(goal),
                     _b(done), np.ascontiguousarray(reason, np.int8), _b(at_goal), _b(collided), _b(in_contact),
                     _i64(contacts), _b(ever), _f64(mpos), _f64(mheading), _f64(mspeed), _f64(stride), float(goal_r2),
                     float(r_contact), bool(terminate), rule is not None, bool(new_high), float(r2),
-                    *(np.float32(c) for c in constants), float(margin), n, slots, fpos, fvel, fstep, *_spans(scene))
+                    r1, tau, eps, eps2, width, float(margin), n, slots, fpos, fvel, fstep, *_spans(scene))
 
 
 @_guarded

@@ -30,6 +30,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from enum import IntEnum
+from typing import Any, cast
 
 import numpy as np
 
@@ -70,7 +71,7 @@ class EnvParams:
     @classmethod
     def from_config(cls, cfg: EnvConfig, fps: float, **overrides: object) -> EnvParams:
         """The constants of ``cfg`` for a scene of ``fps`` frames per second (``dt = 1 / fps``; ``scene.fps``)."""
-        values = dict(
+        values: dict[str, Any] = dict(
             dt=1.0 / fps, v_max=cfg.v_max, agent_radius=cfg.agent_radius, ped_radius=cfg.ped_radius,
             goal_radius=cfg.goal_radius, horizon_factor=cfg.horizon_factor, init_motion=cfg.init_motion,
             terminate_on_collision=cfg.terminate_on_collision,
@@ -214,7 +215,7 @@ def _observe(scene: Scene, s: EnvState) -> Observation:
 def in_contact(obs: Observation, params: EnvParams) -> np.ndarray:
     """``[B]`` bool: the agent disc overlaps a pedestrian disc (centre distance < r_a + r_p)."""
     r = params.agent_radius + params.ped_radius
-    return (obs.ped_d2 < r * r).any(axis=1)
+    return cast(np.ndarray, (obs.ped_d2 < r * r).any(axis=1))
 
 
 def contact_starts(contact: np.ndarray, before: np.ndarray | None = None) -> np.ndarray:

@@ -98,7 +98,7 @@ def summarize(episodes: pd.DataFrame, columns: list[str], n_resamples: int, conf
     return out
 
 
-def _json_float(x: float) -> float | None:
+def _json_float(x: float | np.ndarray) -> float | None:
     """NaN becomes None (JSON null)."""
     x = float(x)
     return None if not np.isfinite(x) else x

@@ -359,6 +359,7 @@ def risk_levels(obs: Observation, cfg: FeaturesConfig, features: np.ndarray | No
     sl = None if features is None or feature_set is None else feature_set.block_slice("risk")
     if sl is None:
         return observation_risk_levels(obs, cfg)
+    assert features is not None   # sl is None without features
     return features[:, sl].reshape(-1, N_RISK_BINS, len(RISK_LEVELS)).argmax(axis=2).astype(np.int8)
 
 

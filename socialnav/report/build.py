@@ -91,7 +91,7 @@ def metrics_json(inp: ReportInputs) -> dict:
             r = inp.result(method, dataset)
             if r is None:
                 continue
-            means = {"n_episodes": r.n_episodes}
+            means: dict[str, float | dict[str, float]] = {"n_episodes": r.n_episodes}
             for name in r.metrics:
                 v = r.mean(name)
                 if v is not None and math.isfinite(v):

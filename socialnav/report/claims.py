@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import cast
 
 from socialnav.report.tables import fmt
 
@@ -53,7 +54,7 @@ def mean_drift(get: Getter, method: str, dataset: str, segments: list[int]) -> f
     vals = [get(method, dataset, f"drift_{s}") for s in segments]
     if not segments or any(v is None or not math.isfinite(v) for v in vals):
         return None
-    return sum(vals) / len(vals)
+    return sum(cast("list[float]", vals)) / len(vals)   # none is None (checked above)
 
 
 def _missing(methods: tuple[str, ...], have: dict) -> str:

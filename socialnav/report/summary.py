@@ -159,9 +159,12 @@ def order_lines(values: Callable[[str], list[float]], methods: list[str], learne
 def orders(inp, datasets: list[str], key: str = "success") -> list[str]:
     """:func:`order_lines` on each of ``datasets``, from the results of the table."""
     learned = [m for m in inp.methods if any((r := inp.result(m, d)) is not None and r.learned for d in datasets)]
+
+    def values_on(d: str) -> Callable[[str], list[float]]:
+        return lambda m: seed_values(inp.result(m, d), key)
+
     return [line for d in datasets
-            for line in order_lines(lambda m, d=d: seed_values(inp.result(m, d), key), inp.methods, learned,
-                                    inp.confidence, key, d)]
+            for line in order_lines(values_on(d), inp.methods, learned, inp.confidence, key, d)]
 
 
 def replace_block(readme: str, summary: str, path: Path, begin: str = BEGIN, end_marker: str = END) -> str:

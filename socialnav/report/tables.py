@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 from socialnav.report.results import EvalResult, Stat
@@ -103,7 +104,7 @@ def interval_kind(result: EvalResult, metrics: tuple[Metric, ...]) -> str:
     return "bootstrap"
 
 
-def result_table(results: dict[str, EvalResult | None], metrics: tuple[Metric, ...],
+def result_table(results: Mapping[str, EvalResult | None], metrics: tuple[Metric, ...],
                  with_counts: bool = False) -> str:
     """One row per method (``None``: not run), one column per metric that any method measured.
 

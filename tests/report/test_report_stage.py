@@ -389,7 +389,7 @@ def test_the_comparisons_find_the_scheduled_potential_field_and_skip_what_did_no
         "- the paper's method against the potential field on the same schedule, and deciding every frame "
         "(`irl_risk` / `potential_field_k10` / `potential_field`): a 0.500 / 0.750 / 1.000 (collided 0.250 / 0.125 / "
         "0.000); b — / — / — (collided — / — / —)",
-        "- the paper's features against ones that see the time to contact, the same MEDIRL (issue 31) on every "
+        "- the paper's features against ones that see the time to contact, the same MEDIRL on every "
         "demonstration and on those without contact (best goal rate kept), and the potential field on the same "
         "schedule (`irl_risk` / `irl_risk_ttc` / `irl_risk_ttc_nc` / `potential_field_k10`): a 0.500 / 0.625 / — / "
         "0.750 (collided 0.250 / 0.125 / — / 0.125); b — / — / 0.875 / — (collided — / — / 0.000 / —)"]
