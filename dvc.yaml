@@ -999,6 +999,7 @@ stages:
     outs:
       - reports/benchmark.md
       - reports/benchmark_summary.md   # README's benchmark table (socialnav readme --benchmark)
+      - reports/benchmark_outcomes.png   # success against collisions per method and fold, under both crowds
     metrics:
       - reports/benchmark.json
 

@@ -18,8 +18,9 @@ from socialnav.config import Params, params_hash
 from socialnav.errors import InputError
 from socialnav.io import Staged, ensure_writable_dir
 from socialnav.report import benchmark
+from socialnav.report.figures import fold_outcome_figure
 
-OUTPUTS = ("benchmark.md", "benchmark_summary.md", "benchmark.json")
+OUTPUTS = ("benchmark.md", "benchmark_summary.md", "benchmark.json", "benchmark_outcomes.png")
 
 
 def load(params: Params, eval_dir: Path, crowd: str | None = None) -> dict[tuple[str, str], object]:
@@ -66,6 +67,8 @@ def run(params: Params, eval_dir: Path, out: Path, git_commit: str | None = None
                      lambda p: p.write_text(benchmark.summary(result, params_hash=h), encoding="utf-8"))
         staged.write(Path(out) / OUTPUTS[2],
                      lambda p: p.write_text(json.dumps(benchmark.to_json(result), indent=2) + "\n"))
+        staged.write(Path(out) / OUTPUTS[3],
+                     lambda p: fold_outcome_figure(p, result.folds, benchmark.outcome_points(result)))
     print(f"{Path(out) / OUTPUTS[0]}: {len(result.folds)} folds x {len(methods)} methods, "
           f"{len(result.comparisons)} paired comparisons")
     return result

@@ -28,7 +28,14 @@ from socialnav.control.registry import make_controller
 from socialnav.data.scene import Scene
 from socialnav.env.crowd import CrowdParams
 from socialnav.env.replay import EnvParams
-from socialnav.eval.metrics import METRIC_COLUMNS, add_drift, drift_columns, episode_metrics
+from socialnav.eval.metrics import (
+    FAILURE_COLUMNS,
+    METRIC_COLUMNS,
+    add_drift,
+    drift_columns,
+    episode_metrics,
+    failure_metrics,
+)
 from socialnav.eval.rollout import drift, forecast, rollout_scene
 from socialnav.eval.shared import SHARED_COLUMNS, shared_metrics
 from socialnav.eval.stats import summarize
@@ -83,6 +90,7 @@ def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: d
         if with_forecast:
             f = forecast(scene, cols, controller, env_params)
             parts.append(pd.DataFrame({"ade": f.ade, "fde": f.fde}))
+        parts.append(failure_metrics(tr))    # last, as in summarize_episodes
         tables.append(pd.concat(parts, axis=1))
         traces.extend(tr)
     return pd.concat(tables, ignore_index=True), traces
@@ -104,6 +112,7 @@ def summarize_episodes(method: str, dataset: str, episodes: pd.DataFrame, seeds:
     """
     columns = list(METRIC_COLUMNS) + drift_columns(cfg.drift_segments) + list(SHARED_COLUMNS)
     columns += [c for c in FORECAST_COLUMNS if c in episodes.columns]
+    columns += [c for c in FAILURE_COLUMNS if c in episodes.columns]   # last: the earlier draws stay as they were
     return EvalMetrics(
         method=method, dataset=dataset, n_episodes=int(len(episodes) // max(len(seeds), 1)),
         n_rows=int(len(episodes)), seeds=tuple(int(s) for s in sorted(seeds)),

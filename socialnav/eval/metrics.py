@@ -20,7 +20,8 @@ from socialnav.eval.rollout import Drift
 from socialnav.eval.trace import EpisodeTrace, flat_states
 
 # OUTCOMES is re-exported: the values of the ``outcome`` column.
-__all__ = ["ID_COLUMNS", "METRIC_COLUMNS", "OUTCOMES", "add_drift", "drift_columns", "episode_metrics"]
+__all__ = ["FAILURE_COLUMNS", "ID_COLUMNS", "METRIC_COLUMNS", "OUTCOMES", "add_drift", "drift_columns",
+           "episode_metrics", "failure_metrics"]
 
 ID_COLUMNS = ("method", "seed", "dataset", "scene", "ped_id", "outcome", "steps", "horizon")
 METRIC_COLUMNS = (
@@ -104,6 +105,34 @@ def episode_metrics(traces: list[EpisodeTrace], dt: float, intimate: float, pers
         "reward_high_risk": _masked_mean(per_episode, reward, high),
         "reward_low_risk": _masked_mean(per_episode, reward, ~high),
     })
+
+
+# Where an episode fails (appended after every other column, so metrics.json's earlier draws stay as they were):
+# the pedestrians within r2 at its decisive state (the first contact of a collided episode, else its last state)
+# and the distance left to its goal at its end (what a timeout had still to walk).
+FAILURE_COLUMNS = ("end_density", "end_goal_distance")
+
+
+def failure_metrics(traces: list[EpisodeTrace]) -> pd.DataFrame:
+    """One row per trace (the order of :func:`episode_metrics`), the columns of :data:`FAILURE_COLUMNS`.
+    ``end_density`` is NaN for a trace without ``extras["near"]`` (``socialnav.eval.rollout.rollout_scene``)."""
+    if not traces:
+        return pd.DataFrame(columns=list(FAILURE_COLUMNS))
+    lengths = np.array([tr.n_steps + 1 for tr in traces], np.int64)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    contact = np.concatenate([tr.in_contact for tr in traces])
+    ep = np.repeat(np.arange(len(traces)), lengths)
+    # First contact state per episode (argmax of a boolean row); the last state where there is none.
+    offset = np.arange(contact.size) - starts[ep]
+    first = np.full(len(traces), np.iinfo(np.int64).max)
+    np.minimum.at(first, ep[contact], offset[contact])
+    decisive = np.where(first < lengths, first, lengths - 1)
+    has_near = all("near" in tr.extras for tr in traces)
+    density = (np.concatenate([tr.extras["near"] for tr in traces])[starts + decisive].astype(np.float64)
+               if has_near else np.full(len(traces), np.nan))
+    end = np.stack([tr.pos[-1] for tr in traces])
+    goal = np.stack([tr.goal for tr in traces])
+    return pd.DataFrame({"end_density": density, "end_goal_distance": np.hypot(*(goal - end).T)})
 
 
 def _masked_mean(per_episode, values: np.ndarray, mask: np.ndarray) -> np.ndarray:

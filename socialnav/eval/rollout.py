@@ -76,7 +76,9 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     (:mod:`socialnav.env.crowd`, one frame at a time): the controller, the contacts and the trace see
     them where the crowd has them, and each trace's ``extras`` carry what the shared metrics need of
     them (``ttc [n + 1]`` s, the smallest time to collision of each state, and ``agent_caused [n + 1]``,
-    the blame of a contact starting there; :func:`socialnav.eval.shared.shared_metrics`).
+    the blame of a contact starting there; :func:`socialnav.eval.shared.shared_metrics`). Every trace's
+    ``extras`` carry ``near [n + 1]``: how many pedestrians were within ``r2`` of the agent at each state, as the
+    agent saw them (:func:`socialnav.eval.metrics.failure_metrics`).
     """
     state, obs = reset(scene, np.asarray(cols), env)
     reactive = None if crowd is None else ReactiveCrowd.start(scene, state.batch)
@@ -93,6 +95,7 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     speed = np.zeros((T + 1, B))
     contact = np.zeros((T + 1, B), bool)
     min_d = np.full((T + 1, B), np.inf)
+    near = np.zeros((T + 1, B), np.int16)    # pedestrians within r2 (features.r2) of the agent, per state
     actions = np.full((T, B), -1, np.int64)
     risk = np.zeros((T + 1, B, N_RISK_BINS), np.int8) if record_risk else None
     reward = np.zeros((T + 1, B), np.float32) if controller.has_reward else None
@@ -111,11 +114,14 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
         speed[t, alive] = s.speed
         contact[t, alive] = s.in_contact
         min_d[t, alive] = np.sqrt(o.ped_d2.min(axis=1, initial=np.inf))
+        near[t, alive] = (o.ped_d2 < cfg.r2 ** 2).sum(axis=1)
         if risk is not None:
             risk[t, alive] = risk_levels(o, cfg, phi, fs)
-        if reward is not None:
+        if reward is not None:           # has_reward: a learned controller, which reads its feature set
+            assert fs is not None and phi is not None
             reward[t, alive] = controller.reward(fs.states(phi, o))
-        if ttc is not None:          # the crowd's positions are the trace's only: the shared metrics' inputs now
+        if ttc is not None and caused is not None:
+            # the crowd's positions are the trace's only: the shared metrics' inputs now
             vel = s.velocity
             t_all = time_to_collision(o.ped_pos.astype(np.float64) - s.pos[:, None],
                                       o.ped_vel.astype(np.float64) - vel[:, None], radius)
@@ -128,6 +134,7 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
     for t in range(T):
         before = state
         if reactive is not None:     # the pedestrians react to where the agent is, as it moves
+            assert crowd is not None
             reactive.step(scene, state.frame, state.col, state.pos, env.dt, radius, crowd)
         state, obs, a = _advance(scene, controller, state, obs, env, phi)
         if reactive is not None:
@@ -165,7 +172,8 @@ def rollout_scene(scene: Scene, cols: np.ndarray, controller: Controller, env: E
             reason=int(reason[b]), horizon=int(horizon[b]),
             risk_levels=None if risk is None else risk[:n + 1, b].copy(),
             reward=None if reward is None else reward[:n + 1, b].copy(),
-            extras={} if ttc is None else {"ttc": ttc[:n + 1, b].copy(), "agent_caused": caused[:n + 1, b].copy()},
+            extras={"near": near[:n + 1, b].copy()} | ({} if ttc is None or caused is None else {
+                "ttc": ttc[:n + 1, b].copy(), "agent_caused": caused[:n + 1, b].copy()}),
         ))
     return traces
 

@@ -56,6 +56,9 @@ FLOOR_METHOD = "ground_truth"
 # Learned methods that are also compared with every other method when they ran, after benchmark.reference:
 # the project's best against the baselines, beside the paper's method.
 SECOND_REFERENCES = ("irl_risk_ttc_nc",)
+# How an episode ends, each in one class (they sum to 1): the outcomes of socialnav.eval.outcome, a collision without
+# the goal split by who caused its contacts (socialnav.eval.shared: the agent's when it caused any).
+FAILURE_CLASSES = ("success", "goal after collision", "collision, agent's", "collision, pedestrian's", "timeout")
 BEGIN = "<!-- benchmark:begin -->"
 END = "<!-- benchmark:end -->"
 
@@ -125,6 +128,9 @@ class Benchmark:
     comparisons: list[Comparison]
     floor: pd.DataFrame                              # fold, scene, episodes, touching (ground truth)
     n_episodes: dict[str, int]                       # fold -> evaluated pedestrians
+    # method -> fold -> each of FAILURE_CLASSES' share and, where the episodes have them, the median pedestrians
+    # within r2 at a failure's decisive state and the median distance left to the goal at a timeout
+    failures: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
     crowd: str = "replay"                            # the crowd of these cells (eval.crowd)
     crowds: dict[str, Benchmark] = field(default_factory=dict)   # the same folds against each other crowd
 
@@ -150,6 +156,27 @@ def fold_cells(episodes: pd.DataFrame, learned: bool, n_resamples: int, confiden
             out[key] = Cell.of_seeds(per_seed, key, confidence)
         else:
             out[key] = Cell(mean, per_seed=per_seed)
+    return out
+
+
+def failure_breakdown(episodes: pd.DataFrame) -> dict[str, float]:
+    """How one method's episodes on one fold end (every seed's episodes pooled, so the mean of the seeds' shares):
+    the share of each of :data:`FAILURE_CLASSES`, then ``density`` (median ``end_density`` over the failed
+    episodes) and ``left_m`` (median ``end_goal_distance`` over the timeouts), NaN where there are none or the
+    episodes predate those columns."""
+    outcome = episodes["outcome"].astype(str)
+    crashed = outcome == "collision"
+    by_agent = episodes["collided_by_agent"].astype(bool) if "collided_by_agent" in episodes else crashed
+    classes = {"success": outcome == "success", "goal after collision": outcome == "goal_after_collision",
+               "collision, agent's": crashed & by_agent, "collision, pedestrian's": crashed & ~by_agent,
+               "timeout": outcome == "timeout"}
+    n = max(len(episodes), 1)
+    out = {k: float(v.sum()) / n for k, v in classes.items()}
+    failed = ~classes["success"]
+    out["density"] = (float(episodes.loc[failed, "end_density"].median())
+                      if "end_density" in episodes and failed.any() else math.nan)
+    out["left_m"] = (float(episodes.loc[classes["timeout"], "end_goal_distance"].median())
+                     if "end_goal_distance" in episodes and classes["timeout"].any() else math.nan)
     return out
 
 
@@ -216,8 +243,11 @@ def build(episodes: dict[tuple[str, str], pd.DataFrame], folds: list[str], metho
     floor = pd.DataFrame(floor_rows, columns=["fold", "scene", "episodes", "touching"])
     n_episodes = {f: int(episodes[(f, methods[0])].groupby(["scene", "ped_id"]).ngroups) if methods else 0
                   for f in folds}
+    failures = {m: {f: failure_breakdown(episodes[(f, m)]) for f in folds} for m in methods
+                if all("outcome" in episodes[(f, m)] for f in folds)}
     return Benchmark(folds=list(folds), methods=list(methods), reference=reference, seeds=sorted(seeds),
-                     confidence=confidence, cells=cells, comparisons=comparisons, floor=floor, n_episodes=n_episodes)
+                     confidence=confidence, cells=cells, comparisons=comparisons, floor=floor, n_episodes=n_episodes,
+                     failures=failures)
 
 
 def _p(p: float) -> str:
@@ -260,6 +290,30 @@ def comparison_table(b: Benchmark) -> str:
     return markdown_table(header, rows)
 
 
+def failure_table(b: Benchmark, fold: str) -> str:
+    """One fold's :func:`failure_breakdown` per method."""
+    header = ["method", *FAILURE_CLASSES, "pedestrians within r2 at a failure (median)",
+              "left to the goal at a timeout (median, m)"]
+    rows = [[f"`{m}`", *(fmt(by_fold[fold][k]) for k in FAILURE_CLASSES), fmt(by_fold[fold]["density"], 1),
+             fmt(by_fold[fold]["left_m"], 2)] for m, by_fold in b.failures.items()]
+    return markdown_table(header, rows)
+
+
+def failure_section(b: Benchmark, level: str = "##") -> list[str]:
+    """The "how each method fails" tables of ``b``, one per fold."""
+    if not b.failures:
+        return []
+    out = ["", f"{level} How each method fails ({b.crowd} crowd)", "",
+           "Every episode in one class, the shares summing to 1 (every seed's episodes pooled): success; the goal "
+           "reached after a contact; a contact and no goal, the agent's when it caused any contact of the episode, "
+           "else the pedestrians'; a timeout without contact. Where: the pedestrians within r2 of the agent at a "
+           "failed episode's decisive state (its first contact, else its last state), and what a timeout still had "
+           "to walk."]
+    for fold in b.folds:
+        out += ["", f"{level}# {fold}", "", failure_table(b, fold)]
+    return out
+
+
 def floor_table(b: Benchmark) -> str:
     header = ["fold", "scene", "episodes", "ground-truth episodes touching another disc"]
     rows = [[r.fold, r.scene, str(r.episodes), fmt(r.touching)] for r in b.floor.itertuples()]
@@ -296,6 +350,7 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
                   "p-values, small only when the difference shows in every seed (an intersection–union test). "
                   "mean and median: of the paired differences, over every pair. p (Holm): Holm–Bonferroni over "
                   "every row of this table.", "", comparison_table(b)]
+    parts += failure_section(b)
     for crowd, other in b.crowds.items():
         parts += ["", f"## Against the {crowd} crowd", "",
                   f"The same policies and folds evaluated again with pedestrians that step round the agent (the "
@@ -303,6 +358,7 @@ def markdown(b: Benchmark, *, params_hash: str, git_commit: str | None) -> str:
         for metric in TABLE_METRICS:
             if metric.key in CROWD_METRICS and other.cells[metric.key]:
                 parts += ["", f"### {metric.header}, {crowd} crowd", "", metric_table(other, metric)]
+        parts += failure_section(other, "###")
     if len(b.floor):
         parts += ["", "## Collision floor", "",
                   "The ground truth replays each pedestrian as recorded: the fraction of its episodes that touch "
@@ -365,6 +421,17 @@ def mean_orders(b: Benchmark, key: str = "success") -> list[str]:
     return order_lines(values, b.methods, [m for m in b.methods if is_learned(m)], b.confidence, key)
 
 
+def outcome_points(b: Benchmark) -> dict[str, dict[str, dict[str, tuple[float, float]]]]:
+    """``{crowd: {method: {fold or "mean": (collided, success)}}}`` of ``b`` and its other crowds: what
+    :func:`socialnav.report.figures.fold_outcome_figure` draws."""
+    out = {}
+    for crowd, x in [(b.crowd, b), *b.crowds.items()]:
+        success, collided = x.cells.get("success", {}), x.cells.get("collided", {})
+        out[crowd] = {m: {f: (collided[m][f].mean, success[m][f].mean) for f in success[m]}
+                      for m in success if m in collided}
+    return out
+
+
 def to_json(b: Benchmark) -> dict:
     return {
         "folds": b.folds, "methods": b.methods, "reference": b.reference, "seeds": b.seeds,
@@ -376,6 +443,8 @@ def to_json(b: Benchmark) -> dict:
                     "p": _finite(c.p), "p_holm": _finite(c.p_holm)} for c in b.comparisons],
         "floor": [{"fold": r.fold, "scene": r.scene, "episodes": int(r.episodes), "touching": float(r.touching)}
                   for r in b.floor.itertuples()],
+        "failures": {m: {f: {k: _finite(v) for k, v in d.items()} for f, d in by_fold.items()}
+                     for m, by_fold in b.failures.items()},
         "crowd": b.crowd,
         "crowds": {crowd: to_json(other) for crowd, other in b.crowds.items()},
     }

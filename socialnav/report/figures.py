@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
@@ -27,6 +28,7 @@ REFERENCE_COLOR = "#2ca02c"
 # tab10 without its red and green, then darker shades.
 LINE_COLORS = ("#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf",
                "#393b79", "#8c6d31", "#843c39", "#637939")
+_TAB20 = colormaps["tab20"]          # one colour per method of the benchmark figure
 PNG_METADATA = {"Software": None}   # no matplotlib version in the file: same inputs, same bytes
 
 
@@ -114,7 +116,7 @@ def drift_figure(path: Path, dataset: str, segments: list[int], curves: dict[str
         if not ok:
             continue
         xs = np.array(segments, float)[ok]
-        ys = [stats[j].mean for j in ok]
+        ys = [s.mean for s in stats if s is not None]   # those of ok, in order
         color = {"irl_risk": RISK_COLOR, "ground_truth": "black"}.get(method) or next(others)
         ax.errorbar(xs, ys, yerr=_yerr([stats[j] for j in ok]), marker=markers[i % len(markers)], capsize=3,
                     label=method, color=color, linestyle="--" if method == "ground_truth" else "-",
@@ -173,4 +175,36 @@ def training_figure(path: Path, history: pd.DataFrame, selected: dict[str, dict[
     if not methods:
         axes[0].text(0.5, 0.5, "no training history", ha="center", va="center")
     fig.suptitle(title)
+    return _save(fig, path)
+
+
+def fold_outcome_figure(path: Path, folds: list[str],
+                        points: dict[str, dict[str, dict[str, tuple[float, float]]]]) -> Path:
+    """Success against collisions per method, one panel per fold (and the mean over folds, ``"mean"``), under each
+    crowd: ``points[crowd][method][fold] = (collided, success)``. A filled marker is the first crowd (the replay),
+    a hollow one the next; a thin line joins one method's two. Learned methods are circles, baselines squares."""
+    panels = [*folds, "mean"]
+    crowds = list(points)
+    methods = list(dict.fromkeys(m for c in crowds for m in points[c]))
+    palette = [tuple(c) for c in _TAB20(np.linspace(0, 1, 20))]
+    colour = {m: palette[i % len(palette)] for i, m in enumerate(methods)}
+    fig = _new_figure(3.0 * len(panels), 3.6)
+    axes = fig.subplots(1, len(panels), sharex=True, sharey=True, squeeze=False)[0]
+    for ax, panel in zip(axes, panels):
+        for m in methods:
+            xy = [points[c][m][panel] for c in crowds if m in points[c] and panel in points[c][m]]
+            if len(xy) > 1:
+                ax.plot([p[0] for p in xy], [p[1] for p in xy], color=colour[m], linewidth=0.6, alpha=0.6)
+            for k, (x, y) in enumerate(xy):
+                ax.scatter([x], [y], s=28, marker="o" if is_learned(m) else "s", linewidths=1.0,
+                           facecolors=colour[m] if k == 0 else "none", edgecolors=colour[m], zorder=3)
+        ax.set_title(panel, fontsize=9)
+        ax.set_xlabel("collision rate", fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    axes[0].set_ylabel("success rate", fontsize=8)
+    handles = [Patch(facecolor=colour[m], label=m) for m in methods]
+    handles += [Patch(facecolor="grey", label=f"{crowds[0]} crowd (filled)")]
+    handles += [Patch(facecolor="none", edgecolor="grey", label=f"{c} crowd (hollow)") for c in crowds[1:]]
+    fig.legend(handles=handles, fontsize=6, loc="outside right center")
     return _save(fig, path)

@@ -199,3 +199,34 @@ def test_drift_skips_the_held_frames_of_a_scheduled_controller_with_the_same_num
         fast, slow = (drift(scene, cols, controller(per_frame), env, segment) for per_frame in (False, True))
         assert np.array_equal(fast.mean, slow.mean, equal_nan=True)
         assert np.array_equal(fast.accumulated, slow.accumulated, equal_nan=True) and np.isfinite(fast.mean).any()
+
+
+def test_failure_metrics_take_the_first_contact_or_the_last_state():
+    from socialnav.eval.metrics import FAILURE_COLUMNS, failure_metrics
+
+    collided = trace(np.zeros(4), contact=[False, False, True, True])      # first contact at state 2
+    collided.extras["near"] = np.array([0, 1, 3, 2], np.int16)
+    timed_out = trace(np.zeros(3), reason=Reason.TIMEOUT, goal=(3.0, 4.08))   # ends at (0.08, 0): 5 m left
+    timed_out.extras["near"] = np.array([0, 0, 1], np.int16)
+    f = failure_metrics([collided, timed_out])
+    assert list(f.columns) == list(FAILURE_COLUMNS)
+    assert f["end_density"].tolist() == [3.0, 1.0]
+    assert f["end_goal_distance"].tolist() == pytest.approx([0.0, np.hypot(3.0 - 0.08, 4.08)])
+    del timed_out.extras["near"]                                     # a trace without the counts: NaN, not a guess
+    assert np.isnan(failure_metrics([collided, timed_out])["end_density"]).all()
+    assert failure_metrics([]).empty
+
+
+def test_a_rollout_counts_the_pedestrians_within_r2(tiny):
+    from socialnav.config import FeaturesConfig
+    from socialnav.control.baselines import StraightToGoal
+    from socialnav.eval.rollout import rollout_scene
+
+    scene, env = tiny.scene, tiny.env
+    traces = rollout_scene(scene, np.arange(3), StraightToGoal(env), env, FeaturesConfig(), method="straight_to_goal",
+                           seed=0, dataset="d")
+    for tr in traces:
+        near = tr.extras["near"]
+        assert near.shape == (tr.n_steps + 1,) and (near >= 0).all()
+        assert ((near > 0) <= (tr.min_ped_dist < FeaturesConfig().r2)).all()    # a count only where one is near
+        assert ((tr.min_ped_dist < FeaturesConfig().r2 - 1e-6) <= (near > 0)).all()

@@ -94,7 +94,8 @@ def test_a_reactive_crowd_nobody_meets_gives_the_replay_trace():
     (react,), _ = _rollout(scene, CrowdParams())
     for field in ("frames", "pos", "heading", "speed", "in_contact", "min_ped_dist", "actions"):
         assert np.array_equal(getattr(replay, field), getattr(react, field)), field
-    assert set(react.extras) == {"ttc", "agent_caused"} and replay.extras == {}
+    assert set(react.extras) == {"ttc", "agent_caused", "near"} and set(replay.extras) == {"near"}
+    assert np.array_equal(replay.extras["near"], react.extras["near"]) and not replay.extras["near"].any()
 
 
 def test_the_crowd_of_the_params():

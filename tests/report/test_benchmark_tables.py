@@ -168,3 +168,35 @@ def test_the_other_crowd_sits_beside_the_main_protocol(episodes):
     data = json.loads(json.dumps(benchmark.to_json(b)))
     assert data["crowd"] == "replay"
     assert data["crowds"]["reactive"]["metrics"]["success"]["ground_truth"]["mean"]["mean"] == 0.875
+
+
+def test_how_each_method_fails_is_one_class_per_episode(tmp_path):
+    from socialnav.report.figures import fold_outcome_figure
+
+    df = _episodes("irl_risk", "sa", [T, F, F, F, F, F])
+    df["outcome"] = ["success", "goal_after_collision", "collision", "collision", "timeout", "timeout"]
+    df["collided"] = [F, T, T, T, F, F]
+    df["collided_by_agent"] = [F, T, T, F, F, F]     # the third collision was the pedestrians'
+    df["end_density"] = [0.0, 2.0, 4.0, 3.0, 1.0, 0.0]
+    df["end_goal_distance"] = [0.0, 0.0, 1.0, 1.0, 2.0, 6.0]
+    got = benchmark.failure_breakdown(df)
+    assert got == pytest.approx({"success": 1 / 6, "goal after collision": 1 / 6, "collision, agent's": 1 / 6,
+                                 "collision, pedestrian's": 1 / 6, "timeout": 2 / 6,
+                                 "density": 2.0,            # median over the five failed episodes: 2, 4, 3, 1, 0
+                                 "left_m": 4.0})            # median over the two timeouts: 2, 6
+    assert sum(got[k] for k in benchmark.FAILURE_CLASSES) == pytest.approx(1.0)
+    older = df.drop(columns=["end_density", "end_goal_distance"])     # episodes from before those columns
+    assert np.isnan(benchmark.failure_breakdown(older)["density"])
+    gt = _episodes("ground_truth", "sa", [T] * 6, collided=[F] * 6)
+    gt["outcome"] = "success"
+    b = benchmark.with_crowds(benchmark.build({("a", "irl_risk"): df, ("a", "ground_truth"): gt}, ["a"],
+                                              ["irl_risk", "ground_truth"], "irl_risk", 50, 0.95), "replay", {})
+    md = benchmark.markdown(b, params_hash="h", git_commit="c")
+    assert "## How each method fails (replay crowd)" in md and "### a" in md
+    assert "| `irl_risk` | 0.167 | 0.167 | 0.167 | 0.167 | 0.333 | 2.0 | 4.00 |" in md
+    assert "| `ground_truth` | 1.000 | 0.000 | 0.000 | 0.000 | 0.000 | — | — |" in md
+    assert benchmark.to_json(b)["failures"]["irl_risk"]["a"]["timeout"] == pytest.approx(1 / 3)
+    points = benchmark.outcome_points(b)
+    assert points["replay"]["irl_risk"]["a"] == pytest.approx((0.5, 1 / 6))
+    png = fold_outcome_figure(tmp_path / "o.png", ["a"], {**points, "reactive": points["replay"]})
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
