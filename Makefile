@@ -61,8 +61,8 @@ benchmark: setup
 replicate: setup
 	PATH=$(CURDIR)/$(BIN):$$PATH $(BIN)/socialnav replicate
 
-# The guards first (seconds): ruff over the code and the tests, mypy over the typed core ([tool.mypy] in
-# pyproject.toml: the registry, the training layer and its protocols). Then two workers (the CI machine has
+# The guards first (seconds): ruff over the code and the tests, mypy over every file of socialnav/ and pipeline/
+# ([tool.mypy] in pyproject.toml, with pydantic's plugin). Then two workers (the CI machine has
 # 2 cores), each test file on one of them: module fixtures are built once.
 TEST_WORKERS ?= 2
 test: setup

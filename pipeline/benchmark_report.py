@@ -53,9 +53,10 @@ def run(params: Params, eval_dir: Path, out: Path, git_commit: str | None = None
     methods = list(bench.methods) + list(bench.baselines)
     result = benchmark.build(episodes, list(bench.folds), methods, bench.reference, params.eval.bootstrap,
                              params.eval.confidence)
-    crowds = {crowd: benchmark.build(load(params, Path(eval_dir), crowd), list(bench.folds), methods, bench.reference,
-                                     params.eval.bootstrap, params.eval.confidence, paired=False)
-              for crowd in params.eval.compare_crowds}
+    crowds: dict[str, benchmark.Benchmark] = {
+        crowd: benchmark.build(load(params, Path(eval_dir), crowd), list(bench.folds), methods, bench.reference,
+                               params.eval.bootstrap, params.eval.confidence, paired=False)
+        for crowd in params.eval.compare_crowds}
     result = benchmark.with_crowds(result, params.eval.crowd, crowds)
     h = params_hash(params, benchmark=True)
     ensure_writable_dir(Path(out), "the benchmark report")

@@ -25,6 +25,7 @@ deterministic, have seed 0 only and take neither. Layouts: ``socialnav.artifacts
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -37,7 +38,7 @@ from socialnav.methods import SCHEDULED_FORM, is_learned, is_method
 
 
 def checkpoints(params: Params, method: str, selection: Path | None,
-                runs: Path | None) -> tuple[dict[int, Path | None], int]:
+                runs: Path | None) -> tuple[Mapping[int, Path | None], int]:
     """``({seed: checkpoint}, recorded seed)``: train.seeds of the selection, or ``{0: None}`` for a baseline."""
     if not is_learned(method):
         if selection is not None or runs is not None:

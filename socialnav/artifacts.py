@@ -36,7 +36,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, TypeVar, get_args, get_origin, get_type_hints
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar, cast, get_args, get_origin, get_type_hints
 
 import pandas as pd
 from pydantic import (
@@ -49,7 +49,7 @@ from pydantic import (
     TypeAdapter,
     ValidationError,
 )
-from pydantic_core import PydanticCustomError
+from pydantic_core import ErrorDetails, PydanticCustomError
 
 from socialnav.errors import InputError
 from socialnav.io import (
@@ -131,7 +131,7 @@ def validate_json(kind: type[T], obj: dict, path: Path) -> T:
     """``obj`` (a JSON object read from ``path``) as the dataclass ``kind``, validated by pydantic against its field
     types (and its ``__post_init__``); InputError naming the file, the first bad key and what was expected."""
     try:
-        return _adapter(kind).validate_python(obj)
+        return _adapter(cast(type, kind)).validate_python(obj)   # cast: mypy does not see type[T] as Hashable
     except ValidationError as e:
         raise InputError(f"{path}: {_describe(kind, e.errors()[0])}") from None
 
@@ -142,16 +142,17 @@ def _plain(kind: Any) -> Any:
     return kind
 
 
-def _describe(kind: type, error: dict) -> str:
+def _describe(kind: type, error: ErrorDetails) -> str:
     """``key <where>: expected <what>, got <value>`` of one pydantic error, ``<where>`` as ``seeds['0'].'iteration'``
     (JSON keys as written), ``<what>`` from the error or else from the type the key has in ``kind``."""
     loc = [part for part in error["loc"] if part != "[key]"]     # a bad dict key: named by the key itself
-    where, here = [], kind
+    where: list[str] = []
+    here: Any = kind
     for part in loc:
         here = _plain(here)
         if dataclasses.is_dataclass(here):
             where.append(repr(part) if not where else f".{part!r}")
-            here = get_type_hints(here, include_extras=True)[part]
+            here = get_type_hints(here, include_extras=True)[cast(str, part)]   # a dataclass's key: a field name
         else:   # a dict (its value type) or a list/tuple (its item type)
             where.append(f"[{part!r}]")
             args = get_args(here)

@@ -113,7 +113,9 @@ def feature_set_of(method: str) -> str:
     """The feature set a learned method reads (``socialnav.methods``); ValueError otherwise."""
     if not is_learned(method):
         raise ValueError(f"unknown learned method {method!r}; expected one of {list(LEARNED)}")
-    return method_spec(method).feature_set
+    feature_set = method_spec(method).feature_set
+    assert feature_set is not None   # every learned method names its feature set (socialnav.methods)
+    return feature_set
 
 
 def _methods(what: str, *, learned: bool | None) -> AfterValidator:
@@ -455,6 +457,7 @@ class RlConfig(Section):
     def discount(self, decision_dt: float) -> float:
         """gamma per decision of ``decision_dt`` seconds (from horizon_s when it is set)."""
         if self.horizon_s is None:
+            assert self.gamma is not None   # _some_discount: one of the two is set
             return self.gamma
         return max(0.0, 1.0 - decision_dt / self.horizon_s)
 
@@ -599,6 +602,7 @@ class BaselinesConfig(Section):
 
 
 Crowd = Literal["replay", "reactive"]   # eval.crowd's choices (docs/method.md §6 "Reactive crowd")
+DEFAULT_COMPARE_CROWDS: tuple[Crowd, ...] = ("reactive",)
 CROWDS: tuple[str, ...] = get_args(Crowd)
 
 
@@ -645,7 +649,7 @@ class EvalConfig(Section):
     crowd_rejoin_time: float = Field(1.0, gt=0, le=100.0, description="reactive: time constant of a pedestrian's "
                                      "return to its recorded path, s (<= 100)")
     compare_crowds: Annotated[list[Crowd], AfterValidator(_unique("crowd"))] = Field(
-        default_factory=lambda: ["reactive"], max_length=2,
+        default_factory=lambda: list(DEFAULT_COMPARE_CROWDS), max_length=2,
         description="crowds every method is evaluated against besides eval.crowd (stages compare_learned, "
         "compare_baseline: outcomes only, no drift, ADE/FDE or recordings); the report sets the protocols side by "
         "side. [] : none")

@@ -18,9 +18,10 @@ import signal
 import tempfile
 import time
 import zipfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
+from typing import overload
 
 
 @contextmanager
@@ -80,7 +81,7 @@ class Staged:
     def __init__(self) -> None:
         self._items: list[tuple[Path, Path]] = []
 
-    def write(self, path: str | Path, writer: Callable[[Path], None]) -> None:
+    def write(self, path: str | Path, writer: Callable[[Path], object]) -> None:
         """Write ``path``'s content (``writer(tmp)``) to a temporary beside it."""
         path = Path(path)
         tmp_path = new_temp(path)
@@ -345,6 +346,10 @@ def with_json_digest(obj: dict) -> dict:
     return {**obj, JSON_DIGEST_KEY: json_digest(obj)}
 
 
+@overload
+def check_json_digest(obj: dict, path: str | Path, rebuilt_by: str) -> dict: ...
+@overload
+def check_json_digest(obj: object, path: str | Path, rebuilt_by: str) -> object: ...
 def check_json_digest(obj: object, path: str | Path, rebuilt_by: str) -> object:
     """``obj`` (a JSON file's parsed object) without its :data:`JSON_DIGEST_KEY`, which must match the rest;
     InputError naming ``path`` and ``rebuilt_by`` otherwise (and for an object without one)."""
@@ -377,7 +382,7 @@ def write_json(path: str | Path, obj: object) -> None:
     write_atomic(path, lambda p: p.write_text(json.dumps(obj, indent=2, sort_keys=False) + "\n"))
 
 
-def write_npz(path: str | Path, arrays: dict[str, object]) -> None:
+def write_npz(path: str | Path, arrays: Mapping[str, object]) -> None:
     """Like ``np.savez_compressed``, but byte-identical for identical arrays (atomically).
 
     numpy stamps every member of the zip with the current time, so rewriting the same arrays

@@ -47,6 +47,7 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -58,6 +59,10 @@ from socialnav.errors import InputError, shown
 from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
 from socialnav.irl.svf import collect_states
+
+if TYPE_CHECKING:
+    from socialnav.eval.trace import EpisodeTrace
+    from socialnav.irl.medirl import Medirl
 
 GROUPS = ("env", "svf", "a2c", "irl", "eval", "record", "gym", "pool", "lock", "fold")
 # What `socialnav bench` runs without --what: pool reads the benchmark's parsed scenes (ETH's are parsed, not read
@@ -268,7 +273,7 @@ def bench_fold(params: Params, scenes: Path, iterations: int = 3) -> dict:
     parts = [_scene(fp, scenes, name) for name in fp.train.scenes]
     experts = [expert_demonstrations(part, "risk", fp.env, fp.features) for part in parts]
     scene, expert = chosen_demonstrations(fp, "irl_risk", parts, experts)
-    trainer = build_trainer(fp, "irl_risk", scene, expert, seed=0)
+    trainer = cast("Medirl", build_trainer(fp, "irl_risk", scene, expert, seed=0))   # irl_risk: a Medirl
     trainer.run_iteration()            # iteration 0: the SVF of the initial policy only
     times = []
     for _ in range(iterations):
@@ -347,7 +352,7 @@ def bench_lock(stages: int = 350) -> dict:
 
     from socialnav.lockfile import LockFile, dumps
 
-    data = {"schema": "2.0", "stages": {}}
+    data: dict[str, Any] = {"schema": "2.0", "stages": {}}
     for i in range(stages):
         data["stages"].update(_lock_entry(i))
     with tempfile.TemporaryDirectory() as tmp:
@@ -386,8 +391,9 @@ def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
 
     try:
         from socialnav.rl.sb3_ppo import SlotsVecEnv
+        have_sb3 = True
     except ImportError:
-        SlotsVecEnv = None
+        have_sb3 = False
     cols = np.arange(scene.n_peds)
     out: dict = {}
     for k in sorted({1, params.env.control_every}):
@@ -404,7 +410,7 @@ def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
                 fs(obs)
             return time.perf_counter() - t0
 
-        def timed(make: Callable[[], object], actions=actions) -> Callable[[], float]:
+        def timed(make: Callable[[], Any], actions=actions) -> Callable[[], float]:
             def once() -> float:
                 envs = make()
                 t0 = time.perf_counter()
@@ -424,7 +430,7 @@ def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
             return venv
 
         variants = {f"step_decision+risk k={k}": raw, f"gym+risk k={k}": timed(gym_env)}
-        if SlotsVecEnv is not None:
+        if have_sb3:
             variants[f"sb3_vecenv+risk k={k}"] = timed(sb3_env)
         best = {name: np.inf for name in variants}
         for _ in range(3):
@@ -432,7 +438,7 @@ def bench_gym(scene: Scene, params: Params, steps: int) -> dict:
                 best[name] = min(best[name], fn())
         out.update({name: actions.size / t for name, t in best.items()})
         out[f"gym/raw k={k}"] = out[f"gym+risk k={k}"] / out[f"step_decision+risk k={k}"]
-    if SlotsVecEnv is not None:
+    if have_sb3:
         out.update(bench_sb3_ppo(scene, params))
     return out
 
@@ -468,7 +474,7 @@ def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
 
     params = params.model_copy(update={"rl": params.rl.model_copy(update={"solver": "a2c"})})
     expert = expert_demonstrations(scene, "risk", params.env, params.features)
-    trainer = build_trainer(params, "irl_risk", scene, expert, seed=0)
+    trainer = cast("Medirl", build_trainer(params, "irl_risk", scene, expert, seed=0))   # irl_risk: a Medirl
     out: dict = {}
     if a2c:
         trainer.solver.train(1)  # warm-up
@@ -497,7 +503,7 @@ def bench_evaluation(scene: Scene, params: Params) -> dict:
     from socialnav.eval.evaluate import evaluate_method
 
     out: dict = {"evaluation_scene": scene.name, "evaluation_episodes": scene.n_peds}
-    traces = []
+    traces: list[EpisodeTrace] = []
     for method in ("potential_field", "ground_truth"):
         t0 = time.perf_counter()
         episodes, traces = evaluate_method(method, scene.name, {scene.name: scene}, {0: None}, env=params.env,

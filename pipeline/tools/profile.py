@@ -27,7 +27,7 @@ REPLACE = "_replace"   # a profile map with `_replace: true` replaces params.yam
 def leaves(tree: dict, prefix: tuple[str, ...] = ()) -> list[tuple[tuple[str, ...], object]]:
     """The ``(key path, value)`` of every leaf of a nested mapping; a mapping with ``_replace: true`` is one leaf
     (without that key)."""
-    out = []
+    out: list[tuple[tuple[str, ...], object]] = []
     for key, value in tree.items():
         if isinstance(value, dict) and REPLACE in value:
             if value[REPLACE] is not True:

@@ -118,7 +118,7 @@ def run(params: Params, repo: Path = Path("."), replicas: list[str] | None = Non
             raise InputError(f"uncommitted changes in {', '.join(dirty[:5])}: a replica is a clone of HEAD, so commit "
                              "them first (params.yaml is copied as it is)")
         for name in names:
-            overrides = {("benchmark", "seeds"): new_seeds} if name == "seeds" else {}
+            overrides: dict[tuple[str, ...], object] = {("benchmark", "seeds"): new_seeds} if name == "seeds" else {}
             where = prepare(repo, name, overrides)
             print(f"replica {name}: {REPLICAS[name]} in {where}")
             run_benchmark(where, environment(where, name))

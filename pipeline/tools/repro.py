@@ -206,6 +206,7 @@ def _start_watcher() -> None:
 def _tell_watcher(line: str) -> None:
     with _RUNNING_LOCK:
         for proc in _WATCHER:
+            assert proc.stdin is not None   # Popen(stdin=PIPE)
             try:
                 proc.stdin.write(line + "\n")
                 proc.stdin.flush()
@@ -216,6 +217,7 @@ def _tell_watcher(line: str) -> None:
 def _stop_watcher() -> None:
     while _WATCHER:
         proc = _WATCHER.pop()
+        assert proc.stdin is not None   # Popen(stdin=PIPE)
         try:
             proc.stdin.close()            # the end of its input: it ends what is left (nothing, normally)
         except OSError:

@@ -102,10 +102,13 @@ class DecisionSchedule:
         due = np.ones(state.batch, bool) if first else state.t - self._last >= self.every
         if self.events is not None:
             now = self.events.levels(obs, features, self.feature_set)
-            if not first:
+            if first:
+                self._levels = now
+            else:
+                assert self._levels is not None   # set at every decision while there are events
                 due |= self.events.fires(now, self._levels)
-            self._levels = now if first else np.where(due[:, None], now, self._levels)
-        self._last = np.where(due, state.t, 0 if first else self._last)
+                self._levels = np.where(due[:, None], now, self._levels)
+        self._last = np.where(due, state.t, 0 if self._last is None else self._last)   # None: first
         return due
 
 

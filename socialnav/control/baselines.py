@@ -248,8 +248,8 @@ class Orca(VelocityController):
             add((x, y), nd, mn, th, ORCA_OBSTACLE_HORIZON, ra, vm, (vx, vy))
             set_pref(i, (px, py))
         rp = env.ped_radius
-        cols = (ped_p[:, 0], ped_p[:, 1], ped_v[:, 0], ped_v[:, 1])
-        for x, y, vx, vy in zip(*(c.tolist() for c in cols)):
+        peds = (ped_p[:, 0], ped_p[:, 1], ped_v[:, 0], ped_v[:, 1])
+        for x, y, vx, vy in zip(*(c.tolist() for c in peds)):
             add((x, y), 0.0, 0, th, ORCA_OBSTACLE_HORIZON, rp, ORCA_PEDESTRIAN_MAX_SPEED, (vx, vy))
         sim.do_step()
         get = sim.get_agent_velocity

@@ -27,6 +27,8 @@ class LearnedPolicy(Controller):
     decision, as in training.
     """
 
+    feature_set: FeatureSet   # always set (Controller's may be None)
+
     def __init__(self, env: EnvParams, name: str, policy: PolicyNet, feature_set: FeatureSet,
                  reward_net: RewardNet | None = None, device: str = "cpu") -> None:
         super().__init__(env)

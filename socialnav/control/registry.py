@@ -34,6 +34,7 @@ def make_controller(method: str, env: EnvParams, baselines: BaselinesConfig, fea
     except ValueError as e:
         raise InputError(str(e)) from None
     if not spec.learned:
+        assert spec.controller is not None   # every baseline names its controller (socialnav.methods)
         base = method_spec(spec.controller)      # a scheduled baseline's controller is its base method's
         cls = base.load_controller()
         section = base.params_section

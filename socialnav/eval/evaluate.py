@@ -15,7 +15,7 @@ Each function takes the params sections it reads, never the whole ``Params``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +46,7 @@ BOOTSTRAP_SEED = 0   # the bootstrap's Generator seed: intervals are reproducibl
 FORECAST_COLUMNS = ("ade", "fde")   # at 4.8 s against the replaced human (m; socialnav.eval.rollout.forecast)
 
 
-def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: dict[int, Path | None], *,
+def evaluate_method(method: str, dataset: str, scenes: dict[str, Scene], runs: Mapping[int, Path | None], *,
                     env: EnvConfig, features: FeaturesConfig, baselines: BaselinesConfig, cfg: EvalConfig,
                     device: str = "cpu", drift_segments: list[int] | None = None,
                     with_forecast: bool | None = None, crowd: CrowdParams | None = None,

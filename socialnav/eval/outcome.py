@@ -11,11 +11,12 @@ Exhaustive and exclusive:
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 OUTCOMES = ("success", "goal_after_collision", "collision", "timeout")
 
 
-def outcome(goal_reached: np.ndarray, collided: np.ndarray) -> np.ndarray:
+def outcome(goal_reached: npt.ArrayLike, collided: npt.ArrayLike) -> np.ndarray:
     """The outcome word of each episode (``[N]`` str) from whether it reached its goal and ever touched a
     pedestrian (both ``[N]`` bool; a scalar pair gives a 0-d array)."""
     goal_reached = np.asarray(goal_reached, bool)

@@ -98,7 +98,7 @@ class ReplaySetup:
 
 
 def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Params | str | Path | None = None,
-                 cols: Sequence[int] | None = None, max_peds: int | None = None,
+                 cols: Sequence[int] | np.ndarray | None = None, max_peds: int | None = None,
                  reward: str | RewardFn = "handcrafted", reward_from: str | Path | None = None,
                  gamma: float | None = None, scenes_dir: str | Path = "data/scenes") -> ReplaySetup:
     """Resolve the constructor arguments of :class:`ReplayVectorEnv` / :class:`ReplayEnv`.
@@ -115,10 +115,10 @@ def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Param
         scene = ScenesFolder(Path(scenes_dir), fps=params.data.fps).load(scene)
     env = EnvParams.from_config(params.env, scene.fps)
     features = make_feature_set(feature_set, params.features, env)
-    cols = np.arange(scene.n_peds, dtype=np.int64) if cols is None else np.asarray(cols, np.int64)
+    ped_cols = np.arange(scene.n_peds, dtype=np.int64) if cols is None else np.asarray(cols, np.int64)
     if max_peds is not None:
-        cols = cols[:max_peds]
-    if cols.ndim != 1 or cols.size == 0 or cols.min() < 0 or cols.max() >= scene.n_peds:
+        ped_cols = ped_cols[:max_peds]
+    if ped_cols.ndim != 1 or ped_cols.size == 0 or ped_cols.min() < 0 or ped_cols.max() >= scene.n_peds:
         raise InputError(f"cols: expected pedestrian columns in [0, {scene.n_peds}) of scene {scene.name}")
     if callable(reward):
         reward_fn = reward
@@ -134,11 +134,11 @@ def replay_setup(scene: Scene | str, feature_set: str = "risk", *, params: Param
     else:
         raise InputError(f"unknown reward {reward!r}; expected one of {list(REWARDS)} or a reward function")
     gamma = params.rl.discount(env.dt * env.control_every) if gamma is None else float(gamma)
-    return ReplaySetup(scene=scene, env=env, features=features, cols=cols, reward_fn=reward_fn, gamma=gamma,
+    return ReplaySetup(scene=scene, env=env, features=features, cols=ped_cols, reward_fn=reward_fn, gamma=gamma,
                        observation_space=observation_space(features, params.features.count_cap))
 
 
-def _info(reason: np.ndarray, col: np.ndarray, mask: np.ndarray) -> dict[str, np.ndarray]:
+def _info(reason: np.ndarray, col: np.ndarray, mask: np.ndarray) -> dict[str, Any]:   # arrays; step adds more
     return {"reason": reason.astype(np.int8), "_reason": mask.copy(), "col": col.astype(np.int64),
             "_col": mask.copy()}
 
@@ -158,7 +158,7 @@ class ReplayVectorEnv(VectorEnv):
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int | None = None, *, scene: Scene | str, feature_set: str = "risk",
-                 params: Params | str | Path | None = None, cols: Sequence[int] | None = None,
+                 params: Params | str | Path | None = None, cols: Sequence[int] | np.ndarray | None = None,
                  max_peds: int | None = None, reward: str | RewardFn = "handcrafted",
                  reward_from: str | Path | None = None, gamma: float | None = None, shuffle: bool = False,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
@@ -189,6 +189,7 @@ class ReplayVectorEnv(VectorEnv):
         phi = self.slots.restart(order)
         self._autoreset[:] = False
         state = self.slots.state
+        assert state is not None   # restarted above
         return phi.astype(self._dtype), _info(state.reason, state.col, np.ones(self.num_envs, bool))
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -200,6 +201,7 @@ class ReplayVectorEnv(VectorEnv):
             pending = np.flatnonzero(self._autoreset)
             self.slots.restart_slots(pending)
             self._autoreset = out.ended
+            assert self.slots.state is not None   # set by the step
             info = _info(out.reason, self.slots.state.col, everyone)
         else:
             ended = np.flatnonzero(out.ended)
@@ -211,6 +213,7 @@ class ReplayVectorEnv(VectorEnv):
                 self.slots.restart_slots(ended)
                 info.update(final_obs=final_obs, _final_obs=out.ended.copy(),
                             final_info=_info(out.reason, out.col, out.ended), _final_info=out.ended.copy())
+                assert self.slots.state is not None   # set by the step
                 info["col"] = self.slots.state.col.copy()
         return (self.slots.phi.astype(self._dtype), out.reward.astype(np.float64), out.terminated, out.truncated,
                 info)
@@ -229,7 +232,7 @@ class ReplayEnv(gymnasium.Env):
     metadata: dict[str, Any] = {"render_modes": []}
 
     def __init__(self, *, scene: Scene | str, feature_set: str = "risk", params: Params | str | Path | None = None,
-                 cols: Sequence[int] | None = None, max_peds: int | None = None,
+                 cols: Sequence[int] | np.ndarray | None = None, max_peds: int | None = None,
                  reward: str | RewardFn = "handcrafted", reward_from: str | Path | None = None,
                  gamma: float | None = None, shuffle: bool = False, scenes_dir: str | Path = "data/scenes") -> None:
         self.setup = replay_setup(scene, feature_set, params=params, cols=cols, max_peds=max_peds, reward=reward,
@@ -257,6 +260,7 @@ class ReplayEnv(gymnasium.Env):
                 self.slots.queue = 0   # the next reset() starts the head of the queue
         elif not fresh_queue:
             phi = self.slots.restart_slots(np.zeros(1, np.int64))
+        assert self.slots.state is not None   # restarted above
         return phi[0].astype(self._dtype), self._episode_info(Reason.RUNNING, self.slots.state.col[0])
 
     def step(self, action: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

@@ -127,6 +127,7 @@ class Adversarial(TrainerBase):
 
     section = ""                     # the params section, for error messages
     net_names: tuple[str, ...] = ()  # the discriminator's nets, in the order of ``build``: checkpoint keys
+    cfg: GailConfig | AirlConfig
 
     def __init__(self, scene: Scene, expert: ExpertData, params: EnvParams, features: FeatureSet,
                  cfg: GailConfig | AirlConfig, rl: RlConfig, *, rng: np.random.Generator,
@@ -227,6 +228,7 @@ class Gail(Adversarial):
 
     section = "gail"
     net_names = ("discriminator",)
+    cfg: GailConfig
 
     def build(self, state_dim: int, generator: torch.Generator) -> list[RewardNet]:
         # The output layer starts at zero (RewardNet): D ≡ 0.5 before the first update.
@@ -270,6 +272,7 @@ class Airl(Adversarial):
 
     section = "airl"
     net_names = ("g", "h")
+    cfg: AirlConfig
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)

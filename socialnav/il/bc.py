@@ -62,6 +62,7 @@ class BehaviourCloning(TrainerBase):
         self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=bc.lr)
         self.demos = demonstrations(scene, expert, params, features)
         held = split_pedestrians(self.cols.size, bc.holdout, rng)
+        assert self.demos.actions is not None   # collect_states records the actions
         decided = self.demos.actions >= 0
         fit = decided & ~held[self.demos.episode]
         val = decided & held[self.demos.episode] if held.any() else fit

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 
@@ -185,7 +186,7 @@ def load_expert(path: str | Path) -> ExpertData:
     if not path.exists():
         raise InputError(f"{path}: expert features not found (run `socialnav features`)")
     rerun = "rerun `socialnav features`"
-    z = read_npz(path, hint=rerun)
+    z = cast("dict[str, np.ndarray]", read_npz(path, hint=rerun))   # {name: array}, as read_npz documents
     missing = [k for k in REQUIRED if k not in z]
     if missing:
         raise InputError(f"{path}: missing array(s) {missing}; expected {list(REQUIRED)} ({rerun})")

@@ -26,6 +26,9 @@ no reward update; its SVF difference is still logged, so selection works the sam
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, cast
+
 import numpy as np
 import torch
 
@@ -52,6 +55,9 @@ from socialnav.training import (  # noqa: F401 - Diverged, check_finite, return_
     suspect,
     train,
 )
+
+if TYPE_CHECKING:
+    from socialnav.rl.slots import Transition
 
 
 def reward_loss(reward_net: RewardNet, states: torch.Tensor, mu_agent: torch.Tensor,
@@ -86,7 +92,9 @@ class Medirl(TrainerBase):
             opt = torch.optim.Adam if irl.reward_optimizer == "adam" else torch.optim.SGD
             self.reward_optimizer = opt(self.reward_net.parameters(), lr=irl.reward_lr)
             reward_fn = learned_reward(self.reward_net, self.device)
-            self.state_reward = lambda v: reward_fn(v, None)
+            # learned_reward's function reads no transition (its parameter defaults to None).
+            learned = cast("Callable[[np.ndarray, Transition | None], np.ndarray]", reward_fn)
+            self.state_reward = lambda v: learned(v, None)
         else:
             reward_fn = handcrafted_reward(rl)
             self.state_reward = handcrafted_state_reward(rl)
@@ -110,6 +118,7 @@ class Medirl(TrainerBase):
         ``states [U, F + 2]``, ``mu_pi [U]``, ``mu_d [U]``: this iteration's agent SVF and the expert's
         on the union of their states, ``align(agent_svf, expert.svf)``.
         """
+        assert self.reward_net is not None and self.reward_optimizer is not None   # learn_reward=True
         x = torch.from_numpy(states).to(device=self.device, dtype=torch.float32)
         mu_pi_t, mu_d_t = torch.from_numpy(mu_pi).to(x), torch.from_numpy(mu_d).to(x)
         weights = [p for name, p in self.reward_net.named_parameters() if name.endswith("weight")]
@@ -159,5 +168,6 @@ class Medirl(TrainerBase):
             raise InputError("checkpoint and run disagree on whether the reward is learned")
         if self.reward_net is not None:
             self.reward_net.load_state_dict(sd["reward"])
+            assert self.reward_optimizer is not None   # set with the reward net
             self.reward_optimizer.load_state_dict(sd["reward_optimizer"])
         load_solver_state(self.solver, sd)

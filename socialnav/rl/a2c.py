@@ -93,6 +93,7 @@ class A2C:
     @property
     def state(self) -> EnvState:
         """The in-flight episodes ``[B]``."""
+        assert self.slots.state is not None   # __init__ restarts the slots
         return self.slots.state
 
     @property

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import copy
 import math
+from typing import cast
 
 import numpy as np
 import torch
@@ -91,6 +92,7 @@ class SlotsVecEnv(VecEnv):
         self._actions = np.asarray(actions, np.int64).reshape(self.num_envs)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        assert self._actions is not None, "step_wait before step_async"
         out = self.slots.step(self._actions)
         ended = np.flatnonzero(out.ended)
         infos: list[dict] = [{} for _ in range(self.num_envs)]
@@ -163,7 +165,9 @@ class _PPO(PPO):
 
 
 def _numpy_global_state() -> dict:
-    name, keys, pos, has_gauss, cached = np.random.get_state()
+    # legacy=True (the default) gives the MT19937 tuple; numpy's stub also allows the dict form.
+    state = cast("tuple[str, np.ndarray, int, int, float]", np.random.get_state())
+    name, keys, pos, has_gauss, cached = state
     return {"keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos), "has_gauss": int(has_gauss),
             "cached_gaussian": float(cached)}
 
@@ -207,8 +211,9 @@ class SB3PPO:
         self.model.losses = []
         self.venv.outcomes[:] = 0
         if n_updates > 0:
+            # log_interval=None: no logging; SB3 tests for None though it annotates int.
             self.model.learn(total_timesteps=n_updates * self.cfg.n_steps * self.batch, reset_num_timesteps=False,
-                             log_interval=None)
+                             log_interval=None)   # type: ignore[arg-type]  # SB3's annotation is int
         mean = np.mean(self.model.losses, axis=0) if self.model.losses else np.full(3, np.nan)
         out = self.venv.outcomes
         return SolverStats(policy_loss=float(mean[0]), value_loss=float(mean[1]), entropy=float(mean[2]),

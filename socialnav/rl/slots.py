@@ -172,6 +172,7 @@ class EpisodeSlots:
         if slots.size == 0:
             return np.zeros((0, self.features.dim), np.uint8)
         new_cols = self._next_cols(slots.size) if cols is None else np.asarray(cols, np.int64)
+        assert self.state is not None, "EpisodeSlots.restart_slots before restart()"
         self.state, fresh_obs = restart_slots(self.scene, self.state, slots, new_cols, self.params)
         fresh = self.features(fresh_obs)
         self.phi[slots] = fresh

@@ -56,7 +56,8 @@ def fixed(values: np.ndarray, typ: pa.DataType) -> pa.Array:
     return pa.FixedSizeListArray.from_arrays(pa.array(np.ascontiguousarray(values, np.float32).reshape(-1)), type=typ)
 
 
-def rows(descriptor: rr.ComponentDescriptor, values: pa.Array, lengths: np.ndarray | None = None) -> Arrow:
+def rows(descriptor: rr.ComponentDescriptor, values: pa.Array,
+         lengths: np.ndarray | Sequence[int] | None = None) -> Arrow:
     """A component column: one value per row, or ``lengths[i]`` values on row ``i``."""
     if lengths is None:
         offsets = np.arange(len(values) + 1, dtype=np.int32)

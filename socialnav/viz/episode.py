@@ -348,7 +348,7 @@ class EpisodeWriter:
         if levels.shape != (trace.frames.size, N_RISK_BINS):
             raise ValueError(f"risk levels must be [{trace.frames.size}, {N_RISK_BINS}], got {levels.shape}")
         with self._stream(scene_recording_id(scene.name)) as rec:
-            sink = rec.binary_stream()
+            sink = rr.binary_stream(rec)   # = rec.binary_stream(), which mypy cannot bind
             out = StableRecording(rec, path.name)     # ids from the file name: same episode, same bytes
             log_paths(out, scene, trace, env_params)
             log_agent(out, trace, levels, self._strips, metrics)

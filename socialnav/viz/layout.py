@@ -21,6 +21,8 @@ Entity tree (metres, the scene's world frame):
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import rerun as rr
 import rerun.blueprint as rrb
 from rerun.blueprint.components import AbsoluteTimeRange
@@ -28,6 +30,10 @@ from rerun.blueprint.components import AbsoluteTimeRange
 from socialnav.config import METHODS
 from socialnav.methods import method_colour as registry_colour
 from socialnav.methods import method_spec
+
+if TYPE_CHECKING:
+    from rerun.blueprint.api import VisualizerLike
+    from rerun.encodings import EntityPathLike
 
 APPLICATION_ID = "socialnav"
 TIMELINE = "frame"
@@ -110,15 +116,17 @@ def blueprint(agents: list[tuple[str, int, int]] | None = None, frames: tuple[in
         panels: the plot panels to show (default: all of :data:`PANELS`).
     """
     agents = agents or []
-    ghost = {crowd_path(p): [rr.Points2D.from_fields(colors=[REPLACED_COLOUR], show_labels=False),
-                             rr.Arrows2D.from_fields(colors=[REPLACED_COLOUR])] for p in sorted({a[2] for a in agents})}
+    ghost: dict[EntityPathLike, list[VisualizerLike]] = {
+        crowd_path(p): [rr.Points2D.from_fields(colors=[REPLACED_COLOUR], show_labels=False),
+                        rr.Arrows2D.from_fields(colors=[REPLACED_COLOUR])] for p in sorted({a[2] for a in agents})}
     visual = None if bounds is None else rrb.VisualBounds2D(x_range=[bounds[0], bounds[2]],
                                                             y_range=[bounds[1], bounds[3]])
     scene_view = rrb.Spatial2DView(origin="world", name="scene", overrides=ghost, visual_bounds=visual)
     plots = []
     for panel in panels if panels is not None else list(PANELS):
         title, rng = PANELS[panel]
-        styles = {plot_path(panel, m, k, p): _series_style(panel, m, k) for m, k, p in agents}
+        styles: dict[EntityPathLike, VisualizerLike] = {plot_path(panel, m, k, p): _series_style(panel, m, k)
+                                                        for m, k, p in agents}
         # The action index is held between decisions: step, not ramp, between the rows where it changes.
         defaults = [rr.SeriesLines.from_fields(interpolation_mode="StepAfter")] if panel == "action" else None
         plots.append(rrb.TimeSeriesView(origin=f"plots/{panel}", name=title, overrides=styles, defaults=defaults,

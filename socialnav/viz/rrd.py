@@ -31,6 +31,7 @@ import subprocess
 import sys
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
@@ -167,12 +168,14 @@ def _varint(data: bytes, i: int) -> tuple[int, int]:
             return value, i
 
 
-def _pb_fields(data: bytes) -> list[tuple[int, int, object]]:
+def _pb_fields(data: bytes) -> list[tuple[int, int, Any]]:
     """``(field, wire type, value)`` of a protobuf message: ints for varints, bytes otherwise."""
-    out, i = [], 0
+    out: list[tuple[int, int, Any]] = []   # Any: the value's type follows the wire type
+    i = 0
     while i < len(data):
         key, i = _varint(data, i)
         number, wire = key >> 3, key & 7
+        value: int | bytes
         if wire == 0:
             value, i = _varint(data, i)
         elif wire == 1:
@@ -199,7 +202,7 @@ def _pb_varint(value: int) -> bytes:
             return bytes(out)
 
 
-def _pb_encode(fields: Iterable[tuple[int, int, object]]) -> bytes:
+def _pb_encode(fields: Iterable[tuple[int, int, Any]]) -> bytes:
     out = bytearray()
     for number, wire, value in fields:
         out += _pb_varint(number << 3 | wire)
@@ -254,7 +257,7 @@ def xxh32(data: bytes, seed: int = 0) -> int:
     return h ^ (h >> 16)
 
 
-_KIND_RANK = {b"control": 0, b"index": 1, b"data": 2}
+_KIND_RANK: dict[bytes | None, int] = {b"control": 0, b"index": 1, b"data": 2}
 
 
 def _field_key(field: pa.Field) -> tuple:

@@ -79,7 +79,7 @@ def write_scene_layer(path: Path, scene: Scene, env: EnvConfig) -> int:
     key = scene_layer_name(scene.name)       # the ids of its chunks (socialnav.viz.rrd)
     rec = rrd.stream(scene_recording_id(scene.name))
     try:
-        sink = rec.binary_stream()
+        sink = rr.binary_stream(rec)   # = rec.binary_stream(), which mypy cannot bind
         out = rrd.StableRecording(rec, key)
         out.send_recording_name(scene.name)
         log_bounds(out, scene)
