@@ -19,6 +19,7 @@ from socialnav.errors import InputError
 from socialnav.io import Staged, ensure_writable_dir
 from socialnav.report import benchmark
 from socialnav.report.figures import fold_outcome_figure
+from socialnav.stages import address
 
 OUTPUTS = ("benchmark.md", "benchmark_summary.md", "benchmark.json", "benchmark_outcomes.png")
 
@@ -37,8 +38,8 @@ def load(params: Params, eval_dir: Path, crowd: str | None = None) -> dict[tuple
             folder = EvalFolder(where if crowd is None else where / f"crowd_{crowd}")
             if not folder.episodes_path.is_file():
                 kind = "learned" if method in bench.methods else "baseline"
-                stage = (f"bench_evaluate_{kind}@{fold}-{method}" if crowd is None
-                         else f"bench_compare_{kind}@{fold}-{method}-{crowd}")
+                stage = (address(f"bench_evaluate_{kind}", fold=fold, method=method) if crowd is None
+                         else address(f"bench_compare_{kind}", fold=fold, method=method, crowd=crowd))
                 raise InputError(f"{folder.episodes_path}: not found (run `make benchmark`, or the dvc.yaml stage "
                                  f"{stage})")
             folder.read_metrics()   # its digest: a half-written or edited evaluation is refused here

@@ -324,7 +324,7 @@ PLUGIN_ERRORS: list[str] = []    # what went wrong loading plugins: `socialnav v
 PLUGINS: dict[str, str] = {}     # method -> the plugin (entry point) that registered it
 
 
-def _check_plugin_spec(spec: object, plugin: str) -> MethodSpec:
+def _check_plugin_spec(spec: object) -> MethodSpec:
     """``spec`` if a plugin may register it; ValueError saying what is wrong otherwise."""
     if not isinstance(spec, MethodSpec):
         raise ValueError(f"returned {type(spec).__name__}, expected socialnav.methods.MethodSpec")
@@ -367,7 +367,7 @@ def load_plugins(entry_points: Sequence | None = None) -> None:
             continue
         for spec in specs:
             try:
-                _check_plugin_spec(spec, ep.name)
+                _check_plugin_spec(spec)
             except ValueError as e:
                 PLUGIN_ERRORS.append(f"{where}: {e}")
                 continue

@@ -92,14 +92,14 @@ def hint(*suspects: tuple[str, float]) -> str:
     return max(suspects, key=lambda s: s[1])[0]
 
 
-def check_finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lr_key: str) -> None:
-    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``; ``lr_key`` is the key
+def check_finite(iteration: int, values: dict[str, float], net: torch.nn.Module, what: str, lower: str) -> None:
+    """Raise :class:`Diverged` naming the first non-finite value or parameter of ``net``; ``lower`` is the key
     the message says to lower (:func:`hint`)."""
     bad = [name for name, v in values.items() if not np.isfinite(v)]
     bad += [f"{what} weight {name}" for name, p in net.named_parameters() if not torch.isfinite(p).all()]
     if bad:
         raise Diverged(f"iteration {iteration}: {bad[0]} is not finite; training stopped before writing this "
-                       f"iteration's checkpoint (lower {lr_key}?)")
+                       f"iteration's checkpoint (lower {lower}?)")
 
 
 def check_expert(expert: ExpertData, features: FeatureSet) -> None:
