@@ -224,6 +224,7 @@ stages:
         - socialnav/env/actions.py
         - socialnav/irl/selection.py
         - socialnav/rl/checkpoint.py
+        - socialnav/rl/acting.py
         - socialnav/rl/networks.py
       params:
         - train.seeds
@@ -259,6 +260,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -320,6 +322,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -384,6 +387,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -442,6 +446,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -497,6 +502,7 @@ stages:
         - socialnav/features
         - socialnav/irl/selection.py
         - socialnav/rl/checkpoint.py
+        - socialnav/rl/acting.py
         - socialnav/rl/networks.py
         - socialnav/control
         - socialnav/eval
@@ -533,6 +539,7 @@ stages:
       - socialnav/irl/selection.py
       - socialnav/irl/svf.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
     params:
       - data.fps
@@ -728,6 +735,7 @@ stages:
       - socialnav/env/actions.py
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
     params:
       - benchmark.seeds
@@ -763,6 +771,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -821,6 +830,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -882,6 +892,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval
@@ -940,6 +951,7 @@ stages:
       - socialnav/features
       - socialnav/irl/selection.py
       - socialnav/rl/checkpoint.py
+      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
       - socialnav/control
       - socialnav/eval

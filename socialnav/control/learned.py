@@ -11,6 +11,7 @@ from socialnav.control.base import Controller, DecisionSchedule
 from socialnav.data.scene import Scene
 from socialnav.env.replay import EnvParams, EnvState, Observation
 from socialnav.features.core import FeatureSet
+from socialnav.rl.acting import greedy_actions
 from socialnav.rl.networks import PolicyNet, RewardNet
 
 
@@ -55,8 +56,7 @@ class LearnedPolicy(Controller):
             self._decision_heading = self._decision_heading[idx]
 
     def _greedy(self, phi: np.ndarray) -> np.ndarray:
-        x = torch.as_tensor(phi, dtype=torch.float32, device=self.device)
-        return self.policy.greedy(x).cpu().numpy().astype(np.int64)
+        return greedy_actions(self.policy, np.asarray(phi, np.uint8), self.device)
 
     @property
     def hold_frames(self) -> int | None:

@@ -446,6 +446,106 @@ def _interval_events(idx, f0, col, p0, h0, v0, stride, mpos, mheading, mspeed, n
     return fired
 
 
+@numba.njit(**_INLINE)
+def _count_at_most(edges, x):
+    """How many of the sorted ``edges`` are <= x: ``np.searchsorted(edges, x, side="right")``."""
+    n = 0
+    for e in edges:
+        if e <= x:
+            n += 1
+    return n
+
+
+@numba.njit(**_JIT)
+def _goal_features(pos, goal, heading, prev_heading, angle_edges, turn_edges, width):
+    """``[B, 18]`` uint8 goal block (``socialnav.features.core.goal_block``'s numpy form, operation by operation):
+    the goal's sector of 8 one-hot, its angle bin of ``angle_edges`` one-hot and the turn's bin of ``turn_edges``
+    one-hot, all relative to the heading."""
+    B = pos.shape[0]
+    out = np.zeros((B, 18), np.uint8)
+    for b in range(B):
+        psi = _wrap(np.arctan2(goal[b, 1] - pos[b, 1], goal[b, 0] - pos[b, 0]) - heading[b])
+        out[b, np.int64(np.floor((psi + width / 2) / width)) % 8] = 1
+        out[b, 8 + _count_at_most(angle_edges, abs(psi))] = 1
+        out[b, 12 + _count_at_most(turn_edges, abs(_wrap(heading[b] - prev_heading[b])))] = 1
+    return out
+
+
+@numba.njit(**_JIT)
+def _levels_one_hot(levels):
+    """``[B, 48]`` uint8: each of the 16 bins' level (0 high, 1 medium, 2 low) one-hot."""
+    B = levels.shape[0]
+    out = np.zeros((B, 48), np.uint8)
+    for b in range(B):
+        for q in range(16):
+            out[b, 3 * q + levels[b, q]] = 1
+    return out
+
+
+@numba.njit(**_JIT)
+def _sample_rows(probs, index, u):
+    """``[N]`` int64: row i's action drawn from the distribution ``probs[index[i]]`` (``[U, A]`` float64) by
+    inverse CDF with its uniform ``u[i]``: the number of CDF entries below ``u[i]`` times the total, at most A − 1.
+    Each distinct row's CDF is summed once, left to right (as ``np.cumsum`` sums it)."""
+    U, A = probs.shape
+    cdf = np.empty((U, A))
+    for r in range(U):
+        acc = 0.0
+        for a in range(A):
+            acc += probs[r, a]
+            cdf[r, a] = acc
+    n = index.shape[0]
+    out = np.empty(n, np.int64)
+    for i in range(n):
+        r = index[i]
+        target = u[i] * cdf[r, A - 1]
+        c = 0
+        for a in range(A):
+            if cdf[r, a] < target:
+                c += 1
+        out[i] = min(c, A - 1)
+    return out
+
+
+@numba.njit(**_JIT)
+def _distinct_rows(x):
+    """``(first [U], inverse [N])`` of the rows of a uint8 ``[N, D]`` array in order of first occurrence: row i equals
+    row ``first[inverse[i]]``. One pass with an open-addressing table of the rows' FNV-1a hashes (a hash only picks
+    the slot to look in; rows are compared byte for byte, so the result is exact)."""
+    n, d = x.shape
+    size = 1
+    while size < 2 * n:
+        size *= 2
+    table = np.full(size, -1, np.int64)          # slot -> index into first
+    first = np.empty(n, np.int64)
+    inverse = np.empty(n, np.int64)
+    u = 0
+    for i in range(n):
+        h = np.uint64(14695981039346656037)
+        for j in range(d):
+            h = (h ^ np.uint64(x[i, j])) * np.uint64(1099511628211)
+        slot = np.int64(h & np.uint64(size - 1))
+        while True:
+            g = table[slot]
+            if g < 0:
+                table[slot] = u
+                first[u] = i
+                inverse[i] = u
+                u += 1
+                break
+            r = first[g]
+            same = True
+            for j in range(d):
+                if x[r, j] != x[i, j]:
+                    same = False
+                    break
+            if same:
+                inverse[i] = g
+                break
+            slot = (slot + 1) & (size - 1)
+    return first[:u].copy(), inverse
+
+
 # ----------------------------------------------------------------------------------------- typed wrappers
 # Each coerces its arguments to the one dtype and layout its kernel is compiled for (no copy when they already are).
 def _guarded(fn: Callable) -> Callable:
@@ -583,3 +683,31 @@ def risk_levels(rel: np.ndarray, vel: np.ndarray, d2: np.ndarray, heading: np.nd
     ``socialnav.features.core.risk_constants``."""
     return _risk_levels(_f32(rel), _f32(vel), _f32(d2), _f64(heading), _f64(speed), np.float32(r2 * r2),
                         *(np.float32(c) for c in constants))
+
+
+@_guarded
+def distinct_rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(first [U], inverse [N])`` int64 of the rows of a 2-D uint8 array, in order of first occurrence:
+    ``x[first][inverse] == x`` (:func:`_distinct_rows`)."""
+    return _distinct_rows(np.ascontiguousarray(x, np.uint8))
+
+
+@_guarded
+def goal_features(pos: np.ndarray, goal: np.ndarray, heading: np.ndarray, prev_heading: np.ndarray,
+                  angle_edges: np.ndarray, turn_edges: np.ndarray, width: float) -> np.ndarray:
+    """``[B, 18]`` uint8 goal block of agents at ``pos`` heading ``heading`` (``prev_heading`` at the decision
+    before) towards ``goal`` (:func:`_goal_features`)."""
+    return _goal_features(_f64(pos), _f64(goal), _f64(heading), _f64(prev_heading), _f64(angle_edges),
+                          _f64(turn_edges), float(width))
+
+
+@_guarded
+def levels_one_hot(levels: np.ndarray) -> np.ndarray:
+    """``[B, 48]`` uint8 one-hot of ``[B, 16]`` risk levels in {0, 1, 2}."""
+    return _levels_one_hot(np.ascontiguousarray(levels, np.int8))
+
+
+@_guarded
+def sample_rows(probs: np.ndarray, index: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``[N]`` int64 actions, row i drawn from ``probs[index[i]]`` with the uniform ``u[i]`` (:func:`_sample_rows`)."""
+    return _sample_rows(_f64(probs), _i64(index), _f64(u))

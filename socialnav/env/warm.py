@@ -10,7 +10,18 @@ from __future__ import annotations
 import numpy as np
 
 from socialnav.data.synthetic import scene_from_tracks, straight_track
-from socialnav.env.kernels import advance, held_contacts, held_motion, interval_events, observe, risk_levels
+from socialnav.env.kernels import (
+    advance,
+    distinct_rows,
+    goal_features,
+    held_contacts,
+    held_motion,
+    interval_events,
+    levels_one_hot,
+    observe,
+    risk_levels,
+    sample_rows,
+)
 
 
 def warm() -> None:
@@ -25,13 +36,16 @@ def warm() -> None:
                                                  scene.bounds, k)
     ped_pos, ped_vel, mask, rel, d2 = observe(scene, frame, col, pos)
     constants = (0.45, 0.1, 0.01, 1e-4, np.pi / 4)
-    risk_levels(rel, ped_vel, d2, heading, speed, 1.35, constants)
     held_contacts(scene, idx, frame, col, stride, mpos, 0.4, 1e-3, B)
     rule = (False, 1.35, *constants)
     interval_events(scene, idx, frame, col, pos, heading, speed, stride, mpos, mheading, mspeed, rule, 1e-3, B)
     no, zero = np.zeros(B, bool), np.zeros(B, np.int64)
     state = (col, frame, zero, zero + 10, pos, heading, heading, speed, pos, no, np.zeros(B, np.int8), no, no, no,
              zero, no)
+    distinct_rows(np.zeros((3, 4), np.uint8))
+    sample_rows(np.ones((2, 3)), np.zeros(B, np.int64), np.zeros(B))
+    goal_features(pos, pos + 1.0, heading, heading, np.ones(3), np.ones(5), np.pi / 4)
+    levels_one_hot(risk_levels(rel, ped_vel, d2, heading, speed, 1.35, constants))
     for r in (None, rule):
         advance(scene, state, (mpos, mheading, mspeed, stride), 0.04, 0.4, True, r, 1e-3)
 

@@ -113,7 +113,16 @@ def binned_count(pairs: Pairs, bins: np.ndarray, select: np.ndarray, n_bins: int
 
 # --------------------------------------------------------------------- blocks
 def goal_block(obs: Observation) -> np.ndarray:
-    """φ_GV (8) + φ_GA (4) + φ_O (6): ``[B, 18]`` uint8 (docs/method.md §3, Tables II–IV)."""
+    """φ_GV (8) + φ_GA (4) + φ_O (6): ``[B, 18]`` uint8 (docs/method.md §3, Tables II–IV), in one compiled pass
+    (``socialnav.env.kernels.goal_features``; :func:`numpy_goal_block` is its array form, which it reproduces)."""
+    return kernels.goal_features(obs.pos, obs.goal, obs.heading, obs.prev_heading, GOAL_ANGLE_EDGES,
+                                 ORIENTATION_EDGES, TWO_PI / 8)
+
+
+def numpy_goal_block(obs: Observation) -> np.ndarray:
+    """:func:`goal_block` as array operations: the goal's sector of 8 relative to the heading, the bin of its
+    absolute angle (edges π/8, π/4, 3π/4) and the bin of the turn since the last decision (edges 5°, 15°, 25°,
+    45°, 90°), each one-hot."""
     g = obs.goal - obs.pos
     psi = wrap_angle(np.arctan2(g[:, 1], g[:, 0]) - obs.heading)           # signed angle heading -> goal
     gv = sector(psi, 8)
@@ -145,8 +154,8 @@ def observation_risk_levels(obs: Observation, cfg: FeaturesConfig) -> np.ndarray
 
 
 def levels_one_hot(levels: np.ndarray) -> np.ndarray:
-    """φ_R ``[B, 48]`` uint8 from the risk levels ``[B, 16]``: each bin one-hot [high, medium, low]."""
-    return one_hot(levels, len(RISK_LEVELS)).reshape(levels.shape[0], N_RISK_BINS * len(RISK_LEVELS))
+    """φ_R ``[B, 48]`` uint8 from the risk levels ``[B, 16]``: each bin one-hot [high, medium, low] (compiled)."""
+    return kernels.levels_one_hot(levels)
 
 
 def risk_block(obs: Observation, cfg: FeaturesConfig) -> np.ndarray:
@@ -378,3 +387,43 @@ def with_terminal_bits(phi: np.ndarray, obs: Observation, keep_features: bool = 
     body = (phi if keep_features else np.where(terminal, 0, phi)).astype(np.uint8)
     return np.concatenate([body, obs.at_goal[:, None].astype(np.uint8), obs.collided[:, None].astype(np.uint8)],
                           axis=1)
+
+
+def row_view(x: np.ndarray) -> np.ndarray:
+    """``[N]`` one opaque item per row of a 2-D array (numpy's ``void`` of the row's bytes): rows compare and sort as
+    byte strings, so one 1-D ``np.unique`` or ``searchsorted`` handles whole state vectors."""
+    x = np.ascontiguousarray(x)
+    return x.view(np.dtype((np.void, x.dtype.itemsize * x.shape[1]))).ravel()
+
+
+def unique_rows(x: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a 2-D uint8 array (sorted) and their summed weights (counts if None)."""
+    if x.ndim != 2:
+        raise ValueError(f"expected a 2-D array of state vectors, got shape {x.shape}")
+    if x.shape[0] == 0:
+        return x.copy(), np.zeros(0)
+    _, first, inverse = np.unique(row_view(x), return_index=True, return_inverse=True)
+    w = np.ones(x.shape[0]) if weights is None else np.asarray(weights, np.float64)
+    sums = np.bincount(inverse.ravel(), weights=w, minlength=first.size)
+    return x[first], sums
+
+
+def unique_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a 2-D uint8 array (sorted, as :func:`unique_rows`) and the index of each row of ``x``
+    among them (``[N]`` int64): ``x == unique[index]``."""
+    u, _ = unique_rows(x)
+    return u, np.searchsorted(row_view(u), row_view(x))
+
+
+def distinct_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distinct rows of a 2-D uint8 array, in order of first occurrence, and the index of each row of ``x`` among
+    them (``[N]`` int64): ``x == distinct[index]``. One compiled pass (:func:`socialnav.env.kernels.distinct_rows`).
+
+    What the networks use to run once per distinct state: a batch of a few hundred episodes holds about half as
+    many distinct feature vectors, and an A2C rollout's 16 decisions about a quarter (many states repeat: no one
+    near, the goal ahead), so the policy and reward nets, forward and backward, run on those rows only and their
+    outputs are gathered back by ``index``."""
+    if x.ndim != 2:
+        raise ValueError(f"expected a 2-D array of state vectors, got shape {x.shape}")
+    first, index = kernels.distinct_rows(x)
+    return x[first], index

@@ -31,31 +31,9 @@ from socialnav.env.replay import (
     step_ground_truth_decision,
     take,
 )
-from socialnav.features.core import FeatureSet
+from socialnav.features.core import FeatureSet, row_view, unique_index, unique_rows
 
-
-def _row_view(x: np.ndarray) -> np.ndarray:
-    x = np.ascontiguousarray(x)
-    return x.view(np.dtype((np.void, x.dtype.itemsize * x.shape[1]))).ravel()
-
-
-def unique_rows(x: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct rows of a 2-D uint8 array (sorted) and their summed weights (counts if None)."""
-    if x.ndim != 2:
-        raise ValueError(f"expected a 2-D array of state vectors, got shape {x.shape}")
-    if x.shape[0] == 0:
-        return x.copy(), np.zeros(0)
-    _, first, inverse = np.unique(_row_view(x), return_index=True, return_inverse=True)
-    w = np.ones(x.shape[0]) if weights is None else np.asarray(weights, np.float64)
-    sums = np.bincount(inverse.ravel(), weights=w, minlength=first.size)
-    return x[first], sums
-
-
-def unique_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distinct rows of a 2-D uint8 array (sorted, as :func:`unique_rows`) and the index of each row of ``x``
-    among them (``[N]``): ``x == unique[index]``."""
-    u, _ = unique_rows(x)
-    return u, np.searchsorted(_row_view(u), _row_view(x))
+__all__ = ["unique_index", "unique_rows"]   # re-exported: the SVF's own callers import them from here
 
 
 @dataclass(frozen=True)
@@ -85,7 +63,7 @@ def align(a: SVF, b: SVF) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise ValueError(f"SVFs over different state spaces: dim {a.dim} vs {b.dim}")
     both = np.concatenate([a.states, b.states])
     u, _ = unique_rows(both)
-    idx = np.searchsorted(_row_view(u), _row_view(both))
+    idx = np.searchsorted(row_view(u), row_view(both))
     mu_a = np.bincount(idx[: len(a.states)], weights=a.mass, minlength=len(u))
     mu_b = np.bincount(idx[len(a.states):], weights=b.mass, minlength=len(u))
     return u, mu_a, mu_b

@@ -37,18 +37,21 @@ from torch.nn import functional as F
 
 from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
+from socialnav.env import kernels
 from socialnav.env.replay import EnvParams, EnvState, Observation, Reason
-from socialnav.features.core import FeatureSet
-from socialnav.rl.networks import PolicyNet, replayed_hidden
+from socialnav.features.core import FeatureSet, distinct_index
+from socialnav.rl.acting import greedy_actions
+from socialnav.rl.networks import PolicyNet
 from socialnav.rl.slots import EpisodeSlots, RewardFn
 from socialnav.rl.solver import SolverStats
 
 
-def sample_actions(probs: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """One action per row of ``probs [B, A]`` by inverse-CDF sampling with one uniform per row (``[B]`` int64)."""
-    cdf = np.cumsum(probs, axis=1)
-    u = rng.random(probs.shape[0]) * cdf[:, -1]
-    return np.minimum((cdf < u[:, None]).sum(axis=1), probs.shape[1] - 1).astype(np.int64)
+def sample_actions(probs: np.ndarray, rng: np.random.Generator, index: np.ndarray | None = None) -> np.ndarray:
+    """One action per row of ``probs [U, A]`` (or, given ``index [B]``, per row of ``probs[index]``) by inverse-CDF
+    sampling with one uniform per row, drawn from ``rng``: ``[B]`` int64 (compiled: ``kernels.sample_rows``)."""
+    if index is None:
+        index = np.arange(probs.shape[0])
+    return kernels.sample_rows(probs, index, rng.random(index.shape[0]))
 
 
 class A2C:
@@ -81,14 +84,11 @@ class A2C:
         self.batch = self.slots.batch
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
         n, B, Fd = cfg.n_steps, self.batch, features.dim
-        self.obs = torch.zeros((n, B, Fd), dtype=torch.float32)
+        self.obs = np.zeros((n, B, Fd), dtype=np.uint8)     # the features the policy saw, exact (uint8)
         self.actions = torch.zeros((n, B), dtype=torch.int64)
         self.rewards = torch.zeros((n, B), dtype=torch.float32)
         self.dones = torch.zeros((n, B), dtype=torch.float32)
         self.values = torch.zeros((n, B), dtype=torch.float32)
-        # The shared layer's pre- and post-activation of every rollout state: the update's backward reuses them.
-        self.z = torch.zeros((n, B, policy.hidden), dtype=torch.float32)
-        self.h = torch.zeros((n, B, policy.hidden), dtype=torch.float32)
 
     @property
     def state(self) -> EnvState:
@@ -107,14 +107,13 @@ class A2C:
         """Fill the rollout storage; return the bootstrap values ``[B]`` and the ended episodes per Reason ``[4]``."""
         outcomes = np.zeros(4, np.int64)
         for i in range(self.cfg.n_steps):
-            phi_t = torch.from_numpy(self.slots.phi).to(torch.float32)
-            self.obs[i] = phi_t
-            z, h = self.policy.hidden_layer(phi_t.to(self.device))
-            logits, value = self.policy.heads(h)
-            self.z[i], self.h[i] = z.cpu(), h.cpu()
-            self.values[i] = value.cpu()
+            self.obs[i] = self.slots.phi
+            # The networks run once per distinct feature vector (about half the batch) and are gathered back.
+            distinct, index = distinct_index(self.slots.phi)
+            logits, value = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
+            self.values[i] = value.cpu()[torch.from_numpy(index)]
             probs = torch.softmax(logits.double(), dim=-1).cpu().numpy()
-            actions = sample_actions(probs, self.rng)
+            actions = sample_actions(probs, self.rng, index)
             step = self.slots.step(actions)
             self.actions[i] = torch.from_numpy(actions)
             self.rewards[i] = torch.from_numpy(step.reward)
@@ -123,8 +122,9 @@ class A2C:
                 slots = np.flatnonzero(step.ended)
                 outcomes += np.bincount(step.reason[slots], minlength=4)
                 self.slots.restart_slots(slots)
-        _, next_value = self.policy(torch.from_numpy(self.slots.phi).to(torch.float32).to(self.device))
-        return next_value.cpu(), outcomes
+        distinct, index = distinct_index(self.slots.phi)
+        _, next_value = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
+        return next_value.cpu()[torch.from_numpy(index)], outcomes
 
     def returns(self, next_value: torch.Tensor) -> torch.Tensor:
         """Targets of the value head ``[n, B]``, 0 after an episode ends.
@@ -153,16 +153,18 @@ class A2C:
         """One rollout of n_steps and one gradient step: ``(policy_loss, value_loss, entropy, outcomes[4])``."""
         next_value, outcomes = self._rollout()
         returns = self.returns(next_value)
-        b_obs = self.obs.reshape(-1, self.features.dim).to(self.device)
+        # The loss's networks run on the rollout's distinct feature vectors (about a quarter of its n × B rows),
+        # forward and backward; each row's log-probabilities and value are gathered from its distinct state.
+        distinct, index = distinct_index(self.obs.reshape(-1, self.features.dim))
+        rows = torch.from_numpy(index).to(self.device)
+        logits, values = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
+        logp_distinct = F.log_softmax(logits, dim=-1)
+        entropy_distinct = -(logp_distinct.exp() * logp_distinct).sum(-1)
         b_actions = self.actions.reshape(-1).to(self.device)
         b_returns = returns.reshape(-1).to(self.device)
-        hidden = self.policy.hidden
-        b_hidden = replayed_hidden(self.policy, self.z.reshape(-1, hidden).to(self.device),
-                                   self.h.reshape(-1, hidden).to(self.device), b_obs)
-        logits, b_values = self.policy.heads(b_hidden)
-        logp = F.log_softmax(logits, dim=-1)
-        entropy = -(logp.exp() * logp).sum(-1).mean()
-        chosen = logp.gather(1, b_actions[:, None]).squeeze(1)
+        b_values = values[rows]
+        entropy = entropy_distinct[rows].mean()
+        chosen = logp_distinct[rows, b_actions]
         advantages = (b_returns - b_values).detach()
         policy_loss = -(advantages * chosen).mean()
         value_loss = F.mse_loss(b_values, b_returns)
@@ -204,7 +206,6 @@ def greedy_actor(policy: PolicyNet,
     """``act(obs, phi) -> actions [B]``: the argmax action of ``policy`` on the features (for SVF rollouts)."""
 
     def act(obs: Observation, phi: np.ndarray) -> np.ndarray:
-        x = torch.from_numpy(np.ascontiguousarray(phi)).to(device=device, dtype=torch.float32)
-        return policy.greedy(x).cpu().numpy().astype(np.int64)
+        return greedy_actions(policy, phi, device)
 
     return act

@@ -61,33 +61,6 @@ class RewardNet(nn.Module):
         return self.net(states).squeeze(-1)
 
 
-class _ReplayedHidden(torch.autograd.Function):
-    """``h = ELU(x Wᵀ + b)`` given ``h`` and ``z = x Wᵀ + b`` computed earlier with the same weights: the forward
-    is free, the backward is autograd's own for ``Linear`` then ``ELU`` (the same kernels, so the same bits)."""
-
-    @staticmethod
-    def forward(ctx, h, z, x, weight, bias):   # noqa: D102 - torch.autograd.Function protocol
-        ctx.save_for_backward(z, x)
-        return h
-
-    @staticmethod
-    def backward(ctx, dh):   # noqa: D102
-        z, x = ctx.saved_tensors
-        dz = torch.ops.aten.elu_backward(dh, 1.0, 1.0, 1.0, False, z)
-        return None, None, None, torch.mm(x.t(), dz).t(), dz.sum(0)
-
-
-def replayed_hidden(policy: PolicyNet, z: torch.Tensor, h: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-    """``policy.shared(features)`` for a backward pass, from the ``(z, h)`` that :meth:`PolicyNet.hidden_layer` returned
-    for these features with the current weights (A2C: the rollout computed them already).
-
-    Saves the forward pass of the shared layer (its matrix product and ELU, most of the network's cost);
-    the gradients are bit-identical to recomputing it (``tests/rl/test_a2c.py``).
-    """
-    linear = policy.shared[0]
-    return _ReplayedHidden.apply(h, z, features, linear.weight, linear.bias)
-
-
 class PolicyNet(nn.Module):
     """Actor-critic: shared F → 256 ELU, then a 35-way action head (logits) and a value head."""
 
@@ -109,12 +82,6 @@ class PolicyNet(nn.Module):
     def heads(self, hidden: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``(logits [N, 35], value [N])`` of the shared layer's output ``hidden [N, H]``."""
         return self.action_head(hidden), self.value_head(hidden).squeeze(-1)
-
-    def hidden_layer(self, features: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """The shared layer before and after its ELU, ``(z, h)`` each ``[N, H]``: what :func:`replayed_hidden`
-        needs to stand in for ``self.shared(features)`` in a later backward pass."""
-        z = self.shared[0](features)
-        return z, self.shared[1](z)
 
     @torch.no_grad()
     def greedy(self, features: torch.Tensor) -> torch.Tensor:

@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from socialnav.config import RlConfig
+from socialnav.features.core import distinct_index
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition
 
@@ -22,9 +23,10 @@ def learned_reward(net: RewardNet, device: str | torch.device = "cpu") -> Reward
     """R_θ(φ(s)) of the reached state vectors (the reward net is read at call time, so updates apply at once)."""
 
     def reward(vectors: np.ndarray, transition: Transition | None = None) -> np.ndarray:
+        distinct, index = distinct_index(vectors)     # once per distinct state: about half the rows of a batch
         with torch.no_grad():
-            x = torch.from_numpy(np.ascontiguousarray(vectors)).to(device=device, dtype=torch.float32)
-            return net(x).cpu().numpy().astype(np.float32)
+            x = torch.from_numpy(distinct).to(device=device, dtype=torch.float32)
+            return net(x).cpu().numpy().astype(np.float32)[index]
 
     return reward
 

@@ -16,7 +16,18 @@ import pytest
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.env import kernels, replay
 from socialnav.env.replay import EnvParams, make_observation, neighbours, reset, wrap_angle
-from socialnav.features.core import Pairs, binned_count, observation_risk_levels, sector
+from socialnav.features.core import (
+    GOAL_ANGLE_EDGES,
+    ORIENTATION_EDGES,
+    Pairs,
+    binned_count,
+    goal_block,
+    levels_one_hot,
+    numpy_goal_block,
+    observation_risk_levels,
+    one_hot,
+    sector,
+)
 from socialnav.features.events import RiskEvents
 
 
@@ -96,6 +107,48 @@ def test_compiled_risk_levels_are_the_numpy_ones(students003):
         assert (got == 0).any() and (got == 1).any()      # high and medium bins both met
 
 
+def test_compiled_goal_block_is_the_numpy_one():
+    # Random poses, plus goals and turns exactly on the bins' edges (where a rounding difference would show).
+    rng = np.random.default_rng(7)
+    n = 4000
+    pos = rng.normal(0, 5, (n, 2))
+    heading = rng.uniform(-np.pi, np.pi, n)
+    edges = np.concatenate([GOAL_ANGLE_EDGES, -GOAL_ANGLE_EDGES, np.arange(-8, 9) * np.pi / 8, [np.pi, -np.pi]])
+    psi = np.where(rng.random(n) < 0.5, rng.choice(edges, n), rng.uniform(-np.pi, np.pi, n))
+    dist = rng.uniform(0.0, 10.0, n)
+    goal = pos + dist[:, None] * np.stack([np.cos(heading + psi), np.sin(heading + psi)], axis=1)
+    turn = np.where(rng.random(n) < 0.5, rng.choice(np.concatenate([ORIENTATION_EDGES, -ORIENTATION_EDGES]), n),
+                    rng.uniform(-np.pi, np.pi, n))
+    goal[:3] = pos[:3]                                   # the goal reached: arctan2(0, 0)
+    obs = make_observation(pos, heading, heading - turn, np.zeros(n), goal, np.zeros((n, 1, 2), np.float32),
+                           np.zeros((n, 1, 2), np.float32), np.zeros((n, 1), bool))
+    got, want = goal_block(obs), numpy_goal_block(obs)
+    assert got.dtype == np.uint8 and np.array_equal(got, want)
+    assert (got.sum(axis=1) == 3).all() and got[:, 8:12].any(axis=0).all() and got[:, 12:].any(axis=0).all()
+
+
+def test_levels_one_hot_is_the_numpy_one():
+    levels = np.random.default_rng(8).integers(0, 3, (50, 16)).astype(np.int8)
+    got = levels_one_hot(levels)
+    assert got.dtype == np.uint8 and np.array_equal(got, one_hot(levels, 3).reshape(50, 48))
+    assert np.array_equal(got.reshape(50, 16, 3).argmax(2), levels)
+
+
+def test_distinct_rows_known_answer():
+    x = np.array([[1, 0, 2], [0, 0, 0], [1, 0, 2], [0, 0, 1], [0, 0, 0], [1, 0, 2]], np.uint8)
+    first, inverse = kernels.distinct_rows(x)
+    assert first.tolist() == [0, 1, 3] and inverse.tolist() == [0, 1, 0, 2, 1, 0]
+    empty_first, empty_inverse = kernels.distinct_rows(x[:0])
+    assert empty_first.size == 0 and empty_inverse.size == 0
+    # Many rows, few distinct ones, with hash-table collisions: exact, and in order of first occurrence.
+    rng = np.random.default_rng(9)
+    base = (rng.random((300, 66)) < 0.3).astype(np.uint8)
+    rows = base[rng.integers(0, 300, 5000)]
+    first, inverse = kernels.distinct_rows(rows)
+    assert np.array_equal(rows[first][inverse], rows)
+    assert len(first) == len(np.unique(rows, axis=0)) and np.all(np.diff(first) > 0)
+
+
 def test_compiled_observation_is_the_gather(students003):
     cols = np.arange(students003.n_peds)
     frame = np.concatenate([students003.first[cols][:-5], np.full(5, students003.n_frames + 3)])  # past the end too
@@ -154,7 +207,8 @@ def test_a_warm_up_compiles_every_kernel():
     from socialnav.env.warm import warm
 
     warm()
-    for name in ("_observe", "_held_motion", "_held_contacts", "_interval_events", "_advance", "_risk_levels"):
+    for name in ("_observe", "_held_motion", "_held_contacts", "_interval_events", "_advance", "_risk_levels",
+                 "_distinct_rows", "_goal_features", "_levels_one_hot", "_sample_rows"):
         assert len(getattr(kernels, name).signatures) == 1, name      # one signature each: the wrappers' types
 
 

@@ -193,7 +193,7 @@ def test_slots_step_exactly_like_a2c(outcomes_scene):
     envs = ReplayVectorEnv(4, scene=outcomes_scene, cols=cols, params=params, autoreset_mode="SameStep")
     obs, _ = envs.reset()
     for i in range(params.rl.n_steps):
-        np.testing.assert_array_equal(obs, a2c.obs[i].numpy())
+        np.testing.assert_array_equal(obs, a2c.obs[i])
         obs, reward, terminated, truncated, _ = envs.step(np.full(4, KEEP))
         np.testing.assert_array_equal(reward.astype(np.float32), a2c.rewards[i].numpy())
         np.testing.assert_array_equal(terminated | truncated, a2c.dones[i].numpy() > 0)

@@ -50,11 +50,15 @@ PARAMS = {
 #   (socialnav.env.kernels) moved none: with MKL_CBWR=COMPATIBLE they gave the earlier AMD digests, all three.
 #   Only AuthenticAMD/avx512 (a Zen 5 EPYC) has been measured on the new path; the Intel and Zen 3 pins are
 #   dropped, not guessed: those classes check that two runs agree and print the digest to pin.
+# - issue 48, second step: the networks run once per distinct state vector (policy and reward, rollout and update;
+#   socialnav.features.core.distinct_index), so the update's gradient sums its rows in another order; and actions are
+#   sampled from each distinct row's CDF (kernels.sample_rows: the same draws and CDF sums as before). Moved all three
+#   (the earlier ones, in the order below: a7deb87c62eb…, 81ea7edcb035…, 728b121f891c…).
 AMD_AVX512 = "AuthenticAMD/avx512"
 DIGESTS: dict[tuple[str, str], dict[str, str]] = {
-    ("irl_risk", "interval"): {AMD_AVX512: "a7deb87c62eb804bd2ff24cf9c59d3c24a662b632286aa5deeb5a750086539b7"},
-    ("rl_risk", "interval"): {AMD_AVX512: "81ea7edcb0355b1499ca7c9eb4eea5a64767758fecea8fc22bd838a6089db72f"},
-    ("irl_risk", "any_change"): {AMD_AVX512: "728b121f891cb6e4dbbde40f6ef5aa1af7e6be02e46c6602dd005170442878b6"},
+    ("irl_risk", "interval"): {AMD_AVX512: "24504481ed55f1ee461c377f1c2399b2c00e6c904137d1d9d57081b6a32e8d83"},
+    ("rl_risk", "interval"): {AMD_AVX512: "c00699decbc6378a2580697e1ac009c5c9c7898a8b381473c73ef38b53be085f"},
+    ("irl_risk", "any_change"): {AMD_AVX512: "7130802d299519611aa4c1ec206f14434f84134e5f25fa6614e7e1a4bba23b08"},
 }
 
 

@@ -14,6 +14,7 @@ from socialnav.env.replay import EnvParams, EnvState, Reason, reset, step
 from socialnav.features.core import make_feature_set, with_terminal_bits
 from socialnav.irl.svf import collect_states
 from socialnav.rl.a2c import A2C, greedy_actor, sample_actions
+from socialnav.rl.acting import greedy_actions
 from socialnav.rl.networks import PolicyNet
 from socialnav.rl.rewards import handcrafted_reward
 from socialnav.rl.slots import Transition, restart_slots, transition_weight
@@ -135,28 +136,53 @@ def test_a2c_learns_to_walk_to_a_goal_ahead(walkers):
     assert stats.episodes > 0 and np.isfinite(stats.policy_loss)
 
 
-def test_the_update_reuses_the_rollouts_hidden_layer_with_the_same_gradients():
-    # replayed_hidden stands in for policy.shared(x) from the (z, h) the rollout computed batch by batch:
-    # the loss's gradients must equal those of recomputing the layer on the whole batch. In exact arithmetic they
-    # are the same numbers; in floats the two matrix products sum in another order, which is bit for bit the same
-    # on some CPU float paths (the native AVX-512 one) and not on others (the portable one, where MKL blocks a
-    # 64-row product differently from a 640-row one: issue 27). So: equal to float32 rounding of the sums.
-    from socialnav.rl.networks import replayed_hidden
+def test_the_loss_on_distinct_rows_has_the_gradients_of_the_loss_on_every_row():
+    # A2C's update runs the policy once per distinct feature vector and gathers each row's outputs from it: the
+    # gradients must be those of running it on every row (in exact arithmetic the same sums; in floats another
+    # order, so equal to float32 rounding).
+    from socialnav.features.core import distinct_index
 
     gen = torch.Generator().manual_seed(3)
     policy = PolicyNet(66, 64, generator=gen)
-    x = (torch.rand(640, 66, generator=gen) < 0.3).float()
+    base = (torch.rand(40, 66, generator=gen) < 0.3).to(torch.uint8)
+    x = base[torch.randint(0, 40, (640,), generator=gen)]          # 640 rows, at most 40 distinct
     target = torch.randn(640, generator=gen)
+    actions = torch.randint(0, 35, (640,), generator=gen)
 
-    def loss(logits, value):
-        return (torch.log_softmax(logits, -1)[:, 5] * target).mean() + ((value - target) ** 2).mean()
+    def loss(logp, value):
+        return (logp[torch.arange(640), actions] * target).mean() + ((value - target) ** 2).mean()
 
-    loss(*policy(x)).backward()
+    logits, value = policy(x.float())
+    loss(torch.log_softmax(logits, -1), value).backward()
     expected = [p.grad.clone() for p in policy.parameters()]
     policy.zero_grad()
-    with torch.no_grad():
-        parts = [policy.hidden_layer(x[i:i + 64]) for i in range(0, 640, 64)]
-    z, h = (torch.cat([part[j] for part in parts]) for j in (0, 1))
-    loss(*policy.heads(replayed_hidden(policy, z, h, x))).backward()
+    distinct, index = distinct_index(x.numpy())
+    assert len(distinct) <= 40 and np.array_equal(distinct[index], x.numpy())
+    logits, value = policy(torch.from_numpy(distinct).float())
+    rows = torch.from_numpy(index)
+    loss(torch.log_softmax(logits, -1)[rows], value[rows]).backward()
     for want, p in zip(expected, policy.parameters()):
         torch.testing.assert_close(p.grad, want, rtol=1e-5, atol=1e-6 * want.abs().max().item())
+
+
+def test_greedy_rows_are_the_greedy_actions_of_every_row():
+    gen = torch.Generator().manual_seed(4)
+    policy = PolicyNet(66, 32, generator=gen)
+    phi = (np.random.default_rng(0).random((300, 66)) < 0.2).astype(np.uint8)[np.arange(300) % 17]
+    np.testing.assert_array_equal(greedy_actions(policy, phi), policy.greedy(torch.from_numpy(phi).float()).numpy())
+    assert greedy_actions(policy, phi[:0]).shape == (0,)
+
+
+def test_sampling_through_an_index_is_sampling_every_row():
+    # The rollout samples from the distinct rows' probabilities through each row's index: the same actions as
+    # sampling from the gathered [B, A] probabilities, with the same draws.
+    rng = np.random.default_rng(11)
+    probs = rng.random((7, 35))
+    probs /= probs.sum(axis=1, keepdims=True)
+    index = rng.integers(0, 7, 500)
+    a = sample_actions(probs, np.random.default_rng(3), index)
+    b = sample_actions(probs[index], np.random.default_rng(3))
+    np.testing.assert_array_equal(a, b)
+    u = np.random.default_rng(3).random(500)              # the inverse CDF by hand, row by row
+    cdf = np.cumsum(probs[index], axis=1)
+    np.testing.assert_array_equal(a, np.minimum((cdf < (u * cdf[:, -1])[:, None]).sum(axis=1), 34))
