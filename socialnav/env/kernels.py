@@ -483,17 +483,11 @@ def _levels_one_hot(levels):
 
 
 @numba.njit(**_JIT)
-def _sample_rows(probs, index, u):
-    """``[N]`` int64: row i's action drawn from the distribution ``probs[index[i]]`` (``[U, A]`` float64) by
-    inverse CDF with its uniform ``u[i]``: the number of CDF entries below ``u[i]`` times the total, at most A − 1.
-    Each distinct row's CDF is summed once, left to right (as ``np.cumsum`` sums it)."""
-    U, A = probs.shape
-    cdf = np.empty((U, A))
-    for r in range(U):
-        acc = 0.0
-        for a in range(A):
-            acc += probs[r, a]
-            cdf[r, a] = acc
+def _sample_rows(cdf, index, u):
+    """``[N]`` int64: row i's action drawn by inverse CDF from the cumulative distribution ``cdf[index[i]]`` (``[U, A]``
+    float64, unnormalised) with its uniform ``u[i]``: the number of CDF entries below ``u[i]`` times the total, at
+    most A − 1."""
+    A = cdf.shape[1]
     n = index.shape[0]
     out = np.empty(n, np.int64)
     for i in range(n):
@@ -508,42 +502,43 @@ def _sample_rows(probs, index, u):
 
 
 @numba.njit(**_JIT)
-def _distinct_rows(x):
-    """``(first [U], inverse [N])`` of the rows of a uint8 ``[N, D]`` array in order of first occurrence: row i equals
-    row ``first[inverse[i]]``. One pass with an open-addressing table of the rows' FNV-1a hashes (a hash only picks
-    the slot to look in; rows are compared byte for byte, so the result is exact)."""
+def _table_add(x, rows, table, count):
+    """Add the rows of a uint8 ``[N, D]`` array to a table of distinct rows: ``rows [cap, D]`` (the first ``count``
+    in use; cap ≥ count + N) and ``table [size]`` (a power of two ≥ 2 · cap; -1 empty, else an index into rows), an
+    open-addressing table of the rows' FNV-1a hashes. A hash only picks the slot to look in; rows are compared
+    byte for byte, so the result is exact. Returns each row's index into ``rows`` (``[N]`` int64) and the new
+    count: a row not seen before is appended, so indices follow the order of first occurrence."""
     n, d = x.shape
-    size = 1
-    while size < 2 * n:
-        size *= 2
-    table = np.full(size, -1, np.int64)          # slot -> index into first
-    first = np.empty(n, np.int64)
-    inverse = np.empty(n, np.int64)
-    u = 0
+    mask = table.shape[0] - 1
+    index = np.empty(n, np.int64)
     for i in range(n):
         h = np.uint64(14695981039346656037)
         for j in range(d):
             h = (h ^ np.uint64(x[i, j])) * np.uint64(1099511628211)
-        slot = np.int64(h & np.uint64(size - 1))
+        # FNV's low bits, which pick the slot, mix poorly over bytes of 0 and 1: fold the high bits in.
+        h ^= h >> np.uint64(33)
+        h *= np.uint64(0xFF51AFD7ED558CCD)
+        h ^= h >> np.uint64(33)
+        slot = np.int64(h & np.uint64(mask))
         while True:
             g = table[slot]
             if g < 0:
-                table[slot] = u
-                first[u] = i
-                inverse[i] = u
-                u += 1
+                for j in range(d):
+                    rows[count, j] = x[i, j]
+                table[slot] = count
+                index[i] = count
+                count += 1
                 break
-            r = first[g]
             same = True
             for j in range(d):
-                if x[r, j] != x[i, j]:
+                if rows[g, j] != x[i, j]:
                     same = False
                     break
             if same:
-                inverse[i] = g
+                index[i] = g
                 break
-            slot = (slot + 1) & (size - 1)
-    return first[:u].copy(), inverse
+            slot = (slot + 1) & mask
+    return index, count
 
 
 # ----------------------------------------------------------------------------------------- typed wrappers
@@ -686,10 +681,10 @@ def risk_levels(rel: np.ndarray, vel: np.ndarray, d2: np.ndarray, heading: np.nd
 
 
 @_guarded
-def distinct_rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(first [U], inverse [N])`` int64 of the rows of a 2-D uint8 array, in order of first occurrence:
-    ``x[first][inverse] == x`` (:func:`_distinct_rows`)."""
-    return _distinct_rows(np.ascontiguousarray(x, np.uint8))
+def table_add(x: np.ndarray, rows: np.ndarray, table: np.ndarray, count: int) -> tuple[np.ndarray, int]:
+    """Add ``x``'s rows to the table of distinct ``rows`` (:func:`_table_add`): ``(index [N], new count)``."""
+    index, count = _table_add(np.ascontiguousarray(x, np.uint8), rows, table, np.int64(count))
+    return index, int(count)
 
 
 @_guarded
@@ -708,6 +703,7 @@ def levels_one_hot(levels: np.ndarray) -> np.ndarray:
 
 
 @_guarded
-def sample_rows(probs: np.ndarray, index: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """``[N]`` int64 actions, row i drawn from ``probs[index[i]]`` with the uniform ``u[i]`` (:func:`_sample_rows`)."""
-    return _sample_rows(_f64(probs), _i64(index), _f64(u))
+def sample_rows(cdf: np.ndarray, index: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``[N]`` int64 actions, row i drawn from the cumulative distribution ``cdf[index[i]]`` with the uniform ``u[i]``
+    (:func:`_sample_rows`)."""
+    return _sample_rows(_f64(cdf), _i64(index), _f64(u))

@@ -12,7 +12,6 @@ import numpy as np
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.env.kernels import (
     advance,
-    distinct_rows,
     goal_features,
     held_contacts,
     held_motion,
@@ -21,6 +20,7 @@ from socialnav.env.kernels import (
     observe,
     risk_levels,
     sample_rows,
+    table_add,
 )
 
 
@@ -42,7 +42,7 @@ def warm() -> None:
     no, zero = np.zeros(B, bool), np.zeros(B, np.int64)
     state = (col, frame, zero, zero + 10, pos, heading, heading, speed, pos, no, np.zeros(B, np.int8), no, no, no,
              zero, no)
-    distinct_rows(np.zeros((3, 4), np.uint8))
+    table_add(np.zeros((3, 4), np.uint8), np.zeros((4, 4), np.uint8), np.full(8, -1, np.int64), 0)
     sample_rows(np.ones((2, 3)), np.zeros(B, np.int64), np.zeros(B))
     goal_features(pos, pos + 1.0, heading, heading, np.ones(3), np.ones(5), np.pi / 4)
     levels_one_hot(risk_levels(rel, ped_vel, d2, heading, speed, 1.35, constants))

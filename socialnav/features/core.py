@@ -415,15 +415,58 @@ def unique_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.searchsorted(row_view(u), row_view(x))
 
 
+class RowTable:
+    """The distinct rows of the uint8 state vectors added to it, ``[count, dim]`` in order of first occurrence, with
+    each added row's index among them: what lets a network run once per distinct state and its outputs be kept
+    for the states met again (a compiled hash table, :func:`socialnav.env.kernels.table_add`).
+
+    A batch of a few hundred episodes holds about half as many distinct feature vectors, and an A2C rollout's 16
+    decisions about a quarter (many states repeat: no one near, the goal ahead).
+    """
+
+    def __init__(self, dim: int, capacity: int = 1024) -> None:
+        self.dim = int(dim)
+        self.count = 0
+        self._alloc(max(int(capacity), 1))
+
+    def _alloc(self, capacity: int) -> None:
+        self.rows = np.zeros((capacity, self.dim), np.uint8)
+        size = 1
+        while size < 2 * capacity:
+            size *= 2
+        self.table = np.full(size, -1, np.int64)
+
+    @property
+    def capacity(self) -> int:
+        return int(self.rows.shape[0])
+
+    @property
+    def distinct(self) -> np.ndarray:
+        """``[count, dim]`` the distinct rows so far (a view: copy it to keep it past :meth:`clear`)."""
+        return self.rows[:self.count]
+
+    def clear(self) -> None:
+        self.count = 0
+        self.table.fill(-1)
+
+    def add(self, x: np.ndarray) -> np.ndarray:
+        """Add the rows of ``x [N, dim]`` (uint8); return each one's index into :attr:`distinct` (``[N]`` int64).
+        Rows not seen before are appended: ``distinct[old_count:]`` are the new ones."""
+        if x.ndim != 2 or x.shape[1] != self.dim:
+            raise ValueError(f"expected state vectors [N, {self.dim}], got shape {x.shape}")
+        if self.count + x.shape[0] > self.capacity:     # grow, and re-add the rows kept: they keep their indices
+            kept = self.rows[:self.count].copy()
+            self._alloc(2 * (self.count + x.shape[0]))
+            _, self.count = kernels.table_add(kept, self.rows, self.table, 0)
+        index, self.count = kernels.table_add(x, self.rows, self.table, self.count)
+        return index
+
+
 def distinct_index(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distinct rows of a 2-D uint8 array, in order of first occurrence, and the index of each row of ``x`` among
-    them (``[N]`` int64): ``x == distinct[index]``. One compiled pass (:func:`socialnav.env.kernels.distinct_rows`).
-
-    What the networks use to run once per distinct state: a batch of a few hundred episodes holds about half as
-    many distinct feature vectors, and an A2C rollout's 16 decisions about a quarter (many states repeat: no one
-    near, the goal ahead), so the policy and reward nets, forward and backward, run on those rows only and their
-    outputs are gathered back by ``index``."""
+    them (``[N]`` int64): ``x == distinct[index]`` (one :class:`RowTable`)."""
     if x.ndim != 2:
         raise ValueError(f"expected a 2-D array of state vectors, got shape {x.shape}")
-    first, index = kernels.distinct_rows(x)
-    return x[first], index
+    table = RowTable(x.shape[1], x.shape[0])
+    index = table.add(x)
+    return table.distinct.copy(), index

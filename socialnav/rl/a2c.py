@@ -39,7 +39,7 @@ from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
 from socialnav.env import kernels
 from socialnav.env.replay import EnvParams, EnvState, Observation, Reason
-from socialnav.features.core import FeatureSet, distinct_index
+from socialnav.features.core import FeatureSet, RowTable
 from socialnav.rl.acting import greedy_actions
 from socialnav.rl.networks import PolicyNet
 from socialnav.rl.slots import EpisodeSlots, RewardFn
@@ -48,10 +48,16 @@ from socialnav.rl.solver import SolverStats
 
 def sample_actions(probs: np.ndarray, rng: np.random.Generator, index: np.ndarray | None = None) -> np.ndarray:
     """One action per row of ``probs [U, A]`` (or, given ``index [B]``, per row of ``probs[index]``) by inverse-CDF
-    sampling with one uniform per row, drawn from ``rng``: ``[B]`` int64 (compiled: ``kernels.sample_rows``)."""
+    sampling with one uniform per row, drawn from ``rng``: ``[B]`` int64."""
+    return sample_from_cdf(np.cumsum(probs, axis=1), rng, index)
+
+
+def sample_from_cdf(cdf: np.ndarray, rng: np.random.Generator, index: np.ndarray | None = None) -> np.ndarray:
+    """:func:`sample_actions` of the distributions whose cumulative sums ``np.cumsum(probs, axis=1)`` are ``cdf``
+    (A2C sums each distinct state's once a rollout)."""
     if index is None:
-        index = np.arange(probs.shape[0])
-    return kernels.sample_rows(probs, index, rng.random(index.shape[0]))
+        index = np.arange(cdf.shape[0])
+    return kernels.sample_rows(cdf, index, rng.random(index.shape[0]))
 
 
 class A2C:
@@ -84,7 +90,12 @@ class A2C:
         self.batch = self.slots.batch
         self.optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr)
         n, B, Fd = cfg.n_steps, self.batch, features.dim
-        self.obs = np.zeros((n, B, Fd), dtype=np.uint8)     # the features the policy saw, exact (uint8)
+        # The rollout's distinct feature vectors (uint8, exact) and, per step, each slot's index among them: the
+        # policy runs once per distinct state of a rollout, and the update's loss on those rows only.
+        self.table = RowTable(Fd, capacity=(n + 1) * B)
+        self.index = np.zeros((n, B), dtype=np.int64)
+        self._cdf = np.zeros(((n + 1) * B, policy.action_head.out_features))   # float64, per distinct state
+        self._value = torch.zeros((n + 1) * B, dtype=torch.float32)
         self.actions = torch.zeros((n, B), dtype=torch.int64)
         self.rewards = torch.zeros((n, B), dtype=torch.float32)
         self.dones = torch.zeros((n, B), dtype=torch.float32)
@@ -97,6 +108,11 @@ class A2C:
         return self.slots.state
 
     @property
+    def obs(self) -> np.ndarray:
+        """``[n, B, F]`` uint8: the features each slot's policy saw at each step of the last rollout."""
+        return self.table.distinct[self.index]
+
+    @property
     def queue(self) -> int:
         """Episodes started so far: queue item q is the pedestrian ``cols[q % n]``."""
         return self.slots.queue
@@ -106,14 +122,12 @@ class A2C:
     def _rollout(self) -> tuple[torch.Tensor, np.ndarray]:
         """Fill the rollout storage; return the bootstrap values ``[B]`` and the ended episodes per Reason ``[4]``."""
         outcomes = np.zeros(4, np.int64)
+        self.table.clear()
         for i in range(self.cfg.n_steps):
-            self.obs[i] = self.slots.phi
-            # The networks run once per distinct feature vector (about half the batch) and are gathered back.
-            distinct, index = distinct_index(self.slots.phi)
-            logits, value = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
-            self.values[i] = value.cpu()[torch.from_numpy(index)]
-            probs = torch.softmax(logits.double(), dim=-1).cpu().numpy()
-            actions = sample_actions(probs, self.rng, index)
+            index = self._observe(self.slots.phi)
+            self.index[i] = index
+            self.values[i] = self._value[torch.from_numpy(index)]
+            actions = sample_from_cdf(self._cdf[:self.table.count], self.rng, index)
             step = self.slots.step(actions)
             self.actions[i] = torch.from_numpy(actions)
             self.rewards[i] = torch.from_numpy(step.reward)
@@ -122,9 +136,19 @@ class A2C:
                 slots = np.flatnonzero(step.ended)
                 outcomes += np.bincount(step.reason[slots], minlength=4)
                 self.slots.restart_slots(slots)
-        distinct, index = distinct_index(self.slots.phi)
-        _, next_value = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
-        return next_value.cpu()[torch.from_numpy(index)], outcomes
+        return self._value[torch.from_numpy(self._observe(self.slots.phi))], outcomes
+
+    def _observe(self, phi: np.ndarray) -> np.ndarray:
+        """Index ``[B]`` of each slot's features among the rollout's distinct states, running the policy on the
+        states not met before in this rollout (its weights do not change inside one)."""
+        start = self.table.count
+        index = self.table.add(phi)
+        if self.table.count > start:
+            new = torch.from_numpy(self.table.distinct[start:]).to(self.device, torch.float32)
+            logits, value = self.policy(new)
+            self._cdf[start:self.table.count] = np.cumsum(torch.softmax(logits.double(), dim=-1).cpu().numpy(), axis=1)
+            self._value[start:self.table.count] = value.cpu()
+        return index
 
     def returns(self, next_value: torch.Tensor) -> torch.Tensor:
         """Targets of the value head ``[n, B]``, 0 after an episode ends.
@@ -155,9 +179,8 @@ class A2C:
         returns = self.returns(next_value)
         # The loss's networks run on the rollout's distinct feature vectors (about a quarter of its n × B rows),
         # forward and backward; each row's log-probabilities and value are gathered from its distinct state.
-        distinct, index = distinct_index(self.obs.reshape(-1, self.features.dim))
-        rows = torch.from_numpy(index).to(self.device)
-        logits, values = self.policy(torch.from_numpy(distinct).to(self.device, torch.float32))
+        rows = torch.from_numpy(self.index.reshape(-1)).to(self.device)
+        logits, values = self.policy(torch.from_numpy(self.table.distinct).to(self.device, torch.float32))
         logp_distinct = F.log_softmax(logits, dim=-1)
         entropy_distinct = -(logp_distinct.exp() * logp_distinct).sum(-1)
         b_actions = self.actions.reshape(-1).to(self.device)

@@ -14,19 +14,37 @@ import numpy as np
 import torch
 
 from socialnav.config import RlConfig
-from socialnav.features.core import distinct_index
+from socialnav.features.core import RowTable
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition
 
 
 def learned_reward(net: RewardNet, device: str | torch.device = "cpu") -> RewardFn:
-    """R_θ(φ(s)) of the reached state vectors (the reward net is read at call time, so updates apply at once)."""
+    """R_θ(φ(s)) of the reached state vectors. The net is read at call time, so updates apply at once: each
+    distinct state's reward is kept only while the net's weights are those it was computed with (every in-place
+    change of a parameter, an optimiser step or a load, moves its version counter), so a batch pays only for the
+    states not met since the last reward update."""
+    table: RowTable | None = None
+    rewards = np.zeros(0, np.float32)
+    key: tuple = ()
 
     def reward(vectors: np.ndarray, transition: Transition | None = None) -> np.ndarray:
-        distinct, index = distinct_index(vectors)     # once per distinct state: about half the rows of a batch
-        with torch.no_grad():
-            x = torch.from_numpy(distinct).to(device=device, dtype=torch.float32)
-            return net(x).cpu().numpy().astype(np.float32)[index]
+        nonlocal table, rewards, key
+        now = tuple((p._version, p.data_ptr()) for p in net.parameters())
+        if table is None or table.dim != vectors.shape[1]:
+            table = RowTable(vectors.shape[1], capacity=4 * max(vectors.shape[0], 256))
+        if now != key:
+            table.clear()
+            key = now
+        start = table.count
+        index = table.add(np.asarray(vectors, np.uint8))
+        if table.count > start:
+            if rewards.size < table.capacity:
+                rewards = np.concatenate([rewards, np.zeros(table.capacity - rewards.size, np.float32)])
+            with torch.no_grad():
+                x = torch.from_numpy(table.distinct[start:]).to(device=device, dtype=torch.float32)
+                rewards[start:table.count] = net(x).cpu().numpy().astype(np.float32)
+        return rewards[index]
 
     return reward
 

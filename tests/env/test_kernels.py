@@ -20,7 +20,9 @@ from socialnav.features.core import (
     GOAL_ANGLE_EDGES,
     ORIENTATION_EDGES,
     Pairs,
+    RowTable,
     binned_count,
+    distinct_index,
     goal_block,
     levels_one_hot,
     numpy_goal_block,
@@ -136,17 +138,36 @@ def test_levels_one_hot_is_the_numpy_one():
 
 def test_distinct_rows_known_answer():
     x = np.array([[1, 0, 2], [0, 0, 0], [1, 0, 2], [0, 0, 1], [0, 0, 0], [1, 0, 2]], np.uint8)
-    first, inverse = kernels.distinct_rows(x)
-    assert first.tolist() == [0, 1, 3] and inverse.tolist() == [0, 1, 0, 2, 1, 0]
-    empty_first, empty_inverse = kernels.distinct_rows(x[:0])
-    assert empty_first.size == 0 and empty_inverse.size == 0
+    distinct, index = distinct_index(x)
+    assert distinct.tolist() == [[1, 0, 2], [0, 0, 0], [0, 0, 1]] and index.tolist() == [0, 1, 0, 2, 1, 0]
+    empty, empty_index = distinct_index(x[:0])
+    assert empty.shape == (0, 3) and empty_index.size == 0
     # Many rows, few distinct ones, with hash-table collisions: exact, and in order of first occurrence.
     rng = np.random.default_rng(9)
     base = (rng.random((300, 66)) < 0.3).astype(np.uint8)
     rows = base[rng.integers(0, 300, 5000)]
-    first, inverse = kernels.distinct_rows(rows)
-    assert np.array_equal(rows[first][inverse], rows)
-    assert len(first) == len(np.unique(rows, axis=0)) and np.all(np.diff(first) > 0)
+    distinct, index = distinct_index(rows)
+    assert np.array_equal(distinct[index], rows) and len(distinct) == len(np.unique(rows, axis=0))
+    values, first = np.unique(index, return_index=True)
+    assert np.array_equal(values, np.arange(len(distinct))) and np.all(np.diff(first) > 0)   # first-occurrence order
+
+
+def test_a_row_table_keeps_its_indices_across_additions_and_growth():
+    rng = np.random.default_rng(10)
+    base = (rng.random((500, 20)) < 0.5).astype(np.uint8)
+    table = RowTable(20, capacity=4)                    # grows several times
+    seen: dict[bytes, int] = {}
+    for _ in range(30):
+        x = base[rng.integers(0, 500, 64)]
+        before = table.count
+        index = table.add(x)
+        for row, i in zip(x, index):                     # a row's index never changes once given
+            assert seen.setdefault(row.tobytes(), int(i)) == i
+        assert np.array_equal(table.distinct[index], x) and table.count - before == len(seen) - before
+    table.clear()
+    assert table.count == 0 and table.add(base[:3]).tolist() == [0, 1, 2]
+    with pytest.raises(ValueError, match=r"\[N, 20\]"):
+        table.add(base[:, :5])
 
 
 def test_compiled_observation_is_the_gather(students003):
@@ -208,7 +229,7 @@ def test_a_warm_up_compiles_every_kernel():
 
     warm()
     for name in ("_observe", "_held_motion", "_held_contacts", "_interval_events", "_advance", "_risk_levels",
-                 "_distinct_rows", "_goal_features", "_levels_one_hot", "_sample_rows"):
+                 "_table_add", "_goal_features", "_levels_one_hot", "_sample_rows"):
         assert len(getattr(kernels, name).signatures) == 1, name      # one signature each: the wrappers' types
 
 

@@ -50,15 +50,17 @@ PARAMS = {
 #   (socialnav.env.kernels) moved none: with MKL_CBWR=COMPATIBLE they gave the earlier AMD digests, all three.
 #   Only AuthenticAMD/avx512 (a Zen 5 EPYC) has been measured on the new path; the Intel and Zen 3 pins are
 #   dropped, not guessed: those classes check that two runs agree and print the digest to pin.
-# - issue 48, second step: the networks run once per distinct state vector (policy and reward, rollout and update;
-#   socialnav.features.core.distinct_index), so the update's gradient sums its rows in another order; and actions are
-#   sampled from each distinct row's CDF (kernels.sample_rows: the same draws and CDF sums as before). Moved all three
-#   (the earlier ones, in the order below: a7deb87c62eb…, 81ea7edcb035…, 728b121f891c…).
+# - issue 48, second step: the networks run once per distinct state vector (the policy once per distinct state of a
+#   rollout, the update's loss on those rows, the reward once per state met since its last update; RowTable in
+#   socialnav.features.core), so the update's gradient sums its rows in another order and the nets see other
+#   batches; actions are drawn from each distinct state's CDF (kernels.sample_rows: the same uniforms, and the CDF
+#   summed as np.cumsum sums it). Moved all three (the earlier ones, in the order below: a7deb87c62eb…,
+#   81ea7edcb035…, 728b121f891c…).
 AMD_AVX512 = "AuthenticAMD/avx512"
 DIGESTS: dict[tuple[str, str], dict[str, str]] = {
-    ("irl_risk", "interval"): {AMD_AVX512: "24504481ed55f1ee461c377f1c2399b2c00e6c904137d1d9d57081b6a32e8d83"},
-    ("rl_risk", "interval"): {AMD_AVX512: "c00699decbc6378a2580697e1ac009c5c9c7898a8b381473c73ef38b53be085f"},
-    ("irl_risk", "any_change"): {AMD_AVX512: "7130802d299519611aa4c1ec206f14434f84134e5f25fa6614e7e1a4bba23b08"},
+    ("irl_risk", "interval"): {AMD_AVX512: "51744112aa7181da715a455047ad22babb7198047dc300a2f97292810c2a046c"},
+    ("rl_risk", "interval"): {AMD_AVX512: "feafe1156fde37f5af2fb7637e756499ab2a192668dcdd64bd597c8eec263ae4"},
+    ("irl_risk", "any_change"): {AMD_AVX512: "955f3f59190554008286f0d0a1334e36d7418fd7cf2a9118ce2a2da437b25d0c"},
 }
 
 

@@ -186,3 +186,38 @@ def test_sampling_through_an_index_is_sampling_every_row():
     u = np.random.default_rng(3).random(500)              # the inverse CDF by hand, row by row
     cdf = np.cumsum(probs[index], axis=1)
     np.testing.assert_array_equal(a, np.minimum((cdf < (u * cdf[:, -1])[:, None]).sum(axis=1), 34))
+
+
+def test_the_learned_reward_follows_every_change_of_its_net():
+    # The reward keeps each distinct state's value while the net's weights are those it was computed with: after
+    # an optimiser step, a load or an in-place edit it must give the new net's values, never the kept ones. (A row's
+    # float bits may differ with the batch it is computed in, MKL blocking products by rows: equal to rounding.)
+    from socialnav.rl.networks import RewardNet
+    from socialnav.rl.rewards import learned_reward
+
+    gen = torch.Generator().manual_seed(5)
+    net = RewardNet(10, 16, generator=gen)
+    torch.nn.init.normal_(net.net[2].weight, generator=gen)       # not the zero start: every state's reward differs
+    states = (np.random.default_rng(1).random((200, 10)) < 0.4).astype(np.uint8)[np.arange(200) % 23]
+    reward = learned_reward(net)
+
+    def same(got: np.ndarray, want: np.ndarray) -> None:
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
+
+    def direct() -> np.ndarray:
+        with torch.no_grad():
+            return net(torch.from_numpy(states).float()).numpy()
+
+    same(reward(states), direct())
+    same(reward(states[::-1]), direct()[::-1])        # met again: the kept values
+    before = direct()
+    opt = torch.optim.SGD(net.parameters(), lr=0.5)
+    net(torch.from_numpy(states).float()).sum().backward()
+    opt.step()
+    same(reward(states), direct())
+    net.load_state_dict(RewardNet(10, 16, generator=torch.Generator().manual_seed(6)).state_dict())
+    same(reward(states), direct())
+    with torch.no_grad():
+        net.net[2].bias.add_(1.0)
+    same(reward(states), direct())
+    assert np.abs(direct() - before).max() > 0.1            # each change moved the rewards well past rounding
