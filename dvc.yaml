@@ -109,8 +109,8 @@ stages:
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
-        - socialnav/irl/expert.py
-        - socialnav/irl/svf.py
+        - socialnav/demos/expert.py
+        - socialnav/demos/svf.py
       params:
         - env
         - features
@@ -184,12 +184,12 @@ stages:
       - socialnav/env
       - socialnav/features
       - socialnav/il
-      - socialnav/irl/expert.py
+      - socialnav/demos/expert.py
       - socialnav/irl/medirl.py
-      - socialnav/irl/svf.py
+      - socialnav/demos/svf.py
       - socialnav/rl
       - socialnav/runs.py
-      - socialnav/training.py
+      - socialnav/training
     outs:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true   # an interrupted run resumes from its last checkpoint
@@ -222,7 +222,7 @@ stages:
         - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env/actions.py
-        - socialnav/irl/selection.py
+        - socialnav/selection
         - socialnav/rl/checkpoint.py
         - socialnav/rl/acting.py
         - socialnav/rl/networks.py
@@ -258,7 +258,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -320,7 +320,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -385,7 +385,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -444,7 +444,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -500,7 +500,7 @@ stages:
         - socialnav/data/scene.py
         - socialnav/env
         - socialnav/features
-        - socialnav/irl/selection.py
+        - socialnav/selection
         - socialnav/rl/checkpoint.py
         - socialnav/rl/acting.py
         - socialnav/rl/networks.py
@@ -536,8 +536,8 @@ stages:
       - socialnav/features/core.py
       - socialnav/features/events.py
       - socialnav/irl/reward_probe.py
-      - socialnav/irl/selection.py
-      - socialnav/irl/svf.py
+      - socialnav/selection
+      - socialnav/demos/svf.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -698,12 +698,12 @@ stages:
       - socialnav/env
       - socialnav/features
       - socialnav/il
-      - socialnav/irl/expert.py
+      - socialnav/demos/expert.py
       - socialnav/irl/medirl.py
-      - socialnav/irl/svf.py
+      - socialnav/demos/svf.py
       - socialnav/rl
       - socialnav/runs.py
-      - socialnav/training.py
+      - socialnav/training
     outs:
       - data/benchmark/${item.fold}/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
           persist: true
@@ -733,7 +733,7 @@ stages:
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env/actions.py
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -769,7 +769,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -828,7 +828,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -890,7 +890,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py
@@ -949,7 +949,7 @@ stages:
       - socialnav/data/scene.py
       - socialnav/env
       - socialnav/features
-      - socialnav/irl/selection.py
+      - socialnav/selection
       - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
       - socialnav/rl/networks.py

@@ -47,7 +47,7 @@ def checkpoints(params: Params, method: str, selection: Path | None,
     if selection is None or runs is None:
         raise InputError(f"{method} is a learned method: give --selection (selected.json) and --runs "
                          "(the folder of its seed_<k> run folders)")
-    from socialnav.irl.selection import verified_checkpoints  # torch (checkpoints): a baseline never imports it
+    from socialnav.selection.checked import verified_checkpoints  # torch (checkpoints): a baseline never imports it
 
     sel = Selection.read(selection, method)
     ck = verified_checkpoints(sel, runs, list(params.train.seeds))   # the very checkpoints select chose

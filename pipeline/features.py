@@ -3,7 +3,7 @@
 For one feature set and every scene in ``features.scenes``: each pedestrian's ground-truth
 episode (the environment's ``ground_truth`` mode, heading = direction of motion) run through
 the feature extractor, counted with absorbing terminal padding to H_p (docs/method.md §4), saved
-as ``<out>/<scene>.npz`` (format: socialnav/irl/expert.py). Each file is written atomically.
+as ``<out>/<scene>.npz`` (format: socialnav/demos/expert.py). Each file is written atomically.
 """
 
 from __future__ import annotations
@@ -15,9 +15,9 @@ from tqdm import tqdm
 
 from socialnav.artifacts import FeatureSetFolder, ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
+from socialnav.demos.expert import expert_demonstrations, save_expert
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, write_json
-from socialnav.irl.expert import expert_demonstrations, save_expert
 
 
 def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:

@@ -41,7 +41,7 @@ def checkpoint(method: str, seed: int, models: Path) -> Path | None:
     """The selected checkpoint of ``seed`` (None for a baseline)."""
     if not is_learned(method):
         return None
-    from socialnav.irl.selection import verified_checkpoints
+    from socialnav.selection.checked import verified_checkpoints
 
     trained = MethodModels(Path(models), method)
     return verified_checkpoints(Selection.read(trained.selection, method), trained.runs, [seed])[seed]

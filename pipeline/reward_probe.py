@@ -23,15 +23,15 @@ import torch
 
 from socialnav.artifacts import MethodModels, ScenesFolder, Selection
 from socialnav.config import Params
+from socialnav.demos.svf import StateTrajectories, collect_states
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.io import write_json
 from socialnav.irl.reward_probe import GROUP_SET, GROUPS, aligned, probe, risk_groups
-from socialnav.irl.selection import verified_checkpoints
-from socialnav.irl.svf import StateTrajectories, collect_states
 from socialnav.methods import learned_spec
 from socialnav.rl.checkpoint import load_policy
+from socialnav.selection.checked import verified_checkpoints
 
 
 def run(params: Params, models: Path, scenes: Path, out: Path) -> dict:

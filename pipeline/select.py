@@ -1,9 +1,9 @@
-"""Stage `select`: for each seed of a method, the iteration to evaluate (``socialnav.irl.selection``).
+"""Stage `select`: for each seed of a method, the iteration to evaluate (``socialnav.selection``).
 
 Reads params section train (seeds, select_by: the rule of irl_* and rl_risk; bc, gail and airl have their
-own, ``socialnav.irl.selection.rule``); inputs ``<runs>/seed_<k>/``: ``run.json``, every checkpoint
+own, ``socialnav.selection.rules.rule``); inputs ``<runs>/seed_<k>/``: ``run.json``, every checkpoint
 (the history rows come from them) and ``history.tsv`` (which must agree); a run that is incomplete, of
-another method or seed, mixed or edited is refused (``socialnav.irl.selection``). Writes ``out``
+another method or seed, mixed or edited is refused (``socialnav.selection``). Writes ``out``
 (``selected.json``, ``socialnav.artifacts.Selection``)::
 
     {"method": ..., "select_by": ..., "seeds": {"<k>": {"iteration": i, "svf_diff": x, "goal_rate": g,
@@ -19,8 +19,8 @@ from pathlib import Path
 from socialnav.artifacts import Selection, run_folder
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.irl.selection import rule, select
 from socialnav.methods import LEARNED, is_learned
+from socialnav.selection.rules import rule, select
 
 
 def run(params: Params, method: str, runs: Path, out: Path) -> Selection:

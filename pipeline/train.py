@@ -3,7 +3,7 @@
 Reads params sections env, features, rl, train and the method's trainer's (irl, bc, gail or airl:
 ``socialnav.runs.build_trainer``); inputs ``<scenes>/<s>.parquet`` and
 ``<features>/<feature_set>/<s>.npz`` of every training scene s (``train.scenes``, pooled
-demonstrations when there are several: ``socialnav.irl.expert.training_set``); writes the run folder ``<out>/``
+demonstrations when there are several: ``socialnav.demos.expert.training_set``); writes the run folder ``<out>/``
 (``socialnav.artifacts.RunFolder``): ``checkpoints/iter_<k>.pt`` and ``history.tsv`` after every
 iteration, ``run.json`` at the end (none of them holds a timing; those go to ``--timings``). A run
 folder with checkpoints is resumed from its last one; it is locked while this runs.

@@ -70,7 +70,7 @@ from socialnav.methods import SELECTION_RULES
 if TYPE_CHECKING:  # pragma: no cover
     from socialnav.data.scene import Scene
 
-SELECT_BY = tuple(SELECTION_RULES)   # the selection rules (socialnav.methods, socialnav.irl.selection)
+SELECT_BY = tuple(SELECTION_RULES)   # the selection rules (socialnav.methods, socialnav.selection)
 # The columns every trainer writes (the policy solver's losses under neutral names: A2C's or PPO's); a trainer may
 # add its own after them (the same in every row). No timings: same run, same bytes.
 HISTORY_COLUMNS = ("iteration", "svf_diff", "mean_return", "goal_rate", "collision_rate", "timeout_rate",
@@ -523,7 +523,7 @@ def run_folder(runs: str | Path, seed: int) -> RunFolder:
 @dataclass(frozen=True)
 class SeedChoice:
     """The iteration kept for one seed, with the history values it was chosen by, the sha256 of its checkpoint
-    and the fingerprint of its run (``evaluate`` uses nothing else: socialnav.irl.selection.verified_checkpoints).
+    and the fingerprint of its run (``evaluate`` uses nothing else: socialnav.selection.checked.verified_checkpoints).
     The field types are what ``selected.json`` must hold (:func:`validate_json`)."""
 
     iteration: Annotated[StrictInt, Field(ge=0)]
@@ -584,7 +584,7 @@ class Selection:
 
     def checkpoints(self, runs: str | Path, seeds: Iterable[int]) -> dict[int, Path]:
         """``{seed: checkpoint}`` for ``seeds`` in the folder of runs ``runs`` (present, CRC-checked); InputError naming
-        what is missing. ``socialnav.irl.selection.verified_checkpoints`` also checks they are the ones selected."""
+        what is missing. ``socialnav.selection.checked.verified_checkpoints`` also checks they are the ones selected."""
         seeds = list(seeds)
         missing = [s for s in seeds if s not in self.seeds]
         if missing:

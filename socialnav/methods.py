@@ -43,7 +43,7 @@ DEMONSTRATIONS = ("all", "no_contact")
 
 @dataclass(frozen=True)
 class SelectionRule:
-    """A checkpoint-selection rule (``socialnav.irl.selection``): which history row of a run is kept.
+    """A checkpoint-selection rule (``socialnav.selection``): which history row of a run is kept.
 
     Calling it on a run's history rows returns the best one: among the rows with an SVF difference (and, when
     ``needs`` is set, a finite value of that column), the smallest ``key(row)`` (smaller is better; every key

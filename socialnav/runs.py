@@ -31,10 +31,10 @@ import torch
 from socialnav.artifacts import FeaturesFolder, RunFolder, RunSummary, ScenesFolder
 from socialnav.config import Params, Section, run_fingerprint, train_run_keys
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData, load_expert, training_set
 from socialnav.env.replay import EnvParams, decision_horizons, ground_truth_contacts, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import ExpertData, load_expert, training_set
 from socialnav.methods import MethodSpec, TrainerSpec, learned_spec
 from socialnav.training import Trainer, train
 

@@ -10,11 +10,11 @@ import numpy as np
 from socialnav.artifacts import RunFolder, ScenesFolder
 from socialnav.config import Params
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData, save_expert
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import FeatureSet, make_feature_set
 from socialnav.io import sha256_file
-from socialnav.irl.expert import ExpertData, save_expert
-from socialnav.irl.svf import collect_states
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ def summary_json(method: str, seed: int, iterations: int, fingerprint: str, **fi
 def select_runs(runs: Path, method: str, seeds: list[int], out: Path | None = None):
     """The Selection ``socialnav select`` makes of these runs (by svf_diff), written to ``out`` when given."""
     from socialnav.artifacts import run_folder
-    from socialnav.irl.selection import select
+    from socialnav.selection.rules import select
 
     selection = select(method, {k: run_folder(runs, k) for k in seeds}, "svf_diff")
     if out is not None:

@@ -25,9 +25,10 @@ LAYERS = [
     ("socialnav.env",),
     ("socialnav.features",),
     ("socialnav.rl",),
-    ("socialnav.irl.svf", "socialnav.irl.expert"),        # the SVF and the demonstrations every trainer reads
+    ("socialnav.demos",),                                 # the SVF and the demonstrations every trainer reads
     ("socialnav.training",),                               # the training layer: protocol, loop, shared rows
-    ("socialnav.irl", "socialnav.il"),                     # the trainers (and selection)
+    ("socialnav.selection",),                              # checkpoint selection, for every trainer
+    ("socialnav.irl", "socialnav.il"),                     # the trainers
     ("socialnav.runs", "socialnav.control"),
     ("socialnav.eval",),
     ("socialnav.viz", "socialnav.gym"),

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 LIGHT = ["socialnav.env.replay", "socialnav.features.core", "socialnav.data.scene", "socialnav.eval.trace",
-         "socialnav.eval.metrics", "socialnav.eval.rollout", "socialnav.control.registry", "socialnav.irl.svf",
+         "socialnav.eval.metrics", "socialnav.eval.rollout", "socialnav.control.registry", "socialnav.demos.svf",
          "socialnav.viz"]
 PACKAGES = ["socialnav.env", "socialnav.features", "socialnav.data", "socialnav.eval", "socialnav.control",
             "socialnav.viz"]

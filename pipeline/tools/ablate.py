@@ -10,7 +10,7 @@ Not a DVC stage: a research tool for choosing defaults (docs/ablations.md). Each
    budget (``irl.iterations``, ``bc.epochs``, ...: ``socialnav.config.iterations_of``) into
    ``<work>/<fingerprint>/<method>/seeds/seed_<k>`` (``socialnav.artifacts.MethodModels``), and the iteration
    is selected by the method's rule (``train.select_by`` or its own), as the `select` stage does
-   (``socialnav.irl.selection``);
+   (``socialnav.selection``);
 4. the selected policy is evaluated on the chosen evaluation datasets (no drift, no
    recordings): goal-reaching rate, collision rate, orientation change (deg/step).
 
@@ -143,11 +143,11 @@ def _job(params_json: str, variant: str, method: str, seed: int, scenes: str, wo
     import torch
 
     from socialnav.artifacts import MethodModels, ScenesFolder, TrainTimings
+    from socialnav.demos.expert import expert_demonstrations
     from socialnav.eval.evaluate import evaluate_method
-    from socialnav.irl.expert import expert_demonstrations
-    from socialnav.irl.selection import best_row, rule
     from socialnav.methods import method_spec
     from socialnav.runs import build_trainer, chosen_demonstrations, feature_set_name, train_run
+    from socialnav.selection.rules import best_row, rule
 
     torch.set_num_threads(1)
     params = Params.model_validate(json.loads(params_json))

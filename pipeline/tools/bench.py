@@ -18,7 +18,7 @@ each to an earlier file, measured on the same machine):
 - ``evaluate_episodes_per_s`` (``eval``): episodes per second of evaluating potential_field on
   students001 with drift at every ``eval.drift_segments``, no recordings;
 - ``pool_s`` (``pool``): pooling the training scenes of the first fold of ``benchmark.folds`` into one scene
-  (``socialnav.irl.expert.training_set``'s ``Scene.concat`` and its views), what every benchmark training
+  (``socialnav.demos.expert.training_set``'s ``Scene.concat`` and its views), what every benchmark training
   process does first; ``details.pool`` has the pooled scene's size and the resident memory it took (MB). Only
   with ``--what pool``, after `socialnav parse` (it reads the parsed scenes);
 - ``fold_iteration_s`` (``fold``): one MEDIRL iteration of irl_risk at a benchmark fold's scale: the first fold of
@@ -54,11 +54,11 @@ import numpy as np
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import FEATURE_SETS, Params
 from socialnav.data.scene import Scene
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams, reset, step
 from socialnav.errors import InputError, shown
 from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
-from socialnav.irl.svf import collect_states
 
 if TYPE_CHECKING:
     from socialnav.eval.trace import EpisodeTrace
@@ -264,7 +264,7 @@ def _optional_benches(scene: Scene, params: Params, groups: list[str], scenes: P
 def bench_fold(params: Params, scenes: Path, iterations: int = 3) -> dict:
     """A MEDIRL iteration of irl_risk at the scale of the first benchmark fold (see the module docstring): the median
     of ``iterations`` after the first, then one A2C update and one SVF pass of that trainer apart (medians of 3)."""
-    from socialnav.irl.expert import expert_demonstrations
+    from socialnav.demos.expert import expert_demonstrations
     from socialnav.runs import build_trainer, chosen_demonstrations
 
     fold = next(iter(params.benchmark.folds))
@@ -311,7 +311,7 @@ def bench_pool(params: Params, scenes: Path) -> dict:
     """Seconds to pool the first benchmark fold's training scenes into one (best of 3) and the memory it holds."""
     import gc
 
-    from socialnav.irl.expert import training_gaps
+    from socialnav.demos.expert import training_gaps
 
     fold, spec = next(iter(params.benchmark.folds.items()))
     parts = [_scene(params, scenes, name) for name in spec.train]
@@ -469,7 +469,7 @@ def bench_sb3_ppo(scene: Scene, params: Params) -> dict:
 def bench_training(scene: Scene, params: Params, a2c: bool, irl: bool) -> dict:
     """One A2C update and one IRL iteration of irl_risk at the params' budget, all pedestrians of the scene
     (A2C whatever ``rl.solver`` says: PPO has its own figure, ``bench_sb3_ppo``)."""
-    from socialnav.irl.expert import expert_demonstrations
+    from socialnav.demos.expert import expert_demonstrations
     from socialnav.runs import build_trainer
 
     params = params.model_copy(update={"rl": params.rl.model_copy(update={"solver": "a2c"})})

@@ -1,7 +1,7 @@
 """Evaluation rollouts (docs/method.md §6): one deterministic episode per evaluation pedestrian, and drift.
 
 All episodes of a scene run in lock-step; an episode leaves the batch as soon as it ends
-(``env.replay.take``, as ``socialnav.irl.svf.collect_states`` does). Collisions are counted
+(``env.replay.take``, as ``socialnav.demos.svf.collect_states`` does). Collisions are counted
 and never end an episode (``terminate_on_collision=False``), so every episode ends at its goal
 or at its horizon H_p. Per-step arrays are written into preallocated ``[H_max + 1, B]``
 buffers and cut into one :class:`~socialnav.eval.trace.EpisodeTrace` per episode.

@@ -69,8 +69,8 @@ def observation_space(features: FeatureSet, count_cap: int) -> spaces.Space:
 def load_reward_net(path: str | Path, feature_set: str, select_by: str = "svf_diff") -> RewardNet:
     """The reward net of a run folder's checkpoint chosen by ``select_by`` (``train.select_by``), or of a checkpoint
     file, for ``feature_set``."""
-    from socialnav.irl.selection import choose
     from socialnav.rl.checkpoint import load_policy
+    from socialnav.selection.rules import choose
 
     path = Path(path)
     checkpoint = RunFolder(path).checkpoint(choose(RunFolder(path), select_by).iteration) if path.is_dir() else path

@@ -65,11 +65,11 @@ from torch.nn import functional as F
 
 from socialnav.config import AirlConfig, GailConfig, RlConfig
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import SVF, StateTrajectories, align, collect_states, unique_index
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.features.core import FeatureSet
 from socialnav.il.demos import Transitions, demonstrations, sampling_actor, transitions
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, unique_index
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition, transition_weight
 from socialnav.rl.solver import make_solver

@@ -25,10 +25,10 @@ from torch.nn import functional as F
 
 from socialnav.config import BcConfig, RlConfig
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import FeatureSet
 from socialnav.il.demos import demonstrations
-from socialnav.irl.expert import ExpertData
 from socialnav.training import TrainerBase, check_finite, outcome_row
 
 NAN3 = (math.nan, math.nan, math.nan)

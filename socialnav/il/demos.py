@@ -5,7 +5,7 @@ decision instants (every ``env.control_every`` frames and at the events of ``env
 the states of the expert SVF. The expert's *action* at a decision is the one that best reproduces its
 motion over the decision interval, :func:`~socialnav.env.replay.action_for_motion` of the state at the
 decision and the expert's heading and speed at the next decision: the adapter the velocity baselines act
-through (docs/method.md §5). :func:`socialnav.irl.svf.collect_states` records it
+through (docs/method.md §5). :func:`socialnav.demos.svf.collect_states` records it
 (``StateTrajectories.actions``).
 
 A transition (s, a, s') joins two consecutive counted decisions of one episode. An episode that ends at
@@ -22,12 +22,12 @@ import numpy as np
 import torch
 
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import ActFn, StateTrajectories, collect_states
 from socialnav.env.actions import N_ACTIONS
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import ActFn, StateTrajectories, collect_states
 from socialnav.rl.a2c import sample_actions
 from socialnav.rl.networks import PolicyNet
 

@@ -1,5 +1,5 @@
-"""Inverse RL: SVF counting (``svf``), expert demonstrations on disk (``expert``), deterministic MEDIRL (``medirl``).
+"""Inverse RL: deterministic MEDIRL (``medirl``) and the learned reward's probe (``reward_probe``).
 
-Submodules are imported explicitly (``from socialnav.irl.svf import ...``) so that counting
-expert SVFs does not import torch.
+The SVF and the demonstrations it compares against are ``socialnav.demos``. Submodules are imported explicitly
+(``from socialnav.irl.medirl import ...``).
 """

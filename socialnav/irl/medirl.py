@@ -34,11 +34,11 @@ import torch
 
 from socialnav.config import IrlConfig, RlConfig
 from socialnav.data.scene import Scene
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import StateTrajectories, align
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import StateTrajectories, align
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
 from socialnav.rl.solver import make_solver

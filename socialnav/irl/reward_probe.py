@@ -23,8 +23,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from socialnav.demos.svf import StateTrajectories
 from socialnav.features.core import N_RISK_BINS, RISK_LEVELS, FeatureSet
-from socialnav.irl.svf import StateTrajectories
 
 GROUP_SET = "risk_ttc"          # the feature set whose blocks define the groups
 GROUPS = ("ttc_soon", "ttc_clear", "risk_high", "risk_free")   # the report's contrasts: soon − clear, high − free

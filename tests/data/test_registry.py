@@ -26,13 +26,13 @@ from socialnav.control.registry import make_controller
 from socialnav.data.sources import parse_registered
 from socialnav.data.synthetic import scene_from_tracks, straight_track
 from socialnav.data.text_formats import social_gan_rows
+from socialnav.demos.expert import ExpertData, training_set
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.eval.metrics import episode_metrics
 from socialnav.eval.rollout import rollout_scene
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import ExpertData, training_set
-from socialnav.irl.svf import collect_states
 
 
 def _params(scenes: dict, **sections) -> Params:

@@ -7,6 +7,7 @@ import pytest
 
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import (
     EnvParams,
     Reason,
@@ -18,7 +19,6 @@ from socialnav.env.replay import (
     step_ground_truth_decision,
 )
 from socialnav.features.core import make_feature_set
-from socialnav.irl.svf import collect_states
 
 K = 10
 P = EnvParams.from_config(EnvConfig(control_every=K), fps=25.0)

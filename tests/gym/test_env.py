@@ -23,12 +23,12 @@ from socialnav.features.core import make_feature_set  # noqa: E402
 from socialnav.gym import ENV_ID  # noqa: E402
 from socialnav.gym.env import ReplayEnv, ReplayVectorEnv  # noqa: E402
 from socialnav.irl.medirl import Medirl, train  # noqa: E402
-from socialnav.irl.selection import choose  # noqa: E402
 from socialnav.rl.a2c import A2C  # noqa: E402
 from socialnav.rl.checkpoint import load_policy  # noqa: E402
 from socialnav.rl.networks import PolicyNet  # noqa: E402
 from socialnav.rl.rewards import handcrafted_reward, learned_reward  # noqa: E402
 from socialnav.rl.slots import EpisodeSlots  # noqa: E402
+from socialnav.selection.rules import choose  # noqa: E402
 from tests.support import summary_json  # noqa: E402
 
 KEEP, BRAKE = 17, 3          # keep course and speed; keep course, speed −0.225 m/s

@@ -12,8 +12,8 @@ from socialnav.artifacts import RunFolder
 from socialnav.config import BcConfig, RlConfig
 from socialnav.il.bc import BehaviourCloning, split_pedestrians
 from socialnav.irl.medirl import train
-from socialnav.irl.selection import best_row
 from socialnav.rl.checkpoint import load_checkpoint, load_policy
+from socialnav.selection.rules import best_row
 from tests.support import same_run_bytes
 
 RL = RlConfig(hidden=32)

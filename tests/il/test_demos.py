@@ -7,12 +7,12 @@ import pytest
 
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.synthetic import scene_from_tracks
+from socialnav.demos.svf import collect_states
 from socialnav.env.actions import N_ACTIONS
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.il.demos import action_histogram, demonstrations, transitions
-from socialnav.irl.svf import collect_states
 from tests.support import expert_of
 
 KEEP = 17

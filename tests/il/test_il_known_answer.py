@@ -25,14 +25,14 @@ import torch
 
 from socialnav.config import AirlConfig, BcConfig, EnvConfig, FeaturesConfig, GailConfig, RlConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.features.core import make_feature_set
 from socialnav.il.adversarial import Airl, Gail
 from socialnav.il.bc import BehaviourCloning
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.selection import best_row
-from socialnav.irl.svf import collect_states
 from socialnav.methods import SelectionRule, method_spec
+from socialnav.selection.rules import best_row
 
 N = 16
 RL = RlConfig(hidden=32)

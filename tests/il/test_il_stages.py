@@ -11,9 +11,9 @@ from pipeline.cli import app
 from socialnav.artifacts import MethodModels, ScenesFolder, Selection
 from socialnav.config import Params, iterations_of, run_fingerprint
 from socialnav.eval.evaluate import evaluate_method
-from socialnav.irl.selection import best_row, rule
 from socialnav.methods import method_spec
 from socialnav.rl.checkpoint import load_policy
+from socialnav.selection.rules import best_row, rule
 from tests.support import write_stage_inputs
 
 PARAMS = {

@@ -16,11 +16,11 @@ import torch
 
 from socialnav.config import EnvConfig, FeaturesConfig, IrlConfig, RlConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import ExpertData
 from socialnav.irl.medirl import Medirl
-from socialnav.irl.svf import collect_states
 
 N = 16
 

@@ -25,7 +25,7 @@ from socialnav.data.synthetic import head_on_pairs
 from socialnav.env.replay import EnvParams, Reason, ground_truth_contacts
 from socialnav.features.core import make_feature_set
 from socialnav.irl.medirl import Medirl
-from socialnav.irl.selection import best_row
+from socialnav.selection.rules import best_row
 from socialnav.training import greedy_rollout
 from tests.support import expert_of
 

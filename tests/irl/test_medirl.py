@@ -10,9 +10,9 @@ import torch
 
 from socialnav.artifacts import RunFolder
 from socialnav.config import IrlConfig, RlConfig
+from socialnav.demos.svf import SVF, align
 from socialnav.errors import InputError
 from socialnav.irl.medirl import Medirl, return_per_episode, reward_loss, train
-from socialnav.irl.svf import SVF, align
 from socialnav.rl.checkpoint import load_checkpoint
 from socialnav.rl.networks import RewardNet
 from tests.support import same_run_bytes

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from socialnav.config import Params
+from socialnav.demos.expert import expert_demonstrations
 from socialnav.env.replay import EnvParams
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import expert_demonstrations
 from socialnav.irl.reward_probe import GROUP_SET, aligned, group_means, probe, risk_groups
 
 PARAMS = Params()

@@ -95,7 +95,7 @@ def test_bench_pool_group_pools_the_first_fold_s_training_scenes(tmp_path, mirro
     from socialnav.artifacts import ScenesFolder
     from socialnav.config import Params
     from socialnav.data.vsp import load_vsp_scene
-    from socialnav.irl.expert import training_gaps
+    from socialnav.demos.expert import training_gaps
 
     params = Params.model_validate({"benchmark": {"folds": {
         "z": {"test": ["crowds_zara01"], "train": ["crowds_zara02", "uni_examples"]},

@@ -9,8 +9,8 @@ from pipeline import features as stage
 from socialnav.artifacts import ScenesFolder
 from socialnav.config import Params
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.expert import load_expert
 from socialnav.errors import InputError
-from socialnav.irl.expert import load_expert
 
 
 def _write_scene(folder, name, scene):

@@ -32,9 +32,9 @@ from typer.testing import CliRunner
 from pipeline.cli import _run, app
 from socialnav.artifacts import ScenesFolder, Selection
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.expert import load_expert
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, write_npz
-from socialnav.irl.expert import load_expert
 from tests.support import error_line
 
 runner = CliRunner()

@@ -110,10 +110,10 @@ def test_every_flip_in_a_scene_is_refused_or_harmless(tmp_path):
 
 def test_every_flip_in_expert_features_is_refused_or_harmless(tmp_path):
     from socialnav.config import Params
+    from socialnav.demos.expert import load_expert, save_expert
+    from socialnav.demos.svf import collect_states
     from socialnav.env.replay import EnvParams
     from socialnav.features.core import make_feature_set
-    from socialnav.irl.expert import load_expert, save_expert
-    from socialnav.irl.svf import collect_states
 
     scene = scene_from_tracks([straight_track((0, 0), (1, 0), 40), straight_track((0, 3), (0.5, 0.2), 50),
                                straight_track((5, 5), (-1, 0), 30)], starts=[0, 5, 10], name="s")

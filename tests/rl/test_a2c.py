@@ -10,9 +10,9 @@ import torch
 
 from socialnav.config import EnvConfig, FeaturesConfig, RlConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams, EnvState, Reason, reset, step
 from socialnav.features.core import make_feature_set, with_terminal_bits
-from socialnav.irl.svf import collect_states
 from socialnav.rl.a2c import A2C, greedy_actor, sample_actions
 from socialnav.rl.acting import greedy_actions
 from socialnav.rl.networks import PolicyNet

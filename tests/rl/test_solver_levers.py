@@ -11,11 +11,11 @@ import torch
 
 from socialnav.config import EnvConfig, FeaturesConfig, IrlConfig, RlConfig
 from socialnav.data.synthetic import scene_from_tracks, straight_track
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import SVF, StateTrajectories, align, collect_states
 from socialnav.env.replay import EnvParams, reset
 from socialnav.features.core import make_feature_set
-from socialnav.irl.expert import ExpertData
 from socialnav.irl.medirl import Medirl, reward_loss
-from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states
 from socialnav.rl.a2c import A2C
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.rewards import handcrafted_reward

@@ -20,11 +20,11 @@ import numpy as np
 
 from socialnav.config import EnvConfig, FeaturesConfig
 from socialnav.data.scene import Scene
+from socialnav.demos.svf import SVF, StateTrajectories, collect_states
 from socialnav.env.replay import EnvParams, horizons
 from socialnav.errors import InputError
 from socialnav.features.core import make_feature_set
 from socialnav.io import read_npz, write_npz
-from socialnav.irl.svf import SVF, StateTrajectories, collect_states
 
 REQUIRED = ("states", "weights", "t", "offsets", "ped_ids", "cols", "horizon", "reason", "steps", "svf_states",
             "svf_mass", "feature_set", "dim", "scene")

@@ -1,41 +1,24 @@
-"""The training layer: what every trainer shares and the loop that checkpoints and resumes one.
-
-It sits below the trainers (``socialnav.irl.medirl``: MEDIRL and the RL baseline; ``socialnav.il``: behaviour
-cloning, GAIL, AIRL) and above what they train with (env, features, the SVF of ``socialnav.irl.svf``, the
-policy solvers of ``socialnav.rl``), so no trainer imports another and nothing here imports a trainer:
-
-- :class:`Trainer`: the protocol :func:`train` drives (a registry entry's ``TrainerSpec.factory`` builds one);
-- :class:`TrainerBase`: its common members (the expert check, the policy, ``dims``, ``hidden``, ``stopped``)
-  and the checkpoint skeleton (``iteration``, ``policy``, ``reward``, the trainer's own state, ``rng``);
-- :func:`greedy_rollout`, :func:`outcome_row`, :func:`return_per_episode`: the greedy rollout every history
-  row is measured on and the columns every trainer writes (``socialnav.artifacts.HISTORY_COLUMNS``);
-- :class:`Diverged` and :func:`check_finite`: no NaN model is ever written;
-- :func:`train`: iterations 0 … budget with a checkpoint and a history row after each, resumable.
-"""
+"""The trainer protocol :func:`socialnav.training.train` drives, the members every trainer shares, and the checks
+that keep a diverged model from being written."""
 
 from __future__ import annotations
 
-import time
-import warnings
-from collections.abc import Callable
 from typing import Protocol
 
 import numpy as np
 import torch
 from pydantic import BaseModel
 
-from socialnav.artifacts import RunFolder
 from socialnav.config import RlConfig
 from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams, Reason
+from socialnav.demos.expert import ExpertData
+from socialnav.demos.svf import StateTrajectories
+from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
-from socialnav.irl.expert import ExpertData
-from socialnav.irl.svf import StateTrajectories, align, collect_states, svf_difference
-from socialnav.rl.a2c import greedy_actor
-from socialnav.rl.checkpoint import FORMAT, CheckpointFormatError, load_checkpoint, save_checkpoint, verify_checkpoint
 from socialnav.rl.networks import PolicyNet, RewardNet
 from socialnav.rl.solver import PolicySolver, load_rng_state, rng_state
+from socialnav.training.rows import greedy_rollout
 
 
 class Trainer(Protocol):
@@ -109,39 +92,6 @@ def check_expert(expert: ExpertData, features: FeatureSet) -> None:
                          f"{features.name} (dim {features.dim})")
 
 
-def return_per_episode(trajectories: StateTrajectories, state_reward: Callable[[np.ndarray], np.ndarray]) -> float:
-    """Mean over episodes of Σ_t R(s_t) over the H_p counted steps (absorbing padding included, undiscounted)."""
-    r = state_reward(trajectories.states).astype(np.float64)
-    return float((trajectories.weights * r).sum() / trajectories.horizon.size)
-
-
-def greedy_rollout(scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
-                   device: str | torch.device = "cpu") -> StateTrajectories:
-    """The greedy (argmax) lock-step rollout from every training pedestrian: MEDIRL's agent SVF rollout (Eq. 5)."""
-    return collect_states(scene, cols, params, features, act=greedy_actor(policy, device))
-
-
-def outcome_row(iteration: int, tr: StateTrajectories, expert: ExpertData,
-                state_reward: Callable[[np.ndarray], np.ndarray] | None,
-                solver_losses: tuple[float, float, float],
-                aligned: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> dict:
-    """The history columns every trainer writes (:data:`socialnav.artifacts.HISTORY_COLUMNS`), from the greedy
-    rollout ``tr``: SVF difference to the expert, mean undiscounted return of ``state_reward`` over the counted
-    states (NaN without a reward), the outcome rates and the solver's three losses (NaN without a solver).
-
-    ``aligned``: ``align(tr.svf(), expert.svf)`` when the caller has it already (MEDIRL's reward update reads it).
-    """
-    _, mu_pi, mu_d = align(tr.svf(), expert.svf) if aligned is None else aligned
-    ret = float("nan") if state_reward is None else return_per_episode(tr, state_reward)
-    return {
-        "iteration": iteration, "svf_diff": svf_difference(mu_d, mu_pi), "mean_return": ret,
-        "goal_rate": float(np.mean(tr.reason == Reason.GOAL)),
-        "collision_rate": float(np.mean(tr.reason == Reason.COLLISION)),
-        "timeout_rate": float(np.mean(tr.reason == Reason.TIMEOUT)),
-        "solver_policy_loss": solver_losses[0], "solver_value_loss": solver_losses[1],
-        "solver_entropy": solver_losses[2],
-    }
-
 
 def solver_state(solver: PolicySolver) -> dict:
     """A policy solver's checkpoint keys: ``policy_optimizer`` and ``solver`` (its queue and episodes in flight,
@@ -153,6 +103,7 @@ def solver_state(solver: PolicySolver) -> dict:
 def load_solver_state(solver: PolicySolver, sd: dict) -> None:
     """Restore what :func:`solver_state` stored."""
     solver.load_state_dict({"optimizer": sd["policy_optimizer"], **sd["solver"]})
+
 
 
 class TrainerBase:
@@ -237,74 +188,3 @@ class TrainerBase:
         self.load_own_state(sd)
         load_rng_state(self.rng, self.generator, sd["rng"])
         self.iteration = int(sd["iteration"])
-
-
-def train(trainer: Trainer, iterations: int, run: RunFolder, *, method: str, seed: int, fingerprint: str,
-          progress: Callable[[dict], None] | None = None,
-          timings: dict[int, float] | None = None) -> tuple[list[dict], int | None]:
-    """Run iterations 0 … ``iterations`` writing a checkpoint and ``history.tsv`` into the run folder after each.
-
-    If ``run`` already has checkpoints, the run continues from the last one (its history rows
-    after it are dropped) and ends with the same results as an uninterrupted run. A trainer that is
-    ``stopped`` (early stopping) ends the run before ``iterations``. Checkpoints
-    of a different configuration (``fingerprint``: everything that determines the results
-    except the number of iterations, so raising it extends a run) are deleted with a warning
-    and the run starts afresh. ``progress(row)`` is called
-    after every iteration (also for the rows restored on resume). Returns the rows of
-    iterations 0 … max(iterations, last) and the iteration resumed from (None: fresh run).
-    ``timings`` (when given) receives the wall time of every iteration run by this call, s: rows
-    and checkpoints hold no timings, so identical runs (and a resumed run) write identical bytes.
-    """
-    out = run.path
-    found = run.checkpoints()
-    rows: list[dict] = []
-    resumed_from = None
-    if found:
-        for path in found.values():      # every one, not only the last: select and evaluate read them
-            verify_checkpoint(path)
-        try:
-            ck = load_checkpoint(found[max(found)])
-            stale = None
-            if ck.get("fingerprint") != fingerprint or ck.get("method") != method or ck.get("seed") != seed:
-                stale = f"a different run configuration (method {ck.get('method')}, seed {ck.get('seed')})"
-        except CheckpointFormatError:
-            stale = f"an older checkpoint format (this code writes format {FORMAT})"
-        if stale is not None:
-            # Stale checkpoints of another configuration or format (dvc.yaml persists the checkpoints folder
-            # across parameter and code changes): they cannot be continued, so the run starts afresh.
-            warnings.warn(f"{out}: checkpoints of {stale} are discarded; training starts from iteration 0",
-                          stacklevel=2)
-            for path in found.values():
-                path.unlink()
-            found = {}
-    if found:
-        resumed_from = max(found)
-        trainer.load_state_dict(ck)
-        old = run.read_history() if run.history_path.exists() else []
-        rows = [r for r in old if r["iteration"] <= resumed_from]
-        if [r["iteration"] for r in rows] != list(range(resumed_from + 1)):
-            # History lost or out of step with the checkpoints: every checkpoint carries its row.
-            missing = [k for k in range(resumed_from + 1) if k not in found]
-            if missing:
-                raise InputError(f"{out}: history.tsv is incomplete and checkpoint(s) {missing} are missing")
-            rows = [load_checkpoint(found[k])["row"] for k in range(resumed_from + 1)]
-        run.write_history(rows)
-        if progress is not None:
-            for r in rows:
-                progress(r)
-    while trainer.iteration < iterations and not trainer.stopped:
-        start = time.perf_counter()
-        row = trainer.run_iteration()
-        if timings is not None:
-            timings[row["iteration"]] = time.perf_counter() - start
-        checkpoint = {
-            "format": FORMAT, "method": method, "seed": seed, "feature_set": trainer.features.name,
-            "dims": trainer.dims, "hidden": trainer.hidden, "fingerprint": fingerprint, "row": row,
-            **trainer.state_dict(),
-        }
-        save_checkpoint(run.checkpoint(row["iteration"]), checkpoint)
-        rows.append(row)
-        run.write_history(rows)
-        if progress is not None:
-            progress(row)
-    return rows, resumed_from

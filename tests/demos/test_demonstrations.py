@@ -85,7 +85,7 @@ def test_no_contact_training_data_drops_them_and_says_how_many(tmp_path, real_sc
 def test_ablate_chooses_its_demonstrations_as_train_does(real_scene_factory):
     # socialnav ablate computes its demonstrations itself (a variant may change what they depend on), then goes
     # through the same choice as the train stage: a no_contact variant must train on the same pedestrians.
-    from socialnav.irl.expert import expert_demonstrations
+    from socialnav.demos.expert import expert_demonstrations
     from socialnav.runs import chosen_demonstrations
 
     scene = real_scene_factory("students003")

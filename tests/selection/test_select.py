@@ -10,7 +10,7 @@ from pipeline.select import run
 from socialnav.artifacts import RunFolder, Selection
 from socialnav.config import Params
 from socialnav.errors import InputError
-from socialnav.irl.selection import choose
+from socialnav.selection.rules import choose
 from tests.support import write_trained_run
 
 
@@ -87,7 +87,7 @@ def _bc_run_folder(root, val_loss, goal):
 
 
 def test_each_method_selects_by_its_own_rule(tmp_path):
-    from socialnav.irl.selection import rule
+    from socialnav.selection.rules import rule
 
     assert rule("irl_risk", "svf_diff") == "svf_diff" and rule("irl_risk", "goal_rate") == "goal_rate"
     assert rule("rl_risk", "goal_rate") == "goal_rate"

@@ -7,8 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from socialnav.irl.expert import ExpertData, load_expert, save_expert
-from socialnav.irl.svf import SVF
+from socialnav.demos.expert import ExpertData, load_expert, save_expert
+from socialnav.demos.svf import SVF
 
 
 def test_expert_round_trip_and_first(tiny, tmp_path):
@@ -38,9 +38,9 @@ def test_expert_data_is_validated(tiny, change, message):
 
 def test_expert_demonstrations_are_every_pedestrians_replay_and_what_the_file_holds(params, tmp_path):
     from socialnav.data.synthetic import scene_from_tracks, straight_track
+    from socialnav.demos.expert import expert_demonstrations
     from socialnav.env.replay import EnvParams
     from socialnav.features.core import make_feature_set
-    from socialnav.irl.expert import expert_demonstrations
     from tests.support import expert_of
 
     scene = scene_from_tracks([straight_track([0.0, 0.0], [1.0, 0.0], 60), straight_track([6.0, 0.5], [-1.0, 0.0], 60),

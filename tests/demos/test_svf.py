@@ -1,4 +1,4 @@
-"""SVF invariants (socialnav/irl/svf.py): normalisation, absorbing padding, alignment, the agent SVF."""
+"""SVF invariants (socialnav/demos/svf.py): normalisation, absorbing padding, alignment, the agent SVF."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
+from socialnav.demos.svf import SVF, StateTrajectories, align, collect_states, svf_difference, unique_rows
 from socialnav.env.replay import Reason
-from socialnav.irl.svf import SVF, StateTrajectories, align, collect_states, svf_difference, unique_rows
 from socialnav.rl.a2c import greedy_actor
 from socialnav.rl.networks import PolicyNet
 
