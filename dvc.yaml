@@ -1,5 +1,5 @@
 # socialnav pipeline: fetch → parse → features → train → select → evaluate → report.
-# Every path lives here and reaches the code as an argument (the layout: socialnav/artifacts.py).
+# Every path lives here and reaches the code as an argument (the layout: socialnav/artifacts/).
 # No value of params.yaml is pasted into a cmd (a shell runs it, and `dvc repro -s` skips validate): a stage
 # of a foreach / matrix spells its key as '{dataset}', '{method}', '{seed}', '{feature_set}', which the
 # socialnav CLI fills in from $DVC_STAGE (the stage's address) after checking it against the name rule.
@@ -14,11 +14,9 @@ stages:
       - pipeline/validate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
     params:
       - params.yaml:
@@ -32,11 +30,9 @@ stages:
       - pipeline/fetch.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/fetch.py
     params:
@@ -52,13 +48,11 @@ stages:
       - pipeline/parse.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data
     params:
@@ -75,13 +69,11 @@ stages:
         - pipeline/dataset.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/artifacts.py
+        - socialnav/artifacts
         - socialnav/stages.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
         - socialnav/data/scene.py
       params:
@@ -98,13 +90,11 @@ stages:
         - pipeline/features.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/artifacts.py
+        - socialnav/artifacts
         - socialnav/stages.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env
@@ -124,11 +114,9 @@ stages:
       - pipeline/method_params.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
     params:   # features.* but sets and scenes (they choose what is computed, not what a run reads)
       - env
@@ -172,13 +160,11 @@ stages:
       - pipeline/train.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -212,13 +198,11 @@ stages:
         - pipeline/select.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/artifacts.py
+        - socialnav/artifacts
         - socialnav/stages.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env/actions.py
@@ -247,13 +231,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -309,13 +291,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -374,13 +354,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -433,13 +411,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -489,13 +465,11 @@ stages:
         - pipeline/record.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/artifacts.py
+        - socialnav/artifacts
         - socialnav/stages.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env
@@ -521,20 +495,19 @@ stages:
       - pipeline/reward_probe.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env/actions.py
       - socialnav/env/replay.py
       - socialnav/env/kernels.py
       - socialnav/features/core.py
-      - socialnav/features/events.py
+      - socialnav/features/blocks.py
+      - socialnav/features/rows.py
       - socialnav/irl/reward_probe.py
       - socialnav/selection
       - socialnav/demos/svf.py
@@ -566,13 +539,11 @@ stages:
       - pipeline/report.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/eval/paired.py   # the seed-level paired tests (socialnav/report/seeds.py)
@@ -612,13 +583,11 @@ stages:
         - pipeline/dataset.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/artifacts.py
+        - socialnav/artifacts
         - socialnav/stages.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
         - socialnav/data/scene.py
       params:
@@ -635,11 +604,9 @@ stages:
         - pipeline/method_params.py
         - socialnav/__init__.py
         - socialnav/floatpath.py
-        - socialnav/config.py
-        - socialnav/params_yaml.py
-        - socialnav/run_identity.py
+        - socialnav/config
         - socialnav/errors.py
-        - socialnav/io.py
+        - socialnav/io
         - socialnav/methods.py
       params:   # as method_params', with the fold's training scenes and the benchmark's methods, pool sample and budgets
         - env
@@ -686,13 +653,11 @@ stages:
       - pipeline/train.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -723,13 +688,11 @@ stages:
       - pipeline/select.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env/actions.py
@@ -758,13 +721,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -817,13 +778,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -879,13 +838,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -938,13 +895,11 @@ stages:
       - pipeline/evaluate.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env
@@ -990,13 +945,11 @@ stages:
       - pipeline/benchmark_report.py
       - socialnav/__init__.py
       - socialnav/floatpath.py
-      - socialnav/artifacts.py
+      - socialnav/artifacts
       - socialnav/stages.py
-      - socialnav/config.py
-      - socialnav/params_yaml.py
-      - socialnav/run_identity.py
+      - socialnav/config
       - socialnav/errors.py
-      - socialnav/io.py
+      - socialnav/io
       - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/eval/paired.py

@@ -1,6 +1,6 @@
-# socialnav parameters. Every key is validated (socialnav/config.py): a misspelt key
+# socialnav parameters. Every key is validated (socialnav/config/): a misspelt key
 # or an out-of-range value fails with the key's name. Units in the comments; every value that
-# sizes memory or time has a bound (config.py's Field descriptions). Names (scenes, datasets)
+# sizes memory or time has a bound (the Field descriptions there). Names (scenes, datasets)
 # become file names and parts of dvc.yaml commands: 1-64 letters, digits, '_', '.', '-'.
 
 data:

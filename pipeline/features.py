@@ -14,10 +14,11 @@ from pathlib import Path
 from tqdm import tqdm
 
 from socialnav.artifacts import FeatureSetFolder, ScenesFolder
-from socialnav.config import FEATURE_SETS, Params
+from socialnav.config import Params
 from socialnav.demos.expert import expert_demonstrations, save_expert
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, write_json
+from socialnav.methods import FEATURE_SETS
 
 
 def run(params: Params, feature_set: str, scenes: Path, out: Path) -> dict:

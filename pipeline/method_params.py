@@ -3,7 +3,7 @@
 A train stage reads params sections env, features, rl, train and its trainer's own (irl, bc, gail or airl). DVC's
 matrix cannot give each method its own params list, so every train stage would depend on every trainer's section
 and a ``gail.*`` change would mark all of them stale. This stage depends on all of them and writes
-``<out>/<method>.json`` (``socialnav.run_identity.method_params_record``: the values the method's run fingerprint
+``<out>/<method>.json`` (``socialnav.config.identity.method_params_record``: the values the method's run fingerprint
 hashes, and its budget) for every method of ``train.methods``; each train stage depends on its method's file.
 The file of a method whose values did not change keeps its bytes, so DVC reruns only the train stages whose
 method's values changed (`socialnav train --method-params` checks the file is the params file's).
@@ -15,8 +15,8 @@ import json
 from pathlib import Path
 
 from socialnav.config import Params
+from socialnav.config.identity import method_params_record
 from socialnav.io import atomic_dir
-from socialnav.run_identity import method_params_record
 
 
 def record_text(params: Params, method: str) -> str:

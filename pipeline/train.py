@@ -20,9 +20,9 @@ from tqdm import tqdm
 from socialnav import floatpath
 from socialnav.artifacts import RunFolder, TrainTimings, read_json
 from socialnav.config import Params
+from socialnav.config.identity import first_difference, method_params_record
 from socialnav.errors import InputError
 from socialnav.io import ensure_writable_dir, remove_stale_temps
-from socialnav.run_identity import first_difference, method_params_record
 from socialnav.runs import build_trainer, load_training_data, resolve_run, train_run
 
 

@@ -15,6 +15,8 @@ from pathlib import Path
 from socialnav.config import Params
 from socialnav.io import write_atomic
 
+# Every stage depends on this marker: its bytes stay as first written (the schema was then one file,
+# socialnav/config.py): a stage rerun after the move writes the bytes it wrote before.
 OK = "params.yaml validated by `socialnav validate` (socialnav/config.py)\n"
 
 

@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 
 from pipeline.cli import StageAddressError, app, stage_values
 from socialnav.config import BUDGET_SECTIONS, UPDATE_SECTIONS, Params, params_hash, run_fingerprint
+from socialnav.config.identity import method_params_record
 from socialnav.errors import InputError
-from socialnav.run_identity import method_params_record
 
 EVERY = ["seq_eth", "seq_hotel", "students001", "students003", "crowds_zara01", "crowds_zara02", "uni_examples",
          "crowds_zara03"]

@@ -1,4 +1,4 @@
-"""The import graph of socialnav/: no file imports a higher layer, and no import circle spans two folders.
+"""The import graph of socialnav/: no file imports a higher layer, and no import circle.
 
 Every import statement counts, also one inside a function or under ``TYPE_CHECKING``: an arrow the code can
 take is an arrow. The layers are listed here bottom up; a new module must be placed in one (the test names it).
@@ -19,7 +19,7 @@ LAYERS = [
     ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
      "socialnav.lockfile", "socialnav.stages"),           # ... the runner's dvc.lock writer, dvc.yaml's stage names
     # the schema, its reader and writer, run ids
-    ("socialnav.config", "socialnav.params_yaml", "socialnav.params_edit", "socialnav.run_identity"),
+    ("socialnav.config",),
     ("socialnav.data",),
     ("socialnav.artifacts",),
     ("socialnav.env",),
@@ -125,10 +125,6 @@ def strongly_connected(graph: dict[str, set[str]]) -> list[set[str]]:
     return out
 
 
-def _folder(mod: str, mods: dict[str, Path]) -> Path:
-    return mods[mod].parent
-
-
 def test_every_module_has_a_layer():
     unplaced = []
     for m in _modules():
@@ -146,10 +142,9 @@ def test_no_module_imports_a_higher_layer_nor_the_pipeline():
     assert not bad, "\n".join(bad)
 
 
-def test_no_import_circle_spans_two_folders():
-    mods = _modules()
-    wide = [sorted(c) for c in strongly_connected(import_graph()) if len({_folder(m, mods) for m in c}) > 1]
-    assert not wide, wide
+def test_no_import_circle():
+    circles = [sorted(c) for c in strongly_connected(import_graph())]
+    assert not circles, circles
 
 
 @pytest.mark.parametrize(("graph", "want"), [
@@ -170,3 +165,11 @@ def test_the_checks_see_an_upward_arrow_and_the_old_circle():
            "socialnav.irl.medirl": {"socialnav.runs"},
            "socialnav.runs": {"socialnav.il.adversarial", "socialnav.il.bc", "socialnav.irl.medirl"}}
     assert strongly_connected(old) == [set(old)]
+
+
+@pytest.mark.parametrize("package", ["config", "io", "artifacts"])
+def test_the_split_modules_stay_short(package):
+    # Each was one file holding several jobs; split along them, a file over 400 lines is the next split.
+    long = {p.name: n for p in sorted((ROOT / "socialnav" / package).glob("*.py"))
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > 400}
+    assert not long, long

@@ -52,13 +52,14 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from socialnav.artifacts import ScenesFolder
-from socialnav.config import FEATURE_SETS, Params
+from socialnav.config import Params
 from socialnav.data.scene import Scene
 from socialnav.demos.svf import collect_states
 from socialnav.env.replay import EnvParams, reset, step
 from socialnav.errors import InputError, shown
 from socialnav.features.core import make_feature_set
 from socialnav.io import ensure_writable_dir, write_json
+from socialnav.methods import FEATURE_SETS
 
 if TYPE_CHECKING:
     from socialnav.eval.trace import EpisodeTrace

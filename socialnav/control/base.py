@@ -73,7 +73,7 @@ class Controller:
 
 class DecisionSchedule:
     """When each episode of a batch decides: every ``every`` frames since its last decision, and at once on a
-    risk event (``events``: ``socialnav.features.events.RiskEvents``, the rule of ``env.decide_on``).
+    risk event (``events``: ``socialnav.features.core.RiskEvents``, the rule of ``env.decide_on``).
 
     The frame-by-frame twin of :func:`socialnav.env.replay.step_decision`'s hold, for evaluation:
     ``decide(obs, state)`` is called at every frame of every running episode and says which decide

@@ -40,7 +40,7 @@ from socialnav.env import kernels
 from socialnav.env.actions import N_ACTIONS, ActionTable
 
 SPEED_EPS = 1e-6  # m/s: below this a pedestrian stands still (heading is held)
-DECIDE_ON = ("interval", "new_high", "any_change")   # env.decide_on: see socialnav.features.events
+DECIDE_ON = ("interval", "new_high", "any_change")   # env.decide_on: see socialnav.features.core.RiskEvents
 
 
 class Reason(IntEnum):
@@ -312,7 +312,8 @@ class HeldMotion:
 
 HeldEvents = Callable[[Scene, EnvState, HeldMotion], np.ndarray]
 """``events(scene, state, motion) -> bool [k − 1, B]``: the held frames f + 1 … f + k − 1 at which each episode's
-decision ends early, so that the policy decides again there (``env.decide_on``; ``socialnav.features.events``)."""
+decision ends early, so that the policy decides again there (``env.decide_on``;
+``socialnav.features.core.RiskEvents``)."""
 
 
 # The fields of an Observation that come from the scene (the rest are the agent's state).
@@ -343,7 +344,7 @@ def _advance(scene: Scene, s: EnvState, frames: HeldMotion, params: EnvParams,
              terminate_on_collision: bool, events: HeldEvents | None = None) -> tuple[EnvState, Observation]:
     """Move every running episode through frames f + 1 … f + k and absorb it at its first terminal frame: the
     compiled step (:func:`socialnav.env.kernels.advance`, one episode at a time) when ``events`` is None or
-    compiled (``events.compiled``: the event rule's constants, as :class:`socialnav.features.events.RiskEvents`
+    compiled (``events.compiled``: the event rule's constants, as :class:`socialnav.features.core.RiskEvents`
     gives them), otherwise :func:`_advance_arrays`. Both give the same bits."""
     compiled = None if events is None else getattr(events, "compiled", None)
     if events is not None and compiled is None:

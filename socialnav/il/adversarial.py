@@ -2,7 +2,7 @@
 
 Both are adversarial imitation: a discriminator D tells the expert's samples from the agent's, and
 the policy is trained by the configured solver (``rl.solver``: this project's A2C or SB3's PPO,
-:func:`socialnav.rl.solver.make_solver`, exactly as MEDIRL's inner loop) on a reward made of D.
+:func:`socialnav.rl.factory.make_solver`, exactly as MEDIRL's inner loop) on a reward made of D.
 Iteration k:
 
   1. k ≥ 1: ``rl_updates_per_iter`` solver updates on the current discriminator's reward (the policy
@@ -70,9 +70,9 @@ from socialnav.demos.svf import SVF, StateTrajectories, align, collect_states, u
 from socialnav.env.replay import EnvParams, Reason
 from socialnav.features.core import FeatureSet
 from socialnav.il.demos import Transitions, demonstrations, sampling_actor, transitions
+from socialnav.rl.factory import make_solver
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.slots import RewardFn, Transition, transition_weight
-from socialnav.rl.solver import make_solver
 from socialnav.training import (
     POLICY_KEYS,
     TrainerBase,

@@ -39,9 +39,9 @@ from socialnav.demos.svf import StateTrajectories, align
 from socialnav.env.replay import EnvParams
 from socialnav.errors import InputError
 from socialnav.features.core import FeatureSet
+from socialnav.rl.factory import make_solver
 from socialnav.rl.networks import RewardNet
 from socialnav.rl.rewards import handcrafted_reward, handcrafted_state_reward, learned_reward
-from socialnav.rl.solver import make_solver
 from socialnav.training import (  # noqa: F401 - Diverged, check_finite, return_per_episode, train: importable here
     POLICY_KEYS,
     Diverged,

@@ -2,7 +2,7 @@
 
 Two solvers implement it on the same lock-step slots, rewards and :class:`~socialnav.rl.networks.PolicyNet`:
 :class:`socialnav.rl.a2c.A2C` (ours) and :class:`socialnav.rl.sb3_ppo.SB3PPO` (Stable-Baselines3's PPO);
-``rl.solver`` picks one (:func:`make_solver`).
+``rl.solver`` picks one (:func:`socialnav.rl.factory.make_solver`).
 """
 
 from __future__ import annotations
@@ -13,12 +13,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from socialnav.config import RlConfig
-from socialnav.data.scene import Scene
-from socialnav.env.replay import EnvParams
-from socialnav.features.core import FeatureSet
 from socialnav.rl.networks import PolicyNet
-from socialnav.rl.slots import RewardFn
 
 
 @dataclass(frozen=True)
@@ -52,22 +47,6 @@ class PolicySolver(Protocol):
         """Everything a resumed run needs (optimiser under ``"optimizer"``, slots, RNG states): tensors and numbers."""
 
     def load_state_dict(self, sd: dict) -> None: ...
-
-
-def make_solver(scene: Scene, cols: np.ndarray, params: EnvParams, features: FeatureSet, policy: PolicyNet,
-                cfg: RlConfig, reward_fn: RewardFn, rng: np.random.Generator,
-                device: str | torch.device = "cpu", batch: int | None = None,
-                order: np.ndarray | None = None) -> PolicySolver:
-    """The solver ``cfg.solver`` names (``sb3_ppo`` needs the sb3 extra); ``batch`` slots cycling over ``order``
-    (default: one per column, in order)."""
-    if cfg.solver == "sb3_ppo":
-        from socialnav.rl.sb3_ppo import SB3PPO
-
-        return SB3PPO(scene, cols, params, features, policy, cfg, reward_fn, rng, batch=batch, order=order,
-                      device=device)
-    from socialnav.rl.a2c import A2C
-
-    return A2C(scene, cols, params, features, policy, cfg, reward_fn, rng, batch=batch, order=order, device=device)
 
 
 def rng_state(rng: np.random.Generator, generator: torch.Generator) -> dict:

@@ -20,6 +20,7 @@ from socialnav.features.core import (
     GOAL_ANGLE_EDGES,
     ORIENTATION_EDGES,
     Pairs,
+    RiskEvents,
     RowTable,
     binned_count,
     distinct_index,
@@ -30,7 +31,6 @@ from socialnav.features.core import (
     one_hot,
     sector,
 )
-from socialnav.features.events import RiskEvents
 
 
 class _Plain:

@@ -136,7 +136,7 @@ def test_event_triggered_decisions_end_where_the_risk_changes(students003, rule)
     # env.decide_on: the vectorised step ends a decision at the first held frame whose risk levels fire the
     # rule (risk_block on that frame's observation), exactly as frame-by-frame steps do.
     from socialnav.config import FeaturesConfig
-    from socialnav.features.events import RiskEvents
+    from socialnav.features.core import RiskEvents
 
     params = EnvParams.from_config(EnvConfig(control_every=10, decide_on=rule), fps=students003.fps)
     events = RiskEvents(rule, FeaturesConfig())
@@ -158,7 +158,7 @@ def test_event_triggered_decisions_end_where_the_risk_changes(students003, rule)
 
 def test_events_in_ground_truth_decisions(students003):
     from socialnav.config import FeaturesConfig
-    from socialnav.features.events import RiskEvents
+    from socialnav.features.core import RiskEvents
 
     params = EnvParams.from_config(EnvConfig(control_every=10, decide_on="any_change"), fps=students003.fps)
     events = RiskEvents("any_change", FeaturesConfig())

@@ -98,7 +98,7 @@ def test_deps_cover_every_imported_module(stage):
 def test_the_check_fails_when_a_dep_is_removed():
     entry, deps = stages()["evaluate_baseline"]
     code = [d for d in deps if d.startswith(("socialnav", "pipeline"))]
-    assert {"socialnav/rl/checkpoint.py", "socialnav/config.py", "pipeline/evaluate.py"} <= set(code)
+    assert {"socialnav/rl/checkpoint.py", "socialnav/config", "pipeline/evaluate.py"} <= set(code)
     for d in code:   # every code dep is needed: without it something the stage runs is uncovered
         missing = uncovered(entry, [x for x in deps if x != d])
         assert missing and all(m == d or m.startswith(d + "/") for m in missing), d

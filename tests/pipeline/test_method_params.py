@@ -12,9 +12,9 @@ import yaml
 from pipeline import method_params
 from pipeline import train as train_stage
 from socialnav.config import Params, run_fingerprint
+from socialnav.config.identity import FEATURES_NOT_READ, first_difference, method_inputs, trainer_section
 from socialnav.errors import InputError
 from socialnav.methods import LEARNED
-from socialnav.run_identity import FEATURES_NOT_READ, first_difference, method_inputs, trainer_section
 
 ROOT = Path(__file__).resolve().parents[2]
 METHODS = ["irl_risk", "rl_risk", "bc_risk", "gail_risk", "airl_risk"]

@@ -418,7 +418,6 @@ def test_a_checkpoint_written_to_a_really_full_disk_is_a_clean_error(tmp_path, c
     """No simulation: the temporary is /dev/full, where every write fails with ENOSPC."""
     import torch
 
-    from socialnav import io as sio
     from socialnav.rl.checkpoint import save_checkpoint
 
     if not Path("/dev/full").exists():
@@ -431,7 +430,7 @@ def test_a_checkpoint_written_to_a_really_full_disk_is_a_clean_error(tmp_path, c
         os.symlink("/dev/full", tmp)
         return fd, tmp
 
-    monkeypatch.setattr(sio.tempfile, "mkstemp", on_full_disk)
+    monkeypatch.setattr(tempfile, "mkstemp", on_full_disk)   # the stdlib module every writer calls
     path = tmp_path / "checkpoints" / "iter_3.pt"
     with pytest.raises(typer.Exit) as exc:
         _run(save_checkpoint, path, {"policy": torch.zeros(1000)})

@@ -10,16 +10,13 @@ from __future__ import annotations
 import io
 import re
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import yaml
 from pydantic import ValidationError
 
+from socialnav.config.params import Params
 from socialnav.errors import shown
 from socialnav.io import decode_text, read_bytes
-
-if TYPE_CHECKING:  # pragma: no cover
-    from socialnav.config import Params
 
 
 def _short(value: object, limit: int = 200) -> str:
@@ -197,8 +194,6 @@ def load_params(path: str | Path = "params.yaml") -> Params:
         raise ConfigError(f"{path}: empty params file (expected a mapping of sections; `{{}}` for all defaults)")
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of sections, got {type(raw).__name__}")
-    from socialnav.config import Params  # the schema imports this module to re-export it
-
     try:
         return Params.model_validate(raw)
     except ValidationError as e:

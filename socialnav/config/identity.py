@@ -15,7 +15,7 @@ from socialnav import floatpath
 from socialnav.methods import LEARNED, TrainerSpec, is_learned, learned_spec
 
 if TYPE_CHECKING:  # pragma: no cover
-    from socialnav.config import Params
+    from socialnav.config.params import Params
 
 
 # The version of what a run folder holds (checkpoint keys, history columns): part of the fingerprint, so a run of
