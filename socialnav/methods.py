@@ -257,6 +257,32 @@ BASELINES: dict[str, MethodSpec] = {
     for c in CONTROLLERS}
 
 
+@dataclass(frozen=True)
+class Comparison:
+    """A comparison README's results state beside the table (``socialnav.report.summary``): what its rows compare,
+    and its methods in the order shown (``"<controller>_k*"``: that controller on the learned schedule, every
+    ``<controller>_k<N>`` of the run). A plugin adds one by returning it with its MethodSpecs."""
+
+    label: str
+    methods: tuple[str, ...]
+
+
+COMPARISONS: list[Comparison] = [
+    Comparison("the learned reward against a hand-made one, all else equal", ("irl_risk", "rl_risk")),
+    Comparison("learning from the same demonstrations: MEDIRL, GAIL, AIRL, behaviour cloning",
+               ("irl_risk", "gail_risk", "airl_risk", "bc_risk")),
+    Comparison("the paper's method against the potential field on the same schedule, and deciding every frame",
+               ("irl_risk", "potential_field_k*", "potential_field")),
+    Comparison("the paper's features against ones that see the time to contact, the same MEDIRL on every "
+               "demonstration and on those without contact (best goal rate kept), and the potential field on the "
+               "same schedule", ("irl_risk", "irl_risk_ttc", "irl_risk_ttc_nc", "potential_field_k*")),
+]
+# The references every learned method's success is ordered against in README (``"_k*"``: on the learned schedule),
+# and the pairs of learned methods whose order it states (socialnav.report.summary.orders).
+ORDER_REFERENCES = ("potential_field", "potential_field_k*", "orca")
+ORDER_PAIRS = (("irl_risk_ttc_nc", "irl_risk"),)
+
+
 def scheduled_name(controller: str, every: int) -> str:
     """``<controller>_k<every>``: the controller deciding every ``every`` frames."""
     return f"{controller}_k{int(every)}"
@@ -315,7 +341,8 @@ def method_order(name: str) -> tuple[int, int]:
 #     [project.entry-points."socialnav.methods"]
 #     mine = "my_package.socialnav_methods:methods"
 # where ``methods()`` returns its MethodSpecs (learned methods on a registered trainer, or with their own trainer
-# class on an existing params section; baselines with their own controller class). docs/architecture.md.
+# class on an existing params section; baselines with their own controller class) and, if it likes, Comparisons
+# for README's results. docs/architecture.md.
 PLUGIN_GROUP = "socialnav.methods"
 # The trainers' params sections (socialnav.config.Params): a plugin's trainer reads one of them.
 TRAINER_SECTIONS = ("irl", "bc", "gail", "airl")
@@ -365,7 +392,8 @@ def load_plugins(entry_points: Sequence | None = None) -> None:
         except Exception as e:  # noqa: BLE001 - any failure of a plugin's own code is that plugin's error
             PLUGIN_ERRORS.append(f"{where}: cannot be loaded: {type(e).__name__}: {' '.join(str(e).split())[:200]}")
             continue
-        for spec in specs:
+        compared = [c for c in specs if isinstance(c, Comparison)]
+        for spec in (s for s in specs if not isinstance(s, Comparison)):
             try:
                 _check_plugin_spec(spec)
             except ValueError as e:
@@ -373,6 +401,12 @@ def load_plugins(entry_points: Sequence | None = None) -> None:
                 continue
             (LEARNED if spec.learned else BASELINES)[spec.name] = spec
             PLUGINS[spec.name] = ep.name
+        for c in compared:
+            unknown = [m for m in c.methods if not (is_method(m) or (m.endswith("_k*") and m[:-3] in SCHEDULABLE))]
+            if unknown:
+                PLUGIN_ERRORS.append(f"{where}: comparison {c.label!r} names unknown method(s) {unknown}")
+                continue
+            COMPARISONS.append(c)
 
 
 # Known names in the order of tables and colours: learned methods, then the baselines (a plugin's after the

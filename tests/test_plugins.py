@@ -1,12 +1,13 @@
 """Methods from a package outside the repository (entry point group ``socialnav.methods``, socialnav/methods.py).
 
 A throwaway package in a temporary folder, found through its ``.dist-info`` on PYTHONPATH as an installed one
-would be, registers a learned method on the MEDIRL trainer and a baseline with its own controller class. No file
-of socialnav names either. Checked:
+would be, registers a learned method on the MEDIRL trainer, a baseline with its own controller class and a comparison
+for the report. No file of socialnav names either. Checked:
 
 - validate accepts them in train.methods and eval.baselines, and ``socialnav train --help`` lists the learned one;
-- a plugin that fails to import, returns something that is no MethodSpec, takes a built-in's name, or names a
-  trainer section params.yaml does not have stops validate with one line naming the plugin;
+- a plugin that fails to import, returns something that is no MethodSpec, takes a built-in's name, names a
+  trainer section params.yaml does not have, or compares an unknown method stops validate with one line naming
+  the plugin;
 - end to end (slow): `socialnav repro` on a tiny params file trains, selects, evaluates and reports both, and the
   benchmark runs them in its fold.
 """
@@ -26,14 +27,15 @@ from socialnav.config import Params, ucy_registry
 REPO = Path(__file__).resolve().parents[1]
 
 PLUGIN = '''
-from socialnav.methods import TRAINERS, MethodSpec
+from socialnav.methods import TRAINERS, Comparison, MethodSpec
 
 
 def methods():
     return [MethodSpec("irl_mine", True, feature_set="risk", trainer=TRAINERS["medirl"], colour=(11, 22, 33, 255),
                        group="learned reward"),
             MethodSpec("half_speed", False, controller="half_speed", factory="snplug.control:HalfSpeed",
-                       colour=(44, 55, 66, 255))]
+                       colour=(44, 55, 66, 255)),
+            Comparison("my reward against walking at half speed", ("irl_mine", "half_speed"))]
 '''
 CONTROL = '''
 from socialnav.control.baselines import StraightToGoal
@@ -88,10 +90,12 @@ def test_a_plugin_s_methods_validate_and_are_listed(tmp_path):
      "snplug:methods", "method 'orca' is already registered (built in)"),
     (PLUGIN.replace('trainer=TRAINERS["medirl"]',
                     'trainer=TrainerSpec("mine", "snplug:X", "nope", "iterations", False)').replace(
-        "import TRAINERS, MethodSpec", "import TRAINERS, MethodSpec, TrainerSpec"),
+        "import TRAINERS, Comparison, MethodSpec", "import TRAINERS, Comparison, MethodSpec, TrainerSpec"),
      "snplug:methods", "its trainer reads params section 'nope', which params.yaml does not have"),
     (PLUGIN, "snplug:absent", "cannot be loaded: AttributeError"),
-], ids=["import", "not-a-spec", "clash", "section", "entry"])
+    (PLUGIN.replace('("irl_mine", "half_speed")', '("irl_mine", "nobody")'), "snplug:methods",
+     "comparison 'my reward against walking at half speed' names unknown method(s) ['nobody']"),
+], ids=["import", "not-a-spec", "clash", "section", "entry", "comparison"])
 def test_a_broken_plugin_stops_validate_with_one_line_naming_it(tmp_path, body, entry, expected):
     plugin = write_plugin(tmp_path / "plug", body, entry)
     (tmp_path / "params.yaml").write_text("{}\n")
@@ -129,6 +133,8 @@ def test_a_plugin_s_methods_run_end_to_end(tmp_path, mirror, monkeypatch):
     _run(["socialnav", "repro", "report", "bench_report", "--workers", "1"], root)
     summary = (root / "reports" / "summary.md").read_text()
     assert "`irl_mine`" in summary and "`half_speed`" in summary, summary
+    report = (root / "reports" / "report.md").read_text()
+    assert "- my reward against walking at half speed (`irl_mine` / `half_speed`): students001 " in report, report
     bench = (root / "reports" / "benchmark_summary.md").read_text()
     assert "irl_mine" in bench and "half_speed" in bench, bench
     assert list((root / "data" / "recordings" / "half_speed" / "students001").glob("*.rrd"))

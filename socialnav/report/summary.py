@@ -12,6 +12,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from socialnav.errors import InputError
+from socialnav.methods import COMPARISONS, ORDER_PAIRS, ORDER_REFERENCES
 from socialnav.report.seeds import SEPARATED, metric_bounds, order_verdict
 from socialnav.report.tables import fmt, fmt_stat, markdown_table
 
@@ -66,24 +67,12 @@ def summary_markdown(inp, datasets: list[str]) -> str:
     return text
 
 
-# (what the rows compare, their methods; "potential_field_k*" is the potential field on the learned schedule)
-COMPARISONS = (
-    ("the learned reward against a hand-made one, all else equal", ("irl_risk", "rl_risk")),
-    ("learning from the same demonstrations: MEDIRL, GAIL, AIRL, behaviour cloning",
-     ("irl_risk", "gail_risk", "airl_risk", "bc_risk")),
-    ("the paper's method against the potential field on the same schedule, and deciding every frame",
-     ("irl_risk", "potential_field_k*", "potential_field")),
-    ("the paper's features against ones that see the time to contact, the same MEDIRL on every "
-     "demonstration and on those without contact (best goal rate kept), and the potential field on the same schedule",
-     ("irl_risk", "irl_risk_ttc", "irl_risk_ttc_nc", "potential_field_k*")),
-)
-
-
 def comparisons(inp, datasets: list[str]) -> list[str]:
-    """One bullet per :data:`COMPARISONS` entry with at least two of its methods in the run: each one's mean
-    success and collision rate on each of ``datasets``, from the same results as the table."""
+    """One bullet per :data:`socialnav.methods.COMPARISONS` entry with at least two of its methods in the run:
+    each one's mean success and collision rate on each of ``datasets``, from the same results as the table."""
     out = []
-    for label, wanted in COMPARISONS:
+    for comparison in COMPARISONS:
+        label, wanted = comparison.label, comparison.methods
         names = [m for w in wanted for m in expand(inp.methods, w)]
         names = [m for m in names if any(inp.result(m, d) is not None for d in datasets)]
         if len(names) < 2:
@@ -103,10 +92,6 @@ def comparisons(inp, datasets: list[str]) -> list[str]:
     return out
 
 
-# The references every learned method's success is ordered against ("_k*": on the learned schedule), and the
-# pairs of learned methods README compares.
-ORDER_REFERENCES = ("potential_field", "potential_field_k*", "orca")
-ORDER_PAIRS = (("irl_risk_ttc_nc", "irl_risk"),)
 ORDER_RESAMPLES = 10_000
 
 
@@ -132,9 +117,10 @@ def pair_text(a: str, b: str, verdict: str) -> str:
 
 def order_lines(values: Callable[[str], list[float]], methods: list[str], learned: list[str], confidence: float,
                 key: str = "success", dataset: str | None = None) -> list[str]:
-    """One bullet per :data:`ORDER_REFERENCES` method that ran: the ``learned`` methods whose ``key`` is above it,
-    below it, or not separated from it (:func:`socialnav.report.seeds.order_verdict` on ``values(method)``, the
-    seed values resampling draws from), then one per :data:`ORDER_PAIRS`; ``dataset`` prefixes each line."""
+    """One bullet per :data:`socialnav.methods.ORDER_REFERENCES` method that ran: the ``learned`` methods whose
+    ``key`` is above it, below it, or not separated from it (:func:`socialnav.report.seeds.order_verdict` on
+    ``values(method)``, the seed values resampling draws from), then one per :data:`socialnav.methods.ORDER_PAIRS`;
+    ``dataset`` prefixes each line."""
     bounds = metric_bounds(key)
     ranked = [m for m in learned if values(m)]
     out = []
