@@ -281,6 +281,9 @@ COMPARISONS: list[Comparison] = [
 # and the pairs of learned methods whose order it states (socialnav.report.summary.orders).
 ORDER_REFERENCES = ("potential_field", "potential_field_k*", "orca")
 ORDER_PAIRS = (("irl_risk_ttc_nc", "irl_risk"),)
+# Learned methods the benchmark's paired tests also compare with every other method when they ran, after
+# benchmark.reference: the project's best against the baselines, beside the paper's method.
+SECOND_REFERENCES = ("irl_risk_ttc_nc",)
 
 
 def scheduled_name(controller: str, every: int) -> str:

@@ -9,8 +9,8 @@ over each seed's own mean of fold means for a learned method.
 
 Paired comparisons pool the five folds' episodes (a scene is the test scene of one fold only, so
 (seed, scene, ped_id) names one episode): each reference method (``benchmark.reference`` and the learned
-methods of :data:`SECOND_REFERENCES` that ran) against every other method, McNemar on the rates and Wilcoxon on
-the continuous metrics, with the seed as the unit (:func:`socialnav.eval.paired.seed_unit_test`: each seed's
+methods of :data:`socialnav.methods.SECOND_REFERENCES` that ran) against every other method, McNemar on the
+rates and Wilcoxon on the continuous metrics, with the seed as the unit (:func:`socialnav.eval.paired.seed_unit_test`: each seed's
 pairs tested apart, p the largest of the seeds'), and one Holm correction over every comparison of the table.
 
 The collision floor: the ground truth baseline replays each pedestrian as recorded, so the fraction of its
@@ -27,7 +27,7 @@ import pandas as pd
 
 from socialnav.eval.paired import holm
 from socialnav.eval.stats import summarize
-from socialnav.methods import is_learned
+from socialnav.methods import SECOND_REFERENCES, is_learned
 from socialnav.report.seeds import (
     SEPARATED,
     metric_bounds,
@@ -53,9 +53,6 @@ CONTINUOUS = ("orientation_change_deg", "spl", "path_length_ratio", "jerk_mean")
 SUMMARY_METRICS = ("success", "collided", "orientation_change_deg")   # README's mean row per method
 CROWD_METRICS = ("success", "collided", "collided_by_agent")            # the tables of another crowd
 FLOOR_METHOD = "ground_truth"
-# Learned methods that are also compared with every other method when they ran, after benchmark.reference:
-# the project's best against the baselines, beside the paper's method.
-SECOND_REFERENCES = ("irl_risk_ttc_nc",)
 # How an episode ends, each in one class (they sum to 1): the outcomes of socialnav.eval.outcome, a collision without
 # the goal split by who caused its contacts (socialnav.eval.shared: the agent's when it caused any).
 FAILURE_CLASSES = ("success", "goal after collision", "collision, agent's", "collision, pedestrian's", "timeout")
