@@ -10,8 +10,9 @@ over each seed's own mean of fold means for a learned method.
 Paired comparisons pool the five folds' episodes (a scene is the test scene of one fold only, so
 (seed, scene, ped_id) names one episode): each reference method (``benchmark.reference`` and the learned
 methods of :data:`socialnav.methods.SECOND_REFERENCES` that ran) against every other method, McNemar on the
-rates and Wilcoxon on the continuous metrics, with the seed as the unit (:func:`socialnav.eval.paired.seed_unit_test`: each seed's
-pairs tested apart, p the largest of the seeds'), and one Holm correction over every comparison of the table.
+rates and Wilcoxon on the continuous metrics, with the seed as the unit
+(:func:`socialnav.eval.paired.seed_unit_test`: each seed's pairs tested apart, p the largest of the seeds'), and
+one Holm correction over every comparison of the table.
 
 The collision floor: the ground truth baseline replays each pedestrian as recorded, so the fraction of its
 episodes that touch another disc is the collision rate the data itself imposes on a scene.
