@@ -3,9 +3,9 @@
 # No value of params.yaml is pasted into a cmd (a shell runs it, and `dvc repro -s` skips validate): a stage
 # of a foreach / matrix spells its key as '{dataset}', '{method}', '{seed}', '{feature_set}', which the
 # socialnav CLI fills in from $DVC_STAGE (the stage's address) after checking it against the name rule.
-# Each stage declares the package code it can execute (tests/pipeline/test_dvc_deps.py derives it
-# from the imports of pipeline/<command>.py and fails when a dep is missing) and exactly the
-# params it reads, so a change reruns what it must. Every output is cached, so `dvc push` / `dvc pull`
+# Each stage declares the package code it can execute (written by `socialnav dvc-deps` from the
+# imports of pipeline/<command>.py; tests/pipeline/test_dvc_deps.py fails while they are stale) and
+# exactly the params it reads, so a change reruns what it must. Every output is cached, so `dvc push` / `dvc pull`
 # (default remote: ../socialnav-dvc-remote, beside the clone) share and restore all of it.
 stages:
   validate:   # every key of params.yaml: a bad file stops `dvc repro` before any stage runs
@@ -13,9 +13,9 @@ stages:
     deps:
       - pipeline/validate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/config
       - socialnav/errors.py
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
     params:
@@ -29,12 +29,12 @@ stages:
       - data/params.valid
       - pipeline/fetch.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/config
+      - socialnav/data/fetch.py
       - socialnav/errors.py
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/fetch.py
     params:
       - data.scenes
       - data.download
@@ -47,14 +47,19 @@ stages:
       - data/raw
       - pipeline/parse.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/data/fetch.py
+      - socialnav/data/interpolate.py
+      - socialnav/data/scene.py
+      - socialnav/data/sources.py
+      - socialnav/data/text_formats.py
+      - socialnav/data/vsp.py
       - socialnav/errors.py
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data
+      - socialnav/stages.py
     params:
       - data
     outs:
@@ -68,14 +73,14 @@ stages:
         - data/scenes
         - pipeline/dataset.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/artifacts
-        - socialnav/stages.py
         - socialnav/config
+        - socialnav/data/scene.py
         - socialnav/errors.py
+        - socialnav/floatpath.py
         - socialnav/io
         - socialnav/methods.py
-        - socialnav/data/scene.py
+        - socialnav/stages.py
       params:
         - eval.datasets.${key}
       outs:
@@ -89,18 +94,19 @@ stages:
         - data/scenes
         - pipeline/features.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/artifacts
-        - socialnav/stages.py
         - socialnav/config
+        - socialnav/data/scene.py
+        - socialnav/demos
+        - socialnav/env/actions.py
+        - socialnav/env/kernels.py
+        - socialnav/env/replay.py
         - socialnav/errors.py
+        - socialnav/features
+        - socialnav/floatpath.py
         - socialnav/io
         - socialnav/methods.py
-        - socialnav/data/scene.py
-        - socialnav/env
-        - socialnav/features
-        - socialnav/demos/expert.py
-        - socialnav/demos/svf.py
+        - socialnav/stages.py
       params:
         - env
         - features
@@ -113,9 +119,9 @@ stages:
       - data/params.valid
       - pipeline/method_params.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/config
       - socialnav/errors.py
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
     params:   # features.* but sets and scenes (they choose what is computed, not what a run reads)
@@ -159,22 +165,23 @@ stages:
       - data/features   # pins each training scene's parquet by sha256 (train checks it), so not data/scenes
       - pipeline/train.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
-      - socialnav/errors.py
-      - socialnav/io
-      - socialnav/methods.py
       - socialnav/data/scene.py
-      - socialnav/env
+      - socialnav/demos
+      - socialnav/env/actions.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
+      - socialnav/errors.py
       - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/il
-      - socialnav/demos/expert.py
+      - socialnav/io
       - socialnav/irl/medirl.py
-      - socialnav/demos/svf.py
+      - socialnav/methods.py
       - socialnav/rl
       - socialnav/runs.py
+      - socialnav/stages.py
       - socialnav/training
     outs:
       - data/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
@@ -197,19 +204,18 @@ stages:
         - data/models/${item}/seeds
         - pipeline/select.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/artifacts
-        - socialnav/stages.py
         - socialnav/config
-        - socialnav/errors.py
-        - socialnav/io
-        - socialnav/methods.py
         - socialnav/data/scene.py
         - socialnav/env/actions.py
-        - socialnav/selection
+        - socialnav/errors.py
+        - socialnav/floatpath.py
+        - socialnav/io
+        - socialnav/methods.py
         - socialnav/rl/checkpoint.py
-        - socialnav/rl/acting.py
         - socialnav/rl/networks.py
+        - socialnav/selection
+        - socialnav/stages.py
       params:
         - train.seeds
         - train.select_by
@@ -230,23 +236,36 @@ stages:
       - data/models/${item.method}/seeds
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # eval.* but datasets (only this one's scenes) and baselines; features.* but sets and scenes
       - env
       - features.r1
@@ -290,23 +309,36 @@ stages:
       - data/datasets/${item.dataset}
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # eval.* but datasets (only this one's scenes) and baselines; features.* but sets and scenes
       - env
       - features.r1
@@ -353,23 +385,36 @@ stages:
       - data/models/${item.method}/seeds
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # as its evaluate stage's, less what a comparison does not read (drift, eval.crowd, recordings)
       - env
       - features.r1
@@ -410,23 +455,36 @@ stages:
       - data/datasets/${item.dataset}
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # as its evaluate stage's, less what a comparison does not read (drift, eval.crowd, recordings)
       - env
       - features.r1
@@ -464,23 +522,36 @@ stages:
         - data/datasets/${key}
         - pipeline/record.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/artifacts
-        - socialnav/stages.py
         - socialnav/config
+        - socialnav/control
+        - socialnav/data/scene.py
+        - socialnav/env/actions.py
+        - socialnav/env/crowd.py
+        - socialnav/env/kernels.py
+        - socialnav/env/replay.py
         - socialnav/errors.py
+        - socialnav/eval/evaluate.py
+        - socialnav/eval/metrics.py
+        - socialnav/eval/outcome.py
+        - socialnav/eval/rollout.py
+        - socialnav/eval/shared.py
+        - socialnav/eval/stats.py
+        - socialnav/eval/trace.py
+        - socialnav/features
+        - socialnav/floatpath.py
         - socialnav/io
         - socialnav/methods.py
-        - socialnav/data/scene.py
-        - socialnav/env
-        - socialnav/features
-        - socialnav/selection
-        - socialnav/rl/checkpoint.py
         - socialnav/rl/acting.py
+        - socialnav/rl/checkpoint.py
         - socialnav/rl/networks.py
-        - socialnav/control
-        - socialnav/eval
-        - socialnav/viz
+        - socialnav/selection/checked.py
+        - socialnav/stages.py
+        - socialnav/viz/arrow.py
+        - socialnav/viz/episode.py
+        - socialnav/viz/layout.py
+        - socialnav/viz/rrd.py
+        - socialnav/viz/scene_layer.py
       params:
         - env.ped_radius
         - eval.datasets.${key}
@@ -494,26 +565,23 @@ stages:
       - data/scenes
       - pipeline/reward_probe.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
-      - socialnav/errors.py
-      - socialnav/io
-      - socialnav/methods.py
       - socialnav/data/scene.py
-      - socialnav/env/actions.py
-      - socialnav/env/replay.py
-      - socialnav/env/kernels.py
-      - socialnav/features/core.py
-      - socialnav/features/blocks.py
-      - socialnav/features/rows.py
-      - socialnav/irl/reward_probe.py
-      - socialnav/selection
       - socialnav/demos/svf.py
+      - socialnav/env/actions.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
+      - socialnav/errors.py
+      - socialnav/features
+      - socialnav/floatpath.py
+      - socialnav/io
+      - socialnav/irl/reward_probe.py
+      - socialnav/methods.py
       - socialnav/rl/checkpoint.py
-      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
     params:
       - data.fps
       - env
@@ -538,16 +606,26 @@ stages:
       - data/scenes
       - pipeline/report.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/data/scene.py
       - socialnav/errors.py
+      - socialnav/eval/paired.py
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/eval/paired.py   # the seed-level paired tests (socialnav/report/seeds.py)
-      - socialnav/report
+      - socialnav/report/__init__.py
+      - socialnav/report/build.py
+      - socialnav/report/claims.py
+      - socialnav/report/figures.py
+      - socialnav/report/markdown.py
+      - socialnav/report/recordings.py
+      - socialnav/report/results.py
+      - socialnav/report/reward_probe.py
+      - socialnav/report/seeds.py
+      - socialnav/report/summary.py
+      - socialnav/report/tables.py
+      - socialnav/stages.py
     params:   # every section: the report prints the params hash of the whole file
       - data
       - env
@@ -582,14 +660,14 @@ stages:
         - data/scenes
         - pipeline/dataset.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/artifacts
-        - socialnav/stages.py
         - socialnav/config
+        - socialnav/data/scene.py
         - socialnav/errors.py
+        - socialnav/floatpath.py
         - socialnav/io
         - socialnav/methods.py
-        - socialnav/data/scene.py
+        - socialnav/stages.py
       params:
         - benchmark.folds.${key}.test
       outs:
@@ -603,9 +681,9 @@ stages:
         - data/params.valid
         - pipeline/method_params.py
         - socialnav/__init__.py
-        - socialnav/floatpath.py
         - socialnav/config
         - socialnav/errors.py
+        - socialnav/floatpath.py
         - socialnav/io
         - socialnav/methods.py
       params:   # as method_params', with the fold's training scenes and the benchmark's methods, pool sample and budgets
@@ -652,22 +730,23 @@ stages:
       - data/features
       - pipeline/train.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
-      - socialnav/errors.py
-      - socialnav/io
-      - socialnav/methods.py
       - socialnav/data/scene.py
-      - socialnav/env
+      - socialnav/demos
+      - socialnav/env/actions.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
+      - socialnav/errors.py
       - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/il
-      - socialnav/demos/expert.py
+      - socialnav/io
       - socialnav/irl/medirl.py
-      - socialnav/demos/svf.py
+      - socialnav/methods.py
       - socialnav/rl
       - socialnav/runs.py
+      - socialnav/stages.py
       - socialnav/training
     outs:
       - data/benchmark/${item.fold}/models/${item.method}/seeds/seed_${item.seed}/checkpoints:
@@ -687,19 +766,18 @@ stages:
       - data/benchmark/${item.fold}/models/${item.method}/seeds
       - pipeline/select.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
-      - socialnav/errors.py
-      - socialnav/io
-      - socialnav/methods.py
       - socialnav/data/scene.py
       - socialnav/env/actions.py
-      - socialnav/selection
+      - socialnav/errors.py
+      - socialnav/floatpath.py
+      - socialnav/io
+      - socialnav/methods.py
       - socialnav/rl/checkpoint.py
-      - socialnav/rl/acting.py
       - socialnav/rl/networks.py
+      - socialnav/selection
+      - socialnav/stages.py
     params:
       - benchmark.seeds
       - train.select_by
@@ -720,23 +798,36 @@ stages:
       - data/benchmark/${item.fold}/models/${item.method}/seeds
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # as evaluate_learned's, less drift and recordings; the fold's test scenes and the benchmark's seeds
       - env
       - features.r1
@@ -777,23 +868,36 @@ stages:
       - data/benchmark/${item.fold}/dataset
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:
       - env
       - features.r1
@@ -837,23 +941,36 @@ stages:
       - data/benchmark/${item.fold}/models/${item.method}/seeds
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:   # as bench_evaluate_learned's, less eval.crowd (the comparison's crowd is its own)
       - env
       - features.r1
@@ -894,23 +1011,36 @@ stages:
       - data/benchmark/${item.fold}/dataset
       - pipeline/evaluate.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
+      - socialnav/control
+      - socialnav/data/scene.py
+      - socialnav/env/actions.py
+      - socialnav/env/crowd.py
+      - socialnav/env/kernels.py
+      - socialnav/env/replay.py
       - socialnav/errors.py
+      - socialnav/eval/evaluate.py
+      - socialnav/eval/metrics.py
+      - socialnav/eval/outcome.py
+      - socialnav/eval/rollout.py
+      - socialnav/eval/shared.py
+      - socialnav/eval/stats.py
+      - socialnav/eval/trace.py
+      - socialnav/features
+      - socialnav/floatpath.py
       - socialnav/io
       - socialnav/methods.py
-      - socialnav/data/scene.py
-      - socialnav/env
-      - socialnav/features
-      - socialnav/selection
-      - socialnav/rl/checkpoint.py
       - socialnav/rl/acting.py
+      - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
-      - socialnav/control
-      - socialnav/eval
-      - socialnav/viz
+      - socialnav/selection/checked.py
+      - socialnav/stages.py
+      - socialnav/viz/arrow.py
+      - socialnav/viz/episode.py
+      - socialnav/viz/layout.py
+      - socialnav/viz/rrd.py
+      - socialnav/viz/writer.py
     params:
       - env
       - features.r1
@@ -944,17 +1074,28 @@ stages:
       - data/benchmark_eval
       - pipeline/benchmark_report.py
       - socialnav/__init__.py
-      - socialnav/floatpath.py
       - socialnav/artifacts
-      - socialnav/stages.py
       - socialnav/config
-      - socialnav/errors.py
-      - socialnav/io
-      - socialnav/methods.py
       - socialnav/data/scene.py
+      - socialnav/errors.py
       - socialnav/eval/paired.py
       - socialnav/eval/stats.py
-      - socialnav/report
+      - socialnav/floatpath.py
+      - socialnav/io
+      - socialnav/methods.py
+      - socialnav/report/__init__.py
+      - socialnav/report/benchmark.py
+      - socialnav/report/build.py
+      - socialnav/report/claims.py
+      - socialnav/report/figures.py
+      - socialnav/report/markdown.py
+      - socialnav/report/recordings.py
+      - socialnav/report/results.py
+      - socialnav/report/reward_probe.py
+      - socialnav/report/seeds.py
+      - socialnav/report/summary.py
+      - socialnav/report/tables.py
+      - socialnav/stages.py
     params:
       - benchmark
       - eval.bootstrap

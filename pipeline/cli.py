@@ -559,6 +559,21 @@ def readme(
         raise typer.Exit(code=code)
 
 
+@app.command("dvc-deps")
+def dvc_deps(
+    dvc_yaml: Path = typer.Option(Path("dvc.yaml"), "--dvc-yaml", help="the dvc.yaml whose stages' code deps are "
+                                  "rewritten"),
+    check: bool = typer.Option(False, "--check", help="change nothing: exit 1 if a stage's code deps are not its "
+                               "imports"),
+) -> None:
+    """Write every stage's code deps into dvc.yaml from the imports of its command (after a module moves)."""
+    from pipeline.tools import dvc_deps as stage
+
+    code = _run(stage.run, dvc_yaml=dvc_yaml, check=check)
+    if code:
+        raise typer.Exit(code=code)
+
+
 @app.command()
 def bench(
     scenes: Path = typer.Option(Path("data/scenes"), help="folder with parsed scenes (parsed from the mirror "

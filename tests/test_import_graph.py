@@ -19,7 +19,7 @@ LAYERS = [
     ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
      "socialnav.lockfile", "socialnav.stages"),           # ... the runner's dvc.lock writer, dvc.yaml's stage names
     # the schema, its reader and writer, run ids
-    ("socialnav.config",),
+    ("socialnav.config", "socialnav.params_edit"),
     ("socialnav.data",),
     ("socialnav.artifacts",),
     ("socialnav.env",),

@@ -17,9 +17,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from socialnav.config import ConfigError, load_params, read_yaml
-from socialnav.config.edit import set_value
 from socialnav.errors import InputError
 from socialnav.io import atomic_path
+from socialnav.params_edit import set_value
 
 REPLACE = "_replace"   # a profile map with `_replace: true` replaces params.yaml's map instead of merging into it
 

@@ -25,9 +25,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from socialnav.config import ConfigError, Params, load_params
-from socialnav.config.edit import set_value
 from socialnav.errors import InputError
 from socialnav.io import Staged
+from socialnav.params_edit import set_value
 
 REPLICAS = {"seeds": "new seeds, disjoint from the first run's", "native": "the native float path, the same seeds"}
 ROOT = Path("replicas")

@@ -2,8 +2,9 @@
 
 The sections live in ``base`` (bounds, name rules, :class:`Section`), ``data``, ``world`` (env, features),
 ``trainers``, ``evaluation`` (baselines, eval), ``benchmark`` and ``params`` (:class:`Params`); the hardened YAML
-reader and :func:`load_params` in ``reader``, the run identity (budget, fingerprint, params hash) in ``identity``,
-the comment-keeping params.yaml writer in ``edit``. Every name is importable from ``socialnav.config``.
+reader and :func:`load_params` in ``reader``, the run identity (budget, fingerprint, params hash) in ``identity``.
+Every name is importable from ``socialnav.config``. The comment-keeping params.yaml writer, which no stage runs, is
+:mod:`socialnav.params_edit`.
 
 This module is the single source of truth for every default (their meaning: docs/method.md).
 Every model forbids unknown keys, so a misspelt key in params.yaml fails with its

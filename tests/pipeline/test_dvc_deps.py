@@ -1,5 +1,8 @@
 """dvc.yaml's deps cover every package module a stage imports, so a code change makes its stage stale.
 
+dvc.yaml's code deps are written by ``socialnav dvc-deps`` (pipeline/tools/dvc_deps.py) from the imports; the first
+test checks that it is current, the others that the closure it starts from is right.
+
 Each stage runs ``socialnav <command>``, which calls ``pipeline/<command>.py``. The modules a stage
 can execute are that file plus the transitive closure of its ``import`` statements inside
 ``socialnav`` and ``pipeline`` — found statically, so imports inside functions (torch, rerun and
@@ -10,63 +13,47 @@ Docstring-only ``__init__.py`` files execute nothing and are skipped.
 
 from __future__ import annotations
 
-import ast
 from pathlib import Path
 
 import pytest
 import yaml
 
+from pipeline.tools.dvc_deps import closure, code_deps, rewrite
+from pipeline.tools.dvc_deps import imports as _imports
+
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("socialnav", "pipeline")
 
 
-def _module_file(name: str) -> Path | None:
-    """The file of module ``name`` in this repository (a package: its __init__.py), or None."""
-    base = ROOT.joinpath(*name.split("."))
-    for cand in (base.with_suffix(".py"), base / "__init__.py"):
-        if cand.is_file():
-            return cand
-    return None
+def test_dvc_yaml_code_deps_are_what_the_imports_make_them():
+    text = (ROOT / "dvc.yaml").read_text()
+    assert rewrite(text) == text, "dvc.yaml's code deps are stale: run `socialnav dvc-deps`"
 
 
-def _imports(path: Path) -> set[str]:
-    """Every module name an ``import`` statement in ``path`` may load (anywhere in the file)."""
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text(), str(path))):
-        if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-            out.add(node.module)
-            out.update(f"{node.module}.{a.name}" for a in node.names)    # `from pkg import submodule`
-    if path == ROOT / "socialnav" / "runs.py":    # build_trainer imports the registry's trainers by name
-        from socialnav.methods import TRAINERS
-
-        out.update(t.factory.partition(":")[0] for t in TRAINERS.values())
-    return {n for n in out if n.split(".")[0] in PACKAGES}
+def test_code_deps_name_a_folder_only_where_every_file_in_it_runs():
+    deps = code_deps(Path("pipeline/evaluate.py"))
+    assert deps[0] == "pipeline/evaluate.py"
+    assert "socialnav/control" in deps and "socialnav/control/learned.py" not in deps   # every controller runs
+    assert "socialnav/env" not in deps and "socialnav/env/replay.py" in deps            # env/warm.py does not
+    assert "socialnav/env/warm.py" not in deps and "pipeline/cli.py" not in deps
 
 
-def _executes_code(path: Path) -> bool:
-    body = ast.parse(path.read_text()).body
-    return not (path.name == "__init__.py" and all(isinstance(n, ast.Expr) and isinstance(n.value, ast.Constant)
-                                                   for n in body))
-
-
-def closure(entry: Path) -> set[Path]:
-    """The repository files (relative to the root) that running ``entry`` can execute."""
-    seen: set[Path] = set()
-    todo = [entry]
-    while todo:
-        path = todo.pop()
-        if path in seen:
-            continue
-        seen.add(path)
-        for name in _imports(path):
-            parts = name.split(".")
-            for i in range(1, len(parts) + 1):          # importing a.b.c runs a/__init__, a/b/__init__, a/b/c
-                f = _module_file(".".join(parts[:i]))
-                if f is not None and f not in seen:
-                    todo.append(f)
-    return {p.relative_to(ROOT) for p in seen if _executes_code(p)}
+def test_a_stale_dep_list_is_rewritten_and_other_lines_kept():
+    text = """stages:
+  fetch:   # a comment stays
+    cmd: socialnav fetch --out data/raw
+    deps:
+      - data/params.valid   # so does a data dep's
+      - socialnav/io.py
+      - pipeline/fetch.py
+    params:
+      - data.scenes
+"""
+    new = rewrite(text)
+    lines = new.splitlines()
+    assert lines[:5] == text.splitlines()[:5]
+    assert lines[5:5 + len(code_deps(Path("pipeline/fetch.py")))] == [
+        f"      - {d}" for d in code_deps(Path("pipeline/fetch.py"))]
+    assert new.endswith("    params:\n      - data.scenes\n") and rewrite(new) == new
 
 
 def stages() -> dict[str, tuple[Path, list[str]]]:

@@ -104,7 +104,7 @@ def test_the_hour_benchmark_profile_merges_into_a_map_written_on_its_key_s_line(
 
 
 def test_a_block_sequence_at_its_keys_indent_is_replaced_whole(tmp_path):
-    from socialnav.config.edit import set_value
+    from socialnav.params_edit import set_value
 
     lines = ["benchmark:\n", "  seeds:\n", "  - 0\n", "  - 1\n", "  reference: irl_risk\n"]
     assert set_value(lines, ("benchmark", "seeds"), [2, 3], tmp_path) == [

@@ -12,8 +12,8 @@ import yaml
 
 from pipeline.tools import replicate
 from socialnav.config import load_params
-from socialnav.config.edit import set_value
 from socialnav.errors import InputError
+from socialnav.params_edit import set_value
 from socialnav.report import replication
 
 REPO = Path(__file__).resolve().parents[2]
