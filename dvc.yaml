@@ -14,10 +14,14 @@ stages:
       - pipeline/validate.py
       - socialnav/__init__.py
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/errors.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
+      - socialnav/rl/params.py
     params:
       - params.yaml:
     outs:
@@ -30,11 +34,15 @@ stages:
       - pipeline/fetch.py
       - socialnav/__init__.py
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/fetch.py
       - socialnav/errors.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
+      - socialnav/rl/params.py
     params:
       - data.scenes
       - data.download
@@ -49,6 +57,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/fetch.py
       - socialnav/data/interpolate.py
       - socialnav/data/scene.py
@@ -57,8 +66,11 @@ stages:
       - socialnav/data/vsp.py
       - socialnav/errors.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
+      - socialnav/rl/params.py
       - socialnav/stages.py
     params:
       - data
@@ -75,11 +87,15 @@ stages:
         - socialnav/__init__.py
         - socialnav/artifacts
         - socialnav/config
+        - socialnav/control/params.py
         - socialnav/data/scene.py
         - socialnav/errors.py
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
+        - socialnav/rl/params.py
         - socialnav/stages.py
       params:
         - eval.datasets.${key}
@@ -96,6 +112,7 @@ stages:
         - socialnav/__init__.py
         - socialnav/artifacts
         - socialnav/config
+        - socialnav/control/params.py
         - socialnav/data/scene.py
         - socialnav/demos
         - socialnav/env/actions.py
@@ -104,8 +121,11 @@ stages:
         - socialnav/errors.py
         - socialnav/features
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
+        - socialnav/rl/params.py
         - socialnav/stages.py
       params:
         - env
@@ -120,10 +140,14 @@ stages:
       - pipeline/method_params.py
       - socialnav/__init__.py
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/errors.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
+      - socialnav/rl/params.py
     params:   # features.* but sets and scenes (they choose what is computed, not what a run reads)
       - env
       - features.r1
@@ -167,6 +191,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/demos
       - socialnav/env/actions.py
@@ -178,6 +203,7 @@ stages:
       - socialnav/il
       - socialnav/io
       - socialnav/irl/medirl.py
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl
       - socialnav/runs.py
@@ -206,14 +232,18 @@ stages:
         - socialnav/__init__.py
         - socialnav/artifacts
         - socialnav/config
+        - socialnav/control/params.py
         - socialnav/data/scene.py
         - socialnav/env/actions.py
         - socialnav/errors.py
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
         - socialnav/rl/checkpoint.py
         - socialnav/rl/networks.py
+        - socialnav/rl/params.py
         - socialnav/selection
         - socialnav/stages.py
       params:
@@ -254,11 +284,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -327,11 +360,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -403,11 +439,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -473,11 +512,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -540,11 +582,14 @@ stages:
         - socialnav/eval/trace.py
         - socialnav/features
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
         - socialnav/rl/acting.py
         - socialnav/rl/checkpoint.py
         - socialnav/rl/networks.py
+        - socialnav/rl/params.py
         - socialnav/selection/checked.py
         - socialnav/stages.py
         - socialnav/viz/arrow.py
@@ -567,6 +612,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/demos/svf.py
       - socialnav/env/actions.py
@@ -575,11 +621,14 @@ stages:
       - socialnav/errors.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/irl/reward_probe.py
       - socialnav/methods.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
     params:
@@ -608,11 +657,14 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/errors.py
       - socialnav/eval/paired.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/report/__init__.py
       - socialnav/report/build.py
@@ -625,6 +677,7 @@ stages:
       - socialnav/report/seeds.py
       - socialnav/report/summary.py
       - socialnav/report/tables.py
+      - socialnav/rl/params.py
       - socialnav/stages.py
     params:   # every section: the report prints the params hash of the whole file
       - data
@@ -662,11 +715,15 @@ stages:
         - socialnav/__init__.py
         - socialnav/artifacts
         - socialnav/config
+        - socialnav/control/params.py
         - socialnav/data/scene.py
         - socialnav/errors.py
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
+        - socialnav/rl/params.py
         - socialnav/stages.py
       params:
         - benchmark.folds.${key}.test
@@ -682,10 +739,14 @@ stages:
         - pipeline/method_params.py
         - socialnav/__init__.py
         - socialnav/config
+        - socialnav/control/params.py
         - socialnav/errors.py
         - socialnav/floatpath.py
+        - socialnav/il/params.py
         - socialnav/io
+        - socialnav/irl/params.py
         - socialnav/methods.py
+        - socialnav/rl/params.py
       params:   # as method_params', with the fold's training scenes and the benchmark's methods, pool sample and budgets
         - env
         - features.r1
@@ -732,6 +793,7 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/demos
       - socialnav/env/actions.py
@@ -743,6 +805,7 @@ stages:
       - socialnav/il
       - socialnav/io
       - socialnav/irl/medirl.py
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl
       - socialnav/runs.py
@@ -768,14 +831,18 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/env/actions.py
       - socialnav/errors.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection
       - socialnav/stages.py
     params:
@@ -816,11 +883,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -886,11 +956,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -959,11 +1032,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -1029,11 +1105,14 @@ stages:
       - socialnav/eval/trace.py
       - socialnav/features
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/rl/acting.py
       - socialnav/rl/checkpoint.py
       - socialnav/rl/networks.py
+      - socialnav/rl/params.py
       - socialnav/selection/checked.py
       - socialnav/stages.py
       - socialnav/viz/arrow.py
@@ -1076,12 +1155,15 @@ stages:
       - socialnav/__init__.py
       - socialnav/artifacts
       - socialnav/config
+      - socialnav/control/params.py
       - socialnav/data/scene.py
       - socialnav/errors.py
       - socialnav/eval/paired.py
       - socialnav/eval/stats.py
       - socialnav/floatpath.py
+      - socialnav/il/params.py
       - socialnav/io
+      - socialnav/irl/params.py
       - socialnav/methods.py
       - socialnav/report/__init__.py
       - socialnav/report/benchmark.py
@@ -1095,6 +1177,7 @@ stages:
       - socialnav/report/seeds.py
       - socialnav/report/summary.py
       - socialnav/report/tables.py
+      - socialnav/rl/params.py
       - socialnav/stages.py
     params:
       - benchmark

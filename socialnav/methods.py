@@ -122,6 +122,9 @@ def _load(ref: str) -> Callable:
     return getattr(importlib.import_module(module), attr)
 
 
+resolve = _load   # a registry reference ``"module:attribute"`` to the object (socialnav.config builds on it)
+
+
 TRAINERS: dict[str, TrainerSpec] = {t.name: t for t in (
     TrainerSpec("medirl", "socialnav.irl.medirl:Medirl", "irl", "iterations", True, (("learn_reward", True),)),
     TrainerSpec("rl", "socialnav.irl.medirl:Medirl", "irl", "iterations", False, (("learn_reward", False),)),
@@ -129,6 +132,14 @@ TRAINERS: dict[str, TrainerSpec] = {t.name: t for t in (
     TrainerSpec("gail", "socialnav.il.adversarial:Gail", "gail", "iterations", False),
     TrainerSpec("airl", "socialnav.il.adversarial:Airl", "airl", "iterations", True),
 )}
+# Each params section of a trainer, and rl (the policy solver every trainer runs), with the model that validates
+# it: beside the code that reads it, torch-free (socialnav.config.Params has one field per section, of this model;
+# tests/test_config.py checks they agree).
+SECTION_MODELS: dict[str, str] = {
+    "irl": "socialnav.irl.params:IrlConfig", "rl": "socialnav.rl.params:RlConfig",
+    "bc": "socialnav.il.params:BcConfig", "gail": "socialnav.il.params:GailConfig",
+    "airl": "socialnav.il.params:AirlConfig",
+}
 _GREY: Colour = (250, 250, 250, 255)   # a name that is no method
 
 
@@ -158,6 +169,8 @@ class MethodSpec:
             ``factory(env, <section>)`` with ``params_section``.
         params_section: the key of params.yaml's ``baselines`` section that configures a baseline controller
             (``potential_field``, ``social_force``, ``orca``), None: it takes no parameters.
+        params_model: the model of that section, ``"module:Class"`` (a ``socialnav.config.Section``, torch-free,
+            beside its controller): ``socialnav.config.BaselinesConfig`` has a field of it per configured baseline.
     """
 
     name: str
@@ -172,6 +185,7 @@ class MethodSpec:
     group: str = "baseline"
     factory: str | None = None
     params_section: str | None = None
+    params_model: str | None = None
 
     def __post_init__(self) -> None:
         if self.demonstrations is not None and (not self.learned or self.demonstrations not in DEMONSTRATIONS):
@@ -249,11 +263,13 @@ BENCHMARK_LEARNED = ("irl_risk", "irl_sam_gc", "rl_risk", "bc_risk", "gail_risk"
 DEFAULT_BASELINES = (*CONTROLLERS, *(f"{c}_k10" for c in SCHEDULABLE))
 _CONTROLLER_CLASSES = {"potential_field": "PotentialField", "social_force": "SocialForce", "orca": "Orca",
                        "straight_to_goal": "StraightToGoal", "keep_course": "KeepCourse", "ground_truth": "GroundTruth"}
-_CONFIGURED = ("potential_field", "social_force", "orca")     # each has its own key in params.yaml's baselines
+# The controllers with their own key in params.yaml's baselines, and the model of each (socialnav.control.params).
+_CONFIGURED = {"potential_field": "PotentialFieldConfig", "social_force": "SocialForceConfig", "orca": "OrcaConfig"}
 BASELINES: dict[str, MethodSpec] = {
     c: MethodSpec(c, False, controller=c, colour=_BASELINE_COLOURS[c],
                   factory=f"socialnav.control.baselines:{_CONTROLLER_CLASSES[c]}",
-                  params_section=c if c in _CONFIGURED else None)
+                  params_section=c if c in _CONFIGURED else None,
+                  params_model=f"socialnav.control.params:{_CONFIGURED[c]}" if c in _CONFIGURED else None)
     for c in CONTROLLERS}
 
 
@@ -348,7 +364,7 @@ def method_order(name: str) -> tuple[int, int]:
 # for README's results. docs/architecture.md.
 PLUGIN_GROUP = "socialnav.methods"
 # The trainers' params sections (socialnav.config.Params): a plugin's trainer reads one of them.
-TRAINER_SECTIONS = ("irl", "bc", "gail", "airl")
+TRAINER_SECTIONS = tuple(dict.fromkeys(t.section for t in TRAINERS.values()))
 _PLUGIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.]{0,63}")     # a method name: the name rule without '-'
 PLUGIN_ERRORS: list[str] = []    # what went wrong loading plugins: `socialnav validate` (load_params) stops on it
 PLUGINS: dict[str, str] = {}     # method -> the plugin (entry point) that registered it
@@ -376,6 +392,14 @@ def _check_plugin_spec(spec: object) -> MethodSpec:
                              f"does not have (a trainer reads one of {list(TRAINER_SECTIONS)})")
     elif spec.factory is None or spec.controller != name:
         raise ValueError(f"baseline {name!r}: expected controller={name!r} and a factory 'module:Class'")
+    elif (spec.params_section is None) != (spec.params_model is None):
+        raise ValueError(f"baseline {name!r}: give both params_section and params_model ('module:Class'), or neither")
+    elif spec.params_section is not None:
+        taken = {b.params_section: b.name for b in BASELINES.values() if b.params_section}
+        if spec.params_section in taken or not _PLUGIN_NAME.fullmatch(spec.params_section):
+            raise ValueError(f"baseline {name!r}: params_section {spec.params_section!r} "
+                             + (f"is {taken[spec.params_section]}'s" if spec.params_section in taken
+                                else "is no valid key"))
     return spec
 
 

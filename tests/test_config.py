@@ -100,3 +100,27 @@ def test_compare_crowds_lists_only_the_other_crowds():
         EvalConfig(compare_crowds=["reactive", "reactive"])
     with pytest.raises(ValueError, match="compare_crowds"):
         EvalConfig(compare_crowds=["sideways"])
+
+
+def test_each_section_is_the_model_its_registry_entry_names():
+    # A trainer's and a controller's parameters live beside their code; Params and its baselines section are
+    # made of the models the registry names, so the two cannot drift apart.
+    from socialnav.config import BaselinesConfig, Section
+    from socialnav.methods import BASELINES, SECTION_MODELS, TRAINERS, resolve
+
+    for section, ref in SECTION_MODELS.items():
+        model = resolve(ref)
+        assert issubclass(model, Section) and Params.model_fields[section].annotation is model, section
+        assert not ref.startswith("socialnav.config"), f"{section}: its model belongs beside its code"
+    assert {t.section for t in TRAINERS.values()} | {"rl"} == set(SECTION_MODELS)
+    configured = {b.params_section: resolve(b.params_model) for b in BASELINES.values() if b.params_section}
+    assert {k: f.annotation for k, f in BaselinesConfig.model_fields.items()} == configured
+    assert list(configured) == ["potential_field", "social_force", "orca"]
+    assert isinstance(Params().baselines.orca, configured["orca"])
+
+
+def test_a_baselines_section_with_a_misspelt_key_is_named(tmp_path):
+    path = tmp_path / "params.yaml"
+    path.write_text(yaml.safe_dump({"baselines": {"orca": {"time_horizn": 3.0}}}))
+    with pytest.raises(ConfigError, match=r"baselines\.orca\.time_horizn"):
+        load_params(path)

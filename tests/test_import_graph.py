@@ -18,8 +18,9 @@ LAYERS = [
     # pure data, no numpy / torch at import (floatpath imports them only in its checks)
     ("socialnav", "socialnav.errors", "socialnav.floatpath", "socialnav.io", "socialnav.methods",
      "socialnav.lockfile", "socialnav.stages"),           # ... the runner's dvc.lock writer, dvc.yaml's stage names
-    # the schema, its reader and writer, run ids
-    ("socialnav.config", "socialnav.params_edit"),
+    # the schema, its reader and writer, run ids; the sections' models that live beside the code reading them
+    ("socialnav.config", "socialnav.params_edit", "socialnav.irl.params", "socialnav.il.params", "socialnav.rl.params",
+     "socialnav.control.params"),
     ("socialnav.data",),
     ("socialnav.artifacts",),
     ("socialnav.env",),

@@ -34,7 +34,8 @@ def methods():
     return [MethodSpec("irl_mine", True, feature_set="risk", trainer=TRAINERS["medirl"], colour=(11, 22, 33, 255),
                        group="learned reward"),
             MethodSpec("half_speed", False, controller="half_speed", factory="snplug.control:HalfSpeed",
-                       colour=(44, 55, 66, 255)),
+                       colour=(44, 55, 66, 255), params_section="half_speed",
+                       params_model="snplug.params:HalfSpeedConfig"),
             Comparison("my reward against walking at half speed", ("irl_mine", "half_speed"))]
 '''
 CONTROL = '''
@@ -42,13 +43,26 @@ from socialnav.control.baselines import StraightToGoal
 
 
 class HalfSpeed(StraightToGoal):
-    """Straight to the goal at half the replaced pedestrian's mean speed."""
+    """Straight to the goal at a fraction (baselines.half_speed.factor) of the replaced pedestrian's mean speed."""
 
     name = "half_speed"
 
+    def __init__(self, env, cfg):
+        super().__init__(env)
+        self.factor = cfg.factor
+
     def reset(self, scene, state):
         super().reset(scene, state)
-        self._speed = 0.5 * self._speed
+        self._speed = self.factor * self._speed
+'''
+MODEL = '''
+from pydantic import Field
+
+from socialnav.config import Section
+
+
+class HalfSpeedConfig(Section):
+    factor: float = Field(0.5, gt=0, le=1, description="the fraction of the pedestrian's speed kept")
 '''
 
 
@@ -57,6 +71,7 @@ def write_plugin(root: Path, body: str = PLUGIN, entry: str = "snplug:methods") 
     (root / "snplug").mkdir(parents=True, exist_ok=True)
     (root / "snplug" / "__init__.py").write_text(body)
     (root / "snplug" / "control.py").write_text(CONTROL)
+    (root / "snplug" / "params.py").write_text(MODEL)
     info = root / "snplug-0.1.dist-info"
     info.mkdir(exist_ok=True)
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: snplug\nVersion: 0.1\n")
@@ -74,9 +89,13 @@ def _socialnav(args: list, plugin: Path, cwd: Path) -> subprocess.CompletedProce
 def test_a_plugin_s_methods_validate_and_are_listed(tmp_path):
     plugin = write_plugin(tmp_path / "plug")
     (tmp_path / "params.yaml").write_text(yaml.safe_dump({"train": {"methods": ["irl_risk", "irl_mine"]},
-                                                          "eval": {"baselines": ["half_speed", "orca"]}}))
+                                                          "eval": {"baselines": ["half_speed", "orca"]},
+                                                          "baselines": {"half_speed": {"factor": 0.25}}}))
     r = _socialnav(["validate"], plugin, tmp_path)
     assert r.returncode == 0, r.stderr
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"baselines": {"half_speed": {"factr": 0.25}}}))
+    r = _socialnav(["validate", "--params", "bad.yaml"], plugin, tmp_path)
+    assert r.returncode == 2 and "baselines.half_speed.factr" in r.stderr, r.stderr
     r = _socialnav(["train", "--help"], plugin, tmp_path)
     assert "irl_mine" in r.stdout
     r = _socialnav(["validate"], tmp_path / "nowhere", tmp_path)       # without the plugin: an unknown name

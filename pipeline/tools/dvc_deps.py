@@ -37,7 +37,7 @@ def _module_file(name: str, root: Path) -> Path | None:
 
 def imports(path: Path, root: Path = ROOT) -> set[str]:
     """Every module name an ``import`` statement in ``path`` may load (anywhere in the file)."""
-    out = set()
+    out: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
         if isinstance(node, ast.Import):
             out.update(a.name for a in node.names)

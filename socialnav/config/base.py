@@ -49,9 +49,6 @@ MAX_ITERATIONS = 10_000        # irl.iterations, bc.epochs, gail.iterations, air
 # benchmark.budget may set for the folds' runs.
 BUDGET_SECTIONS: dict[str, str] = {t.section: t.budget for t in TRAINERS.values()}
 MAX_UPDATES = 100_000          # policy-solver updates per iteration (irl, gail, airl.rl_updates_per_iter)
-# The trainer sections with a policy-solver budget per iteration (their rl_updates_per_iter): what
-# benchmark.updates_per_iter may set for the folds' runs.
-UPDATE_SECTIONS: tuple[str, ...] = ("irl", "gail", "airl")
 MAX_STEPS = 10_000             # gradient steps per iteration on the same batch (irl.reward_steps, disc_steps)
 MAX_BATCH = 1_000_000          # bc.batch_size: decisions per minibatch (memory: batch x features floats)
 MAX_ROLLOUTS = 100             # gail, airl.agent_rollouts: each a lock-step rollout of every training pedestrian

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, cast
 
 from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 
@@ -14,7 +14,6 @@ from socialnav.config.base import (
     MAX_SEED,
     MAX_SEEDS,
     MAX_UPDATES,
-    UPDATE_SECTIONS,
     BaselineNames,
     LearnedNames,
     SceneName,
@@ -24,10 +23,7 @@ from socialnav.config.base import (
     _unique,
     check_name,
 )
-from socialnav.methods import (
-    BENCHMARK_LEARNED,
-    DEFAULT_BASELINES,
-)
+from socialnav.methods import BENCHMARK_LEARNED, DEFAULT_BASELINES, SECTION_MODELS, TRAINER_SECTIONS, resolve
 
 # The five-scene ETH/UCY leave-one-out split of the trajectory literature (Alahi et al. 2016, Gupta et al.'s
 # Social GAN 2018; docs/benchmark.md): each fold tests on one scene group and trains on the other four, plus
@@ -45,6 +41,12 @@ FOLD_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.]{0,63}"
 FOLD_RULE = ("1-64 letters, digits, '_', '.', starting with a letter or digit, no '-' (it joins a fold and a method in "
              "a DVC stage's address) and no '..'")
 FoldName = Annotated[str, AfterValidator(lambda v: check_name(v, "fold", FOLD_PATTERN, FOLD_RULE))]
+
+# The trainer sections with a policy-solver budget per iteration (their model has rl_updates_per_iter): what
+# benchmark.updates_per_iter may set for the folds' runs.
+UPDATE_SECTIONS: tuple[str, ...] = tuple(
+    s for s in TRAINER_SECTIONS
+    if "rl_updates_per_iter" in cast(type[Section], resolve(SECTION_MODELS[s])).model_fields)
 
 
 def literature_folds() -> dict[str, Fold]:

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, get_args
+from typing import TYPE_CHECKING, Annotated, Literal, get_args
 
-from pydantic import AfterValidator, Field, field_validator, model_validator
+from pydantic import AfterValidator, Field, create_model, field_validator, model_validator
 
 from socialnav.config.base import (
     MAX_BOOTSTRAP,
@@ -19,38 +19,45 @@ from socialnav.config.base import (
     _short,
     _unique,
 )
-from socialnav.methods import (
-    DEFAULT_BASELINES,
-)
+from socialnav.methods import BASELINES, DEFAULT_BASELINES, PLUGIN_ERRORS, PLUGINS, resolve
 
 
-class PotentialFieldConfig(Section):
-    k_att: float = Field(1.0, gt=0, description="goal attraction gain")
-    k_rep: float = Field(0.5, ge=0, description="pedestrian repulsion gain")
-    influence: float = Field(1.35, gt=0, description="repulsion range, m")
-    slow_distance: float = Field(0.8, gt=0, description="below this distance to a pedestrian the agent slows, m")
-    preferred_speed: float = Field(1.2, gt=0, description="walking speed wanted by the potential field, m/s")
+def controller_sections() -> dict[str, type[Section]]:
+    """``{params_section: model}`` of every configured baseline in the registry (``MethodSpec.params_section`` and
+    ``params_model``, a plugin's included), in registry order. A plugin's model that cannot be loaded, or is no
+    :class:`Section`, is left out and kept in ``socialnav.methods.PLUGIN_ERRORS`` (validate stops on it)."""
+    out: dict[str, type[Section]] = {}
+    for spec in BASELINES.values():
+        if spec.params_section is None or spec.params_model is None:
+            continue
+        try:
+            model = resolve(spec.params_model)
+        except Exception as e:  # noqa: BLE001 - a plugin's own code failing is that plugin's error
+            if spec.name not in PLUGINS:
+                raise
+            PLUGIN_ERRORS.append(f"plugin {PLUGINS[spec.name]}: baseline {spec.name}'s params_model "
+                                 f"{spec.params_model}: cannot be loaded: {type(e).__name__}: {e}")
+            continue
+        if not (isinstance(model, type) and issubclass(model, Section)):
+            PLUGIN_ERRORS.append(f"plugin {PLUGINS.get(spec.name, '?')}: baseline {spec.name}'s params_model "
+                                 f"{spec.params_model} is no socialnav.config.Section")
+            continue
+        out[spec.params_section] = model
+    return out
 
 
-class SocialForceConfig(Section):
-    tau: float = Field(0.5, gt=0, description="relaxation time, s")
-    a: float = Field(2.1, ge=0, description="repulsion strength, m/s^2")
-    b: float = Field(0.3, gt=0, description="repulsion range, m")
-    lambda_: float = Field(0.35, ge=0, le=1, alias="lambda", description="anisotropy")
-    preferred_speed: float = Field(1.2, gt=0, description="desired walking speed, m/s")
+if TYPE_CHECKING:
+    class BaselinesConfig(Section):
+        """Typed by section at run time; here every section is a :class:`Section`."""
 
-
-class OrcaConfig(Section):
-    neighbor_dist: float = Field(3.0, gt=0, le=1000.0, description="m (<= 1000)")
-    max_neighbors: int = Field(10, ge=1, le=1000, description="count, 1 .. 1000")
-    time_horizon: float = Field(2.0, gt=0, le=1000.0, description="s (<= 1000)")
-    preferred_speed: float = Field(1.2, gt=0, description="m/s")
-
-
-class BaselinesConfig(Section):
-    potential_field: PotentialFieldConfig = Field(default_factory=PotentialFieldConfig)
-    social_force: SocialForceConfig = Field(default_factory=SocialForceConfig)
-    orca: OrcaConfig = Field(default_factory=OrcaConfig)
+        def __getattr__(self, name: str) -> Section: ...
+else:
+    # One field per configured baseline, of the model its registry entry names: a controller's parameters live
+    # beside its code, and a plugin's baseline brings its own section.
+    BaselinesConfig = create_model(
+        "BaselinesConfig", __base__=Section, __module__=__name__,
+        __doc__="``baselines``: each configured controller's parameters (its model: MethodSpec.params_model).",
+        **{name: (model, Field(default_factory=model)) for name, model in controller_sections().items()})
 
 
 Crowd = Literal["replay", "reactive"]   # eval.crowd's choices (docs/method.md §6 "Reactive crowd")

@@ -22,8 +22,11 @@ from socialnav.config.base import (
 from socialnav.config.benchmark import BenchmarkConfig
 from socialnav.config.data import DataConfig
 from socialnav.config.evaluation import BaselinesConfig, EvalConfig
-from socialnav.config.trainers import AirlConfig, BcConfig, GailConfig, IrlConfig, RlConfig, TrainConfig
+from socialnav.config.trainers import TrainConfig
 from socialnav.config.world import EnvConfig, FeaturesConfig
+from socialnav.il.params import AirlConfig, BcConfig, GailConfig
+from socialnav.irl.params import IrlConfig
+from socialnav.rl.params import RlConfig
 
 
 class RunnerConfig(Section):
