@@ -105,4 +105,5 @@ from socialnav.il.params import AirlConfig as AirlConfig
 from socialnav.il.params import BcConfig as BcConfig
 from socialnav.il.params import GailConfig as GailConfig
 from socialnav.irl.params import IrlConfig as IrlConfig
+from socialnav.methods import FEATURE_SETS as FEATURE_SETS
 from socialnav.rl.params import RlConfig as RlConfig
