@@ -52,6 +52,9 @@ def metric_bounds(name: str) -> tuple[float, float] | None:
     return (0.0, math.inf)
 
 
+ROUNDING = 1e-12   # SeedInterval.contains: far below any difference a table shows (3 decimals)
+
+
 @dataclass(frozen=True)
 class SeedInterval:
     """A learned row's mean over its seeds' means, with the confidence interval of that mean (``lo``, ``hi``) and
@@ -67,8 +70,10 @@ class SeedInterval:
     n_new: int
 
     def contains(self, value: float) -> bool:
-        """Whether ``value`` (a rerun's mean) falls inside the prediction interval (bounds included)."""
-        return bool(math.isfinite(value) and self.pred_lo <= value <= self.pred_hi)
+        """Whether ``value`` (a rerun's mean) falls inside the prediction interval (bounds included, to float
+        rounding: seeds that all give one value make a zero-width interval, and the same value summed in another
+        order can differ from it in the last bit)."""
+        return bool(math.isfinite(value) and self.pred_lo - ROUNDING <= value <= self.pred_hi + ROUNDING)
 
 
 def seed_interval(seed_means: Iterable[float], confidence: float, bounds: tuple[float, float] | None = None,

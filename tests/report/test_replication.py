@@ -49,11 +49,27 @@ def test_a_replica_mean_is_checked_against_the_prediction_interval_for_its_seeds
     assert two[0].pred_hi == pytest.approx(0.992777, abs=1e-6)
     md = replication.markdown(rows, [0, 1, 2], {"seeds": "new seeds"}, 0.95)
     assert "| seeds | new seeds | 1 / 2 | 2 / 2 | 3 / 4 | 75% ❌ |" in md
-    assert "| seeds | `irl_risk` | mean | success | 0.600 | [0.249, 0.951] | 0.970 |" in md
+    assert "| seeds | `irl_risk` | mean | replay | success | 0.600 | [0.249, 0.951] | 0.970 |" in md
     data = replication.to_json(rows, {"seeds": "new seeds"})["replicas"]["seeds"]
     assert data["coverage"] == 0.75 and data["missed"][0]["fold"] == "mean"
-    with pytest.raises(InputError, match="replica seeds: no success of irl_risk on a"):
+    with pytest.raises(InputError, match="replica seeds: no success of irl_risk on a against the replay crowd"):
         replication.rows(FIRST, {"seeds": _bench([3, 4], {"b": {3: 0.9, 4: 0.9}, "mean": {3: 1.0, 4: 1.0}})}, 0.95)
+
+
+def test_every_crowd_of_the_benchmark_is_replicated():
+    # The benchmark also runs against the reactive crowd (benchmark.json's "crowds"): its rows count as well.
+    first = {**FIRST, "crowds": {"reactive": _bench([0, 1, 2], {"a": {0: 0.8, 1: 0.9, 2: 1.0},
+                                                               "mean": {0: 0.8, 1: 0.9, 2: 1.0}})}}
+    rep = {**_bench([3, 4, 5], {"a": dict.fromkeys([3, 4, 5], 0.6), "mean": dict.fromkeys([3, 4, 5], 0.6)}),
+           "crowds": {"reactive": _bench([3, 4, 5], {"a": dict.fromkeys([3, 4, 5], 0.3),
+                                                      "mean": dict.fromkeys([3, 4, 5], 0.3)})}}
+    rows = replication.rows(first, {"seeds": rep}, 0.95)
+    assert [(r.crowd, r.metric, r.fold) for r in rows][:1] == [("replay", "success", "a")] and len(rows) == 8
+    missed = [(r.crowd, r.fold) for r in rows if not r.inside]
+    assert missed == [("reactive", "a"), ("reactive", "mean")]     # 0.3 is far below 0.9 ± 0.35
+    with pytest.raises(InputError, match="replica seeds: no results against the reactive crowd"):
+        replication.rows(first, {"seeds": _bench([3, 4, 5], {"a": dict.fromkeys([3, 4, 5], 0.6),
+                                                              "mean": dict.fromkeys([3, 4, 5], 0.6)})}, 0.95)
 
 
 def test_the_seed_replica_needs_two_new_seeds():
@@ -108,3 +124,9 @@ def test_replicate_clones_head_sets_each_replicas_change_and_reports(tmp_path):
         replicate.run(params, repo=repo, out=repo / "reports", run_benchmark=fake)
     with pytest.raises(InputError, match=r"replica\(s\) \['other'\]"):
         replicate.run(params, repo=repo, replicas=["other"])
+
+
+def test_a_zero_width_interval_contains_its_value_to_float_rounding():
+    # Seeds that all give one value: the replica's mean of the same value, summed in another order, is inside.
+    iv = replication.seed_interval([0.14042323700731646] * 5, 0.95, (0.0, 1.0), n_new=5)
+    assert iv.pred_lo == iv.pred_hi and iv.contains(0.14042323700731643) and not iv.contains(0.1405)
