@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import ast
 import re
+from functools import cache
 from pathlib import Path
 
 from socialnav.errors import InputError
@@ -35,7 +36,8 @@ def _module_file(name: str, root: Path) -> Path | None:
     return None
 
 
-def imports(path: Path, root: Path = ROOT) -> set[str]:
+@cache   # one parse a file per process: every stage's closure walks the same modules
+def imports(path: Path, root: Path = ROOT) -> frozenset[str]:
     """Every module name an ``import`` statement in ``path`` may load (anywhere in the file)."""
     out: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
@@ -53,9 +55,10 @@ def imports(path: Path, root: Path = ROOT) -> set[str]:
         from socialnav.methods import BASELINES
 
         out.update(b.factory.partition(":")[0] for b in BASELINES.values() if b.factory)
-    return {n for n in out if n.split(".")[0] in PACKAGES}
+    return frozenset(n for n in out if n.split(".")[0] in PACKAGES)
 
 
+@cache
 def executes_code(path: Path) -> bool:
     """False for a docstring-only ``__init__.py`` (importing it runs nothing)."""
     body = ast.parse(path.read_text(encoding="utf-8")).body
