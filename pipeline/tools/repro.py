@@ -388,6 +388,21 @@ def _hold_run_lock(log_dir: Path):
     return f
 
 
+def clear_empty_rwlock(repo_dir: Path) -> bool:
+    """Remove ``.dvc/tmp/rwlock`` when it is empty, and say so; True if it was. DVC killed while it rewrites that
+    file (SIGTERM or SIGKILL at the start of `dvc repro`) leaves it empty, and every later DVC command then fails
+    with a JSON traceback; an empty file holds no lock, and DVC writes a new one."""
+    path = repo_dir / ".dvc" / "tmp" / "rwlock"
+    try:
+        if path.stat().st_size != 0:
+            return False
+        path.unlink()
+    except FileNotFoundError:
+        return False
+    print(f"repro: removed an empty {path} (left by a DVC process that was killed; it held no lock)")
+    return True
+
+
 def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = None, workers: int | None = None,
         dry: bool = False) -> dict[str, float]:
     """Run every stale stage of ``targets`` (default: the whole DAG); ``{stage: seconds}`` of those that ran."""
@@ -396,6 +411,7 @@ def run(params: Params, repo_dir: Path = Path("."), targets: list[str] | None = 
     repo_dir = Path(repo_dir).resolve()
     lock = _hold_run_lock(repo_dir / LOG_DIR)
     try:
+        clear_empty_rwlock(repo_dir)    # under this repository's run lock: no other `socialnav repro` is starting
         return _run(params, repo_dir, targets, workers, dry)
     except LockError:
         raise InputError(f"another DVC process holds the repository lock ({_holder(repo_dir / '.dvc/tmp/lock')}; "

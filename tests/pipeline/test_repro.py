@@ -280,3 +280,14 @@ def test_a_command_not_found_is_said_so_and_not_retried(tmp_path):
     assert result.returncode == 2, result.stdout + result.stderr
     assert "n: exit code 127, command not found: is the venv on PATH?" in result.stdout, result.stdout
     assert "retrying" not in result.stdout and "z: done in" in result.stdout
+
+
+def test_an_empty_rwlock_left_by_a_killed_dvc_is_removed_and_a_full_one_kept(tmp_path, capsys):
+    tmp = tmp_path / ".dvc" / "tmp"
+    tmp.mkdir(parents=True)
+    assert not repro.clear_empty_rwlock(tmp_path)                  # none: nothing to do
+    (tmp / "rwlock").write_text("")
+    assert repro.clear_empty_rwlock(tmp_path) and not (tmp / "rwlock").exists()
+    assert "removed an empty" in capsys.readouterr().out
+    (tmp / "rwlock").write_text('{"read": {}, "write": {}}')       # DVC's own state: never touched
+    assert not repro.clear_empty_rwlock(tmp_path) and (tmp / "rwlock").read_text().startswith("{")
