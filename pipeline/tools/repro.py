@@ -388,6 +388,14 @@ def _hold_run_lock(log_dir: Path):
     return f
 
 
+def some(names: list[str], shown: int = 8) -> str:
+    """``names`` for a one-line message: every one up to ``shown``, else the first ``shown`` and how many more (a
+    failed training stage can block hundreds)."""
+    if len(names) <= shown:
+        return str(names)
+    return f"{names[:shown]} and {len(names) - shown} more"
+
+
 def clear_empty_rwlock(repo_dir: Path) -> bool:
     """Remove ``.dvc/tmp/rwlock`` when it is empty, and say so; True if it was. DVC killed while it rewrites that
     file (SIGTERM or SIGKILL at the start of `dvc repro`) leaves it empty, and every later DVC command then fails
@@ -523,6 +531,7 @@ def _run(params: Params, repo_dir: Path, targets: list[str] | None, workers: int
     if done:
         print(times_table(done))
     if failed:
-        raise InputError(f"repro: {len(failed)} stage(s) failed: {failed} (logs in {log_dir}); not run because they "
-                         f"depend on them: {sorted(blocked)}; the {len(done)} finished one(s) are recorded in dvc.lock")
+        raise InputError(f"repro: {len(failed)} stage(s) failed: {some(failed)} (logs in {log_dir}); not run because "
+                         f"they depend on them: {some(sorted(blocked))}; the {len(done)} finished one(s) are recorded "
+                         "in dvc.lock")
     return done

@@ -291,3 +291,8 @@ def test_an_empty_rwlock_left_by_a_killed_dvc_is_removed_and_a_full_one_kept(tmp
     assert "removed an empty" in capsys.readouterr().out
     (tmp / "rwlock").write_text('{"read": {}, "write": {}}')       # DVC's own state: never touched
     assert not repro.clear_empty_rwlock(tmp_path) and (tmp / "rwlock").read_text().startswith("{")
+
+
+def test_a_long_list_of_blocked_stages_is_cut_to_a_few_and_a_count():
+    assert repro.some(["a", "b"]) == "['a', 'b']"
+    assert repro.some([f"s{i}" for i in range(355)], shown=3) == "['s0', 's1', 's2'] and 352 more"
