@@ -368,6 +368,7 @@ TRAINER_SECTIONS = tuple(dict.fromkeys(t.section for t in TRAINERS.values()))
 _PLUGIN_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.]{0,63}")     # a method name: the name rule without '-'
 PLUGIN_ERRORS: list[str] = []    # what went wrong loading plugins: `socialnav validate` (load_params) stops on it
 PLUGINS: dict[str, str] = {}     # method -> the plugin (entry point) that registered it
+PLUGIN_WHERE: dict[str, str] = {}   # method -> how an error names its plugin (entry point, value, group)
 
 
 def _check_plugin_spec(spec: object) -> MethodSpec:
@@ -428,6 +429,7 @@ def load_plugins(entry_points: Sequence | None = None) -> None:
                 continue
             (LEARNED if spec.learned else BASELINES)[spec.name] = spec
             PLUGINS[spec.name] = ep.name
+            PLUGIN_WHERE[spec.name] = where
         for c in compared:
             unknown = [m for m in c.methods if not (is_method(m) or (m.endswith("_k*") and m[:-3] in SCHEDULABLE))]
             if unknown:

@@ -114,7 +114,9 @@ def test_a_plugin_s_methods_validate_and_are_listed(tmp_path):
     (PLUGIN, "snplug:absent", "cannot be loaded: AttributeError"),
     (PLUGIN.replace('("irl_mine", "half_speed")', '("irl_mine", "nobody")'), "snplug:methods",
      "comparison 'my reward against walking at half speed' names unknown method(s) ['nobody']"),
-], ids=["import", "not-a-spec", "clash", "section", "entry", "comparison"])
+    (PLUGIN.replace("snplug.params:HalfSpeedConfig", "snplug.params:Nothing"), "snplug:methods",
+     "baseline half_speed's params_model snplug.params:Nothing: cannot be loaded: AttributeError"),
+], ids=["import", "not-a-spec", "clash", "section", "entry", "comparison", "params-model"])
 def test_a_broken_plugin_stops_validate_with_one_line_naming_it(tmp_path, body, entry, expected):
     plugin = write_plugin(tmp_path / "plug", body, entry)
     (tmp_path / "params.yaml").write_text("{}\n")

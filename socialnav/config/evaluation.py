@@ -19,7 +19,7 @@ from socialnav.config.base import (
     _short,
     _unique,
 )
-from socialnav.methods import BASELINES, DEFAULT_BASELINES, PLUGIN_ERRORS, PLUGINS, resolve
+from socialnav.methods import BASELINES, DEFAULT_BASELINES, PLUGIN_ERRORS, PLUGIN_WHERE, resolve
 
 
 def controller_sections() -> dict[str, type[Section]]:
@@ -32,15 +32,13 @@ def controller_sections() -> dict[str, type[Section]]:
             continue
         try:
             model = resolve(spec.params_model)
+            if not (isinstance(model, type) and issubclass(model, Section)):
+                raise TypeError(f"{spec.params_model} is no socialnav.config.Section")
         except Exception as e:  # noqa: BLE001 - a plugin's own code failing is that plugin's error
-            if spec.name not in PLUGINS:
-                raise
-            PLUGIN_ERRORS.append(f"plugin {PLUGINS[spec.name]}: baseline {spec.name}'s params_model "
+            if spec.name not in PLUGIN_WHERE:
+                raise     # a built-in entry: a bug here, not bad input
+            PLUGIN_ERRORS.append(f"{PLUGIN_WHERE[spec.name]}: baseline {spec.name}'s params_model "
                                  f"{spec.params_model}: cannot be loaded: {type(e).__name__}: {e}")
-            continue
-        if not (isinstance(model, type) and issubclass(model, Section)):
-            PLUGIN_ERRORS.append(f"plugin {PLUGINS.get(spec.name, '?')}: baseline {spec.name}'s params_model "
-                                 f"{spec.params_model} is no socialnav.config.Section")
             continue
         out[spec.params_section] = model
     return out
